@@ -1,0 +1,47 @@
+//! The `trackplan` command line: one file per command group, each parsing its own
+//! arguments and printing its own output. Errors become one line on stderr and exit code 2.
+
+pub mod map;
+pub mod model;
+
+use clap::{Parser, Subcommand};
+
+/// Anything a command can fail with; printed as one line.
+pub type CliError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Top-level arguments.
+#[derive(Debug, Parser)]
+#[command(
+    name = "trackplan",
+    version,
+    about = "Motion planning for tracked robots with a fitted turning model"
+)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The command groups.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Turning model: physics solve and fit.
+    #[command(subcommand)]
+    Model(model::ModelCmd),
+    /// Maps: information and footprint checks.
+    #[command(subcommand)]
+    Map(map::MapCmd),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Model(cmd) => model::run(cmd),
+        Command::Map(cmd) => map::run(cmd),
+    }
+}
+
+/// Prints `value` as one line of JSON on stdout.
+pub fn print_json(value: &serde_json::Value) {
+    println!("{value}");
+}

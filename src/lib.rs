@@ -1,0 +1,19 @@
+//! trackplan: real-time motion planning for tracked (skid-steer) robots.
+//!
+//! Data flows one way; lower layers never import higher ones:
+//!
+//! - [`geometry`]: small value types shared by every layer (`Pose2`, `Point2`).
+//! - [`model`]: vehicle profile, MWD friction physics, DDV closed forms, the fitted
+//!   turning model and its inverse (sprocket speeds for a wanted arc).
+//! - [`map`]: occupancy grids, file formats, clearance and footprint collision checks.
+//! - [`plan`]: hybrid A* over turning-model arcs.
+//! - [`cli`]: the `trackplan` command line.
+//!
+//! Units are SI everywhere (m, s, rad, N). World frame: x right, y up, yaw CCW from +x.
+//! Body frame: x forward, y left.
+
+pub mod cli;
+pub mod geometry;
+pub mod map;
+pub mod model;
+pub mod plan;

@@ -1,0 +1,1 @@
+//! Occupancy grids, map formats, clearance and footprint collision checks.

@@ -1,0 +1,247 @@
+//! The vehicle profile: track geometry, mass, friction and actuator limits.
+//!
+//! The built-in default is Table 1 of the tracked-vehicle paper, kept as a TOML file
+//! (`default_vehicle.toml`) that the binary embeds so users can read and copy the format.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Standard gravity (m/s²), used to turn weight into mass.
+pub const GRAVITY: f64 = 9.80665;
+
+/// The largest axle count accepted; more would only slow the solver without changing answers.
+pub const MAX_AXLES: u32 = 4096;
+
+/// The embedded default profile (Table 1 of the paper), as TOML text.
+pub const DEFAULT_VEHICLE_TOML: &str = include_str!("default_vehicle.toml");
+
+/// A tracked vehicle, in SI units. Construct with [`Vehicle::from_toml_str`],
+/// [`Vehicle::from_file`] or [`Vehicle::default`]; all of them validate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Human-readable name.
+    pub name: String,
+    /// Track gauge `d`: distance between the left and right track centre lines (m).
+    pub gauge: f64,
+    /// Contact length `b`: distance between the first and last axle (m).
+    pub contact_length: f64,
+    /// Sprocket (and wheel) radius `r` (m).
+    pub sprocket_radius: f64,
+    /// Axles per track `k` in the multiple-wheels-drive model (count, >= 1).
+    pub axles: u32,
+    /// Vehicle weight `W` (N).
+    pub weight: f64,
+    /// Effective Coulomb friction coefficient `mu` (dimensionless).
+    pub friction: f64,
+    /// Collision footprint length along body x (m), centred on the body origin.
+    #[serde(default = "default_footprint_length")]
+    pub footprint_length: f64,
+    /// Collision footprint width along body y (m), centred on the body origin.
+    #[serde(default = "default_footprint_width")]
+    pub footprint_width: f64,
+    /// Largest sprocket speed magnitude (rad/s).
+    #[serde(default = "default_max_sprocket_speed")]
+    pub max_sprocket_speed: f64,
+    /// Largest sprocket angular acceleration magnitude (rad/s²).
+    #[serde(default = "default_max_sprocket_accel")]
+    pub max_sprocket_accel: f64,
+}
+
+fn default_footprint_length() -> f64 {
+    0.8
+}
+fn default_footprint_width() -> f64 {
+    0.6
+}
+fn default_max_sprocket_speed() -> f64 {
+    20.0
+}
+fn default_max_sprocket_accel() -> f64 {
+    10.0
+}
+
+/// Why a vehicle profile was rejected.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum VehicleError {
+    /// The TOML text did not parse or had wrong or unknown keys.
+    #[error("vehicle profile does not parse: {0}")]
+    Parse(String),
+    /// The file could not be read.
+    #[error("cannot read vehicle profile {path}: {message}")]
+    Io {
+        /// The path that was tried.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// A field has a value outside its valid range.
+    #[error("vehicle field `{field}` = {value} is invalid: {reason}")]
+    Invalid {
+        /// The TOML key.
+        field: &'static str,
+        /// The offending value, as written.
+        value: String,
+        /// What a valid value looks like.
+        reason: &'static str,
+    },
+}
+
+impl Default for Vehicle {
+    /// Table 1 of the paper (the embedded TOML).
+    fn default() -> Self {
+        Self::from_toml_str(DEFAULT_VEHICLE_TOML).expect("embedded default vehicle is valid")
+    }
+}
+
+impl Vehicle {
+    /// Parses and validates a profile from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, VehicleError> {
+        let v: Vehicle =
+            toml::from_str(text).map_err(|e| VehicleError::Parse(one_line(&e.to_string())))?;
+        v.validate()?;
+        Ok(v)
+    }
+
+    /// Reads, parses and validates a profile from a TOML file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text)
+    }
+
+    /// Loads `path` if given, else the built-in default.
+    pub fn load_or_default(path: Option<&Path>) -> Result<Self, VehicleError> {
+        match path {
+            Some(p) => Self::from_file(p),
+            None => Ok(Self::default()),
+        }
+    }
+
+    /// Checks every field; the first violation is returned, naming the field.
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        let positive = [
+            ("gauge", self.gauge),
+            ("contact_length", self.contact_length),
+            ("sprocket_radius", self.sprocket_radius),
+            ("weight", self.weight),
+            ("friction", self.friction),
+            ("footprint_length", self.footprint_length),
+            ("footprint_width", self.footprint_width),
+            ("max_sprocket_speed", self.max_sprocket_speed),
+            ("max_sprocket_accel", self.max_sprocket_accel),
+        ];
+        for (field, value) in positive {
+            if !value.is_finite() {
+                return Err(invalid(field, value, "must be a finite number"));
+            }
+            if value <= 0.0 {
+                return Err(invalid(field, value, "must be greater than zero"));
+            }
+        }
+        if self.axles == 0 {
+            return Err(VehicleError::Invalid {
+                field: "axles",
+                value: "0".into(),
+                reason: "a track needs at least one axle",
+            });
+        }
+        if self.axles > MAX_AXLES {
+            return Err(VehicleError::Invalid {
+                field: "axles",
+                value: self.axles.to_string(),
+                reason: "must be at most 4096",
+            });
+        }
+        if self.footprint_length < self.contact_length {
+            return Err(invalid(
+                "footprint_length",
+                self.footprint_length,
+                "must be at least contact_length (the tracks lie inside the footprint)",
+            ));
+        }
+        if self.footprint_width < self.gauge {
+            return Err(invalid(
+                "footprint_width",
+                self.footprint_width,
+                "must be at least gauge (the tracks lie inside the footprint)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Mass `m = W / g` (kg).
+    pub fn mass(&self) -> f64 {
+        self.weight / GRAVITY
+    }
+
+    /// Largest track surface speed `r * max_sprocket_speed` (m/s).
+    pub fn max_track_speed(&self) -> f64 {
+        self.sprocket_radius * self.max_sprocket_speed
+    }
+
+    /// Radius of the circle that encloses the footprint (m): half its diagonal.
+    pub fn circumscribed_radius(&self) -> f64 {
+        0.5 * self.footprint_length.hypot(self.footprint_width)
+    }
+
+    /// Radius of the largest circle inside the footprint (m): half its smaller side.
+    pub fn inscribed_radius(&self) -> f64 {
+        0.5 * self.footprint_length.min(self.footprint_width)
+    }
+
+    /// The profile as TOML text (round-trips through [`Vehicle::from_toml_str`]).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a vehicle always serialises")
+    }
+}
+
+fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
+    VehicleError::Invalid {
+        field,
+        value: value.to_string(),
+        reason,
+    }
+}
+
+/// Parser messages span lines; the CLI prints one line.
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_table_1() {
+        let v = Vehicle::default();
+        assert_eq!(
+            (v.gauge, v.contact_length, v.sprocket_radius, v.axles),
+            (0.5, 0.7, 0.05, 8)
+        );
+        assert_eq!((v.weight, v.friction), (600.0, 0.6));
+        assert_eq!((v.footprint_length, v.footprint_width), (0.8, 0.6));
+        assert_eq!((v.max_sprocket_speed, v.max_sprocket_accel), (20.0, 10.0));
+    }
+
+    #[test]
+    fn optional_keys_take_their_defaults() {
+        let v = Vehicle::from_toml_str(
+            "name='x'\ngauge=0.5\ncontact_length=0.7\nsprocket_radius=0.05\naxles=8\nweight=600\nfriction=0.6\n",
+        )
+        .unwrap();
+        assert_eq!(v.footprint_length, 0.8);
+        assert_eq!(v.max_sprocket_speed, 20.0);
+    }
+
+    #[test]
+    fn toml_round_trip_is_exact() {
+        let v = Vehicle::default();
+        assert_eq!(Vehicle::from_toml_str(&v.to_toml_string()).unwrap(), v);
+    }
+}

@@ -1,0 +1,1 @@
+//! Hybrid A* over turning-model arcs.
