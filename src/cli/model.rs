@@ -1,13 +1,173 @@
-//! `trackplan model ...`
+//! `trackplan model solve` and `trackplan model fit`.
 
-use super::CliError;
+use super::{print_json, CliError};
+use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
 use clap::Subcommand;
+use serde_json::json;
+use std::path::PathBuf;
 
 /// Model commands.
 #[derive(Debug, Subcommand)]
-pub enum ModelCmd {}
+pub enum ModelCmd {
+    /// Solve the MWD steady turn for one pair of sprocket speeds.
+    Solve {
+        /// Left sprocket speed (rad/s).
+        #[arg(long, allow_hyphen_values = true)]
+        wl: f64,
+        /// Right sprocket speed (rad/s).
+        #[arg(long, allow_hyphen_values = true)]
+        wr: f64,
+        /// Vehicle profile (TOML); default: the paper's Table 1.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit c1..c4 over a grid of sprocket speeds and report the errors.
+    Fit {
+        /// Vehicle profile (TOML); default: the paper's Table 1.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Slowest sprocket speed of the sweep (rad/s).
+        #[arg(long, default_value_t = 1.0)]
+        min_speed: f64,
+        /// Fastest sprocket speed of the sweep (rad/s).
+        #[arg(long, default_value_t = 20.0)]
+        max_speed: f64,
+        /// Grid spacing (rad/s).
+        #[arg(long, default_value_t = 1.0)]
+        step: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
 
 /// Runs a model command.
 pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
-    match cmd {}
+    match cmd {
+        ModelCmd::Solve {
+            wl,
+            wr,
+            vehicle,
+            json,
+        } => solve(wl, wr, vehicle, json),
+        ModelCmd::Fit {
+            vehicle,
+            min_speed,
+            max_speed,
+            step,
+            json,
+        } => run_fit(
+            vehicle,
+            FitGrid {
+                min_speed,
+                max_speed,
+                step,
+            },
+            json,
+        ),
+    }
+}
+
+/// A number for JSON: infinities (straight motion) become `null`.
+fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn solve(wl: f64, wr: f64, vehicle: Option<PathBuf>, as_json: bool) -> Result<(), CliError> {
+    let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
+    let turn = MwdSolver::new(&vehicle).solve(SprocketSpeeds::new(wl, wr))?;
+    let m = turn.motion;
+    if as_json {
+        print_json(&json!({
+            "wl": wl, "wr": wr,
+            "rx": num(turn.icr_x()), "ry": num(turn.icr_y()), "wz": m.yaw_rate,
+            "vx": m.forward_speed, "vy": m.lateral_speed,
+            "radius": num(turn.path_radius()), "alpha": turn.side_slip(),
+            "residual": turn.residual, "iterations": turn.iterations,
+            "wheels": turn.wheels.iter().map(|w| json!({
+                "side": format!("{:?}", w.side).to_lowercase(), "x": w.x, "y": w.y,
+                "fx": w.force_x, "fy": w.force_y, "slip_x": w.slip_x, "slip_y": w.slip_y,
+            })).collect::<Vec<_>>(),
+        }));
+    } else {
+        println!("vehicle {} (k = {})", vehicle.name, vehicle.axles);
+        println!("w_l = {wl} rad/s, w_r = {wr} rad/s");
+        println!(
+            "R_x = {:.6} m, R_y = {:.6} m, w_z = {:.6} rad/s",
+            turn.icr_x(),
+            turn.icr_y(),
+            m.yaw_rate
+        );
+        println!(
+            "v_x = {:.6} m/s, v_y = {:.6} m/s, radius = {:.6} m, alpha = {:.6} rad",
+            m.forward_speed,
+            m.lateral_speed,
+            turn.path_radius(),
+            turn.side_slip()
+        );
+        println!(
+            "residual = {:.2e} ({} iterations)",
+            turn.residual, turn.iterations
+        );
+    }
+    Ok(())
+}
+
+fn run_fit(vehicle: Option<PathBuf>, grid: FitGrid, as_json: bool) -> Result<(), CliError> {
+    let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
+    let report = fit(&vehicle, &grid)?;
+    let c = report.coefficients;
+    if as_json {
+        print_json(&json!({
+            "vehicle": vehicle.name,
+            "c1": c.c1, "c2": c.c2, "c3": c.c3, "c4_rad": c.c4, "c4_deg": c.c4_deg(),
+            "max_rel_err_ry": report.max_rel_err_ry, "rms_rel_err_ry": report.rms_rel_err_ry,
+            "max_rel_err_wz": report.max_rel_err_wz, "rms_rel_err_wz": report.rms_rel_err_wz,
+            "max_abs_err_alpha": report.max_abs_err_alpha, "max_residual": report.max_residual,
+            "points": report.points,
+            "grid": {"min_speed": grid.min_speed, "max_speed": grid.max_speed, "step": grid.step},
+        }));
+    } else {
+        let p = crate::model::FitCoefficients::PAPER;
+        println!(
+            "fitted turning model for vehicle `{}` over {} <= w_l < w_r <= {} rad/s, step {} ({} points)",
+            vehicle.name, grid.min_speed, grid.max_speed, grid.step, report.points
+        );
+        println!(
+            "  R_y   = c1 R_ydd + c2   c1 = {:.4}  c2 = {:+.4} m   (paper: 1.60, 0.50)",
+            c.c1, c.c2
+        );
+        println!(
+            "  w_z   = c3 w_zdd        c3 = {:.4}               (paper: {:.2})",
+            c.c3, p.c3
+        );
+        println!(
+            "  alpha = c4 v^2          c4 = {:.4e} rad/(rad/s)^2 = {:.4e} deg/(rad/s)^2   (paper: {:.3e})",
+            c.c4,
+            c.c4_deg(),
+            p.c4
+        );
+        println!(
+            "  R_y relative error: max {:.3} %, rms {:.3} %",
+            100.0 * report.max_rel_err_ry,
+            100.0 * report.rms_rel_err_ry
+        );
+        println!(
+            "  w_z relative error: max {:.3} %, rms {:.3} %",
+            100.0 * report.max_rel_err_wz,
+            100.0 * report.rms_rel_err_wz
+        );
+        println!(
+            "  alpha absolute error: max {:.2e} rad; physics residual max {:.1e}",
+            report.max_abs_err_alpha, report.max_residual
+        );
+    }
+    Ok(())
 }
