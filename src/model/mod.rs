@@ -18,4 +18,4 @@ pub use motion::{BodyMotion, SprocketSpeeds};
 pub use physics::{MwdSolver, PhysicsError, SteadyTurn};
 pub use table::PhysicsTable;
 pub use turning::{ModelError, ModelKind, TurningModel};
-pub use vehicle::{Vehicle, VehicleError};
+pub use vehicle::{Vehicle, VehicleError, DEFAULT_VEHICLE_TOML};

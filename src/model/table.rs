@@ -24,7 +24,8 @@ pub struct PhysicsTable {
     gauge: f64,
     sprocket_radius: f64,
     max_sprocket_speed: f64,
-    /// Curvature with one track stopped (1/m): the tightest same-direction arc.
+    /// Curvature with one track stopped (1/m), the smallest over speeds: the tightest
+    /// same-direction arc at any speed.
     max_curvature: f64,
     rho_max: f64,
     /// `[theta][rho] -> (v_x, v_y, w_z) / rho`.
@@ -60,9 +61,16 @@ impl PhysicsTable {
             rho_max,
             values,
         };
-        // Tightest same-direction arc: one track stopped at full speed on the other.
-        let stopped = table.forward(SprocketSpeeds::new(0.0, limit))?;
-        table.max_curvature = stopped.curvature().abs();
+        // Tightest same-direction arc: one track stopped. Its curvature changes a little with
+        // speed (centrifugal slip); the smallest over all speeds is reachable at every speed.
+        table.max_curvature = (1..=64)
+            .map(|i| {
+                let w = limit * i as f64 / 64.0;
+                table
+                    .forward(SprocketSpeeds::new(0.0, w))
+                    .map(|m| m.curvature())
+            })
+            .try_fold(f64::INFINITY, |acc, c| c.map(|c| acc.min(c)))?;
         Ok(table)
     }
 
@@ -142,7 +150,7 @@ impl PhysicsTable {
             .unwrap_or(f64::NAN)
     }
 
-    /// Largest same-direction arc curvature (1/m): one track stopped.
+    /// Largest same-direction arc curvature at every speed (1/m): one track stopped.
     pub fn max_curvature(&self) -> f64 {
         self.max_curvature
     }
