@@ -1,1 +1,3 @@
 //! Hybrid A* over turning-model arcs.
+
+pub mod analytic;
