@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use std::collections::HashSet;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 use trackplan::geometry::{angle_diff, Pose2};
 use trackplan::plan::analytic::{
     dubins_all, dubins_shortest, reeds_shepp_all, reeds_shepp_shortest, AnalyticPath,
@@ -147,19 +147,21 @@ fn a_turn_on_the_circle_costs_radius_times_angle() {
 }
 
 #[test]
-fn dubins_u_turn_to_the_same_spot_is_known() {
-    // (0,0,0) -> (0,0,pi) forward only. Shortest: LRL-type loop. Independent check: the
-    // Dubins U-turn onto a parallel line 2r away is a half circle (pi r); onto the same spot the
-    // best is a "light bulb" of length r (pi + 2 * (pi/2 - asin... )); we only check bounds and
-    // the CCC closed form: centres 2r apart -> middle arc spans 2 pi - 2 acos(1/2)... see
-    // `dubins_half_circle` for the exact case.
+fn dubins_u_turn_on_the_spot_is_seven_thirds_pi_r() {
+    // (0,0,0) -> (0,0,pi): the left circles are centred at (0, r) and (0, -r), 2r apart, so
+    // the LRL middle circle closes an equilateral triangle: arcs pi/3, 5 pi/3, pi/3.
+    let r = 1.3;
     let start = Pose2::new(0.0, 0.0, 0.0);
     let goal = Pose2::new(0.0, 0.0, PI);
-    let p = dubins_shortest(start, goal, 1.0).unwrap();
-    assert_reaches(&p, start, goal, 1e-6);
-    // Two unit circles tangent to the start and goal (same circle for L at start and R at
-    // goal... ): the LRL with equilateral centres has arcs pi/3 + 5pi/3 ... ; bound it.
-    assert!(p.length() > PI && p.length() < 3.0 * PI);
+    let p = dubins_shortest(start, goal, r).unwrap();
+    assert!((p.length() - 7.0 * PI / 3.0 * r).abs() < 1e-9, "{p}");
+}
+
+#[test]
+fn dubins_matches_published_value() {
+    // kaarthiksundar/Dubins.jl, test/test1.jl: (0,0,0) -> (5,0,3), r = 1: 8.2725 (atol 1e-3).
+    let p = dubins_shortest(Pose2::new(0.0, 0.0, 0.0), Pose2::new(5.0, 0.0, 3.0), 1.0).unwrap();
+    assert!((p.length() - 8.2725).abs() < 1e-3, "{p}");
 }
 
 #[test]
@@ -170,13 +172,30 @@ fn dubins_half_circle_u_turn_is_pi_r() {
 }
 
 #[test]
-fn reeds_shepp_matches_published_values() {
-    // OMPL test/base/state_spaces.cpp ("ReedsShepp_Simple"?) is not in reach; these values come
-    // from the Reeds–Shepp geometry itself:
-    // - pure reverse of 2 m: length 2.
-    // - (0,0,0) -> (0,0,pi) with r = 1 (turn in place): the optimum is C|C|C with three arcs
-    //   of pi/3 ... not: it is L+R-L+ of total length pi? We check the published fact that
-    //   d((0,0,0),(0,0,pi)) = pi for unit radius? See test comment below.
+fn reeds_shepp_turn_on_the_spot_is_pi_r() {
+    // (0,0,0) -> (0,0,pi): C|C|C through an equilateral triangle of circle centres, three arcs
+    // of pi/3 (forward, reverse, forward): length pi r.
+    let r = 0.7;
+    let p = reeds_shepp_shortest(Pose2::new(0.0, 0.0, 0.0), Pose2::new(0.0, 0.0, PI), r).unwrap();
+    assert!((p.length() - PI * r).abs() < 1e-9, "{p}");
+    assert_eq!(p.cusps(), 2);
+}
+
+#[test]
+fn reeds_shepp_matches_published_value() {
+    // A public hybrid-A* Reeds–Shepp gtest (qcraft planner, `ReedsSheppTest.GeneralTest`):
+    // (0,0,0) -> (11.8, 7.0, -pi/2) with max curvature 0.17 1/m: 20.00896 m (eps 1e-5).
+    let p = reeds_shepp_shortest(
+        Pose2::new(0.0, 0.0, 0.0),
+        Pose2::new(11.8, 7.0, -PI / 2.0),
+        1.0 / 0.17,
+    )
+    .unwrap();
+    assert!((p.length() - 20.00896).abs() < 1e-5, "{p}");
+}
+
+#[test]
+fn pure_reverse_has_no_cusp() {
     let back =
         reeds_shepp_shortest(Pose2::new(0.0, 0.0, 0.0), Pose2::new(-2.0, 0.0, 0.0), 1.0).unwrap();
     assert!((back.length() - 2.0).abs() < 1e-9);
