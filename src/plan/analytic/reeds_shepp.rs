@@ -203,7 +203,7 @@ fn lp_rm_s_lm_rp(x: f64, y: f64, phi: f64) -> Option<[f64; 3]> {
 
 use Steering::{Left as L, Right as R, Straight as S};
 
-/// A base formula and the symmetric variants it is evaluated under.
+/// A base formula: normalised goal `(x, y, phi)` to unsigned-convention lengths `(t, u, v)`.
 type Formula = fn(f64, f64, f64) -> Option<[f64; 3]>;
 
 /// Calls `emit` with every valid candidate for the normalised goal `(x, y, phi)`.
@@ -338,24 +338,15 @@ pub fn reeds_shepp_shortest(start: Pose2, goal: Pose2, radius: f64) -> Option<An
 fn shortest_candidate(x: f64, y: f64, phi: f64) -> Option<Candidate> {
     let mut best: Option<Candidate> = None;
     for_each_candidate(x, y, phi, |c| {
-        if best.is_none_or_longer(c.total_length()) {
+        let better = match &best {
+            None => true,
+            Some(b) => b.total_length() > c.total_length(),
+        };
+        if better {
             best = Some(c);
         }
     });
     best
-}
-
-trait LongerThan {
-    fn is_none_or_longer(&self, length: f64) -> bool;
-}
-
-impl LongerThan for Option<Candidate> {
-    fn is_none_or_longer(&self, length: f64) -> bool {
-        match self {
-            None => true,
-            Some(best) => best.total_length() > length,
-        }
-    }
 }
 
 /// Length (in radii) of the shortest Reeds–Shepp path to the normalised goal `(x, y, phi)`.
