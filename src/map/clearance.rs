@@ -1,0 +1,183 @@
+//! Exact Euclidean distance transform of the blocked cells (Felzenszwalb–Huttenlocher).
+//!
+//! "Distance" here is centre to centre: for each cell, the distance (m) from its centre to
+//! the centre of the nearest blocked cell, where the ring of cells just outside the grid
+//! counts as blocked (the outside of the map is an obstacle). The true distance from a cell
+//! centre to the nearest blocked cell's *square* is up to half a cell diagonal less;
+//! [`ClearanceField::clearance_at`] and [`ClearanceField::disc_fits`] subtract that.
+
+use super::OccupancyGrid;
+use crate::geometry::Point2;
+
+/// Per-cell distance to the nearest blocked cell centre (m), computed once per map version.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClearanceField {
+    width: usize,
+    height: usize,
+    resolution: f64,
+    origin: Point2,
+    half_diagonal: f64,
+    /// Centre-to-centre distance (m), rounded down, `[j * width + i]`.
+    dist: Vec<f32>,
+}
+
+impl ClearanceField {
+    /// Computes the transform in O(cells): a column pass (two sweeps, row by row so memory
+    /// is read in order) then the 1D lower envelope of parabolas along each row.
+    pub fn compute(grid: &OccupancyGrid) -> Self {
+        let (w, h) = (grid.width(), grid.height());
+        // Column pass: vertical distance (cells) to the nearest blocked cell or the border.
+        let mut g = vec![0u32; w * h];
+        let cells = grid.cells();
+        for j in 0..h {
+            for i in 0..w {
+                let k = j * w + i;
+                g[k] = if grid.blocks(cells[k]) {
+                    0
+                } else if j == 0 {
+                    1
+                } else {
+                    g[k - w] + 1
+                };
+            }
+        }
+        for j in (0..h).rev() {
+            for i in 0..w {
+                let k = j * w + i;
+                let up = if j + 1 == h { 1 } else { g[k + w] + 1 };
+                if up < g[k] {
+                    g[k] = up;
+                }
+            }
+        }
+        // Row pass over sites x = -1..=w (the two border columns are blocked: f = 0).
+        let n = w + 2;
+        let mut f = vec![0f64; n];
+        let mut v = vec![0usize; n];
+        let mut z = vec![0f64; n + 1];
+        let mut dist = vec![0f32; w * h];
+        let res = grid.resolution();
+        for j in 0..h {
+            let row = &g[j * w..(j + 1) * w];
+            f[0] = 0.0;
+            f[n - 1] = 0.0;
+            for (fi, &gi) in f[1..n - 1].iter_mut().zip(row) {
+                *fi = (gi as f64) * (gi as f64);
+            }
+            lower_envelope(&f, &mut v, &mut z);
+            let out = &mut dist[j * w..(j + 1) * w];
+            let mut k = 0;
+            for (q, o) in (1..n - 1).zip(out.iter_mut()) {
+                let qf = q as f64;
+                while z[k + 1] < qf {
+                    k += 1;
+                }
+                let d = qf - v[k] as f64;
+                let d2 = d * d + f[v[k]];
+                // Round down so the stored value never overstates the clearance.
+                *o = (d2.sqrt() * res * (1.0 - 1e-6)) as f32;
+            }
+        }
+        Self {
+            width: w,
+            height: h,
+            resolution: res,
+            origin: grid.origin(),
+            half_diagonal: res * std::f64::consts::FRAC_1_SQRT_2,
+            dist,
+        }
+    }
+
+    /// Columns.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Cell side (m).
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Centre-to-centre distances (m), `[j * width + i]`, row 0 at the bottom.
+    pub fn values(&self) -> &[f32] {
+        &self.dist
+    }
+
+    /// Distance (m) from the centre of cell (i, j) to the nearest blocked cell centre
+    /// (0 for a blocked cell); `None` outside the grid.
+    pub fn distance(&self, i: usize, j: usize) -> Option<f64> {
+        (i < self.width && j < self.height).then(|| self.dist[j * self.width + i] as f64)
+    }
+
+    /// True when a disc of `radius` (m) centred on cell (i, j)'s centre touches no blocked
+    /// cell square (conservative: half a cell diagonal is subtracted). False outside.
+    pub fn disc_fits(&self, i: usize, j: usize, radius: f64) -> bool {
+        self.distance(i, j)
+            .is_some_and(|d| d - self.half_diagonal >= radius)
+    }
+
+    /// A lower bound (m) on the distance from world point `p` to the nearest blocked cell
+    /// square (or the outside of the map); 0 inside a blocked cell or outside the grid.
+    /// At most one cell diagonal below the true value.
+    #[inline]
+    pub fn clearance_at(&self, p: Point2) -> f64 {
+        let fx = ((p.x - self.origin.x) / self.resolution).floor();
+        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        // The negated comparison also rejects NaN.
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
+            return 0.0;
+        }
+        let (i, j) = (fx as usize, fy as usize);
+        let d = self.dist[j * self.width + i] as f64;
+        let cx = self.origin.x + (fx + 0.5) * self.resolution;
+        let cy = self.origin.y + (fy + 0.5) * self.resolution;
+        let off = (p.x - cx).hypot(p.y - cy);
+        (d - off - self.half_diagonal).max(0.0)
+    }
+
+    /// An upper bound (m) on the distance from world point `p` to the nearest blocked cell
+    /// centre; `None` outside the grid. Used to prove collisions cheaply.
+    #[inline]
+    pub(crate) fn centre_distance_upper(&self, p: Point2) -> Option<f64> {
+        let fx = ((p.x - self.origin.x) / self.resolution).floor();
+        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
+            return None;
+        }
+        let d = self.dist[fy as usize * self.width + fx as usize] as f64;
+        let cx = self.origin.x + (fx + 0.5) * self.resolution;
+        let cy = self.origin.y + (fy + 0.5) * self.resolution;
+        // The stored value was rounded down by a relative 1e-6; undo that for an upper bound.
+        Some(d * (1.0 + 2e-6) + (p.x - cx).hypot(p.y - cy))
+    }
+}
+
+/// Lower envelope of the parabolas `(x - q)^2 + f[q]`; `v` gets the sites, `z` the breaks.
+fn lower_envelope(f: &[f64], v: &mut [usize], z: &mut [f64]) {
+    let mut k = 0;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..f.len() {
+        let qf = q as f64;
+        loop {
+            let p = v[k] as f64;
+            let s = ((f[q] + qf * qf) - (f[v[k]] + p * p)) / (2.0 * (qf - p));
+            if s <= z[k] {
+                // Site v[k] is hidden; k > 0 here because z[0] is -inf.
+                k -= 1;
+                continue;
+            }
+            k += 1;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = f64::INFINITY;
+            break;
+        }
+    }
+}

@@ -1,0 +1,208 @@
+//! Footprint collision checks at a single pose, against the static map and optional sensor
+//! points.
+//!
+//! Guarantee of [`CollisionChecker::pose_free`]: it returns `false` whenever the closed
+//! footprint rectangle shares a point with a blocked cell's closed square, with the outside
+//! of the grid, or with a sensor point (no false "free"). It returns `true` whenever the
+//! rectangle grown by 1e-9 m on every side touches none of them. Only touching within that
+//! 1e-9 m band may be reported either way; there is no other conservatism.
+//!
+//! Most poses are settled in O(1) from the clearance field: free if the centre is farther
+//! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
+//! lies inside the inscribed circle. The rest get the exact check: for each cell row the
+//! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
+//! exactly and the row's blocked-cell prefix counts answer whether any cell in it is blocked.
+
+use super::{Footprint, MapHandle, PointObstacles};
+use crate::geometry::{Point2, Pose2};
+use std::sync::Arc;
+
+/// Ties within this distance (m) count as contact.
+pub(crate) const CONTACT_EPS: f64 = 1e-9;
+
+/// Checks a footprint against one map (and optionally sensor points). Cheap to clone.
+#[derive(Debug, Clone)]
+pub struct CollisionChecker {
+    map: MapHandle,
+    footprint: Footprint,
+    obstacles: Option<Arc<PointObstacles>>,
+}
+
+impl CollisionChecker {
+    /// A checker for `footprint` on `map`. Computes (or reuses) the map's clearance field.
+    pub fn new(map: MapHandle, footprint: Footprint) -> Self {
+        map.clearance();
+        map.blocked_rows();
+        Self {
+            map,
+            footprint,
+            obstacles: None,
+        }
+    }
+
+    /// The same checker that also treats `obstacles` as blocked. The static map is shared,
+    /// not copied.
+    pub fn with_obstacles(mut self, obstacles: Arc<PointObstacles>) -> Self {
+        self.obstacles = Some(obstacles);
+        self
+    }
+
+    /// The map.
+    pub fn map(&self) -> &MapHandle {
+        &self.map
+    }
+
+    /// The footprint.
+    pub fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+
+    /// The sensor points, if any.
+    pub fn obstacles(&self) -> Option<&Arc<PointObstacles>> {
+        self.obstacles.as_ref()
+    }
+
+    /// True when `p` lies inside the grid's rectangle.
+    pub fn in_bounds(&self, p: Point2) -> bool {
+        self.map.grid().contains(p)
+    }
+
+    /// A lower bound (m) on the distance from world point `p` to the nearest obstacle
+    /// (blocked cell square, outside of the map, or sensor point); 0 inside an obstacle cell,
+    /// outside the map or for a non-finite point. At most one cell diagonal below the truth
+    /// for map obstacles, exact for sensor points.
+    #[inline]
+    pub fn clearance_at(&self, p: Point2) -> f64 {
+        let s = self.map.clearance().clearance_at(p);
+        match &self.obstacles {
+            Some(o) if s > 0.0 => s.min(o.nearest_distance(p)),
+            _ => s,
+        }
+    }
+
+    /// True when the footprint at `pose` is collision-free (see the module docs for the exact
+    /// guarantee). A non-finite pose is never free.
+    #[inline]
+    pub fn pose_free(&self, pose: Pose2) -> bool {
+        if !pose.is_finite() {
+            return false;
+        }
+        let p = pose.position();
+        let field = self.map.clearance();
+        let Some(upper) = field.centre_distance_upper(p) else {
+            return false;
+        };
+        let r_in = self.footprint.inscribed_radius();
+        if upper < r_in {
+            // A blocked cell centre lies inside the inscribed circle.
+            return false;
+        }
+        let r_out = self.footprint.circumscribed_radius() + CONTACT_EPS;
+        let static_free = field.clearance_at(p) > r_out || !self.static_hit(pose);
+        if !static_free {
+            return false;
+        }
+        match &self.obstacles {
+            None => true,
+            Some(o) => !self.points_hit(o, pose),
+        }
+    }
+
+    /// A lower bound (m) on the distance from the footprint at `pose` to the nearest obstacle;
+    /// 0 when the pose collides (or the margin is below what the bound can prove). Below the
+    /// true distance by at most the disc cover's 2 cm overhang plus one cell diagonal.
+    pub fn pose_clearance(&self, pose: Pose2) -> f64 {
+        self.probe(pose).max(0.0)
+    }
+
+    /// Clearance lower bound (>= 0) when free, negative when in collision.
+    #[inline]
+    pub(crate) fn probe(&self, pose: Pose2) -> f64 {
+        if !pose.is_finite() {
+            return -1.0;
+        }
+        let mut lower = f64::INFINITY;
+        for d in self.footprint.cover() {
+            let c = pose.transform_point(d.offset_x, d.offset_y);
+            lower = lower.min(self.clearance_at(c) - d.radius);
+        }
+        if lower > 0.0 {
+            return lower;
+        }
+        if self.pose_free(pose) {
+            0.0
+        } else {
+            -1.0
+        }
+    }
+
+    /// Exact rectangle-versus-blocked-cells test (outside of the grid is blocked).
+    fn static_hit(&self, pose: Pose2) -> bool {
+        let grid = self.map.grid();
+        let rows = self.map.blocked_rows();
+        let res = grid.resolution();
+        let o = grid.origin();
+        let c = self.footprint.corners(pose);
+        let (mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY);
+        for q in &c {
+            ymin = ymin.min(q.y);
+            ymax = ymax.max(q.y);
+        }
+        let j0 = ((ymin - CONTACT_EPS - o.y) / res).floor() as i64;
+        let j1 = ((ymax + CONTACT_EPS - o.y) / res).floor() as i64;
+        for j in j0..=j1 {
+            let y0 = o.y + j as f64 * res - CONTACT_EPS;
+            let y1 = o.y + (j + 1) as f64 * res + CONTACT_EPS;
+            let Some((xmin, xmax)) = slab_extent(&c, y0, y1) else {
+                continue;
+            };
+            let i0 = ((xmin - CONTACT_EPS - o.x) / res).floor() as i64;
+            let i1 = ((xmax + CONTACT_EPS - o.x) / res).floor() as i64;
+            if rows.any_blocked(j, i0, i1) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// True when a sensor point lies in the (closed) footprint at `pose`.
+    fn points_hit(&self, o: &PointObstacles, pose: Pose2) -> bool {
+        let p = pose.position();
+        let r_out = self.footprint.circumscribed_radius() + CONTACT_EPS;
+        let nearest = o.nearest_distance(p);
+        if nearest > r_out {
+            return false;
+        }
+        if nearest < self.footprint.inscribed_radius() {
+            return true;
+        }
+        o.any_within(p, r_out, |q| self.footprint.contains(pose, q, CONTACT_EPS))
+    }
+}
+
+/// The x-extent of convex polygon `poly` within the horizontal slab `y0 <= y <= y1`, or
+/// `None` if they do not meet. Exact: the extremes of a convex polygon clipped to a slab lie
+/// at its vertices inside the slab or where its edges cross the slab's lines.
+#[inline]
+fn slab_extent(poly: &[Point2; 4], y0: f64, y1: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..4 {
+        let a = poly[k];
+        let b = poly[(k + 1) % 4];
+        if a.y >= y0 && a.y <= y1 {
+            lo = lo.min(a.x);
+            hi = hi.max(a.x);
+        }
+        if a.y != b.y {
+            for y in [y0, y1] {
+                let t = (y - a.y) / (b.y - a.y);
+                if (0.0..=1.0).contains(&t) {
+                    let x = a.x + t * (b.x - a.x);
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}

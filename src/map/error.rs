@@ -1,0 +1,142 @@
+//! Why a map could not be built, read or written.
+
+use thiserror::Error;
+
+/// Every way loading, parsing or building a map can fail. Each variant displays as one
+/// sentence naming the file (and line, where the input is text) at fault.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MapError {
+    /// A file could not be read or written.
+    #[error("cannot access {path}: {message}")]
+    Io {
+        /// The path that was tried.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// A text line (YAML, PGM header, MovingAI map or scenario) is malformed.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file at fault.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A binary PGM ends before all pixels were read.
+    #[error("{path}: pixel data is truncated: expected {expected} bytes, found {found}")]
+    Truncated {
+        /// The image file.
+        path: String,
+        /// Bytes the header promises.
+        expected: usize,
+        /// Bytes actually present.
+        found: usize,
+    },
+    /// The resolution is not a finite positive number of metres per cell.
+    #[error("resolution {value} m/cell is invalid: it must be finite and greater than zero")]
+    InvalidResolution {
+        /// The offending value (m/cell).
+        value: f64,
+    },
+    /// The origin has a non-finite component.
+    #[error("map origin ({x}, {y}, {yaw}) is invalid: every component must be finite")]
+    InvalidOrigin {
+        /// x (m).
+        x: f64,
+        /// y (m).
+        y: f64,
+        /// yaw (rad).
+        yaw: f64,
+    },
+    /// Rotated maps are not supported.
+    #[error("map origin yaw {yaw} rad is not supported: only axis-aligned maps (yaw 0) are")]
+    RotatedOrigin {
+        /// The offending yaw (rad).
+        yaw: f64,
+    },
+    /// Zero width or height.
+    #[error("map size {width} x {height} cells is empty")]
+    Empty {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+    },
+    /// More cells than [`crate::map::MapLimits::max_cells`] allows.
+    #[error("map size {width} x {height} cells exceeds the limit of {max_cells} cells")]
+    TooLarge {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+        /// The configured limit (cells).
+        max_cells: usize,
+    },
+    /// The cell buffer does not match width x height.
+    #[error("map has {found} cells but its size {width} x {height} needs {}", width * height)]
+    CellCount {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+        /// Cells supplied.
+        found: usize,
+    },
+    /// The ROS thresholds are out of range or out of order.
+    #[error("thresholds occupied_thresh = {occupied} and free_thresh = {free} are invalid: need 0 <= free_thresh < occupied_thresh <= 1")]
+    Thresholds {
+        /// `occupied_thresh` (probability).
+        occupied: f64,
+        /// `free_thresh` (probability).
+        free: f64,
+    },
+    /// The file extension names no supported format.
+    #[error("{path}: unknown map format (expected .yaml, .yml, .pgm or .map)")]
+    UnknownFormat {
+        /// The file.
+        path: String,
+    },
+    /// Two files in a registry directory share one id (file stem).
+    #[error("map id `{id}` is defined twice: {first} and {second}")]
+    DuplicateId {
+        /// The shared stem.
+        id: String,
+        /// One file.
+        first: String,
+        /// The other file.
+        second: String,
+    },
+    /// A scenario does not fit the map it is applied to.
+    #[error("scenario expects a {expected_width} x {expected_height} map but the map is {width} x {height}")]
+    ScenarioMapMismatch {
+        /// Width the scenario names (cells).
+        expected_width: usize,
+        /// Height the scenario names (cells).
+        expected_height: usize,
+        /// Actual map width (cells).
+        width: usize,
+        /// Actual map height (cells).
+        height: usize,
+    },
+}
+
+impl MapError {
+    /// Shorthand for a [`MapError::Parse`].
+    pub(crate) fn parse(path: &str, line: usize, message: impl Into<String>) -> Self {
+        MapError::Parse {
+            path: path.to_string(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    /// Shorthand for a [`MapError::Io`].
+    pub(crate) fn io(path: &std::path::Path, e: &std::io::Error) -> Self {
+        MapError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+}

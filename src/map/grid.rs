@@ -1,0 +1,292 @@
+//! The occupancy grid: cells, geometry (resolution, origin) and the content hash used as the
+//! map's version.
+//!
+//! Cells are stored bottom-up: cell `(i, j)` (column `i`, row `j`, row 0 at the bottom) covers
+//! the square `origin + [i*res, (i+1)*res] x [j*res, (j+1)*res]` and has its centre at
+//! `origin + ((i + 0.5) * res, (j + 0.5) * res)`. Files list their top row first; the
+//! loaders flip them, see [`OccupancyGrid::file_cell_centre`].
+
+use super::MapError;
+use crate::geometry::{Point2, Pose2};
+
+/// The state of one cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Cell {
+    /// Known to be empty.
+    Free = 0,
+    /// Known to hold an obstacle.
+    Occupied = 1,
+    /// Never observed. Blocked unless the grid says unknown is free.
+    Unknown = 2,
+}
+
+/// Size limits applied before anything is allocated, so a corrupt header cannot ask for
+/// terabytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MapLimits {
+    /// Largest accepted `width * height` (cells).
+    pub max_cells: usize,
+}
+
+impl Default for MapLimits {
+    /// 100 million cells (a 500 m x 500 m map at 0.05 m).
+    fn default() -> Self {
+        Self {
+            max_cells: 100_000_000,
+        }
+    }
+}
+
+impl MapLimits {
+    /// Checks a size against the limit; zero sizes and overflow are errors too.
+    pub fn check(&self, width: usize, height: usize) -> Result<usize, MapError> {
+        if width == 0 || height == 0 {
+            return Err(MapError::Empty { width, height });
+        }
+        match width.checked_mul(height) {
+            Some(n) if n <= self.max_cells => Ok(n),
+            _ => Err(MapError::TooLarge {
+                width,
+                height,
+                max_cells: self.max_cells,
+            }),
+        }
+    }
+}
+
+/// An axis-aligned occupancy grid. Immutable geometry; cells may be edited with
+/// [`OccupancyGrid::set`] (which changes [`OccupancyGrid::version`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OccupancyGrid {
+    width: usize,
+    height: usize,
+    resolution: f64,
+    origin: Point2,
+    unknown_is_free: bool,
+    cells: Vec<Cell>,
+}
+
+impl OccupancyGrid {
+    /// Builds a grid from bottom-up rows (`cells[j * width + i]`, row 0 at the bottom).
+    ///
+    /// `resolution` is the cell side (m); `origin` is the world pose of the lower-left corner
+    /// of cell (0, 0). Only `origin.yaw == 0` is supported (a rotated map is an error rather
+    /// than silently misplaced obstacles). Size is checked against [`MapLimits::default`].
+    pub fn new(
+        width: usize,
+        height: usize,
+        resolution: f64,
+        origin: Pose2,
+        cells: Vec<Cell>,
+    ) -> Result<Self, MapError> {
+        MapLimits::default().check(width, height)?;
+        Self::validate_geometry(resolution, origin)?;
+        if cells.len() != width * height {
+            return Err(MapError::CellCount {
+                width,
+                height,
+                found: cells.len(),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            resolution,
+            origin: origin.position(),
+            unknown_is_free: false,
+            cells,
+        })
+    }
+
+    /// A grid with every cell set to `fill`, size checked against `limits`.
+    pub fn filled(
+        width: usize,
+        height: usize,
+        resolution: f64,
+        origin: Pose2,
+        fill: Cell,
+        limits: MapLimits,
+    ) -> Result<Self, MapError> {
+        let n = limits.check(width, height)?;
+        Self::validate_geometry(resolution, origin)?;
+        Ok(Self {
+            width,
+            height,
+            resolution,
+            origin: origin.position(),
+            unknown_is_free: false,
+            cells: vec![fill; n],
+        })
+    }
+
+    pub(crate) fn validate_geometry(resolution: f64, origin: Pose2) -> Result<(), MapError> {
+        if !(resolution.is_finite() && resolution > 0.0) {
+            return Err(MapError::InvalidResolution { value: resolution });
+        }
+        if !origin.is_finite() {
+            return Err(MapError::InvalidOrigin {
+                x: origin.x,
+                y: origin.y,
+                yaw: origin.yaw,
+            });
+        }
+        if origin.yaw != 0.0 {
+            return Err(MapError::RotatedOrigin { yaw: origin.yaw });
+        }
+        Ok(())
+    }
+
+    /// Sets whether [`Cell::Unknown`] counts as free (default: blocked). Part of the version.
+    pub fn with_unknown_is_free(mut self, unknown_is_free: bool) -> Self {
+        self.unknown_is_free = unknown_is_free;
+        self
+    }
+
+    /// True when unknown cells are treated as free.
+    pub fn unknown_is_free(&self) -> bool {
+        self.unknown_is_free
+    }
+
+    /// Columns (cells along world x).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows (cells along world y).
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Cell side (m).
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// World position of the lower-left corner of cell (0, 0) (m).
+    pub fn origin(&self) -> Point2 {
+        self.origin
+    }
+
+    /// World size along x and y (m).
+    pub fn extent(&self) -> (f64, f64) {
+        (
+            self.width as f64 * self.resolution,
+            self.height as f64 * self.resolution,
+        )
+    }
+
+    /// All cells, bottom row first (`[j * width + i]`).
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
+    /// The cell at column `i`, row `j` (row 0 at the bottom); `None` outside the grid.
+    pub fn get(&self, i: usize, j: usize) -> Option<Cell> {
+        (i < self.width && j < self.height).then(|| self.cells[j * self.width + i])
+    }
+
+    /// Overwrites one cell; out-of-range indices are ignored and return false.
+    pub fn set(&mut self, i: usize, j: usize, cell: Cell) -> bool {
+        if i < self.width && j < self.height {
+            self.cells[j * self.width + i] = cell;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// True when the cell blocks motion: occupied, or unknown unless unknown is free.
+    /// Cells outside the grid are blocked.
+    pub fn is_blocked(&self, i: i64, j: i64) -> bool {
+        if i < 0 || j < 0 || i >= self.width as i64 || j >= self.height as i64 {
+            return true;
+        }
+        self.blocks(self.cells[j as usize * self.width + i as usize])
+    }
+
+    /// Whether a cell of this state blocks motion under this grid's unknown policy.
+    #[inline]
+    pub fn blocks(&self, cell: Cell) -> bool {
+        match cell {
+            Cell::Free => false,
+            Cell::Occupied => true,
+            Cell::Unknown => !self.unknown_is_free,
+        }
+    }
+
+    /// Fraction of cells that are [`Cell::Occupied`] (unknown cells not counted), in [0, 1].
+    pub fn occupied_fraction(&self) -> f64 {
+        let n = self.cells.iter().filter(|&&c| c == Cell::Occupied).count();
+        n as f64 / self.cells.len() as f64
+    }
+
+    /// The cell containing world point `p`, as signed indices (may lie outside the grid).
+    #[inline]
+    pub fn cell_of(&self, p: Point2) -> (i64, i64) {
+        let fx = ((p.x - self.origin.x) / self.resolution).floor();
+        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        // Saturating casts keep far-away (but finite) points far outside.
+        (fx as i64, fy as i64)
+    }
+
+    /// World centre of cell (i, j) (m), row 0 at the bottom.
+    #[inline]
+    pub fn cell_centre(&self, i: i64, j: i64) -> Point2 {
+        Point2::new(
+            self.origin.x + (i as f64 + 0.5) * self.resolution,
+            self.origin.y + (j as f64 + 0.5) * self.resolution,
+        )
+    }
+
+    /// World centre (m) of the cell at file coordinates (`col`, `row`) where row 0 is the
+    /// file's top line (MovingAI scenarios, PGM rows):
+    /// `origin + ((col + 0.5) * res, (height - 1 - row + 0.5) * res)`. `None` outside the grid.
+    pub fn file_cell_centre(&self, col: usize, row: usize) -> Option<Point2> {
+        (col < self.width && row < self.height)
+            .then(|| self.cell_centre(col as i64, (self.height - 1 - row) as i64))
+    }
+
+    /// True when `p` lies inside the grid's rectangle (closed on the lower edges).
+    pub fn contains(&self, p: Point2) -> bool {
+        let (i, j) = self.cell_of(p);
+        i >= 0 && j >= 0 && (i as usize) < self.width && (j as usize) < self.height
+    }
+
+    /// The content hash used as this map's version: 64-bit FNV-1a over, in order, the bytes
+    /// `b"trackplan-grid-v1"`, width and height (u64 little-endian), resolution, origin x and
+    /// origin y (f64 bit patterns, little-endian), the unknown policy (one byte, 1 = free) and
+    /// every cell's `u8` code bottom row first. Stable across runs and platforms.
+    pub fn version(&self) -> u64 {
+        let mut h = Fnv1a::new();
+        h.write(b"trackplan-grid-v1");
+        h.write(&(self.width as u64).to_le_bytes());
+        h.write(&(self.height as u64).to_le_bytes());
+        h.write(&self.resolution.to_bits().to_le_bytes());
+        h.write(&self.origin.x.to_bits().to_le_bytes());
+        h.write(&self.origin.y.to_bits().to_le_bytes());
+        h.write(&[self.unknown_is_free as u8]);
+        for &c in &self.cells {
+            h.write(&[c as u8]);
+        }
+        h.finish()
+    }
+}
+
+/// 64-bit FNV-1a; tiny, deterministic and good enough to tell map versions apart.
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}

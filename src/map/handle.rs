@@ -1,0 +1,62 @@
+//! A cheaply clonable, shared map: the grid plus its derived fields, each computed once
+//! per map (and so per version) on first use.
+
+use super::{BlockedRows, ClearanceField, OccupancyGrid};
+use std::sync::{Arc, OnceLock};
+
+#[derive(Debug)]
+struct MapData {
+    grid: OccupancyGrid,
+    version: u64,
+    clearance: OnceLock<ClearanceField>,
+    rows: OnceLock<BlockedRows>,
+}
+
+/// A shared, immutable map. Cloning copies one `Arc`. The clearance field and row counts are
+/// computed lazily, once, and shared by every clone and thread.
+#[derive(Debug, Clone)]
+pub struct MapHandle(Arc<MapData>);
+
+impl MapHandle {
+    /// Wraps a grid; its version (content hash) is computed now.
+    pub fn new(grid: OccupancyGrid) -> Self {
+        let version = grid.version();
+        Self(Arc::new(MapData {
+            grid,
+            version,
+            clearance: OnceLock::new(),
+            rows: OnceLock::new(),
+        }))
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &OccupancyGrid {
+        &self.0.grid
+    }
+
+    /// The content hash of the grid (see [`OccupancyGrid::version`]).
+    pub fn version(&self) -> u64 {
+        self.0.version
+    }
+
+    /// The distance transform, computed on first call.
+    #[inline]
+    pub fn clearance(&self) -> &ClearanceField {
+        self.0
+            .clearance
+            .get_or_init(|| ClearanceField::compute(&self.0.grid))
+    }
+
+    /// Blocked-cell prefix counts, computed on first call.
+    #[inline]
+    pub fn blocked_rows(&self) -> &BlockedRows {
+        self.0
+            .rows
+            .get_or_init(|| BlockedRows::compute(&self.0.grid))
+    }
+
+    /// True when both handles share one allocation.
+    pub fn ptr_eq(&self, other: &MapHandle) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}

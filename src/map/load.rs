@@ -1,0 +1,61 @@
+//! One entry point for every supported file format, chosen by extension.
+
+use super::movingai::{load_movingai_map, DEFAULT_MOVINGAI_RESOLUTION};
+use super::ros::{load_pgm, load_ros_yaml};
+use super::{MapError, MapLimits, OccupancyGrid};
+use std::path::Path;
+
+/// The default resolution for a PGM given without YAML (m/cell), as in the Nav2 maps.
+pub const DEFAULT_PGM_RESOLUTION: f64 = 0.05;
+
+/// How to load a map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadOptions {
+    /// Resolution (m/cell) for formats that carry none (`.map`, bare `.pgm`); `None` uses
+    /// 0.1 m for MovingAI and 0.05 m for PGM. Ignored for ROS YAML, which states its own.
+    pub resolution: Option<f64>,
+    /// Treat unknown cells as free (default: blocked).
+    pub unknown_is_free: bool,
+    /// Size limits checked before allocating.
+    pub limits: MapLimits,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            resolution: None,
+            unknown_is_free: false,
+            limits: MapLimits::default(),
+        }
+    }
+}
+
+/// Loads a map by extension: `.yaml` / `.yml` ROS map_server, `.pgm` bare image with
+/// map_server defaults (origin 0, `negate: 0`, thresholds 0.65 / 0.196), `.map` MovingAI.
+pub fn load_map(path: impl AsRef<Path>, options: &LoadOptions) -> Result<OccupancyGrid, MapError> {
+    let path = path.as_ref();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let grid = match ext.as_str() {
+        "yaml" | "yml" => load_ros_yaml(path, options.limits)?,
+        "pgm" => load_pgm(
+            path,
+            options.resolution.unwrap_or(DEFAULT_PGM_RESOLUTION),
+            options.limits,
+        )?,
+        "map" => load_movingai_map(
+            path,
+            options.resolution.unwrap_or(DEFAULT_MOVINGAI_RESOLUTION),
+            options.limits,
+        )?,
+        _ => {
+            return Err(MapError::UnknownFormat {
+                path: path.display().to_string(),
+            })
+        }
+    };
+    Ok(grid.with_unknown_is_free(options.unknown_is_free))
+}

@@ -1,0 +1,178 @@
+//! Swept checks: straight or arc motions and pivots in place.
+//!
+//! A motion is walked in steps. At each sample the footprint's clearance lower bound `c` is
+//! taken; no footprint point can move farther than its path length, so the next `c` metres
+//! of travel of the fastest point (a corner) cannot reach an obstacle and are skipped
+//! outright. Where `c` is below half a cell, samples are spaced so no footprint point moves
+//! more than half a cell between them, and each is checked exactly.
+//!
+//! Guarantee of [`CollisionChecker::motion_free`]: every sampled pose (including both ends)
+//! is checked exactly, and between samples either the motion is proven free continuously
+//! (skip by clearance) or every footprint point moves at most half a cell. A full blocked
+//! cell cannot slip between two such samples unnoticed except by clipping a corner region
+//! thinner than a quarter cell.
+
+use super::CollisionChecker;
+use crate::geometry::Pose2;
+use std::f64::consts::TAU;
+
+/// A motion of the body origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Drive along a circular arc (or a line when `curvature == 0`).
+    Arc {
+        /// Pose at the start.
+        start: Pose2,
+        /// Signed curvature (1/m, positive turns left).
+        curvature: f64,
+        /// Signed arc length (m, negative drives in reverse).
+        length: f64,
+    },
+    /// Turn in place.
+    Pivot {
+        /// Pose at the start.
+        pose: Pose2,
+        /// Signed heading change (rad, positive CCW).
+        delta_yaw: f64,
+    },
+}
+
+impl Motion {
+    /// True when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        match *self {
+            Motion::Arc {
+                start,
+                curvature,
+                length,
+            } => start.is_finite() && curvature.is_finite() && length.is_finite(),
+            Motion::Pivot { pose, delta_yaw } => pose.is_finite() && delta_yaw.is_finite(),
+        }
+    }
+
+    /// The parameter range `[0, extent]` to walk: arc length (m) or heading change (rad),
+    /// capped at one full turn (later turns sweep nothing new).
+    pub fn extent(&self) -> f64 {
+        match *self {
+            Motion::Arc {
+                curvature, length, ..
+            } => {
+                if curvature != 0.0 {
+                    length.abs().min(TAU / curvature.abs())
+                } else {
+                    length.abs()
+                }
+            }
+            Motion::Pivot { delta_yaw, .. } => delta_yaw.abs().min(TAU),
+        }
+    }
+
+    /// The pose after `u` of [`Motion::extent`] (m or rad, 0 <= u).
+    pub fn pose_at(&self, u: f64) -> Pose2 {
+        match *self {
+            Motion::Arc {
+                start,
+                curvature,
+                length,
+            } => {
+                let s = u.copysign(length);
+                let yaw = start.yaw + curvature * s;
+                if curvature.abs() < 1e-9 {
+                    let (sn, cs) = start.yaw.sin_cos();
+                    Pose2::new(start.x + s * cs, start.y + s * sn, yaw)
+                } else {
+                    let (s0, c0) = start.yaw.sin_cos();
+                    let (s1, c1) = yaw.sin_cos();
+                    Pose2::new(
+                        start.x + (s1 - s0) / curvature,
+                        start.y - (c1 - c0) / curvature,
+                        yaw,
+                    )
+                }
+            }
+            Motion::Pivot { pose, delta_yaw } => {
+                Pose2::new(pose.x, pose.y, pose.yaw + u.copysign(delta_yaw))
+            }
+        }
+    }
+
+    /// The pose at the end.
+    pub fn end(&self) -> Pose2 {
+        match *self {
+            Motion::Arc { length, .. } => self.pose_at(length.abs()),
+            Motion::Pivot { delta_yaw, .. } => self.pose_at(delta_yaw.abs()),
+        }
+    }
+}
+
+impl CollisionChecker {
+    /// Fastest footprint point speed per unit of the motion parameter (m/m or m/rad).
+    fn point_speed(&self, m: &Motion) -> f64 {
+        match *m {
+            Motion::Arc { curvature, .. } => self.footprint().corner_speed_per_metre(curvature),
+            Motion::Pivot { .. } => self.footprint().circumscribed_radius(),
+        }
+    }
+
+    /// True when the swept footprint along `motion` is free (see the module docs). Non-finite
+    /// input is never free.
+    pub fn motion_free(&self, motion: &Motion) -> bool {
+        if !motion.is_finite() {
+            return false;
+        }
+        let ext = motion.extent();
+        let speed = self.point_speed(motion);
+        let half_cell = 0.5 * self.map().grid().resolution();
+        let mut u = 0.0;
+        loop {
+            let c = self.probe(motion.pose_at(u));
+            if c < 0.0 {
+                return false;
+            }
+            if u >= ext {
+                return self.pose_free(motion.end());
+            }
+            u = (u + c.max(half_cell) / speed).min(ext);
+        }
+    }
+
+    /// True when driving from `start` along signed `curvature` (1/m) for signed `length`
+    /// (m, negative = reverse) is free.
+    pub fn arc_free(&self, start: Pose2, curvature: f64, length: f64) -> bool {
+        self.motion_free(&Motion::Arc {
+            start,
+            curvature,
+            length,
+        })
+    }
+
+    /// True when turning in place from `pose` by `delta_yaw` (rad) is free.
+    pub fn pivot_free(&self, pose: Pose2, delta_yaw: f64) -> bool {
+        self.motion_free(&Motion::Pivot { pose, delta_yaw })
+    }
+
+    /// The smallest [`CollisionChecker::pose_clearance`] (m) over poses sampled along
+    /// `motion` so that no footprint point moves more than half a cell between samples
+    /// (the continuous minimum can be up to a quarter cell lower). 0 when any sample
+    /// collides or the input is not finite; a positive value proves those samples free.
+    pub fn motion_min_clearance(&self, motion: &Motion) -> f64 {
+        if !motion.is_finite() {
+            return 0.0;
+        }
+        let ext = motion.extent();
+        let step = 0.5 * self.map().grid().resolution() / self.point_speed(motion);
+        let n = (ext / step).ceil().max(1.0);
+        let mut lowest = f64::INFINITY;
+        let mut k = 0.0;
+        while k <= n {
+            let u = if k == n { ext } else { k * step };
+            let c = self.probe(motion.pose_at(u));
+            if c < 0.0 {
+                return 0.0;
+            }
+            lowest = lowest.min(c);
+            k += 1.0;
+        }
+        lowest
+    }
+}

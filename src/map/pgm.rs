@@ -1,0 +1,175 @@
+//! Netpbm greyscale images (PGM): P5 (binary, 8 or 16 bit) and P2 (ASCII), read and write.
+
+use super::{MapError, MapLimits};
+
+/// A greyscale image, top row first as stored in the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GreyImage {
+    /// Columns (pixels).
+    pub width: usize,
+    /// Rows (pixels).
+    pub height: usize,
+    /// Largest pixel value (1..=65535).
+    pub maxval: u16,
+    /// Pixels, `pixels[row * width + col]`, row 0 = top line.
+    pub pixels: Vec<u16>,
+}
+
+/// Reads header tokens while counting lines, so errors can say where they are.
+struct Header<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    line: usize,
+    path: &'a str,
+}
+
+impl<'a> Header<'a> {
+    fn skip_space_and_comments(&mut self) {
+        while self.pos < self.bytes.len() {
+            match self.bytes[self.pos] {
+                b'\n' => {
+                    self.line += 1;
+                    self.pos += 1;
+                }
+                b' ' | b'\t' | b'\r' | 0x0b | 0x0c => self.pos += 1,
+                b'#' => {
+                    while self.pos < self.bytes.len() && self.bytes[self.pos] != b'\n' {
+                        self.pos += 1;
+                    }
+                }
+                _ => break,
+            }
+        }
+    }
+
+    /// The next unsigned decimal number, named `what` in errors.
+    fn number(&mut self, what: &str) -> Result<u64, MapError> {
+        self.skip_space_and_comments();
+        let start = self.pos;
+        while self.pos < self.bytes.len() && self.bytes[self.pos].is_ascii_digit() {
+            self.pos += 1;
+        }
+        if start == self.pos {
+            let found = match self.bytes.get(self.pos) {
+                None => "end of file".to_string(),
+                Some(b) => format!("{:?}", *b as char),
+            };
+            return Err(MapError::parse(
+                self.path,
+                self.line,
+                format!("expected {what} (a non-negative integer), found {found}"),
+            ));
+        }
+        let text = std::str::from_utf8(&self.bytes[start..self.pos]).unwrap_or("");
+        text.parse::<u64>().map_err(|_| {
+            MapError::parse(self.path, self.line, format!("{what} {text} is too large"))
+        })
+    }
+}
+
+/// Parses a PGM file's bytes. `path` is only used in error messages.
+pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImage, MapError> {
+    let binary = match bytes.get(0..2) {
+        Some(b"P5") => true,
+        Some(b"P2") => false,
+        _ => {
+            return Err(MapError::parse(
+                path,
+                1,
+                "not a PGM image: the file must start with P5 (binary) or P2 (ASCII)",
+            ))
+        }
+    };
+    let mut h = Header {
+        bytes,
+        pos: 2,
+        line: 1,
+        path,
+    };
+    let width = h.number("width")?;
+    let height = h.number("height")?;
+    let maxval_line = h.line;
+    let maxval = h.number("maxval")?;
+    if maxval == 0 || maxval > 65535 {
+        return Err(MapError::parse(
+            path,
+            maxval_line,
+            format!("maxval {maxval} is invalid: it must be between 1 and 65535"),
+        ));
+    }
+    let (width, height) = (
+        usize::try_from(width).unwrap_or(usize::MAX),
+        usize::try_from(height).unwrap_or(usize::MAX),
+    );
+    let n = limits.check(width, height)?;
+    let maxval = maxval as u16;
+    let mut pixels = Vec::with_capacity(n);
+    if binary {
+        // Exactly one whitespace byte separates the header from the raster.
+        match bytes.get(h.pos) {
+            Some(b) if b.is_ascii_whitespace() => h.pos += 1,
+            _ => {
+                return Err(MapError::parse(
+                    path,
+                    h.line,
+                    "expected one whitespace byte after maxval",
+                ))
+            }
+        }
+        let bytes_per = if maxval > 255 { 2 } else { 1 };
+        let data = &bytes[h.pos..];
+        let expected = n * bytes_per;
+        if data.len() < expected {
+            return Err(MapError::Truncated {
+                path: path.to_string(),
+                expected,
+                found: data.len(),
+            });
+        }
+        if bytes_per == 1 {
+            pixels.extend(data[..n].iter().map(|&b| b as u16));
+        } else {
+            pixels.extend(
+                data[..expected]
+                    .chunks_exact(2)
+                    .map(|c| u16::from_be_bytes([c[0], c[1]])),
+            );
+        }
+    } else {
+        for k in 0..n {
+            let line = {
+                h.skip_space_and_comments();
+                h.line
+            };
+            let v = h.number(&format!("pixel {k}"))?;
+            if v > maxval as u64 {
+                return Err(MapError::parse(
+                    path,
+                    line,
+                    format!("pixel value {v} exceeds maxval {maxval}"),
+                ));
+            }
+            pixels.push(v as u16);
+        }
+    }
+    if let Some(&bad) = pixels.iter().find(|&&v| v > maxval) {
+        return Err(MapError::parse(
+            path,
+            h.line,
+            format!("pixel value {bad} exceeds maxval {maxval}"),
+        ));
+    }
+    Ok(GreyImage {
+        width,
+        height,
+        maxval,
+        pixels,
+    })
+}
+
+/// Encodes an 8-bit image as binary P5 (`maxval` must be <= 255; larger values are clamped).
+pub fn write_pgm_p5(width: usize, height: usize, maxval: u8, pixels_top_first: &[u8]) -> Vec<u8> {
+    let mut out = format!("P5\n{width} {height}\n{maxval}\n").into_bytes();
+    out.extend(pixels_top_first.iter().map(|&p| p.min(maxval)));
+    out
+}

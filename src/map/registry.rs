@@ -1,0 +1,87 @@
+//! Every map under a directory, loaded once at start-up and looked up by id and version.
+
+use super::{load_map, LoadOptions, MapError, MapHandle};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The default registry directory, relative to the working directory.
+pub const DEFAULT_MAP_DIR: &str = "maps";
+
+/// Maps keyed by id (the file stem). Loading is strict: the first bad file fails the whole
+/// registry with an error naming it, so a deployment never starts with a map silently missing.
+#[derive(Debug, Clone, Default)]
+pub struct MapRegistry {
+    maps: BTreeMap<String, (PathBuf, MapHandle)>,
+}
+
+impl MapRegistry {
+    /// Loads every `.yaml`, `.yml` and `.map` file directly inside `dir` (PGM images are
+    /// loaded through their YAML; other files are ignored). Two files with one stem are an
+    /// error.
+    pub fn load_dir(dir: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, MapError> {
+        let dir = dir.as_ref();
+        let entries = std::fs::read_dir(dir).map_err(|e| MapError::io(dir, &e))?;
+        let mut paths = Vec::new();
+        for entry in entries {
+            let path = entry.map_err(|e| MapError::io(dir, &e))?.path();
+            let ext = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            if matches!(ext.as_deref(), Some("yaml" | "yml" | "map")) && path.is_file() {
+                paths.push(path);
+            }
+        }
+        paths.sort();
+        let mut registry = Self::default();
+        for path in paths {
+            let id = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or_default()
+                .to_string();
+            if let Some((first, _)) = registry.maps.get(&id) {
+                return Err(MapError::DuplicateId {
+                    id,
+                    first: first.display().to_string(),
+                    second: path.display().to_string(),
+                });
+            }
+            let handle = MapHandle::new(load_map(&path, options)?);
+            registry.maps.insert(id, (path, handle));
+        }
+        Ok(registry)
+    }
+
+    /// The map with this id.
+    pub fn get(&self, id: &str) -> Option<&MapHandle> {
+        self.maps.get(id).map(|(_, h)| h)
+    }
+
+    /// The map with this id, only if its version matches.
+    pub fn get_version(&self, id: &str, version: u64) -> Option<&MapHandle> {
+        self.get(id).filter(|h| h.version() == version)
+    }
+
+    /// Ids in sorted order.
+    pub fn ids(&self) -> impl Iterator<Item = &str> {
+        self.maps.keys().map(String::as_str)
+    }
+
+    /// (id, file, map) in id order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &Path, &MapHandle)> {
+        self.maps
+            .iter()
+            .map(|(id, (p, h))| (id.as_str(), p.as_path(), h))
+    }
+
+    /// Number of maps.
+    pub fn len(&self) -> usize {
+        self.maps.len()
+    }
+
+    /// True when no maps were found.
+    pub fn is_empty(&self) -> bool {
+        self.maps.is_empty()
+    }
+}
