@@ -108,24 +108,52 @@ impl CollisionChecker {
         }
     }
 
-    /// A lower bound (m) on the distance from the footprint at `pose` to the nearest obstacle;
-    /// 0 when the pose collides (or the margin is below what the bound can prove). Below the
-    /// true distance by at most the disc cover's 2 cm overhang plus one cell diagonal.
+    /// A lower bound (m) on the distance from the footprint rectangle at `pose` to the
+    /// nearest obstacle (blocked cell square, outside of the map, sensor point); 0 when the
+    /// pose collides. Computed from [`CollisionChecker::clearance_at`] at points spaced at
+    /// most one cell apart along the rectangle's boundary (where a free rectangle's nearest
+    /// point always lies), minus half that spacing, so it is below the true distance by at
+    /// most half a cell plus one cell diagonal. Costs about one lookup per cell of perimeter.
     pub fn pose_clearance(&self, pose: Pose2) -> f64 {
-        self.probe(pose).max(0.0)
+        let quick = self.probe(pose);
+        if quick < 0.0 {
+            return 0.0;
+        }
+        let res = self.map.grid().resolution();
+        let c = self.footprint.corners(pose);
+        let mut lowest = f64::INFINITY;
+        let mut spacing: f64 = 0.0;
+        for k in 0..4 {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            let len = a.distance(b);
+            let n = (len / res).ceil().max(1.0);
+            spacing = spacing.max(len / n);
+            let mut t = 0.0;
+            while t < n {
+                let f = t / n;
+                let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
+                lowest = lowest.min(self.clearance_at(q));
+                t += 1.0;
+            }
+        }
+        quick.max(lowest - 0.5 * spacing).max(0.0)
     }
 
-    /// Clearance lower bound (>= 0) when free, negative when in collision.
+    /// Cheap clearance lower bound (>= 0) when free, negative when in collision: the best of
+    /// the centre bound (centre clearance minus the circumscribed radius) and the disc-cover
+    /// bound. Used to skip ahead along motions.
     #[inline]
     pub(crate) fn probe(&self, pose: Pose2) -> f64 {
         if !pose.is_finite() {
             return -1.0;
         }
-        let mut lower = f64::INFINITY;
+        let mut cover = f64::INFINITY;
         for d in self.footprint.cover() {
             let c = pose.transform_point(d.offset_x, d.offset_y);
-            lower = lower.min(self.clearance_at(c) - d.radius);
+            cover = cover.min(self.clearance_at(c) - d.radius);
         }
+        let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
+        let lower = cover.max(centre);
         if lower > 0.0 {
             return lower;
         }

@@ -42,9 +42,9 @@ pub struct Footprint {
 }
 
 impl Footprint {
-    /// A footprint `length` (along body x, m) by `width` (along body y, m). The disc cover is
-    /// chosen so each disc overhangs the rectangle by at most a slack
-    /// (up to 16 discs; 2 cm here).
+    /// A footprint `length` (along body x, m) by `width` (along body y, m). The disc cover
+    /// uses the fewest equal pieces (at most 16) whose discs stick out past the long sides
+    /// by at most 2 cm; the two end discs stick out further past the short sides.
     pub fn new(length: f64, width: f64) -> Result<Self, FootprintError> {
         if !(length.is_finite() && width.is_finite() && length > 0.0 && width > 0.0) {
             return Err(FootprintError::InvalidSize { length, width });
