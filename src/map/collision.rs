@@ -84,9 +84,18 @@ impl CollisionChecker {
     /// guarantee). A non-finite pose is never free.
     #[inline]
     pub fn pose_free(&self, pose: Pose2) -> bool {
-        if !pose.is_finite() {
+        self.pose_free_with_margin(pose, 0.0)
+    }
+
+    /// True when the footprint grown by `margin` (m, >= 0) on every side is free, with the
+    /// same guarantee as [`CollisionChecker::pose_free`] for the grown rectangle. Non-finite
+    /// input is never free; a negative margin counts as 0.
+    #[inline]
+    pub fn pose_free_with_margin(&self, pose: Pose2, margin: f64) -> bool {
+        if !pose.is_finite() || margin.is_nan() {
             return false;
         }
+        let margin = margin.max(0.0);
         let p = pose.position();
         let field = self.map.clearance();
         let Some(upper) = field.centre_distance_upper(p) else {
@@ -97,14 +106,16 @@ impl CollisionChecker {
             // A blocked cell centre lies inside the inscribed circle.
             return false;
         }
-        let r_out = self.footprint.circumscribed_radius() + CONTACT_EPS;
-        let static_free = field.clearance_at(p) > r_out || !self.static_hit(pose);
+        let hl = self.footprint.half_length() + margin;
+        let hw = self.footprint.half_width() + margin;
+        let r_out = hl.hypot(hw) + CONTACT_EPS;
+        let static_free = field.clearance_at(p) > r_out || !self.static_hit(pose, hl, hw);
         if !static_free {
             return false;
         }
         match &self.obstacles {
             None => true,
-            Some(o) => !self.points_hit(o, pose),
+            Some(o) => !points_hit(o, pose, hl, hw, r_in),
         }
     }
 
@@ -115,8 +126,8 @@ impl CollisionChecker {
     /// point always lies), minus half that spacing, so it is below the true distance by at
     /// most half a cell plus one cell diagonal. Costs about one lookup per cell of perimeter.
     pub fn pose_clearance(&self, pose: Pose2) -> f64 {
-        let quick = self.probe(pose);
-        if quick < 0.0 {
+        let quick = self.quick_clearance(pose);
+        if quick <= 0.0 && !self.pose_free(pose) {
             return 0.0;
         }
         let res = self.map.grid().resolution();
@@ -139,38 +150,37 @@ impl CollisionChecker {
         quick.max(lowest - 0.5 * spacing).max(0.0)
     }
 
-    /// Cheap clearance lower bound (>= 0) when free, negative when in collision: the best of
-    /// the centre bound (centre clearance minus the circumscribed radius) and the disc-cover
-    /// bound. Used to skip ahead along motions.
+    /// A cheap lower bound (m) on the footprint's clearance, without the exact check: the
+    /// best of the centre bound (centre clearance minus the circumscribed radius) and the
+    /// disc-cover bound. Positive proves the pose free; <= 0 proves nothing (-inf for a
+    /// non-finite pose). Used to skip ahead along motions.
     #[inline]
-    pub(crate) fn probe(&self, pose: Pose2) -> f64 {
+    pub fn quick_clearance(&self, pose: Pose2) -> f64 {
         if !pose.is_finite() {
-            return -1.0;
+            return f64::NEG_INFINITY;
         }
+        let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
         let mut cover = f64::INFINITY;
         for d in self.footprint.cover() {
             let c = pose.transform_point(d.offset_x, d.offset_y);
             cover = cover.min(self.clearance_at(c) - d.radius);
         }
-        let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
-        let lower = cover.max(centre);
-        if lower > 0.0 {
-            return lower;
-        }
-        if self.pose_free(pose) {
-            0.0
-        } else {
-            -1.0
-        }
+        cover.max(centre)
     }
 
-    /// Exact rectangle-versus-blocked-cells test (outside of the grid is blocked).
-    fn static_hit(&self, pose: Pose2) -> bool {
+    /// Exact test of the rectangle with half sides `hl` x `hw` (m) at `pose` against blocked
+    /// cells (outside of the grid is blocked).
+    fn static_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
         let grid = self.map.grid();
         let rows = self.map.blocked_rows();
         let res = grid.resolution();
         let o = grid.origin();
-        let c = self.footprint.corners(pose);
+        let c = [
+            pose.transform_point(hl, hw),
+            pose.transform_point(-hl, hw),
+            pose.transform_point(-hl, -hw),
+            pose.transform_point(hl, -hw),
+        ];
         let (mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY);
         for q in &c {
             ymin = ymin.min(q.y);
@@ -192,20 +202,24 @@ impl CollisionChecker {
         }
         false
     }
+}
 
-    /// True when a sensor point lies in the (closed) footprint at `pose`.
-    fn points_hit(&self, o: &PointObstacles, pose: Pose2) -> bool {
-        let p = pose.position();
-        let r_out = self.footprint.circumscribed_radius() + CONTACT_EPS;
-        let nearest = o.nearest_distance(p);
-        if nearest > r_out {
-            return false;
-        }
-        if nearest < self.footprint.inscribed_radius() {
-            return true;
-        }
-        o.any_within(p, r_out, |q| self.footprint.contains(pose, q, CONTACT_EPS))
+/// True when a sensor point lies in the closed rectangle with half sides `hl` x `hw` (m) at
+/// `pose`; `r_in` (m) is a radius inside which any point is a hit.
+fn points_hit(o: &PointObstacles, pose: Pose2, hl: f64, hw: f64, r_in: f64) -> bool {
+    let p = pose.position();
+    let r_out = hl.hypot(hw) + CONTACT_EPS;
+    let nearest = o.nearest_distance(p);
+    if nearest > r_out {
+        return false;
     }
+    if nearest < r_in {
+        return true;
+    }
+    o.any_within(p, r_out, |q| {
+        let b = pose.to_body(q);
+        b.x.abs() <= hl + CONTACT_EPS && b.y.abs() <= hw + CONTACT_EPS
+    })
 }
 
 /// The x-extent of convex polygon `poly` within the horizontal slab `y0 <= y <= y1`, or

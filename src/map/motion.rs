@@ -1,16 +1,17 @@
 //! Swept checks: straight or arc motions and pivots in place.
 //!
-//! A motion is walked in steps. At each sample the footprint's clearance lower bound `c` is
-//! taken; no footprint point can move farther than its path length, so the next `c` metres
-//! of travel of the fastest point (a corner) cannot reach an obstacle and are skipped
-//! outright. Where `c` is below half a cell, samples are spaced so no footprint point moves
-//! more than half a cell between them, and each is checked exactly.
+//! A motion is walked in steps. At each sample the footprint's cheap clearance lower bound
+//! `c` is taken; no footprint point moves farther than its path length, so when `c` is at
+//! least half a cell the next `c` metres of travel of the fastest point (a corner) are
+//! skipped outright. Otherwise the next sample is half a cell of corner travel away and the
+//! footprint grown by a quarter cell is checked exactly: every intermediate footprint point
+//! is within a quarter cell of its position at one of the two neighbouring samples, so the
+//! grown footprints at the samples cover the whole swept area.
 //!
-//! Guarantee of [`CollisionChecker::motion_free`]: every sampled pose (including both ends)
-//! is checked exactly, and between samples either the motion is proven free continuously
-//! (skip by clearance) or every footprint point moves at most half a cell. A full blocked
-//! cell cannot slip between two such samples unnoticed except by clipping a corner region
-//! thinner than a quarter cell.
+//! Guarantee of [`CollisionChecker::motion_free`]: `true` means the area swept by the
+//! footprint is free (no false "free", no gaps between samples). It may answer `false` for
+//! a motion that passes within a quarter cell of an obstacle (and so for an end pose that
+//! close, even if [`CollisionChecker::pose_free`] accepts it).
 
 use super::CollisionChecker;
 use crate::geometry::Pose2;
@@ -125,14 +126,20 @@ impl CollisionChecker {
         let half_cell = 0.5 * self.map().grid().resolution();
         let mut u = 0.0;
         loop {
-            let c = self.probe(motion.pose_at(u));
-            if c < 0.0 {
-                return false;
-            }
+            let pose = motion.pose_at(u);
+            let c = self.quick_clearance(pose);
+            let travel = if c >= half_cell {
+                c
+            } else {
+                if !self.pose_free_with_margin(pose, 0.5 * half_cell) {
+                    return false;
+                }
+                half_cell
+            };
             if u >= ext {
-                return self.pose_free(motion.end());
+                return true;
             }
-            u = (u + c.max(half_cell) / speed).min(ext);
+            u = (u + travel / speed).min(ext);
         }
     }
 
@@ -166,11 +173,11 @@ impl CollisionChecker {
         let mut k = 0.0;
         while k <= n {
             let u = if k == n { ext } else { k * step };
-            let c = self.probe(motion.pose_at(u));
-            if c < 0.0 {
+            let pose = motion.pose_at(u);
+            if !self.pose_free(pose) {
                 return 0.0;
             }
-            lowest = lowest.min(c);
+            lowest = lowest.min(self.pose_clearance(pose));
             k += 1.0;
         }
         lowest
