@@ -219,7 +219,8 @@ impl Scenario {
     }
 }
 
-/// Parses `.scen` text (`version 1`, then 9 tab-separated columns per line).
+/// Parses `.scen` text (`version 1` or `version 1.0`, then 9 tab-separated columns per line;
+/// lines without a tab are split on spaces, as some published files are).
 pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
     let mut lines = text
         .lines()
@@ -251,7 +252,12 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
         if l.trim().is_empty() {
             continue;
         }
-        let cols: Vec<&str> = l.split('\t').collect();
+        // The format says tabs; some published files use spaces (map names have none).
+        let cols: Vec<&str> = if l.contains('\t') {
+            l.split('\t').collect()
+        } else {
+            l.split_whitespace().collect()
+        };
         if cols.len() != 9 {
             return Err(MapError::parse(
                 path,

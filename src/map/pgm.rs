@@ -50,13 +50,17 @@ impl<'a> Header<'a> {
             self.pos += 1;
         }
         if start == self.pos {
-            let found = match self.bytes.get(self.pos) {
-                None => "end of file".to_string(),
-                Some(b) => format!("{:?}", *b as char),
+            let (found, line) = match self.bytes.get(self.pos) {
+                // A final newline does not start a line of its own.
+                None if self.bytes.last() == Some(&b'\n') => {
+                    ("end of file".to_string(), self.line - 1)
+                }
+                None => ("end of file".to_string(), self.line),
+                Some(b) => (format!("{:?}", *b as char), self.line),
             };
             return Err(MapError::parse(
                 self.path,
-                self.line,
+                line,
                 format!("expected {what} (a non-negative integer), found {found}"),
             ));
         }
@@ -88,6 +92,7 @@ pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImag
     };
     let width = h.number("width")?;
     let height = h.number("height")?;
+    h.skip_space_and_comments();
     let maxval_line = h.line;
     let maxval = h.number("maxval")?;
     if maxval == 0 || maxval > 65535 {
