@@ -25,9 +25,10 @@ pub enum MapCmd {
         /// Which map to load.
         #[command(flatten)]
         source: MapSource,
-        /// The pose as `x,y,yaw` (m, m, rad).
-        #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
-        pose: Pose2,
+        /// The pose as `x,y,yaw` (m, m, rad). Parsed by the command (not clap) so a bad
+        /// value is a one-line error like every other.
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
         /// Print one line of JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -94,6 +95,7 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
             }
         }
         MapCmd::Check { source, pose, json } => {
+            let pose = parse_pose(&pose)?;
             let map = source.load()?;
             let checker = CollisionChecker::new(map, Footprint::from_vehicle(&Vehicle::default()));
             let free = checker.pose_free(pose);

@@ -1,0 +1,108 @@
+//! The shipped maps: registry loading, byte-exact regeneration, and that they are usable.
+
+use std::path::{Path, PathBuf};
+use trackplan::geometry::Pose2;
+use trackplan::map::generate::{project_maps, CORRIDOR_PATH};
+use trackplan::map::ros::encode_ros;
+use trackplan::map::{CollisionChecker, Footprint, LoadOptions, MapError, MapRegistry};
+use trackplan::model::Vehicle;
+
+fn maps_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/maps"))
+}
+
+#[test]
+fn regenerating_gives_the_shipped_bytes() {
+    for (id, grid) in project_maps() {
+        let files = encode_ros(&grid, &format!("{id}.pgm"));
+        let pgm = std::fs::read(maps_dir().join(format!("{id}.pgm"))).unwrap();
+        let yaml = std::fs::read_to_string(maps_dir().join(format!("{id}.yaml"))).unwrap();
+        assert!(
+            files.pgm == pgm,
+            "{id}.pgm differs: run `cargo run --release --bin make_maps -- maps/`"
+        );
+        assert_eq!(files.yaml, yaml, "{id}.yaml differs");
+        assert!(pgm.len() < 1_000_000, "{id}.pgm is {} bytes", pgm.len());
+    }
+}
+
+#[test]
+fn registry_loads_every_shipped_map_by_id_and_version() {
+    let reg = MapRegistry::load_dir(maps_dir(), &LoadOptions::default()).unwrap();
+    assert_eq!(
+        reg.ids().collect::<Vec<_>>(),
+        ["corridor", "warehouse", "yard"]
+    );
+    for (id, grid) in project_maps() {
+        let h = reg.get(id).unwrap();
+        assert_eq!(h.grid().cells(), grid.cells());
+        assert!(reg.get_version(id, grid.version()).is_some());
+        assert!(reg.get_version(id, grid.version() ^ 1).is_none());
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("trackplan-reg-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn copy(from: &Path, to: &Path) {
+    std::fs::copy(from, to).unwrap();
+}
+
+#[test]
+fn a_bad_file_fails_the_registry_naming_it() {
+    let d = scratch("bad");
+    copy(&maps_dir().join("corridor.yaml"), &d.join("corridor.yaml"));
+    copy(&maps_dir().join("corridor.pgm"), &d.join("corridor.pgm"));
+    std::fs::write(
+        d.join("broken.map"),
+        "type octile\nheight 1\nwidth 2\nmap\n.?\n",
+    )
+    .unwrap();
+    let e = MapRegistry::load_dir(&d, &LoadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("broken.map:5:"), "{e}");
+}
+
+#[test]
+fn duplicate_ids_are_an_error() {
+    let d = scratch("dup");
+    copy(&maps_dir().join("corridor.yaml"), &d.join("corridor.yaml"));
+    copy(&maps_dir().join("corridor.pgm"), &d.join("corridor.pgm"));
+    std::fs::write(
+        d.join("corridor.map"),
+        "type octile\nheight 1\nwidth 1\nmap\n.\n",
+    )
+    .unwrap();
+    let e = MapRegistry::load_dir(&d, &LoadOptions::default()).unwrap_err();
+    assert!(matches!(e, MapError::DuplicateId { .. }), "{e}");
+    assert!(MapRegistry::load_dir(d.join("nope"), &LoadOptions::default()).is_err());
+}
+
+#[test]
+fn shipped_maps_have_the_advertised_geometry() {
+    let reg = MapRegistry::load_dir(maps_dir(), &LoadOptions::default()).unwrap();
+    let fp = Footprint::from_vehicle(&Vehicle::default());
+    // Warehouse: the robot pivots a full turn in every aisle (aisle centres y = 1.1 + 3k).
+    let wh = CollisionChecker::new(reg.get("warehouse").unwrap().clone(), fp.clone());
+    for k in 0..6 {
+        let pose = Pose2::new(8.5, 1.1 + 3.0 * k as f64, 0.0);
+        assert!(wh.pivot_free(pose, std::f64::consts::TAU), "aisle {k}");
+    }
+    // Corridor: drivable along every straight leg, but too narrow to pivot mid-leg.
+    let co = CollisionChecker::new(reg.get("corridor").unwrap().clone(), fp);
+    for leg in CORRIDOR_PATH.windows(2) {
+        let ((ax, ay), (bx, by)) = (leg[0], leg[1]);
+        let yaw = (by - ay).atan2(bx - ax);
+        let len = (bx - ax).hypot(by - ay);
+        let start = Pose2::new(ax + 0.5 * yaw.cos(), ay + 0.5 * yaw.sin(), yaw);
+        assert!(co.arc_free(start, 0.0, len - 1.0), "leg from ({ax}, {ay})");
+        let mid = Pose2::new(0.5 * (ax + bx), 0.5 * (ay + by), yaw);
+        assert!(
+            !co.pivot_free(mid, std::f64::consts::FRAC_PI_2),
+            "pivot mid-leg at ({ax}, {ay})"
+        );
+    }
+}
