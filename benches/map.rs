@@ -1,0 +1,125 @@
+//! Map benchmarks: distance transform, single-pose checks (open space and near obstacles),
+//! swept checks and point-cloud builds. Uses the Nav2 2000 x 2000 benchmark map when
+//! `../shared/bench-maps` is present, else the shipped yard map (and a synthetic 2000 x 2000
+//! grid for the transform).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use std::path::Path;
+use trackplan::geometry::{Point2, Pose2};
+use trackplan::map::generate::SplitMix64;
+use trackplan::map::{
+    load_map, Cell, ClearanceField, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits,
+    OccupancyGrid, PointObstacles,
+};
+use trackplan::model::Vehicle;
+
+fn big_map() -> OccupancyGrid {
+    let nav2 = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/bench-maps/nav2/100by100_20.yaml"
+    );
+    if Path::new(nav2).exists() {
+        return load_map(nav2, &LoadOptions::default()).expect("nav2 map loads");
+    }
+    eprintln!("note: {nav2} absent; using a synthetic 2000 x 2000 map");
+    let mut g = OccupancyGrid::filled(
+        2000,
+        2000,
+        0.05,
+        Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap();
+    let mut rng = SplitMix64::new(1);
+    for _ in 0..800_000 {
+        let (i, j) = (
+            (rng.next_u64() % 2000) as usize,
+            (rng.next_u64() % 2000) as usize,
+        );
+        g.set(i, j, Cell::Occupied);
+    }
+    g
+}
+
+/// Up to 1024 poses whose centre clearance (m) lies in `[lo, hi)`, with varied headings.
+fn poses_with_clearance(map: &MapHandle, lo: f64, hi: f64) -> Vec<Pose2> {
+    let g = map.grid();
+    let f = map.clearance();
+    let mut rng = SplitMix64::new(7);
+    let mut out = Vec::new();
+    let mut tries = 0;
+    while out.len() < 1024 && tries < 10_000_000 {
+        tries += 1;
+        let i = (rng.next_u64() % g.width() as u64) as usize;
+        let j = (rng.next_u64() % g.height() as u64) as usize;
+        let d = f.distance(i, j).unwrap();
+        if d >= lo && d < hi {
+            let c = g.cell_centre(i as i64, j as i64);
+            out.push(Pose2::new(c.x + 0.01, c.y - 0.02, rng.uniform(-3.14, 3.14)));
+        }
+    }
+    assert!(!out.is_empty(), "no poses with clearance in [{lo}, {hi})");
+    out
+}
+
+fn benches(c: &mut Criterion) {
+    let grid = big_map();
+    c.bench_function("edt_2000x2000", |b| {
+        b.iter(|| ClearanceField::compute(black_box(&grid)))
+    });
+
+    let map = MapHandle::new(grid);
+    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&Vehicle::default()));
+    let open = poses_with_clearance(&map, 1.0, f64::INFINITY);
+    let near = poses_with_clearance(&map, 0.3, 0.6);
+    let mut k = 0;
+    c.bench_function("pose_free_open", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            checker.pose_free(black_box(open[k % open.len()]))
+        })
+    });
+    c.bench_function("pose_free_near_obstacles", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            checker.pose_free(black_box(near[k % near.len()]))
+        })
+    });
+    c.bench_function("arc_free_2m_near_obstacles", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            checker.arc_free(black_box(near[k % near.len()]), 0.5, 2.0)
+        })
+    });
+    c.bench_function("pivot_free_quarter_turn_near_obstacles", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            checker.pivot_free(black_box(near[k % near.len()]), 1.57)
+        })
+    });
+
+    let mut rng = SplitMix64::new(3);
+    let cloud: Vec<Point2> = (0..100_000)
+        .map(|_| Point2::new(rng.uniform(0.0, 100.0), rng.uniform(0.0, 100.0)))
+        .collect();
+    c.bench_function("point_cloud_build_100k", |b| {
+        b.iter(|| PointObstacles::new(black_box(&cloud)).unwrap())
+    });
+    let obstacles = std::sync::Arc::new(PointObstacles::new(&cloud[..2000]).unwrap());
+    let with_points = checker.clone().with_obstacles(obstacles);
+    c.bench_function("pose_free_open_with_2k_points", |b| {
+        b.iter(|| {
+            k = (k + 1) & 1023;
+            with_points.pose_free(black_box(open[k % open.len()]))
+        })
+    });
+}
+
+criterion_group! {
+    name = map_benches;
+    config = Criterion::default().sample_size(20);
+    targets = benches
+}
+criterion_main!(map_benches);
