@@ -4,6 +4,7 @@
 //! grid for the transform).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use std::f64::consts::PI;
 use std::hint::black_box;
 use std::path::Path;
 use trackplan::geometry::{Point2, Pose2};
@@ -57,7 +58,7 @@ fn poses_with_clearance(map: &MapHandle, lo: f64, hi: f64) -> Vec<Pose2> {
         let d = f.distance(i, j).unwrap();
         if d >= lo && d < hi {
             let c = g.cell_centre(i as i64, j as i64);
-            out.push(Pose2::new(c.x + 0.01, c.y - 0.02, rng.uniform(-3.14, 3.14)));
+            out.push(Pose2::new(c.x + 0.01, c.y - 0.02, rng.uniform(-PI, PI)));
         }
     }
     assert!(!out.is_empty(), "no poses with clearance in [{lo}, {hi})");

@@ -8,8 +8,9 @@ use std::path::Path;
 /// The default resolution for a PGM given without YAML (m/cell), as in the Nav2 maps.
 pub const DEFAULT_PGM_RESOLUTION: f64 = 0.05;
 
-/// How to load a map.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How to load a map. The default: format-specific resolutions, unknown is blocked,
+/// [`MapLimits::default`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LoadOptions {
     /// Resolution (m/cell) for formats that carry none (`.map`, bare `.pgm`); `None` uses
     /// 0.1 m for MovingAI and 0.05 m for PGM. Ignored for ROS YAML, which states its own.
@@ -18,16 +19,6 @@ pub struct LoadOptions {
     pub unknown_is_free: bool,
     /// Size limits checked before allocating.
     pub limits: MapLimits,
-}
-
-impl Default for LoadOptions {
-    fn default() -> Self {
-        Self {
-            resolution: None,
-            unknown_is_free: false,
-            limits: MapLimits::default(),
-        }
-    }
 }
 
 /// Loads a map by extension: `.yaml` / `.yml` ROS map_server, `.pgm` bare image with
