@@ -72,7 +72,10 @@ fn benches(c: &mut Criterion) {
     });
 
     let map = MapHandle::new(grid);
-    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&Vehicle::default()));
+    let checker = CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
     let open = poses_with_clearance(&map, 1.0, f64::INFINITY);
     let near = poses_with_clearance(&map, 0.3, 0.6);
     let mut k = 0;

@@ -95,6 +95,7 @@ fn leaving_the_map_collides() {
     assert!(!c.pose_free(Pose2::new(2.0, 3.75, PI / 2.0)));
     assert!(!c.in_bounds(Point2::new(4.01, 1.0)));
     assert!(c.in_bounds(Point2::new(3.99, 1.0)));
+    assert!(!c.in_bounds(Point2::new(f64::NAN, 1.0)));
 }
 
 #[test]
@@ -158,7 +159,10 @@ fn clearance_at_never_overstates_the_distance_to_a_blocked_square() {
 #[test]
 fn point_obstacles_block_without_touching_the_map() {
     let map = MapHandle::new(grid_with(40, 40, 0.1, &[]));
-    let base = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&Vehicle::default()));
+    let base = CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
     let pose = Pose2::new(2.0, 2.0, PI / 6.0);
     assert!(base.pose_free(pose));
     // A point 1 mm inside the front-left corner, and one 1 mm outside it.

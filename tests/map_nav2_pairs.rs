@@ -23,7 +23,10 @@ fn nav2_benchmark_poses_are_free_with_the_published_clearance() {
         )
         .unwrap();
         let map = MapHandle::new(grid);
-        let c = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&Vehicle::default()));
+        let c = CollisionChecker::new(
+            map.clone(),
+            Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+        );
         let text = std::fs::read_to_string(dir.join(format!("pairs_{density}.json"))).unwrap();
         let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
         assert_eq!(pairs.len(), 100);

@@ -84,7 +84,7 @@ fn duplicate_ids_are_an_error() {
 #[test]
 fn shipped_maps_have_the_advertised_geometry() {
     let reg = MapRegistry::load_dir(maps_dir(), &LoadOptions::default()).unwrap();
-    let fp = Footprint::from_vehicle(&Vehicle::default());
+    let fp = Footprint::from_vehicle(&Vehicle::default()).unwrap();
     // Warehouse: the robot pivots a full turn in every aisle (aisle centres y = 1.1 + 3k).
     let wh = CollisionChecker::new(reg.get("warehouse").unwrap().clone(), fp.clone());
     for k in 0..6 {

@@ -97,7 +97,7 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
         MapCmd::Check { source, pose, json } => {
             let pose = parse_pose(&pose)?;
             let map = source.load()?;
-            let checker = CollisionChecker::new(map, Footprint::from_vehicle(&Vehicle::default()));
+            let checker = CollisionChecker::new(map, Footprint::from_vehicle(&Vehicle::default())?);
             let free = checker.pose_free(pose);
             let clearance = checker.pose_clearance(pose);
             if json {

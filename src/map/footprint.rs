@@ -56,11 +56,10 @@ impl Footprint {
         })
     }
 
-    /// The vehicle's `footprint_length` x `footprint_width`.
-    pub fn from_vehicle(vehicle: &Vehicle) -> Self {
-        // A validated Vehicle has positive finite sides.
+    /// The vehicle's `footprint_length` x `footprint_width`. Fails only for a vehicle built
+    /// field by field with a non-positive or non-finite side (validated profiles never do).
+    pub fn from_vehicle(vehicle: &Vehicle) -> Result<Self, FootprintError> {
         Self::new(vehicle.footprint_length, vehicle.footprint_width)
-            .unwrap_or_else(|_| Self::new(0.8, 0.6).expect("constant footprint is valid"))
     }
 
     /// Length along body x (m).

@@ -221,7 +221,8 @@ impl OccupancyGrid {
         n as f64 / self.cells.len() as f64
     }
 
-    /// The cell containing world point `p`, as signed indices (may lie outside the grid).
+    /// The cell containing world point `p`, as signed indices (may lie outside the grid;
+    /// far points saturate, NaN maps to 0, so check finiteness first when it matters).
     #[inline]
     pub fn cell_of(&self, p: Point2) -> (i64, i64) {
         let fx = ((p.x - self.origin.x) / self.resolution).floor();
@@ -247,8 +248,12 @@ impl OccupancyGrid {
             .then(|| self.cell_centre(col as i64, (self.height - 1 - row) as i64))
     }
 
-    /// True when `p` lies inside the grid's rectangle (closed on the lower edges).
+    /// True when `p` lies inside the grid's rectangle (closed on the lower edges). False for
+    /// a non-finite point.
     pub fn contains(&self, p: Point2) -> bool {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return false;
+        }
         let (i, j) = self.cell_of(p);
         i >= 0 && j >= 0 && (i as usize) < self.width && (j as usize) < self.height
     }
