@@ -165,3 +165,34 @@ fn non_finite_or_runaway_motions_are_not_free() {
         0.0
     );
 }
+
+#[test]
+fn arc_poses_lie_on_the_turning_circle() {
+    let start = Pose2::new(1.0, -2.0, 0.7);
+    for k in [-2.0, -0.5, 1e-12, 0.3, 1.5] {
+        // Centre of the turning circle: radius 1/k to the left of the heading.
+        let (cx, cy) = (start.x - start.yaw.sin() / k, start.y + start.yaw.cos() / k);
+        for s in [-3.0, -0.4, 0.0, 0.25, 2.0] {
+            let p = Motion::Arc {
+                start,
+                curvature: k,
+                length: s,
+            }
+            .pose_at(s.abs());
+            let yaw = start.yaw + k * s;
+            if k.abs() > 1e-6 {
+                let r = ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt();
+                assert!((r - 1.0 / k.abs()).abs() < 1e-9, "k {k} s {s}: r {r}");
+                // The heading is tangent: the centre lies to the left of it at distance 1/k.
+                assert!(
+                    (p.x - yaw.sin() / k - cx).abs() < 1e-9
+                        && (p.y + yaw.cos() / k - cy).abs() < 1e-9
+                );
+            } else {
+                assert!((p.x - (start.x + s * start.yaw.cos())).abs() < 1e-9);
+                assert!((p.y - (start.y + s * start.yaw.sin())).abs() < 1e-9);
+            }
+            assert!((p.yaw - yaw).abs() < 1e-12);
+        }
+    }
+}

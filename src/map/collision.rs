@@ -5,7 +5,8 @@
 //! footprint rectangle shares a point with a blocked cell's closed square, with the outside
 //! of the grid, or with a sensor point (no false "free"). It returns `true` whenever the
 //! rectangle grown by 1e-9 m on every side touches none of them. Only touching within that
-//! 1e-9 m band may be reported either way; there is no other conservatism.
+//! 1e-9 m band may be reported either way; there is no other conservatism. (The band is
+//! absolute: for maps whose coordinates run to millions of metres, float rounding exceeds it.)
 //!
 //! Most poses are settled in O(1) from the clearance field: free if the centre is farther
 //! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
@@ -92,7 +93,7 @@ impl CollisionChecker {
     /// input is never free; a negative margin counts as 0.
     #[inline]
     pub fn pose_free_with_margin(&self, pose: Pose2, margin: f64) -> bool {
-        if !pose.is_finite() || margin.is_nan() {
+        if !pose.is_finite() || !margin.is_finite() {
             return false;
         }
         let margin = margin.max(0.0);

@@ -77,19 +77,21 @@ impl Motion {
                 length,
             } => {
                 let s = u.copysign(length);
-                let yaw = start.yaw + curvature * s;
-                if curvature.abs() < 1e-9 {
-                    let (sn, cs) = start.yaw.sin_cos();
-                    Pose2::new(start.x + s * cs, start.y + s * sn, yaw)
+                // Chord form: length s * sinc(k s / 2) along yaw + k s / 2. Stable for any
+                // curvature, including 0.
+                let half = 0.5 * curvature * s;
+                let sinc = if half.abs() < 1e-4 {
+                    1.0 - half * half / 6.0
                 } else {
-                    let (s0, c0) = start.yaw.sin_cos();
-                    let (s1, c1) = yaw.sin_cos();
-                    Pose2::new(
-                        start.x + (s1 - s0) / curvature,
-                        start.y - (c1 - c0) / curvature,
-                        yaw,
-                    )
-                }
+                    half.sin() / half
+                };
+                let (sn, cs) = (start.yaw + half).sin_cos();
+                let chord = s * sinc;
+                Pose2::new(
+                    start.x + chord * cs,
+                    start.y + chord * sn,
+                    start.yaw + 2.0 * half,
+                )
             }
             Motion::Pivot { pose, delta_yaw } => {
                 Pose2::new(pose.x, pose.y, pose.yaw + u.copysign(delta_yaw))
