@@ -6,6 +6,9 @@
 //! values; scale's in-between values become unknown). `mode: raw` reads the pixel as an
 //! occupancy percentage: `v == 255` unknown, `v <= 100 * free_thresh` free,
 //! `v >= 100 * occupied_thresh` occupied, else unknown.
+//!
+//! Only axis-aligned maps are supported: an `origin` yaw other than 0 is a line-numbered
+//! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
 
 use super::pgm::{parse_pgm, write_pgm_p5, GreyImage};
 use super::{Cell, MapError, MapLimits, OccupancyGrid};
