@@ -1,0 +1,251 @@
+//! Footprint collision checks at a single pose, against the static map and optional sensor
+//! points.
+//!
+//! Guarantee of [`CollisionChecker::pose_free`]: it returns `false` whenever the closed
+//! footprint rectangle shares a point with a blocked cell's closed square, with the outside
+//! of the grid, or with a sensor point (no false "free"). It returns `true` whenever the
+//! rectangle grown by 1e-9 m on every side touches none of them. Only touching within that
+//! 1e-9 m band may be reported either way; there is no other conservatism. (The band is
+//! absolute: for maps whose coordinates run to millions of metres, float rounding exceeds it.)
+//!
+//! Most poses are settled in O(1) from the clearance field: free if the centre is farther
+//! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
+//! lies inside the inscribed circle. The rest get the exact check: for each cell row the
+//! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
+//! exactly and the row's blocked-cell prefix counts answer whether any cell in it is blocked.
+
+use super::{Footprint, MapHandle, PointObstacles};
+use crate::geometry::{Point2, Pose2};
+use std::sync::Arc;
+
+/// Ties within this distance (m) count as contact.
+pub(crate) const CONTACT_EPS: f64 = 1e-9;
+
+/// Checks a footprint against one map (and optionally sensor points). Cheap to clone.
+#[derive(Debug, Clone)]
+pub struct CollisionChecker {
+    map: MapHandle,
+    footprint: Footprint,
+    obstacles: Option<Arc<PointObstacles>>,
+}
+
+impl CollisionChecker {
+    /// A checker for `footprint` on `map`. Computes (or reuses) the map's clearance field.
+    pub fn new(map: MapHandle, footprint: Footprint) -> Self {
+        map.clearance();
+        map.blocked_rows();
+        Self {
+            map,
+            footprint,
+            obstacles: None,
+        }
+    }
+
+    /// The same checker that also treats `obstacles` as blocked. The static map is shared,
+    /// not copied.
+    pub fn with_obstacles(mut self, obstacles: Arc<PointObstacles>) -> Self {
+        self.obstacles = Some(obstacles);
+        self
+    }
+
+    /// The map.
+    pub fn map(&self) -> &MapHandle {
+        &self.map
+    }
+
+    /// The footprint.
+    pub fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+
+    /// The sensor points, if any.
+    pub fn obstacles(&self) -> Option<&Arc<PointObstacles>> {
+        self.obstacles.as_ref()
+    }
+
+    /// True when `p` lies inside the grid's rectangle.
+    pub fn in_bounds(&self, p: Point2) -> bool {
+        self.map.grid().contains(p)
+    }
+
+    /// A lower bound (m) on the distance from world point `p` to the nearest obstacle
+    /// (blocked cell square, outside of the map, or sensor point); 0 inside an obstacle cell,
+    /// outside the map or for a non-finite point. At most one cell diagonal below the truth
+    /// for map obstacles, exact for sensor points.
+    #[inline]
+    pub fn clearance_at(&self, p: Point2) -> f64 {
+        let s = self.map.clearance().clearance_at(p);
+        match &self.obstacles {
+            Some(o) if s > 0.0 => s.min(o.nearest_distance(p)),
+            _ => s,
+        }
+    }
+
+    /// True when the footprint at `pose` is collision-free (see the module docs for the exact
+    /// guarantee). A non-finite pose is never free.
+    #[inline]
+    pub fn pose_free(&self, pose: Pose2) -> bool {
+        self.pose_free_with_margin(pose, 0.0)
+    }
+
+    /// True when the footprint grown by `margin` (m, >= 0) on every side is free, with the
+    /// same guarantee as [`CollisionChecker::pose_free`] for the grown rectangle. Non-finite
+    /// input is never free; a negative margin counts as 0.
+    #[inline]
+    pub fn pose_free_with_margin(&self, pose: Pose2, margin: f64) -> bool {
+        if !pose.is_finite() || !margin.is_finite() {
+            return false;
+        }
+        let margin = margin.max(0.0);
+        let p = pose.position();
+        let field = self.map.clearance();
+        let Some(upper) = field.centre_distance_upper(p) else {
+            return false;
+        };
+        let r_in = self.footprint.inscribed_radius();
+        if upper < r_in {
+            // A blocked cell centre lies inside the inscribed circle.
+            return false;
+        }
+        let hl = self.footprint.half_length() + margin;
+        let hw = self.footprint.half_width() + margin;
+        let r_out = hl.hypot(hw) + CONTACT_EPS;
+        let static_free = field.clearance_at(p) > r_out || !self.static_hit(pose, hl, hw);
+        if !static_free {
+            return false;
+        }
+        match &self.obstacles {
+            None => true,
+            Some(o) => !points_hit(o, pose, hl, hw, r_in),
+        }
+    }
+
+    /// A lower bound (m) on the distance from the footprint rectangle at `pose` to the
+    /// nearest obstacle (blocked cell square, outside of the map, sensor point); 0 when the
+    /// pose collides. Computed from [`CollisionChecker::clearance_at`] at points spaced at
+    /// most one cell apart along the rectangle's boundary (where a free rectangle's nearest
+    /// point always lies), minus half that spacing, so it is below the true distance by at
+    /// most half a cell plus one cell diagonal. Costs about one lookup per cell of perimeter.
+    pub fn pose_clearance(&self, pose: Pose2) -> f64 {
+        let quick = self.quick_clearance(pose);
+        if quick <= 0.0 && !self.pose_free(pose) {
+            return 0.0;
+        }
+        let res = self.map.grid().resolution();
+        let c = self.footprint.corners(pose);
+        let mut lowest = f64::INFINITY;
+        let mut spacing: f64 = 0.0;
+        for k in 0..4 {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            let len = a.distance(b);
+            let n = (len / res).ceil().max(1.0);
+            spacing = spacing.max(len / n);
+            let mut t = 0.0;
+            while t < n {
+                let f = t / n;
+                let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
+                lowest = lowest.min(self.clearance_at(q));
+                t += 1.0;
+            }
+        }
+        quick.max(lowest - 0.5 * spacing).max(0.0)
+    }
+
+    /// A cheap lower bound (m) on the footprint's clearance, without the exact check: the
+    /// best of the centre bound (centre clearance minus the circumscribed radius) and the
+    /// disc-cover bound. Positive proves the pose free; <= 0 proves nothing (-inf for a
+    /// non-finite pose). Used to skip ahead along motions.
+    #[inline]
+    pub fn quick_clearance(&self, pose: Pose2) -> f64 {
+        if !pose.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
+        let mut cover = f64::INFINITY;
+        for d in self.footprint.cover() {
+            let c = pose.transform_point(d.offset_x, d.offset_y);
+            cover = cover.min(self.clearance_at(c) - d.radius);
+        }
+        cover.max(centre)
+    }
+
+    /// Exact test of the rectangle with half sides `hl` x `hw` (m) at `pose` against blocked
+    /// cells (outside of the grid is blocked).
+    fn static_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
+        let grid = self.map.grid();
+        let rows = self.map.blocked_rows();
+        let res = grid.resolution();
+        let o = grid.origin();
+        let c = [
+            pose.transform_point(hl, hw),
+            pose.transform_point(-hl, hw),
+            pose.transform_point(-hl, -hw),
+            pose.transform_point(hl, -hw),
+        ];
+        let (mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY);
+        for q in &c {
+            ymin = ymin.min(q.y);
+            ymax = ymax.max(q.y);
+        }
+        let j0 = ((ymin - CONTACT_EPS - o.y) / res).floor() as i64;
+        let j1 = ((ymax + CONTACT_EPS - o.y) / res).floor() as i64;
+        for j in j0..=j1 {
+            let y0 = o.y + j as f64 * res - CONTACT_EPS;
+            let y1 = o.y + (j + 1) as f64 * res + CONTACT_EPS;
+            let Some((xmin, xmax)) = slab_extent(&c, y0, y1) else {
+                continue;
+            };
+            let i0 = ((xmin - CONTACT_EPS - o.x) / res).floor() as i64;
+            let i1 = ((xmax + CONTACT_EPS - o.x) / res).floor() as i64;
+            if rows.any_blocked(j, i0, i1) {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// True when a sensor point lies in the closed rectangle with half sides `hl` x `hw` (m) at
+/// `pose`; `r_in` (m) is a radius inside which any point is a hit.
+fn points_hit(o: &PointObstacles, pose: Pose2, hl: f64, hw: f64, r_in: f64) -> bool {
+    let p = pose.position();
+    let r_out = hl.hypot(hw) + CONTACT_EPS;
+    let nearest = o.nearest_distance(p);
+    if nearest > r_out {
+        return false;
+    }
+    if nearest < r_in {
+        return true;
+    }
+    o.any_within(p, r_out, |q| {
+        let b = pose.to_body(q);
+        b.x.abs() <= hl + CONTACT_EPS && b.y.abs() <= hw + CONTACT_EPS
+    })
+}
+
+/// The x-extent of convex polygon `poly` within the horizontal slab `y0 <= y <= y1`, or
+/// `None` if they do not meet. Exact: the extremes of a convex polygon clipped to a slab lie
+/// at its vertices inside the slab or where its edges cross the slab's lines.
+#[inline]
+fn slab_extent(poly: &[Point2; 4], y0: f64, y1: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..4 {
+        let a = poly[k];
+        let b = poly[(k + 1) % 4];
+        if a.y >= y0 && a.y <= y1 {
+            lo = lo.min(a.x);
+            hi = hi.max(a.x);
+        }
+        if a.y != b.y {
+            for y in [y0, y1] {
+                let t = (y - a.y) / (b.y - a.y);
+                if (0.0..=1.0).contains(&t) {
+                    let x = a.x + t * (b.x - a.x);
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}

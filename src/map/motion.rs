@@ -1,0 +1,187 @@
+//! Swept checks: straight or arc motions and pivots in place.
+//!
+//! A motion is walked in steps. At each sample the footprint's cheap clearance lower bound
+//! `c` is taken; no footprint point moves farther than its path length, so when `c` is at
+//! least half a cell the next `c` metres of travel of the fastest point (a corner) are
+//! skipped outright. Otherwise the next sample is half a cell of corner travel away and the
+//! footprint grown by a quarter cell is checked exactly: every intermediate footprint point
+//! is within a quarter cell of its position at one of the two neighbouring samples, so the
+//! grown footprints at the samples cover the whole swept area.
+//!
+//! Guarantee of [`CollisionChecker::motion_free`]: `true` means the area swept by the
+//! footprint is free (no false "free", no gaps between samples). It may answer `false` for
+//! a motion that passes within a quarter cell of an obstacle (and so for an end pose that
+//! close, even if [`CollisionChecker::pose_free`] accepts it).
+
+use super::CollisionChecker;
+use crate::geometry::Pose2;
+use std::f64::consts::TAU;
+
+/// A motion of the body origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Drive along a circular arc (or a line when `curvature == 0`).
+    Arc {
+        /// Pose at the start.
+        start: Pose2,
+        /// Signed curvature (1/m, positive turns left).
+        curvature: f64,
+        /// Signed arc length (m, negative drives in reverse).
+        length: f64,
+    },
+    /// Turn in place.
+    Pivot {
+        /// Pose at the start.
+        pose: Pose2,
+        /// Signed heading change (rad, positive CCW).
+        delta_yaw: f64,
+    },
+}
+
+impl Motion {
+    /// True when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        match *self {
+            Motion::Arc {
+                start,
+                curvature,
+                length,
+            } => start.is_finite() && curvature.is_finite() && length.is_finite(),
+            Motion::Pivot { pose, delta_yaw } => pose.is_finite() && delta_yaw.is_finite(),
+        }
+    }
+
+    /// The parameter range `[0, extent]` to walk: arc length (m) or heading change (rad),
+    /// capped at one full turn (later turns sweep nothing new).
+    pub fn extent(&self) -> f64 {
+        match *self {
+            Motion::Arc {
+                curvature, length, ..
+            } => {
+                if curvature != 0.0 {
+                    length.abs().min(TAU / curvature.abs())
+                } else {
+                    length.abs()
+                }
+            }
+            Motion::Pivot { delta_yaw, .. } => delta_yaw.abs().min(TAU),
+        }
+    }
+
+    /// The pose after `u` of [`Motion::extent`] (m or rad, 0 <= u).
+    pub fn pose_at(&self, u: f64) -> Pose2 {
+        match *self {
+            Motion::Arc {
+                start,
+                curvature,
+                length,
+            } => {
+                let s = u.copysign(length);
+                // Chord form: length s * sinc(k s / 2) along yaw + k s / 2. Stable for any
+                // curvature, including 0.
+                let half = 0.5 * curvature * s;
+                let sinc = if half.abs() < 1e-4 {
+                    1.0 - half * half / 6.0
+                } else {
+                    half.sin() / half
+                };
+                let (sn, cs) = (start.yaw + half).sin_cos();
+                let chord = s * sinc;
+                Pose2::new(
+                    start.x + chord * cs,
+                    start.y + chord * sn,
+                    start.yaw + 2.0 * half,
+                )
+            }
+            Motion::Pivot { pose, delta_yaw } => {
+                Pose2::new(pose.x, pose.y, pose.yaw + u.copysign(delta_yaw))
+            }
+        }
+    }
+
+    /// The pose at the end.
+    pub fn end(&self) -> Pose2 {
+        match *self {
+            Motion::Arc { length, .. } => self.pose_at(length.abs()),
+            Motion::Pivot { delta_yaw, .. } => self.pose_at(delta_yaw.abs()),
+        }
+    }
+}
+
+impl CollisionChecker {
+    /// Fastest footprint point speed per unit of the motion parameter (m/m or m/rad).
+    fn point_speed(&self, m: &Motion) -> f64 {
+        match *m {
+            Motion::Arc { curvature, .. } => self.footprint().corner_speed_per_metre(curvature),
+            Motion::Pivot { .. } => self.footprint().circumscribed_radius(),
+        }
+    }
+
+    /// True when the swept footprint along `motion` is free (see the module docs). Non-finite
+    /// input is never free.
+    pub fn motion_free(&self, motion: &Motion) -> bool {
+        if !motion.is_finite() {
+            return false;
+        }
+        let ext = motion.extent();
+        let speed = self.point_speed(motion);
+        let half_cell = 0.5 * self.map().grid().resolution();
+        let mut u = 0.0;
+        loop {
+            let pose = motion.pose_at(u);
+            let c = self.quick_clearance(pose);
+            let travel = if c >= half_cell {
+                c
+            } else {
+                if !self.pose_free_with_margin(pose, 0.5 * half_cell) {
+                    return false;
+                }
+                half_cell
+            };
+            if u >= ext {
+                return true;
+            }
+            u = (u + travel / speed).min(ext);
+        }
+    }
+
+    /// True when driving from `start` along signed `curvature` (1/m) for signed `length`
+    /// (m, negative = reverse) is free.
+    pub fn arc_free(&self, start: Pose2, curvature: f64, length: f64) -> bool {
+        self.motion_free(&Motion::Arc {
+            start,
+            curvature,
+            length,
+        })
+    }
+
+    /// True when turning in place from `pose` by `delta_yaw` (rad) is free.
+    pub fn pivot_free(&self, pose: Pose2, delta_yaw: f64) -> bool {
+        self.motion_free(&Motion::Pivot { pose, delta_yaw })
+    }
+
+    /// The smallest [`CollisionChecker::pose_clearance`] (m) over poses sampled along
+    /// `motion` so that no footprint point moves more than half a cell between samples
+    /// (the continuous minimum can be up to a quarter cell lower). 0 when any sample
+    /// collides or the input is not finite; a positive value proves those samples free.
+    pub fn motion_min_clearance(&self, motion: &Motion) -> f64 {
+        if !motion.is_finite() {
+            return 0.0;
+        }
+        let ext = motion.extent();
+        let step = 0.5 * self.map().grid().resolution() / self.point_speed(motion);
+        let n = (ext / step).ceil().max(1.0);
+        let mut lowest = f64::INFINITY;
+        let mut k = 0.0;
+        while k <= n {
+            let u = if k == n { ext } else { k * step };
+            let pose = motion.pose_at(u);
+            if !self.pose_free(pose) {
+                return 0.0;
+            }
+            lowest = lowest.min(self.pose_clearance(pose));
+            k += 1.0;
+        }
+        lowest
+    }
+}
