@@ -46,7 +46,7 @@ pub struct MapSource {
 }
 
 impl MapSource {
-    fn load(&self) -> Result<MapHandle, CliError> {
+    pub(crate) fn load(&self) -> Result<MapHandle, CliError> {
         let options = LoadOptions {
             resolution: self.resolution,
             ..LoadOptions::default()
@@ -55,7 +55,7 @@ impl MapSource {
     }
 }
 
-fn parse_pose(s: &str) -> Result<Pose2, String> {
+pub(crate) fn parse_pose(s: &str) -> Result<Pose2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(format!("pose {s:?} must be x,y,yaw (three numbers)"));

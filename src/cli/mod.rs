@@ -1,8 +1,10 @@
 //! The `trackplan` command line: one file per command group, each parsing its own
 //! arguments and printing its own output. Errors become one line on stderr and exit code 2.
 
+pub mod bench;
 pub mod map;
 pub mod model;
+pub mod plan;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +33,10 @@ pub enum Command {
     /// Maps: information and footprint checks.
     #[command(subcommand)]
     Map(map::MapCmd),
+    /// Plan a path on a map.
+    Plan(plan::PlanArgs),
+    /// Run many plans on one map and summarise them.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs a parsed command line.
@@ -38,6 +44,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Model(cmd) => model::run(cmd),
         Command::Map(cmd) => map::run(cmd),
+        Command::Plan(args) => plan::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

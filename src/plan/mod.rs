@@ -1,3 +1,29 @@
 //! Hybrid A* over turning-model arcs.
+//!
+//! - [`planner`]: the entry point, [`Planner::plan`].
+//! - [`request`], [`error`], [`result`], [`segment`]: what goes in and comes out.
+//! - [`search`]: the A* core, generic over the problem.
+//! - [`hybrid`]: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
+//! - [`primitives`]: motion primitives from the turning model.
+//! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
+//! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
+//! - [`postprocess`]: shortcutting, sprocket commands, statistics.
 
 pub mod analytic;
+pub mod error;
+pub mod hybrid;
+pub mod obstacle_heuristic;
+pub mod planner;
+pub mod postprocess;
+pub mod primitives;
+pub mod request;
+pub mod result;
+pub mod search;
+pub mod segment;
+pub mod shots;
+
+pub use error::PlanError;
+pub use planner::{Planner, PlannerError};
+pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig};
+pub use result::{PlanResult, PlanStats};
+pub use segment::{Segment, SegmentKind};

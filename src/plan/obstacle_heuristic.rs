@@ -1,0 +1,223 @@
+//! The obstacle-aware 2D heuristic: shortest 8-connected distance to the goal over a coarse
+//! grid of cells where the vehicle's inscribed circle may fit.
+//!
+//! A coarse cell is passable when any map cell inside it has room for the inscribed disc
+//! (a relaxation: every pose the real footprint can take lies in a passable cell, so the
+//! heuristic never prunes a reachable state). Distances are computed lazily by a Dijkstra
+//! search from the goal that settles cells only until the one asked for is settled; the
+//! search is cached per (map version, goal cell), so replanning to the same goal reuses it.
+
+use crate::geometry::Point2;
+use crate::map::MapHandle;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::f32::consts::SQRT_2;
+
+/// Which coarse cells the inscribed disc may occupy.
+#[derive(Debug, Clone)]
+pub struct PassableGrid {
+    origin: Point2,
+    cell: f64,
+    width: usize,
+    height: usize,
+    passable: Vec<bool>,
+}
+
+impl PassableGrid {
+    /// Pools `map` into cells of `cell` metres; passable when some map cell centre inside has
+    /// clearance of at least `radius` minus half a map cell diagonal (m).
+    pub fn new(map: &MapHandle, cell: f64, radius: f64) -> Self {
+        let grid = map.grid();
+        let field = map.clearance();
+        let res = grid.resolution();
+        let factor = (cell / res).round().max(1.0) as usize;
+        let cell = factor as f64 * res;
+        let width = grid.width().div_ceil(factor);
+        let height = grid.height().div_ceil(factor);
+        let need = (radius - 0.5 * std::f64::consts::SQRT_2 * res) as f32;
+        let values = field.values();
+        let mut passable = vec![false; width * height];
+        for j in 0..grid.height() {
+            let row = &values[j * grid.width()..(j + 1) * grid.width()];
+            let cj = j / factor;
+            for (i, &d) in row.iter().enumerate() {
+                if d >= need {
+                    passable[cj * width + i / factor] = true;
+                }
+            }
+        }
+        Self {
+            origin: grid.origin(),
+            cell,
+            width,
+            height,
+            passable,
+        }
+    }
+
+    /// Coarse cell side (m): the requested size rounded to whole map cells.
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    /// The coarse cell index containing `p`, if on the grid.
+    pub fn index_of(&self, p: Point2) -> Option<usize> {
+        let fx = ((p.x - self.origin.x) / self.cell).floor();
+        let fy = ((p.y - self.origin.y) / self.cell).floor();
+        if fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64 {
+            Some(fy as usize * self.width + fx as usize)
+        } else {
+            None
+        }
+    }
+
+    /// True when coarse cell `index` is passable.
+    pub fn is_passable(&self, index: usize) -> bool {
+        self.passable.get(index).copied().unwrap_or(false)
+    }
+}
+
+/// A lazily completed Dijkstra search from one goal cell.
+#[derive(Debug, Clone)]
+pub struct LazyDistance {
+    grid: std::sync::Arc<PassableGrid>,
+    /// Distance (m) per cell; `INFINITY` until settled or when unreachable.
+    dist: Vec<f32>,
+    settled: Vec<bool>,
+    heap: BinaryHeap<Reverse<(u32, u32)>>,
+}
+
+impl LazyDistance {
+    /// Starts a search from the cell containing `goal` (m); `None` off the grid.
+    pub fn new(grid: std::sync::Arc<PassableGrid>, goal: Point2) -> Option<Self> {
+        let start = grid.index_of(goal)?;
+        let n = grid.width * grid.height;
+        let mut dist = vec![f32::INFINITY; n];
+        dist[start] = 0.0;
+        let mut heap = BinaryHeap::new();
+        heap.push(Reverse((0f32.to_bits(), start as u32)));
+        Some(Self {
+            grid,
+            dist,
+            settled: vec![false; n],
+            heap,
+        })
+    }
+
+    /// Shortest passable distance (m) from `p` to the goal; `INFINITY` when unreachable or
+    /// off the grid.
+    pub fn distance(&mut self, p: Point2) -> f64 {
+        match self.grid.index_of(p) {
+            Some(i) => self.settle(i) as f64,
+            None => f64::INFINITY,
+        }
+    }
+
+    fn settle(&mut self, target: usize) -> f32 {
+        if self.settled[target] || !self.grid.is_passable(target) {
+            return self.dist[target];
+        }
+        let w = self.grid.width as i64;
+        let h = self.grid.height as i64;
+        let step = self.grid.cell as f32;
+        // Non-negative f32 compare like their bit patterns, so the heap orders by distance.
+        while let Some(Reverse((bits, idx))) = self.heap.pop() {
+            let u = idx as usize;
+            let d = f32::from_bits(bits);
+            if self.settled[u] || d > self.dist[u] {
+                continue;
+            }
+            self.settled[u] = true;
+            let (ux, uy) = ((u as i64) % w, (u as i64) / w);
+            for (dx, dy) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                let (vx, vy) = (ux + dx, uy + dy);
+                if vx < 0 || vy < 0 || vx >= w || vy >= h {
+                    continue;
+                }
+                let v = (vy * w + vx) as usize;
+                if !self.grid.passable[v] || self.settled[v] {
+                    continue;
+                }
+                let nd = d + if dx != 0 && dy != 0 {
+                    SQRT_2 * step
+                } else {
+                    step
+                };
+                if nd < self.dist[v] {
+                    self.dist[v] = nd;
+                    self.heap.push(Reverse((nd.to_bits(), v as u32)));
+                }
+            }
+            if u == target {
+                break;
+            }
+        }
+        self.dist[target]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, MapLimits, OccupancyGrid};
+
+    fn open_map(w: usize, h: usize) -> OccupancyGrid {
+        OccupancyGrid::filled(
+            w,
+            h,
+            0.1,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn open_space_distance_is_octile() {
+        let map = MapHandle::new(open_map(100, 100));
+        let grid = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
+        let mut d = LazyDistance::new(grid, Point2::new(1.1, 1.1)).unwrap();
+        // 10 cells right and 4 up: 4 diagonal + 6 straight steps of 0.2 m.
+        let got = d.distance(Point2::new(3.1, 1.9));
+        let want = 0.2 * (4.0 * 2f64.sqrt() + 6.0);
+        assert!((got - want).abs() < 1e-5, "{got} vs {want}");
+    }
+
+    #[test]
+    fn a_wall_forces_a_detour_and_a_sealed_room_is_unreachable() {
+        let mut g = open_map(100, 100);
+        // Wall at x = 5 m from y = 0 to 8 m.
+        for j in 0..80 {
+            g.set(50, j, Cell::Occupied);
+        }
+        let map = MapHandle::new(g.clone());
+        let grid = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
+        let mut d = LazyDistance::new(grid, Point2::new(4.0, 1.0)).unwrap();
+        let around = d.distance(Point2::new(6.0, 1.0));
+        // Straight through would be 2 m; around the wall's end at y = 8 m is more than 14 m.
+        assert!(around > 14.0 && around < 16.0, "{around}");
+        // Seal a box around (8, 8).
+        for k in 70..=90 {
+            g.set(k, 70, Cell::Occupied);
+            g.set(k, 90, Cell::Occupied);
+            g.set(70, k, Cell::Occupied);
+            g.set(90, k, Cell::Occupied);
+        }
+        let map = MapHandle::new(g);
+        let grid = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
+        let mut d = LazyDistance::new(grid, Point2::new(4.0, 1.0)).unwrap();
+        assert!(d.distance(Point2::new(8.0, 8.0)).is_infinite());
+        assert!(d.distance(Point2::new(-1.0, 1.0)).is_infinite());
+    }
+}

@@ -1,0 +1,396 @@
+//! The planner: validates a request, runs hybrid A* over turning-model primitives and
+//! post-processes the result. One `Planner` serves many requests and threads; per-vehicle
+//! tables are built once and per-map data is cached by map version.
+
+use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
+use super::error::PlanError;
+use super::hybrid::{HybridProblem, State};
+use super::obstacle_heuristic::{LazyDistance, PassableGrid};
+use super::postprocess::{assign_sprockets, cusps, shortcut};
+use super::primitives::PrimitiveSet;
+use super::request::{PlanMode, PlanRequest, PlannerConfig};
+use super::result::{PlanResult, PlanStats};
+use super::search::{search, Outcome, Stop};
+use super::segment::{sample, Segment};
+use super::shots::cost_of;
+use crate::geometry::{angle_diff, wrap_angle, Pose2};
+use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
+use crate::model::{ModelError, ModelKind, TurningModel, Vehicle};
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Instant;
+
+/// How many goal distance fields to keep per planner.
+const DISTANCE_CACHE: usize = 16;
+
+/// Plans for one vehicle and turning model.
+pub struct Planner {
+    vehicle: Vehicle,
+    model: TurningModel,
+    footprint: Footprint,
+    config: PlannerConfig,
+    primitives: Vec<(PlanMode, PrimitiveSet)>,
+    dubins: OnceLock<Option<CurveDistanceTable>>,
+    reeds_shepp: OnceLock<Option<CurveDistanceTable>>,
+    passable: Mutex<VecDeque<(u64, Arc<PassableGrid>)>>,
+    distances: Mutex<VecDeque<((u64, usize), Arc<Mutex<LazyDistance>>)>>,
+}
+
+impl std::fmt::Debug for Planner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Planner")
+            .field("vehicle", &self.vehicle.name)
+            .field("model", &self.model.kind())
+            .field("config", &self.config)
+            .finish()
+    }
+}
+
+/// Why a planner could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlannerError {
+    /// The turning model failed to build or to produce primitives.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The footprint is unusable.
+    #[error("bad footprint: {0}")]
+    Footprint(String),
+    /// A config value is out of range.
+    #[error("invalid planner config: {0}")]
+    Config(String),
+}
+
+impl Planner {
+    /// A planner for `vehicle` using the turning model `kind`.
+    pub fn new(
+        vehicle: &Vehicle,
+        kind: ModelKind,
+        config: PlannerConfig,
+    ) -> Result<Self, PlannerError> {
+        if !(config.cell.is_finite() && config.cell > 0.0)
+            || !(8..=720).contains(&config.yaw_bins)
+            || !(config.heuristic_weight.is_finite() && config.heuristic_weight >= 1.0)
+        {
+            return Err(PlannerError::Config(format!(
+                "need cell > 0, 8 <= yaw_bins <= 720, heuristic_weight >= 1; got {config:?}"
+            )));
+        }
+        let model = TurningModel::build(kind, vehicle)?;
+        let footprint =
+            Footprint::from_vehicle(vehicle).map_err(|e| PlannerError::Footprint(e.to_string()))?;
+        let primitives = PlanMode::ALL
+            .iter()
+            .map(|&m| PrimitiveSet::new(&model, &config, m).map(|p| (m, p)))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            vehicle: vehicle.clone(),
+            model,
+            footprint,
+            config,
+            primitives,
+            dubins: OnceLock::new(),
+            reeds_shepp: OnceLock::new(),
+            passable: Mutex::new(VecDeque::new()),
+            distances: Mutex::new(VecDeque::new()),
+        })
+    }
+
+    /// The turning model in use.
+    pub fn model(&self) -> &TurningModel {
+        &self.model
+    }
+
+    /// The vehicle.
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// The search config.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// The footprint collision checks use.
+    pub fn footprint(&self) -> &Footprint {
+        &self.footprint
+    }
+
+    /// Minimum turning radius of the analytic curves (m): the model's tightest arc.
+    pub fn min_radius(&self) -> f64 {
+        1.0 / self.model.max_curvature()
+    }
+
+    /// The primitive set for `mode`.
+    pub fn primitives(&self, mode: PlanMode) -> &PrimitiveSet {
+        &self
+            .primitives
+            .iter()
+            .find(|(m, _)| *m == mode)
+            .expect("every mode has primitives")
+            .1
+    }
+
+    /// Builds the per-vehicle heuristic tables now instead of at the first request.
+    pub fn warm_up(&self) {
+        self.curve_table(CurveKind::Dubins);
+        self.curve_table(CurveKind::ReedsShepp);
+    }
+
+    fn curve_table(&self, kind: CurveKind) -> Option<&CurveDistanceTable> {
+        let cell = match kind {
+            CurveKind::Dubins => &self.dubins,
+            CurveKind::ReedsShepp => &self.reeds_shepp,
+        };
+        cell.get_or_init(|| CurveDistanceTable::build(kind, TableConfig::new(self.min_radius())))
+            .as_ref()
+    }
+
+    fn passable_grid(&self, map: &MapHandle) -> Arc<PassableGrid> {
+        let mut cache = self.passable.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, g)) = cache.iter().find(|(v, _)| *v == map.version()) {
+            return g.clone();
+        }
+        let g = Arc::new(PassableGrid::new(
+            map,
+            self.config.cell,
+            self.footprint.inscribed_radius(),
+        ));
+        cache.push_front((map.version(), g.clone()));
+        cache.truncate(4);
+        g
+    }
+
+    fn distance_field(&self, map: &MapHandle, goal: Pose2) -> Option<Arc<Mutex<LazyDistance>>> {
+        let grid = self.passable_grid(map);
+        let key = (map.version(), grid.index_of(goal.position())?);
+        let mut cache = self.distances.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(pos) = cache.iter().position(|(k, _)| *k == key) {
+            let entry = cache.remove(pos)?;
+            let field = entry.1.clone();
+            cache.push_front(entry);
+            return Some(field);
+        }
+        let field = Arc::new(Mutex::new(LazyDistance::new(grid, goal.position())?));
+        cache.push_front((key, field.clone()));
+        cache.truncate(DISTANCE_CACHE);
+        Some(field)
+    }
+
+    /// Plans on `map` (plus optional sensor `obstacles`) for `request`.
+    pub fn plan(
+        &self,
+        map: &MapHandle,
+        obstacles: Option<Arc<PointObstacles>>,
+        request: &PlanRequest,
+    ) -> Result<PlanResult, PlanError> {
+        let started = Instant::now();
+        let request = normalise(request)?;
+        let mut checker = CollisionChecker::new(map.clone(), self.footprint.clone());
+        if let Some(o) = obstacles {
+            checker = checker.with_obstacles(o);
+        }
+        self.check_ends(&checker, &request)?;
+
+        let field = self
+            .distance_field(map, request.goal)
+            .ok_or(PlanError::GoalOutsideMap {
+                x: request.goal.x,
+                y: request.goal.y,
+            })?;
+        let mut distance = field.lock().unwrap_or_else(|e| e.into_inner());
+        let table = match request.mode {
+            PlanMode::Forward => self.curve_table(CurveKind::Dubins),
+            _ => self.curve_table(CurveKind::ReedsShepp),
+        };
+        let primitives = self.primitives(request.mode);
+        let mut problem = HybridProblem {
+            checker: &checker,
+            primitives,
+            curve_table: table,
+            distance: &mut distance,
+            request: &request,
+            radius: self.min_radius(),
+            origin: map.grid().origin(),
+            cell: self.config.cell,
+            yaw_bins: self.config.yaw_bins,
+            analytic_interval: self.config.analytic_interval,
+            analytic_near: self.config.analytic_near,
+            started,
+            tail: Vec::new(),
+            shots: 0,
+        };
+        let start = State {
+            pose: request.start,
+            direction: 0,
+        };
+        let outcome = search(&mut problem, start, self.config.heuristic_weight);
+        let tail = std::mem::take(&mut problem.tail);
+        drop(distance);
+        let (path, finished, expansions) = match outcome {
+            Outcome::Found {
+                path,
+                finished,
+                expansions,
+            } => (path, finished, expansions),
+            Outcome::Exhausted { expansions } => return Err(PlanError::NoValidPath { expansions }),
+            Outcome::Stopped {
+                reason: Stop::Cancelled,
+                expansions,
+            } => return Err(PlanError::Cancelled { expansions }),
+            Outcome::Stopped {
+                reason: Stop::Budget,
+                expansions,
+            } => {
+                return Err(PlanError::Timeout {
+                    elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+                    expansions,
+                })
+            }
+        };
+
+        // Rebuild the exact geometry of the primitive chain, then the analytic tail.
+        let mut raw = Vec::with_capacity(path.len() + tail.len());
+        for w in path.windows(2) {
+            let (from, (_, action)) = (w[0].0, w[1]);
+            let p = primitives.primitives[action.expect("non-start nodes have actions") as usize];
+            raw.push(if p.is_pivot() {
+                Segment::pivot(from.pose, p.pivot)
+            } else {
+                Segment::drive(from.pose, p.length, p.curvature, p.direction)
+            });
+        }
+        if finished {
+            raw.extend(tail);
+        }
+        let mut segments = shortcut(
+            raw.clone(),
+            &checker,
+            self.min_radius(),
+            request.mode,
+            &request.costs,
+            self.config.shortcut_attempts,
+        );
+        if !segments.iter().all(|s| checker.motion_free(&s.motion())) {
+            // Never return an unchecked path: fall back to the search's own (checked) chain.
+            segments = super::segment::merge(&raw);
+        }
+        assign_sprockets(&mut segments, &self.model)
+            .map_err(|e| PlanError::InvalidRequest(format!("turning model: {e}")))?;
+
+        let res = map.grid().resolution();
+        let poses = if segments.is_empty() {
+            vec![request.start]
+        } else {
+            sample(&segments, res, res / self.footprint.circumscribed_radius())
+        };
+        let min_clearance = segments
+            .iter()
+            .map(|s| checker.motion_min_clearance(&s.motion()))
+            .fold(checker.pose_clearance(request.start), f64::min);
+        let stats = PlanStats {
+            planning_ms: started.elapsed().as_secs_f64() * 1e3,
+            expansions,
+            length: segments.iter().map(Segment::travel).sum(),
+            reverse_length: segments
+                .iter()
+                .filter(|s| !s.is_pivot() && s.direction < 0)
+                .map(|s| s.length)
+                .sum(),
+            cusps: cusps(&segments),
+            pivot_angle: segments
+                .iter()
+                .filter(|s| s.is_pivot())
+                .map(|s| s.length)
+                .sum(),
+            min_clearance,
+            cost: cost_of(&segments, &request.costs, 0),
+        };
+        Ok(PlanResult {
+            segments,
+            poses,
+            stats,
+        })
+    }
+
+    fn check_ends(&self, checker: &CollisionChecker, r: &PlanRequest) -> Result<(), PlanError> {
+        let (s, g) = (r.start, r.goal);
+        if !checker.in_bounds(s.position()) {
+            return Err(PlanError::StartOutsideMap { x: s.x, y: s.y });
+        }
+        if !checker.in_bounds(g.position()) {
+            return Err(PlanError::GoalOutsideMap { x: g.x, y: g.y });
+        }
+        if !checker.pose_free(s) {
+            return Err(PlanError::StartOccupied {
+                x: s.x,
+                y: s.y,
+                yaw: s.yaw,
+            });
+        }
+        let goal_free = match r.tolerance.yaw {
+            Some(_) => checker.pose_free(g),
+            None => (0..36).any(|k| {
+                checker.pose_free(Pose2::new(
+                    g.x,
+                    g.y,
+                    k as f64 * std::f64::consts::TAU / 36.0,
+                ))
+            }),
+        };
+        if !goal_free {
+            return Err(PlanError::GoalOccupied {
+                x: g.x,
+                y: g.y,
+                yaw: g.yaw,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Checks the request's numbers and wraps its headings.
+fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
+    let bad = |what: &str| Err(PlanError::InvalidRequest(what.to_string()));
+    if !r.start.is_finite() {
+        return bad("start pose must be finite");
+    }
+    if !r.goal.is_finite() {
+        return bad("goal pose must be finite");
+    }
+    let t = r.tolerance;
+    if !(t.position.is_finite() && t.position > 0.0) {
+        return bad("position tolerance must be a positive number of metres");
+    }
+    if let Some(y) = t.yaw {
+        if !(y.is_finite() && y > 0.0) {
+            return bad("yaw tolerance must be a positive number of radians (or any)");
+        }
+    }
+    let c = r.costs;
+    let ok = c.reverse_multiplier.is_finite()
+        && c.reverse_multiplier >= 1.0
+        && c.cusp_penalty.is_finite()
+        && c.cusp_penalty >= 0.0
+        && c.pivot_per_radian.is_finite()
+        && c.pivot_per_radian >= 0.0
+        && c.clearance_weight.is_finite()
+        && c.clearance_weight >= 0.0
+        && c.clearance_range.is_finite()
+        && c.clearance_range > 0.0;
+    if !ok {
+        return bad(
+            "costs must be finite, reverse_multiplier >= 1, others >= 0 (clearance_range > 0)",
+        );
+    }
+    if r.time_budget.is_zero() {
+        return bad("time budget must be positive");
+    }
+    if r.max_expansions == 0 {
+        return bad("expansion budget must be positive");
+    }
+    let mut out = r.clone();
+    out.start.yaw = wrap_angle(r.start.yaw);
+    out.goal.yaw = wrap_angle(r.goal.yaw);
+    let _ = angle_diff;
+    Ok(out)
+}

@@ -1,0 +1,99 @@
+//! Turning a search result into the final path: shortcutting, merging, sprocket commands,
+//! validation and statistics.
+
+use super::primitives::{arc_command, pivot_command};
+use super::request::{Costs, PlanMode};
+use super::segment::{merge, Segment};
+use super::shots::{candidates, cost_of, last_direction};
+use crate::map::CollisionChecker;
+use crate::model::{ModelError, TurningModel};
+
+/// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
+/// from each joint, the farthest later joint that a shot reaches (searched by halving the
+/// span) replaces everything in between. At most `attempts` shots are tried.
+pub fn shortcut(
+    segments: Vec<Segment>,
+    checker: &CollisionChecker,
+    radius: f64,
+    mode: PlanMode,
+    costs: &Costs,
+    attempts: usize,
+) -> Vec<Segment> {
+    let mut segs = merge(&segments);
+    let mut tries = 0usize;
+    let mut i = 0usize;
+    while i + 1 < segs.len() && tries < attempts {
+        let before = last_direction(&segs[..i], 0);
+        let mut span = segs.len() - i;
+        let mut replaced = false;
+        while span >= 2 && tries < attempts {
+            let j = i + span;
+            let old = &segs[i..j];
+            let after_dir = last_direction(old, before);
+            let old_cost = cost_of(old, costs, before) + junction(&segs[j..], after_dir, costs);
+            let from = segs[i].start;
+            let to = segs[j - 1].end();
+            tries += 1;
+            let best = candidates(from, to, radius, mode, costs, false)
+                .into_iter()
+                .map(|(_, c)| {
+                    let d = last_direction(&c, before);
+                    (
+                        cost_of(&c, costs, before) + junction(&segs[j..], d, costs),
+                        c,
+                    )
+                })
+                .filter(|(cost, _)| *cost < old_cost - 1e-6)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, new)) = best {
+                if new.iter().all(|s| checker.motion_free(&s.motion())) {
+                    let n = new.len();
+                    segs.splice(i..j, new);
+                    segs = merge(&segs);
+                    i += n.min(segs.len() - i).saturating_sub(1);
+                    replaced = true;
+                    break;
+                }
+            }
+            span /= 2;
+        }
+        if !replaced {
+            i += 1;
+        }
+    }
+    segs
+}
+
+/// The cusp penalty owed where the rest of the path starts after arriving in `direction`.
+fn junction(rest: &[Segment], direction: i8, costs: &Costs) -> f64 {
+    match rest.iter().find(|s| !s.is_pivot()) {
+        Some(s) if direction != 0 && s.direction != direction => costs.cusp_penalty,
+        _ => 0.0,
+    }
+}
+
+/// Fills each segment's sprocket command from the turning model.
+pub fn assign_sprockets(segments: &mut [Segment], model: &TurningModel) -> Result<(), ModelError> {
+    for s in segments {
+        s.sprockets = if s.is_pivot() {
+            pivot_command(model, s.direction)?
+        } else {
+            arc_command(model, s.curvature, s.direction)?
+        };
+    }
+    Ok(())
+}
+
+/// Direction switches between forward and reverse driving (pivots in between do not count
+/// as driving).
+pub fn cusps(segments: &[Segment]) -> usize {
+    let mut dir = 0i8;
+    let mut n = 0;
+    for s in segments.iter().filter(|s| !s.is_pivot()) {
+        if dir != 0 && s.direction != dir {
+            n += 1;
+        }
+        dir = s.direction;
+    }
+    n
+}

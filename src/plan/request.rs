@@ -1,0 +1,184 @@
+//! What a plan request asks for, and the planner's tunables.
+
+use crate::geometry::Pose2;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Which motions the planner may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlanMode {
+    /// Forward and reverse arcs plus pivots in place (counter-rotating tracks).
+    #[default]
+    Tracked,
+    /// Forward arcs only (Dubins-like).
+    Forward,
+    /// Forward and reverse arcs (Reeds–Shepp-like).
+    Reverse,
+}
+
+impl PlanMode {
+    /// Every mode.
+    pub const ALL: [PlanMode; 3] = [PlanMode::Tracked, PlanMode::Forward, PlanMode::Reverse];
+
+    /// The lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanMode::Tracked => "tracked",
+            PlanMode::Forward => "forward",
+            PlanMode::Reverse => "reverse",
+        }
+    }
+
+    /// True when reverse driving is allowed.
+    pub fn allows_reverse(self) -> bool {
+        self != PlanMode::Forward
+    }
+
+    /// True when pivots in place are allowed.
+    pub fn allows_pivot(self) -> bool {
+        self == PlanMode::Tracked
+    }
+}
+
+impl fmt::Display for PlanMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for PlanMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        PlanMode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown mode `{s}`; expected tracked, forward or reverse"))
+    }
+}
+
+/// How close the end of the path must be to the goal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GoalTolerance {
+    /// Largest distance of the final position from the goal (m, > 0).
+    pub position: f64,
+    /// Largest heading error (rad, > 0); `None` accepts any heading.
+    pub yaw: Option<f64>,
+}
+
+impl Default for GoalTolerance {
+    fn default() -> Self {
+        Self {
+            position: 0.1,
+            yaw: Some(0.1),
+        }
+    }
+}
+
+/// Path costs, in metres of forward driving.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Costs {
+    /// Cost per metre driven in reverse (>= 1: reversing is slower and blind).
+    pub reverse_multiplier: f64,
+    /// Cost per direction switch (m).
+    pub cusp_penalty: f64,
+    /// Cost per radian pivoted in place (m/rad).
+    pub pivot_per_radian: f64,
+    /// Cost per metre multiplied by `clearance_weight * max(0, 1 - clearance / clearance_range)`:
+    /// 0 disables the clearance cost.
+    pub clearance_weight: f64,
+    /// Clearance beyond which no clearance cost applies (m).
+    pub clearance_range: f64,
+}
+
+impl Default for Costs {
+    fn default() -> Self {
+        Self {
+            reverse_multiplier: 1.5,
+            cusp_penalty: 1.0,
+            pivot_per_radian: 0.4,
+            clearance_weight: 0.0,
+            clearance_range: 0.5,
+        }
+    }
+}
+
+/// One planning problem.
+#[derive(Debug, Clone)]
+pub struct PlanRequest {
+    /// Start pose (world frame).
+    pub start: Pose2,
+    /// Goal pose (world frame).
+    pub goal: Pose2,
+    /// Allowed motions.
+    pub mode: PlanMode,
+    /// Goal tolerance.
+    pub tolerance: GoalTolerance,
+    /// Costs.
+    pub costs: Costs,
+    /// Wall-clock budget; running out is a `Timeout`.
+    pub time_budget: Duration,
+    /// Node expansion budget; running out is a `Timeout` too.
+    pub max_expansions: usize,
+    /// Set to `true` from another thread to stop the search (`Cancelled`).
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl PlanRequest {
+    /// A request with default mode, tolerance, costs and budgets (1 s, 2 million expansions).
+    pub fn new(start: Pose2, goal: Pose2) -> Self {
+        Self {
+            start,
+            goal,
+            mode: PlanMode::default(),
+            tolerance: GoalTolerance::default(),
+            costs: Costs::default(),
+            time_budget: Duration::from_secs(1),
+            max_expansions: 2_000_000,
+            cancel: None,
+        }
+    }
+
+    /// The same request in `mode`.
+    pub fn with_mode(mut self, mode: PlanMode) -> Self {
+        self.mode = mode;
+        self
+    }
+}
+
+/// Search tunables, fixed per planner.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlannerConfig {
+    /// Heading bins of the search lattice (over a full turn).
+    pub yaw_bins: usize,
+    /// Position cell of the search lattice (m); also the 2D heuristic's grid.
+    pub cell: f64,
+    /// Heuristic weight (1 = plain A*).
+    pub heuristic_weight: f64,
+    /// Analytic expansion is tried every this many expansions far from the goal.
+    pub analytic_interval: usize,
+    /// Within this heuristic distance of the goal (m) it is tried at every expansion.
+    pub analytic_near: f64,
+    /// Pivot primitives turn by these many yaw bins (each both ways).
+    pub pivot_bins: [usize; 2],
+    /// Shortcut attempts in post-processing.
+    pub shortcut_attempts: usize,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            yaw_bins: 72,
+            cell: 0.2,
+            heuristic_weight: 1.0,
+            analytic_interval: 10,
+            analytic_near: 3.0,
+            pivot_bins: [2, 6],
+            shortcut_attempts: 200,
+        }
+    }
+}
