@@ -20,7 +20,9 @@ impl Point2 {
 
     /// Euclidean distance to `other` (m).
     pub fn distance(self, other: Point2) -> f64 {
-        (self.x - other.x).hypot(self.y - other.y)
+        // Not `hypot`: glibc's is several times slower and overflow is no concern at map scale.
+        let (dx, dy) = (self.x - other.x, self.y - other.y);
+        (dx * dx + dy * dy).sqrt()
     }
 }
 
@@ -68,6 +70,22 @@ impl Pose2 {
     }
 }
 
+/// `v.floor()` without a library call: baseline x86-64 has no rounding instruction, so
+/// `f64::floor` is a function call, and the collision checks floor several times per pose.
+/// Exact for `|v| < 2^52`; other values (and NaN) come back unchanged or as `v as i64`.
+#[inline]
+pub fn fast_floor(v: f64) -> f64 {
+    if !(v.abs() < 4.5e15) {
+        return v.floor();
+    }
+    let t = v as i64 as f64;
+    if t > v {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
 /// Wraps an angle to `(-pi, pi]` (rad).
 pub fn wrap_angle(a: f64) -> f64 {
     let mut w = a.rem_euclid(2.0 * PI);
@@ -94,6 +112,15 @@ mod tests {
         }
         assert!((wrap_angle(PI) - PI).abs() < 1e-12);
         assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_floor_is_floor() {
+        for v in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999, -2.999, 1e10 + 0.5, -1e10 - 0.5, 5e15, -7e16] {
+            assert_eq!(fast_floor(v), v.floor(), "{v}");
+        }
+        assert!(fast_floor(f64::NAN).is_nan());
+        assert_eq!(fast_floor(f64::INFINITY), f64::INFINITY);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::{print_json, CliError};
 use crate::geometry::Pose2;
 use crate::map::{movingai, MapHandle};
 use crate::model::{ModelKind, Vehicle};
-use crate::plan::{PlanMode, PlanRequest, Planner, PlannerConfig};
+use crate::plan::{PlanMode, PlanRequest, Planner};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
@@ -43,6 +43,9 @@ pub struct BenchArgs {
     /// Per-plan wall-clock budget (ms).
     #[arg(long, default_value_t = 1000)]
     pub time_budget_ms: u64,
+    /// Search tunables.
+    #[command(flatten)]
+    pub tuning: super::plan::Tuning,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -132,7 +135,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     }
     .load()?;
     let pairs = load_pairs(&args, &map)?;
-    let planner = Planner::new(&vehicle, kind, PlannerConfig::default())?;
+    let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     planner.warm_up();
     map.clearance();

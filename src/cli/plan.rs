@@ -36,9 +36,43 @@ pub struct PlanArgs {
     /// Wall-clock budget (ms).
     #[arg(long, default_value_t = 1000)]
     pub time_budget_ms: u64,
+    /// Search tunables.
+    #[command(flatten)]
+    pub tuning: super::plan::Tuning,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Search tunables shared by `plan` and `bench` (defaults: [`PlannerConfig::default`]).
+#[derive(Debug, Args)]
+pub struct Tuning {
+    /// Heuristic weight (>= 1; larger is faster and less optimal).
+    #[arg(long)]
+    pub heuristic_weight: Option<f64>,
+    /// Search lattice cell (m).
+    #[arg(long)]
+    pub lattice_cell: Option<f64>,
+    /// Heading bins of the search lattice.
+    #[arg(long)]
+    pub yaw_bins: Option<usize>,
+}
+
+impl Tuning {
+    /// The default config with the given overrides.
+    pub fn config(&self) -> PlannerConfig {
+        let mut c = PlannerConfig::default();
+        if let Some(w) = self.heuristic_weight {
+            c.heuristic_weight = w;
+        }
+        if let Some(cell) = self.lattice_cell {
+            c.cell = cell;
+        }
+        if let Some(b) = self.yaw_bins {
+            c.yaw_bins = b;
+        }
+        c
+    }
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -64,7 +98,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         resolution: args.resolution,
     }
     .load()?;
-    let planner = Planner::new(&vehicle, kind, PlannerConfig::default())?;
+    let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
     let mut request = PlanRequest::new(start, goal).with_mode(mode);
     request.time_budget = Duration::from_millis(args.time_budget_ms);
     if yaw_free {

@@ -7,7 +7,7 @@
 //! [`ClearanceField::clearance_at`] and [`ClearanceField::disc_fits`] subtract that.
 
 use super::OccupancyGrid;
-use crate::geometry::Point2;
+use crate::geometry::{Point2, fast_floor};
 
 /// Per-cell distance to the nearest blocked cell centre (m), computed once per map version.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,8 +126,8 @@ impl ClearanceField {
     /// At most one cell diagonal below the true value.
     #[inline]
     pub fn clearance_at(&self, p: Point2) -> f64 {
-        let fx = ((p.x - self.origin.x) / self.resolution).floor();
-        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        let fx = fast_floor((p.x - self.origin.x) / self.resolution);
+        let fy = fast_floor((p.y - self.origin.y) / self.resolution);
         // The negated comparison also rejects NaN.
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
             return 0.0;
@@ -136,7 +136,8 @@ impl ClearanceField {
         let d = self.dist[j * self.width + i] as f64;
         let cx = self.origin.x + (fx + 0.5) * self.resolution;
         let cy = self.origin.y + (fy + 0.5) * self.resolution;
-        let off = (p.x - cx).hypot(p.y - cy);
+        // sqrt of squares, not hypot: no overflow at map scales and several times faster.
+        let off = ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt();
         (d - off - self.half_diagonal).max(0.0)
     }
 
@@ -144,8 +145,8 @@ impl ClearanceField {
     /// centre; `None` outside the grid. Used to prove collisions cheaply.
     #[inline]
     pub(crate) fn centre_distance_upper(&self, p: Point2) -> Option<f64> {
-        let fx = ((p.x - self.origin.x) / self.resolution).floor();
-        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        let fx = fast_floor((p.x - self.origin.x) / self.resolution);
+        let fy = fast_floor((p.y - self.origin.y) / self.resolution);
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
             return None;
         }
@@ -153,7 +154,7 @@ impl ClearanceField {
         let cx = self.origin.x + (fx + 0.5) * self.resolution;
         let cy = self.origin.y + (fy + 0.5) * self.resolution;
         // The stored value was rounded down by a relative 1e-6; undo that for an upper bound.
-        Some(d * (1.0 + 2e-6) + (p.x - cx).hypot(p.y - cy))
+        Some(d * (1.0 + 2e-6) + ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt())
     }
 }
 

@@ -15,7 +15,7 @@
 //! exactly and the row's blocked-cell prefix counts answer whether any cell in it is blocked.
 
 use super::{Footprint, MapHandle, PointObstacles};
-use crate::geometry::{Point2, Pose2};
+use crate::geometry::{Point2, Pose2, fast_floor};
 use std::sync::Arc;
 
 /// Ties within this distance (m) count as contact.
@@ -187,16 +187,16 @@ impl CollisionChecker {
             ymin = ymin.min(q.y);
             ymax = ymax.max(q.y);
         }
-        let j0 = ((ymin - CONTACT_EPS - o.y) / res).floor() as i64;
-        let j1 = ((ymax + CONTACT_EPS - o.y) / res).floor() as i64;
+        let j0 = fast_floor((ymin - CONTACT_EPS - o.y) / res) as i64;
+        let j1 = fast_floor((ymax + CONTACT_EPS - o.y) / res) as i64;
         for j in j0..=j1 {
             let y0 = o.y + j as f64 * res - CONTACT_EPS;
             let y1 = o.y + (j + 1) as f64 * res + CONTACT_EPS;
             let Some((xmin, xmax)) = slab_extent(&c, y0, y1) else {
                 continue;
             };
-            let i0 = ((xmin - CONTACT_EPS - o.x) / res).floor() as i64;
-            let i1 = ((xmax + CONTACT_EPS - o.x) / res).floor() as i64;
+            let i0 = fast_floor((xmin - CONTACT_EPS - o.x) / res) as i64;
+            let i1 = fast_floor((xmax + CONTACT_EPS - o.x) / res) as i64;
             if rows.any_blocked(j, i0, i1) {
                 return true;
             }

@@ -7,7 +7,7 @@
 //! loaders flip them, see [`OccupancyGrid::file_cell_centre`].
 
 use super::MapError;
-use crate::geometry::{Point2, Pose2};
+use crate::geometry::{Point2, Pose2, fast_floor};
 
 /// The state of one cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -225,8 +225,8 @@ impl OccupancyGrid {
     /// far points saturate, NaN maps to 0, so check finiteness first when it matters).
     #[inline]
     pub fn cell_of(&self, p: Point2) -> (i64, i64) {
-        let fx = ((p.x - self.origin.x) / self.resolution).floor();
-        let fy = ((p.y - self.origin.y) / self.resolution).floor();
+        let fx = fast_floor((p.x - self.origin.x) / self.resolution);
+        let fy = fast_floor((p.y - self.origin.y) / self.resolution);
         // Saturating casts keep far-away (but finite) points far outside.
         (fx as i64, fy as i64)
     }

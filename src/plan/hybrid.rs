@@ -8,7 +8,7 @@ use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
 use super::segment::{advance, Segment};
 use super::shots::{candidates, cost_of};
-use crate::geometry::{angle_diff, wrap_angle, Point2, Pose2};
+use crate::geometry::{angle_diff, fast_floor, wrap_angle, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::TAU;
 use std::sync::atomic::Ordering;
@@ -59,7 +59,12 @@ impl HybridProblem<'_> {
         if self.yaw_free() {
             return euclid;
         }
-        let curve = self.curve_table.map_or(euclid, |t| t.lookup(pose, goal));
+        // Inside the table's extent its lookup; beyond it the straight line is nearly as good
+        // and 40x cheaper than an exact curve length.
+        let curve = self
+            .curve_table
+            .and_then(|t| t.lookup_inside(pose, goal))
+            .unwrap_or(euclid);
         if self.request.mode != PlanMode::Tracked {
             return curve;
         }
@@ -96,14 +101,16 @@ impl SearchProblem for HybridProblem<'_> {
     type Action = u16;
 
     fn key(&self, s: &State) -> u64 {
-        let ix = ((s.pose.x - self.origin.x) / self.cell).floor() as i64;
-        let iy = ((s.pose.y - self.origin.y) / self.cell).floor() as i64;
+        let ix = fast_floor((s.pose.x - self.origin.x) / self.cell) as i64;
+        let iy = fast_floor((s.pose.y - self.origin.y) / self.cell) as i64;
         let bins = self.yaw_bins as i64;
         let iyaw = ((s.pose.yaw.rem_euclid(TAU) / TAU * bins as f64).round() as i64) % bins;
         ((ix as u64 & 0x1f_ffff) << 42) | ((iy as u64 & 0x1f_ffff) << 21) | (iyaw as u64)
     }
 
     fn heuristic(&mut self, s: &State) -> f64 {
+        DBG_H.fetch_add(1, Ordering::Relaxed);
+        if s.pose.position().distance(self.request.goal.position()) < self.radius { DBG_NEAR.fetch_add(1, Ordering::Relaxed); }
         let planar = self.distance.distance(s.pose.position());
         if !planar.is_finite() {
             return f64::INFINITY;
@@ -167,11 +174,13 @@ impl SearchProblem for HybridProblem<'_> {
     }
 
     fn try_finish(&mut self, s: &State, _g: f64, h: f64, expansion: usize) -> bool {
+        DBG_F.fetch_add(1, Ordering::Relaxed);
         let near = h <= self.analytic_near;
         if !(near || expansion % self.analytic_interval.max(1) == 0) {
             return false;
         }
         self.shots += 1;
+        DBG_SHOT.fetch_add(1, Ordering::Relaxed);
         let cands = candidates(
             s.pose,
             self.request.goal,
@@ -209,3 +218,8 @@ impl SearchProblem for HybridProblem<'_> {
         None
     }
 }
+
+pub static DBG_H: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static DBG_NEAR: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static DBG_F: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+pub static DBG_SHOT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

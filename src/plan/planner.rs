@@ -141,8 +141,13 @@ impl Planner {
             CurveKind::Dubins => &self.dubins,
             CurveKind::ReedsShepp => &self.reeds_shepp,
         };
-        cell.get_or_init(|| CurveDistanceTable::build(kind, TableConfig::new(self.min_radius())))
-            .as_ref()
+        cell.get_or_init(|| {
+            // Exact lengths only within one radius of the goal: they cost 2 µs each.
+            let mut config = TableConfig::new(self.min_radius());
+            config.near_goal = self.min_radius();
+            CurveDistanceTable::build(kind, config)
+        })
+        .as_ref()
     }
 
     fn passable_grid(&self, map: &MapHandle) -> Arc<PassableGrid> {

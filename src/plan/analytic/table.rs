@@ -163,10 +163,20 @@ impl CurveDistanceTable {
         self.lookup_relative(rel.x, rel.y, from.yaw - goal.yaw)
     }
 
+    /// Like [`CurveDistanceTable::lookup`], but `None` outside the table's extent instead of
+    /// an exact (and 40x slower) direct computation: for a search heuristic, where far
+    /// from the goal the straight-line distance is nearly as good.
+    pub fn lookup_inside(&self, from: Pose2, goal: Pose2) -> Option<f64> {
+        let rel = goal.to_body(from.position());
+        let limit = self.n as f64 * self.config.cell;
+        (rel.x.abs() < limit && rel.y.abs() < limit)
+            .then(|| self.lookup_relative(rel.x, rel.y, from.yaw - goal.yaw))
+    }
+
     /// Heuristic length (m) from the relative pose `(x, y, yaw)` (m, m, rad; goal frame, goal at
     /// the origin heading 0) to the goal.
     pub fn lookup_relative(&self, x: f64, y: f64, yaw: f64) -> f64 {
-        let euclid = x.hypot(y);
+        let euclid = (x * x + y * y).sqrt();
         let cfg = &self.config;
         let limit = self.n as f64 * cfg.cell;
         if !(x.abs() < limit && y.abs() < limit) || euclid < cfg.near_goal {
