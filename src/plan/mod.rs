@@ -1,3 +1,4 @@
 //! Hybrid A* over turning-model arcs.
 
 pub mod analytic;
+pub mod lower_bound;
