@@ -11,14 +11,18 @@
 //! is at least `r` from the centre of every blocked cell (and of the ring of cells just
 //! outside the map). Let `h = res / sqrt(2)` be half a cell diagonal (m). Precisely:
 //!
-//! - *Optimistic by up to `h`*: the distance from a free cell's centre to the nearest
-//!   blocked cell *square* is only guaranteed to be `>= r - h`, so a disc on a free centre
-//!   may overlap a blocked cell by up to `h`; this is what makes the space slightly too big
-//!   and keeps the result a lower bound up to that discretisation.
-//! - *Pessimistic in narrow gaps*: a disc position that is truly clear (`>= r` from every
-//!   blocked square) lies in a cell whose centre is only guaranteed to be `>= r - h` from
-//!   the nearest blocked centre, so a passage within `h` of the disc's width may be closed
-//!   here. Such a map can give a longer length (or `None`) than the exact disc path.
+//! - *Optimistic by up to `h`*: a free cell's centre is only guaranteed to be `r - h` from
+//!   the nearest blocked cell *square*, so a disc on a free centre may overlap a blocked
+//!   cell by up to `h`. This is what keeps the result a lower bound up to the
+//!   discretisation. Along a visible segment every point lies in a free cell's closed
+//!   square, so it keeps at least `r - h` from every blocked centre (`r - 2h` from every
+//!   blocked square).
+//! - *Pessimistic by up to `h` too*: cells whose centre is in `[r - h, r)` of a blocked
+//!   centre are excluded although a truly clear disc position may lie in them, and the
+//!   conservative visibility test only guarantees that points at least `r + h` from every
+//!   blocked centre are usable. Wrapping a corner through an angle `phi` can therefore cost
+//!   up to about `h * phi` more than the exact disc path, and a passage within `h` of the
+//!   disc's width may be closed (longer length or `None`).
 //!
 //! # Paths
 //!
