@@ -8,10 +8,12 @@
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
 //! - [`postprocess`]: shortcutting, sprocket commands, statistics.
+//! - [`lower_bound`]: the any-angle 2D reference length the benchmark compares against.
 
 pub mod analytic;
 pub mod error;
 pub mod hybrid;
+pub mod lower_bound;
 pub mod obstacle_heuristic;
 pub mod planner;
 pub mod postprocess;
