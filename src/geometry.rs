@@ -116,7 +116,20 @@ mod tests {
 
     #[test]
     fn fast_floor_is_floor() {
-        for v in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999, -2.999, 1e10 + 0.5, -1e10 - 0.5, 5e15, -7e16] {
+        for v in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999,
+            -2.999,
+            1e10 + 0.5,
+            -1e10 - 0.5,
+            5e15,
+            -7e16,
+        ] {
             assert_eq!(fast_floor(v), v.floor(), "{v}");
         }
         assert!(fast_floor(f64::NAN).is_nan());

@@ -5,6 +5,7 @@ use super::{print_json, CliError};
 use crate::geometry::Pose2;
 use crate::map::{movingai, MapHandle};
 use crate::model::{ModelKind, Vehicle};
+use crate::plan::lower_bound::any_angle_length;
 use crate::plan::{PlanMode, PlanRequest, Planner};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -178,8 +179,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn lower_bound(_map: &MapHandle, _planner: &Planner, _start: Pose2, _goal: Pose2) -> Option<f64> {
-    None
+/// The 2D reference length: the any-angle shortest path of the inscribed disc, over cells
+/// where the disc may fit (threshold lowered by half a cell diagonal so every truly feasible
+/// position counts as free).
+fn lower_bound(map: &MapHandle, planner: &Planner, start: Pose2, goal: Pose2) -> Option<f64> {
+    let half_diagonal = 0.5 * std::f64::consts::SQRT_2 * map.grid().resolution();
+    let radius = (planner.footprint().inscribed_radius() - half_diagonal).max(0.0);
+    any_angle_length(map, radius, start.position(), goal.position(), 20_000_000)
 }
 
 fn report(args: &BenchArgs, rows: &[Row]) {

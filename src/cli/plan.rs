@@ -56,6 +56,9 @@ pub struct Tuning {
     /// Heading bins of the search lattice.
     #[arg(long)]
     pub yaw_bins: Option<usize>,
+    /// Curvature levels per side for the driving primitives.
+    #[arg(long)]
+    pub turn_levels: Option<usize>,
 }
 
 impl Tuning {
@@ -70,6 +73,9 @@ impl Tuning {
         }
         if let Some(b) = self.yaw_bins {
             c.yaw_bins = b;
+        }
+        if let Some(t) = self.turn_levels {
+            c.turn_levels = t;
         }
         c
     }

@@ -7,7 +7,7 @@
 //! [`ClearanceField::clearance_at`] and [`ClearanceField::disc_fits`] subtract that.
 
 use super::OccupancyGrid;
-use crate::geometry::{Point2, fast_floor};
+use crate::geometry::{fast_floor, Point2};
 
 /// Per-cell distance to the nearest blocked cell centre (m), computed once per map version.
 #[derive(Debug, Clone, PartialEq)]

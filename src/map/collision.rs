@@ -15,7 +15,7 @@
 //! exactly and the row's blocked-cell prefix counts answer whether any cell in it is blocked.
 
 use super::{Footprint, MapHandle, PointObstacles};
-use crate::geometry::{Point2, Pose2, fast_floor};
+use crate::geometry::{fast_floor, Point2, Pose2};
 use std::sync::Arc;
 
 /// Ties within this distance (m) count as contact.

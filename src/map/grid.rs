@@ -7,7 +7,7 @@
 //! loaders flip them, see [`OccupancyGrid::file_cell_centre`].
 
 use super::MapError;
-use crate::geometry::{Point2, Pose2, fast_floor};
+use crate::geometry::{fast_floor, Point2, Pose2};
 
 /// The state of one cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

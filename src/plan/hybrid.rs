@@ -109,8 +109,6 @@ impl SearchProblem for HybridProblem<'_> {
     }
 
     fn heuristic(&mut self, s: &State) -> f64 {
-        DBG_H.fetch_add(1, Ordering::Relaxed);
-        if s.pose.position().distance(self.request.goal.position()) < self.radius { DBG_NEAR.fetch_add(1, Ordering::Relaxed); }
         let planar = self.distance.distance(s.pose.position());
         if !planar.is_finite() {
             return f64::INFINITY;
@@ -174,13 +172,12 @@ impl SearchProblem for HybridProblem<'_> {
     }
 
     fn try_finish(&mut self, s: &State, _g: f64, h: f64, expansion: usize) -> bool {
-        DBG_F.fetch_add(1, Ordering::Relaxed);
         let near = h <= self.analytic_near;
         if !(near || expansion % self.analytic_interval.max(1) == 0) {
             return false;
         }
         self.shots += 1;
-        DBG_SHOT.fetch_add(1, Ordering::Relaxed);
+
         let cands = candidates(
             s.pose,
             self.request.goal,
@@ -218,8 +215,3 @@ impl SearchProblem for HybridProblem<'_> {
         None
     }
 }
-
-pub static DBG_H: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static DBG_NEAR: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static DBG_F: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-pub static DBG_SHOT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

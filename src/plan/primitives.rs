@@ -89,7 +89,10 @@ impl PrimitiveSet {
         let step = std::f64::consts::SQRT_2 * config.cell * 1.01;
         // Largest whole number of bins the tightest model arc turns over one step.
         let max_bins = ((model.max_curvature() * step / bin).floor() as i64).max(1);
-        let mut bins = vec![0, 1, (max_bins + 1) / 2, max_bins];
+        let levels = config.turn_levels.clamp(1, max_bins as usize) as i64;
+        let mut bins: Vec<i64> = (0..=levels)
+            .map(|k| (k * max_bins + levels - 1) / levels)
+            .collect();
         bins.sort_unstable();
         bins.dedup();
         let mut primitives = Vec::new();

@@ -157,12 +157,15 @@ pub struct PlannerConfig {
     pub yaw_bins: usize,
     /// Position cell of the search lattice (m); also the 2D heuristic's grid.
     pub cell: f64,
-    /// Heuristic weight (1 = plain A*).
+    /// Heuristic weight (1 = plain A*). 1.2 expands about 4x fewer nodes than 1.0 on the Nav2
+    /// benchmark for paths about 1 % longer (see the README).
     pub heuristic_weight: f64,
     /// Analytic expansion is tried every this many expansions far from the goal.
     pub analytic_interval: usize,
     /// Within this heuristic distance of the goal (m) it is tried at every expansion.
     pub analytic_near: f64,
+    /// Non-zero curvature levels per side, evenly spaced up to the model's tightest arc.
+    pub turn_levels: usize,
     /// Pivot primitives turn by these many yaw bins (each both ways).
     pub pivot_bins: [usize; 2],
     /// Shortcut attempts in post-processing.
@@ -174,9 +177,10 @@ impl Default for PlannerConfig {
         Self {
             yaw_bins: 72,
             cell: 0.2,
-            heuristic_weight: 1.0,
+            heuristic_weight: 1.2,
             analytic_interval: 10,
             analytic_near: 3.0,
+            turn_levels: 2,
             pivot_bins: [2, 6],
             shortcut_attempts: 200,
         }
