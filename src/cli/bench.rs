@@ -227,9 +227,13 @@ fn report(args: &BenchArgs, rows: &[Row]) {
     }
     for (i, r) in rows.iter().enumerate() {
         println!(
-            "{i:4} {:<16} {:8.2} ms  length {:>8}  lower bound {:>8}  cusps {}",
+            "{i:4} {:<16} {:>8} ms  length {:>8}  lower bound {:>8}  cusps {}",
             r.status,
-            r.planning_ms,
+            if r.planning_ms.is_finite() {
+                format!("{:.2}", r.planning_ms)
+            } else {
+                "-".into()
+            },
             r.length.map_or("-".into(), |l| format!("{l:.2}")),
             r.lower_bound.map_or("-".into(), |l| format!("{l:.2}")),
             r.cusps

@@ -105,6 +105,8 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     }
     .load()?;
     let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
+    // Per-vehicle tables are start-up work; keep them out of the reported planning time.
+    planner.warm_up();
     let mut request = PlanRequest::new(start, goal).with_mode(mode);
     request.time_budget = Duration::from_millis(args.time_budget_ms);
     if yaw_free {

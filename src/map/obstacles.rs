@@ -81,6 +81,11 @@ impl PointObstacles {
         self.points.len()
     }
 
+    /// The points, in the order given (m).
+    pub fn points(&self) -> impl Iterator<Item = Point2> + '_ {
+        self.points.iter().map(|&[x, y]| Point2::new(x, y))
+    }
+
     /// True when there are no points.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()

@@ -7,8 +7,8 @@
 //! search from the goal that settles cells only until the one asked for is settled; the
 //! search is cached per (map version, goal cell), so replanning to the same goal reuses it.
 
-use crate::geometry::Point2;
-use crate::map::MapHandle;
+use crate::geometry::{fast_floor, Point2};
+use crate::map::{MapHandle, PointObstacles};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f32::consts::SQRT_2;
@@ -53,6 +53,31 @@ impl PassableGrid {
             height,
             passable,
         }
+    }
+
+    /// This grid with the cells that sensor `points` make impassable removed: a cell goes
+    /// when all of it lies within `radius` (m) of one point, so no disc of that radius
+    /// centred in the cell can avoid the point (the relaxation stays a relaxation).
+    pub fn with_points(&self, points: &PointObstacles, radius: f64) -> Self {
+        let mut out = self.clone();
+        let reach = (radius / self.cell).ceil() as i64 + 1;
+        for q in points.points() {
+            let ci = fast_floor((q.x - self.origin.x) / self.cell) as i64;
+            let cj = fast_floor((q.y - self.origin.y) / self.cell) as i64;
+            for j in (cj - reach).max(0)..=(cj + reach).min(self.height as i64 - 1) {
+                for i in (ci - reach).max(0)..=(ci + reach).min(self.width as i64 - 1) {
+                    let x0 = self.origin.x + i as f64 * self.cell;
+                    let y0 = self.origin.y + j as f64 * self.cell;
+                    // Farthest corner of the cell from the point.
+                    let dx = (q.x - x0).abs().max((q.x - x0 - self.cell).abs());
+                    let dy = (q.y - y0).abs().max((q.y - y0 - self.cell).abs());
+                    if dx * dx + dy * dy < radius * radius {
+                        out.passable[j as usize * self.width + i as usize] = false;
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Coarse cell side (m): the requested size rounded to whole map cells.
@@ -108,7 +133,7 @@ impl LazyDistance {
     /// off the grid.
     pub fn distance(&mut self, p: Point2) -> f64 {
         match self.grid.index_of(p) {
-            Some(i) => self.settle(i) as f64,
+            Some(i) => f64::from(self.settle(i)),
             None => f64::INFINITY,
         }
     }

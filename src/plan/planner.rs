@@ -191,17 +191,28 @@ impl Planner {
         let started = Instant::now();
         let request = normalise(request)?;
         let mut checker = CollisionChecker::new(map.clone(), self.footprint.clone());
-        if let Some(o) = obstacles {
-            checker = checker.with_obstacles(o);
+        if let Some(o) = &obstacles {
+            checker = checker.with_obstacles(o.clone());
         }
         self.check_ends(&checker, &request)?;
 
-        let field = self
-            .distance_field(map, request.goal)
-            .ok_or(PlanError::GoalOutsideMap {
-                x: request.goal.x,
-                y: request.goal.y,
-            })?;
+        let goal_outside = PlanError::GoalOutsideMap {
+            x: request.goal.x,
+            y: request.goal.y,
+        };
+        let field = match obstacles.as_deref().filter(|o| !o.is_empty()) {
+            // Sensor points change per request: their heuristic field is not cached.
+            Some(points) => {
+                let grid = self
+                    .passable_grid(map)
+                    .with_points(points, self.footprint.inscribed_radius());
+                Arc::new(Mutex::new(
+                    LazyDistance::new(Arc::new(grid), request.goal.position())
+                        .ok_or(goal_outside)?,
+                ))
+            }
+            None => self.distance_field(map, request.goal).ok_or(goal_outside)?,
+        };
         let mut distance = field.lock().unwrap_or_else(|e| e.into_inner());
         let table = match request.mode {
             PlanMode::Forward => self.curve_table(CurveKind::Dubins),
@@ -295,18 +306,21 @@ impl Planner {
         let stats = PlanStats {
             planning_ms: started.elapsed().as_secs_f64() * 1e3,
             expansions,
-            length: segments.iter().map(Segment::travel).sum(),
-            reverse_length: segments
-                .iter()
-                .filter(|s| !s.is_pivot() && s.direction < 0)
-                .map(|s| s.length)
-                .sum(),
+            // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
+            length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
+            reverse_length: 0.0
+                + segments
+                    .iter()
+                    .filter(|s| !s.is_pivot() && s.direction < 0)
+                    .map(|s| s.length)
+                    .sum::<f64>(),
             cusps: cusps(&segments),
-            pivot_angle: segments
-                .iter()
-                .filter(|s| s.is_pivot())
-                .map(|s| s.length)
-                .sum(),
+            pivot_angle: 0.0
+                + segments
+                    .iter()
+                    .filter(|s| s.is_pivot())
+                    .map(|s| s.length)
+                    .sum::<f64>(),
             min_clearance,
             cost: cost_of(&segments, &request.costs, 0),
         };

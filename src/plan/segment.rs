@@ -155,11 +155,16 @@ pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
     )
 }
 
-/// Merges consecutive segments with the same command into maximal segments.
+/// Segments shorter than this (m, or rad for pivots) are round-off, not motion: dropping one
+/// moves the rest of the path by at most this much.
+pub const NEGLIGIBLE: f64 = 1e-7;
+
+/// Merges consecutive segments with the same command into maximal segments, dropping
+/// negligible ones.
 pub fn merge(segments: &[Segment]) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
     for s in segments {
-        if s.length <= 1e-12 {
+        if s.length <= NEGLIGIBLE {
             continue;
         }
         match out.last_mut() {

@@ -7,7 +7,7 @@
 
 use super::analytic::{dubins_all, reeds_shepp_all, AnalyticPath};
 use super::request::{Costs, PlanMode};
-use super::segment::Segment;
+use super::segment::{Segment, NEGLIGIBLE};
 use crate::geometry::{angle_diff, Pose2};
 
 /// Candidate segment lists from `from` to `to`, cheapest first under `costs`. `yaw_free`
@@ -82,7 +82,7 @@ fn pivot_straight_pivot(
             bearing
         };
         let turn = angle_diff(heading, pose.yaw);
-        if turn.abs() > 1e-9 {
+        if turn.abs() > NEGLIGIBLE {
             let p = Segment::pivot(pose, turn);
             pose = p.end();
             segs.push(p);
@@ -95,7 +95,7 @@ fn pivot_straight_pivot(
     }
     if !yaw_free {
         let turn = angle_diff(to.yaw, pose.yaw);
-        if turn.abs() > 1e-9 {
+        if turn.abs() > NEGLIGIBLE {
             segs.push(Segment::pivot(pose, turn));
         }
     }

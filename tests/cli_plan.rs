@@ -1,0 +1,176 @@
+//! `trackplan plan` and `trackplan bench` as a user runs them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn shipped(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("maps")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn plan_json_has_the_documented_shape() {
+    let map = shipped("warehouse.yaml");
+    let (code, out, err) = run(&[
+        "plan",
+        "--map",
+        &map,
+        "--start",
+        "2,3,1.5708",
+        "--goal",
+        "20,16,0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    let segs = v["segments"].as_array().unwrap();
+    assert!(!segs.is_empty());
+    for s in segs {
+        for key in ["x", "y", "yaw", "length", "curvature", "direction"] {
+            assert!(s[key].is_number(), "{key} in {s}");
+        }
+        assert!(["line", "arc", "pivot"].contains(&s["kind"].as_str().unwrap()));
+    }
+    let poses = v["poses"].as_array().unwrap();
+    assert!(poses.iter().all(|p| p.as_array().unwrap().len() == 3));
+    for key in [
+        "planning_ms",
+        "expansions",
+        "length",
+        "cusps",
+        "min_clearance",
+    ] {
+        assert!(v["stats"][key].is_number(), "stats.{key}");
+    }
+    // The path ends at the goal.
+    let last = poses.last().unwrap();
+    assert!((last[0].as_f64().unwrap() - 20.0).abs() < 0.1);
+    assert!((last[1].as_f64().unwrap() - 16.0).abs() < 0.1);
+}
+
+#[test]
+fn plan_errors_exit_non_zero_with_one_line_and_json_status() {
+    let map = shipped("warehouse.yaml");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["plan", "--map", &map, "--start", "2,3", "--goal", "20,16,0"],
+        vec![
+            "plan", "--map", &map, "--start", "2,3,nan", "--goal", "20,16,0",
+        ],
+        vec![
+            "plan", "--map", &map, "--start", "2,3,0", "--goal", "200,16,0",
+        ],
+        vec![
+            "plan", "--map", &map, "--start", "5,2.5,0", "--goal", "20,16,0",
+        ],
+        vec![
+            "plan", "--map", &map, "--start", "2,3,0", "--goal", "20,16,0", "--mode", "fly",
+        ],
+        vec![
+            "plan", "--map", &map, "--start", "2,3,0", "--goal", "20,16,0", "--model", "x",
+        ],
+        vec![
+            "plan",
+            "--map",
+            "/nonexistent.yaml",
+            "--start",
+            "2,3,0",
+            "--goal",
+            "20,16,0",
+        ],
+        vec![
+            "plan",
+            "--map",
+            &map,
+            "--start",
+            "2,3,0",
+            "--goal",
+            "20,16,0",
+            "--time-budget-ms",
+            "0",
+        ],
+    ];
+    for args in &cases {
+        let (code, out, err) = run(args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+    let (code, out, _) = run(&[
+        "plan", "--map", &map, "--start", "2,3,0", "--goal", "200,16,0", "--json",
+    ]);
+    assert_ne!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "goal_outside_map");
+}
+
+#[test]
+fn bench_json_summarises_every_pair() {
+    let dir = std::env::temp_dir().join(format!("trackplan-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pairs = dir.join("pairs.json");
+    std::fs::write(
+        &pairs,
+        r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+            {"start": [2, 3, 0], "goal": [28.5, 10, 1.5708]},
+            {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#,
+    )
+    .unwrap();
+    let map = shipped("warehouse.yaml");
+    let (code, out, err) = run(&[
+        "bench",
+        "--map",
+        &map,
+        "--pairs",
+        pairs.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let s = &v["summary"];
+    assert_eq!(s["pairs"], 3);
+    // The third start is inside a rack.
+    assert!((s["success_rate"].as_f64().unwrap() - 2.0 / 3.0).abs() < 1e-9);
+    for key in [
+        "time_ms_mean",
+        "time_ms_median",
+        "time_ms_p95",
+        "time_ms_max",
+        "length_mean",
+        "lower_bound_mean",
+        "cusps_mean",
+    ] {
+        assert!(s[key].is_number(), "summary.{key}: {s}");
+    }
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert_eq!(rows[2]["status"], "start_occupied");
+    for r in &rows[..2] {
+        let (len, lb) = (
+            r["length"].as_f64().unwrap(),
+            r["lower_bound"].as_f64().unwrap(),
+        );
+        assert!(
+            len >= lb * 0.98,
+            "a path shorter than the 2D reference: {len} < {lb}"
+        );
+    }
+    let (code, _, err) = run(&["bench", "--map", &map, "--pairs", "/nonexistent.json"]);
+    assert_ne!(code, 0);
+    assert_eq!(err.trim_end().lines().count(), 1);
+}

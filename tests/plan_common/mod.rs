@@ -1,0 +1,127 @@
+//! Shared helpers for the planner tests: maps, a planner, and an independent path checker.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use trackplan::geometry::{angle_diff, Pose2};
+use trackplan::map::{
+    load_map, Cell, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
+};
+use trackplan::model::{ModelKind, Vehicle};
+use trackplan::plan::{PlanRequest, PlanResult, Planner, PlannerConfig};
+
+/// One planner for the whole test binary (its tables take a fraction of a second).
+pub fn planner() -> &'static Planner {
+    static P: OnceLock<Planner> = OnceLock::new();
+    P.get_or_init(|| {
+        let p = Planner::new(
+            &Vehicle::default(),
+            ModelKind::Fitted,
+            PlannerConfig::default(),
+        )
+        .unwrap();
+        p.warm_up();
+        p
+    })
+}
+
+/// An all-free map of `w` x `h` metres at 0.05 m.
+pub fn open_map(w: f64, h: f64) -> OccupancyGrid {
+    OccupancyGrid::filled(
+        (w / 0.05).round() as usize,
+        (h / 0.05).round() as usize,
+        0.05,
+        Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap()
+}
+
+/// Marks the axis-aligned box `[x0, x1] x [y0, y1]` (m) occupied.
+pub fn block(g: &mut OccupancyGrid, x0: f64, y0: f64, x1: f64, y1: f64) {
+    let r = g.resolution();
+    // Nudged so edges on cell boundaries (3.55 / 0.05 = 70.99999...) land where written.
+    let lo = |v: f64| (v / r + 1e-9).floor() as usize;
+    let hi = |v: f64| (v / r - 1e-9).ceil() as usize;
+    for j in lo(y0)..hi(y1) {
+        for i in lo(x0)..hi(x1) {
+            g.set(i, j, Cell::Occupied);
+        }
+    }
+}
+
+/// A shipped map from `maps/`.
+pub fn shipped(name: &str) -> MapHandle {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("maps")
+        .join(format!("{name}.yaml"));
+    MapHandle::new(load_map(path, &LoadOptions::default()).unwrap())
+}
+
+/// The shared benchmark maps, when present beside the crate.
+pub fn bench_maps() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench-maps");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("note: ../shared/bench-maps is absent; skipping");
+        None
+    }
+}
+
+/// Checks a plan against facts independent of the planner's own swept checks: every pose
+/// at 5 mm / 0.5 degree spacing along every segment is free by the exact single-pose test,
+/// segments join up, the start is exact, the end is within tolerance, arcs respect the
+/// model's curvature limit and the dense poses are no more than one cell apart.
+pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
+    let checker = CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
+    let max_curvature = planner().model().max_curvature();
+    let first = plan.segments.first().expect("a plan has segments");
+    assert!(first.start.position().distance(request.start.position()) < 1e-9);
+    assert!(angle_diff(first.start.yaw, request.start.yaw).abs() < 1e-9);
+    for w in plan.segments.windows(2) {
+        let (a, b) = (w[0].end(), w[1].start);
+        assert!(
+            a.position().distance(b.position()) < 1e-6,
+            "gap between segments"
+        );
+        assert!(
+            angle_diff(a.yaw, b.yaw).abs() < 1e-6,
+            "heading jump between segments"
+        );
+    }
+    for s in &plan.segments {
+        assert!(s.length > 0.0);
+        assert!(
+            s.curvature.abs() <= max_curvature * (1.0 + 1e-9),
+            "curvature {}",
+            s.curvature
+        );
+        let step = if s.is_pivot() {
+            0.5f64.to_radians()
+        } else {
+            0.005
+        };
+        let n = (s.length / step).ceil() as usize + 1;
+        for k in 0..=n {
+            let p = s.pose_at(s.length * k as f64 / n as f64);
+            assert!(checker.pose_free(p), "collision at {p:?} on {s:?}");
+        }
+    }
+    let end = plan.segments.last().unwrap().end();
+    let tol = request.tolerance;
+    assert!(end.position().distance(request.goal.position()) <= tol.position + 1e-9);
+    if let Some(y) = tol.yaw {
+        assert!(angle_diff(end.yaw, request.goal.yaw).abs() <= y + 1e-9);
+    }
+    let res = map.grid().resolution();
+    for w in plan.poses.windows(2) {
+        assert!(w[0].position().distance(w[1].position()) <= res + 1e-9);
+    }
+    let last = plan.poses.last().unwrap();
+    assert!(last.position().distance(end.position()) < 1e-9);
+}

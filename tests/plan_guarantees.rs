@@ -1,0 +1,225 @@
+//! The planner's guarantees, checked independently of its own swept checks.
+
+mod plan_common;
+
+use plan_common::{assert_valid, bench_maps, block, open_map, planner, shipped};
+use std::f64::consts::PI;
+use trackplan::geometry::Pose2;
+use trackplan::map::{load_map, LoadOptions, MapHandle, PointObstacles};
+use trackplan::model::{ModelKind, TurningModel, Vehicle};
+use trackplan::plan::{PlanError, PlanMode, PlanRequest, SegmentKind};
+
+#[test]
+fn a_straight_goal_ahead_in_free_space_is_exactly_one_line() {
+    let map = MapHandle::new(open_map(20.0, 20.0));
+    for mode in PlanMode::ALL {
+        let req = PlanRequest::new(Pose2::new(3.0, 10.0, 0.0), Pose2::new(15.0, 10.0, 0.0))
+            .with_mode(mode);
+        let plan = planner().plan(&map, None, &req).unwrap();
+        assert_eq!(plan.segments.len(), 1, "{mode}: {:?}", plan.segments);
+        let s = plan.segments[0];
+        assert_eq!(s.kind, SegmentKind::Line);
+        assert!((s.length - 12.0).abs() < 1e-9);
+        assert_eq!(s.direction, 1);
+        assert_eq!(s.sprockets.left, s.sprockets.right);
+        assert_valid(&map, &req, &plan);
+    }
+}
+
+#[test]
+fn a_goal_behind_is_a_pivot_and_a_line_for_tracks_and_a_reverse_line_otherwise() {
+    let map = MapHandle::new(open_map(20.0, 20.0));
+    let req = PlanRequest::new(Pose2::new(12.0, 10.0, 0.0), Pose2::new(5.0, 10.0, PI));
+    let plan = planner().plan(&map, None, &req).unwrap();
+    // Pivot half a turn (0.4 m/rad * pi = 1.26 m) beats backing up 7 m at 1.5x (3.5 m extra).
+    let kinds: Vec<SegmentKind> = plan.segments.iter().map(|s| s.kind).collect();
+    assert_eq!(
+        kinds,
+        [SegmentKind::Pivot, SegmentKind::Line],
+        "{:?}",
+        plan.segments
+    );
+    assert!((plan.stats.pivot_angle - PI).abs() < 1e-9);
+    assert!((plan.stats.length - 7.0).abs() < 1e-9);
+    assert_valid(&map, &req, &plan);
+
+    // With reversing as cheap as driving, backing straight up is optimal (with the default
+    // 1.5x multiplier a turn-around-and-drive manoeuvre is cheaper).
+    let mut backwards = PlanRequest::new(Pose2::new(12.0, 10.0, 0.0), Pose2::new(5.0, 10.0, 0.0))
+        .with_mode(PlanMode::Reverse);
+    backwards.costs.reverse_multiplier = 1.0;
+    let plan = planner().plan(&map, None, &backwards).unwrap();
+    assert_eq!(plan.segments.len(), 1);
+    assert_eq!(plan.segments[0].direction, -1);
+    assert!((plan.stats.reverse_length - 7.0).abs() < 1e-9);
+}
+
+#[test]
+fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
+    let v = Vehicle::default();
+    let fitted = TurningModel::build(ModelKind::Fitted, &v).unwrap();
+    let ideal = TurningModel::build(ModelKind::Ideal, &v).unwrap();
+    // The tightest real arc is about 1.8x the ideal radius d/2 (c1 = 1.62).
+    assert!(fitted.max_curvature() < 0.6 * ideal.max_curvature());
+    let set = planner().primitives(PlanMode::Tracked);
+    for p in set.primitives.iter().filter(|p| !p.is_pivot()) {
+        assert!(p.curvature.abs() <= fitted.max_curvature() * (1.0 + 1e-9));
+        // Each primitive's sprocket command, pushed through the model, drives its arc.
+        let m = fitted.forward(p.sprockets).unwrap();
+        assert!((m.curvature() - p.curvature).abs() < 1e-9 * (1.0 + p.curvature.abs()));
+        assert!((p.sprockets.max_abs() - v.max_sprocket_speed).abs() < 1e-9);
+    }
+    assert!(set.step > std::f64::consts::SQRT_2 * planner().config().cell);
+    // A U-turn in forward mode needs a circle at least the fitted minimum radius wide.
+    let map = MapHandle::new(open_map(20.0, 20.0));
+    let req = PlanRequest::new(Pose2::new(8.0, 8.0, 0.0), Pose2::new(8.0, 10.0, PI))
+        .with_mode(PlanMode::Forward);
+    let plan = planner().plan(&map, None, &req).unwrap();
+    for s in plan.segments.iter().filter(|s| s.kind == SegmentKind::Arc) {
+        let m = fitted.forward(s.sprockets).unwrap();
+        assert!((m.curvature() - s.curvature).abs() < 1e-6, "{s:?}");
+    }
+    assert_valid(&map, &req, &plan);
+}
+
+#[test]
+fn segment_commands_match_their_geometry() {
+    let map = shipped("warehouse");
+    let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));
+    let plan = planner().plan(&map, None, &req).unwrap();
+    assert_valid(&map, &req, &plan);
+    let model = planner().model();
+    for s in &plan.segments {
+        match s.kind {
+            SegmentKind::Pivot => assert_eq!(s.sprockets.left, -s.sprockets.right),
+            SegmentKind::Line => assert_eq!(s.sprockets.left, s.sprockets.right),
+            _ => {
+                let m = model.forward(s.sprockets).unwrap();
+                assert!((m.curvature() - s.curvature).abs() < 1e-6);
+                assert_eq!(m.forward_speed.signum(), f64::from(s.direction));
+            }
+        }
+    }
+}
+
+#[test]
+fn forward_mode_never_reverses_or_pivots_and_reverse_mode_never_pivots() {
+    let map = shipped("yard");
+    let (start, goal) = (
+        Pose2::new(3.0, 15.0, 0.0),
+        Pose2::new(26.0, 20.0, -PI / 2.0),
+    );
+    for mode in [PlanMode::Forward, PlanMode::Reverse] {
+        let req = PlanRequest::new(start, goal).with_mode(mode);
+        let plan = planner().plan(&map, None, &req).unwrap();
+        assert_valid(&map, &req, &plan);
+        assert!(plan.segments.iter().all(|s| !s.is_pivot()));
+        if mode == PlanMode::Forward {
+            assert!(plan.segments.iter().all(|s| s.direction == 1));
+            assert_eq!(plan.stats.cusps, 0);
+        }
+    }
+}
+
+#[test]
+fn a_dead_end_corridor_needs_the_tracked_mode() {
+    // A 1.1 m wide, 8 m long dead-end corridor: too narrow for any forward U-turn (the
+    // fitted minimum radius is 0.45 m and the footprint 0.8 m long) but wide enough to pivot
+    // (the 0.5 m circumscribed radius fits).
+    let mut g = open_map(12.0, 6.0);
+    block(&mut g, 0.0, 0.0, 12.0, 2.45);
+    block(&mut g, 0.0, 3.55, 12.0, 6.0);
+    block(&mut g, 0.0, 0.0, 0.5, 6.0);
+    let map = MapHandle::new(g);
+    let start = Pose2::new(8.0, 3.0, 0.0);
+    let goal = Pose2::new(3.0, 3.0, PI);
+    let tracked = PlanRequest::new(start, goal);
+    let plan = planner().plan(&map, None, &tracked).unwrap();
+    assert_valid(&map, &tracked, &plan);
+    assert!(plan.stats.pivot_angle > 2.0, "{:?}", plan.segments);
+    let forward = tracked.clone().with_mode(PlanMode::Forward);
+    assert!(matches!(
+        planner().plan(&map, None, &forward),
+        Err(PlanError::NoValidPath { .. })
+    ));
+}
+
+#[test]
+fn the_narrow_corridor_map_is_drivable() {
+    let map = shipped("corridor");
+    let req = PlanRequest::new(Pose2::new(2.5, 2.5, 0.0), Pose2::new(17.5, 9.5, 0.0));
+    let plan = planner().plan(&map, None, &req).unwrap();
+    assert_valid(&map, &req, &plan);
+    // The corridor's centreline is 3.5 + 4.5 + 3.5 + 3 + 3.5 + 1 = 19 m plus the rooms.
+    assert!(plan.stats.length > 18.0 && plan.stats.length < 22.0);
+}
+
+#[test]
+fn same_request_same_answer() {
+    let map = shipped("yard");
+    let req = PlanRequest::new(Pose2::new(2.0, 2.0, 0.0), Pose2::new(27.0, 27.0, 3.0));
+    let a = planner().plan(&map, None, &req).unwrap();
+    let b = planner().plan(&map, None, &req).unwrap();
+    assert_eq!(a.segments, b.segments);
+    assert_eq!(a.poses, b.poses);
+    assert_eq!(a.stats.expansions, b.stats.expansions);
+    assert_valid(&map, &req, &a);
+}
+
+#[test]
+fn any_heading_goals_end_at_the_position() {
+    let map = shipped("yard");
+    let mut req = PlanRequest::new(Pose2::new(3.0, 3.0, 0.0), Pose2::new(15.0, 26.0, 0.0));
+    req.tolerance.yaw = None;
+    let plan = planner().plan(&map, None, &req).unwrap();
+    assert_valid(&map, &req, &plan);
+}
+
+#[test]
+fn sensor_points_are_avoided() {
+    let map = MapHandle::new(open_map(20.0, 20.0));
+    let req = PlanRequest::new(Pose2::new(3.0, 10.0, 0.0), Pose2::new(15.0, 10.0, 0.0));
+    // A wall of points across the straight line, open at the top.
+    let points: Vec<_> = (0..120)
+        .map(|k| trackplan::geometry::Point2::new(9.0, 4.0 + 0.1 * k as f64))
+        .collect();
+    let obstacles = std::sync::Arc::new(PointObstacles::new(&points).unwrap());
+    let plan = planner().plan(&map, Some(obstacles.clone()), &req).unwrap();
+    assert!(plan.segments.len() > 1);
+    assert!(
+        plan.poses.iter().any(|p| p.y > 15.5),
+        "goes round the top of the wall"
+    );
+    let checker = trackplan::map::CollisionChecker::new(
+        map.clone(),
+        trackplan::map::Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    )
+    .with_obstacles(obstacles);
+    for s in &plan.segments {
+        assert!(checker.motion_free(&s.motion()));
+    }
+    // The static map itself is unchanged: without the points the straight line is back.
+    assert_eq!(planner().plan(&map, None, &req).unwrap().segments.len(), 1);
+}
+
+#[test]
+fn nav2_benchmark_pairs_give_valid_paths() {
+    let Some(dir) = bench_maps() else { return };
+    let map = MapHandle::new(
+        load_map(dir.join("nav2/100by100_20.yaml"), &LoadOptions::default()).unwrap(),
+    );
+    let text = std::fs::read_to_string(dir.join("nav2/pairs_20.json")).unwrap();
+    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    for p in pairs.iter().take(12) {
+        let pose = |v: &serde_json::Value| {
+            Pose2::new(
+                v[0].as_f64().unwrap(),
+                v[1].as_f64().unwrap(),
+                v[2].as_f64().unwrap(),
+            )
+        };
+        let req = PlanRequest::new(pose(&p["start"]), pose(&p["goal"]));
+        let plan = planner().plan(&map, None, &req).unwrap();
+        assert_valid(&map, &req, &plan);
+    }
+}
