@@ -3,7 +3,7 @@
 use super::map::MapSource;
 use super::{print_json, CliError};
 use crate::geometry::Pose2;
-use crate::map::{movingai, MapHandle};
+use crate::map::{movingai, MapHandle, OccupancyGrid};
 use crate::model::{ModelKind, Vehicle};
 use crate::plan::lower_bound::any_angle_length;
 use crate::plan::{PlanMode, PlanRequest, Planner};
@@ -23,6 +23,9 @@ pub struct BenchArgs {
     /// Resolution (m/cell) for formats that carry none.
     #[arg(long)]
     pub resolution: Option<f64>,
+    /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
+    #[arg(long, default_value_t = 1)]
+    pub upsample: usize,
     /// Start/goal pairs: a JSON array of `{"start": [x, y, yaw], "goal": [x, y, yaw]}`.
     #[arg(long, conflicts_with = "scen")]
     pub pairs: Option<PathBuf>,
@@ -69,7 +72,7 @@ struct Row {
     cusps: usize,
 }
 
-fn load_pairs(args: &BenchArgs, map: &MapHandle) -> Result<Vec<(Pose2, Pose2)>, CliError> {
+fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose2)>, CliError> {
     let mut pairs: Vec<(Pose2, Pose2)> = if let Some(path) = &args.pairs {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
@@ -87,8 +90,8 @@ fn load_pairs(args: &BenchArgs, map: &MapHandle) -> Result<Vec<(Pose2, Pose2)>, 
         let scen = movingai::load_scen(path)?;
         let mut out = Vec::with_capacity(scen.len());
         for s in &scen {
-            let a = s.start_world(map.grid())?;
-            let b = s.goal_world(map.grid())?;
+            let a = s.start_world(grid)?;
+            let b = s.goal_world(grid)?;
             let yaw = (b.y - a.y).atan2(b.x - a.x);
             out.push((Pose2::new(a.x, a.y, yaw), Pose2::new(b.x, b.y, yaw)));
         }
@@ -130,12 +133,15 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let mode: PlanMode = args.mode.parse()?;
     let kind: ModelKind = args.model.parse()?;
     let vehicle = Vehicle::load_or_default(args.vehicle.as_deref())?;
-    let map = MapSource {
+    let source = MapSource {
         file: args.map.clone(),
         resolution: args.resolution,
-    }
-    .load()?;
-    let pairs = load_pairs(&args, &map)?;
+        upsample: args.upsample,
+    };
+    let base = source.load_base()?;
+    // Scenario cells refer to the file's own grid, before any upsampling.
+    let pairs = load_pairs(&args, &base)?;
+    let map = source.finish(&base)?;
     let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     planner.warm_up();

@@ -2,7 +2,9 @@
 
 use super::{print_json, CliError};
 use crate::geometry::Pose2;
-use crate::map::{load_map, CollisionChecker, Footprint, LoadOptions, MapHandle};
+use crate::map::{
+    load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
+};
 use crate::model::Vehicle;
 use clap::{Args, Subcommand};
 use serde_json::json;
@@ -43,15 +45,34 @@ pub struct MapSource {
     /// Resolution (m/cell) for formats that carry none (`.map`, bare `.pgm`).
     #[arg(long)]
     pub resolution: Option<f64>,
+    /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
+    #[arg(long, default_value_t = 1)]
+    pub upsample: usize,
 }
 
 impl MapSource {
-    pub(crate) fn load(&self) -> Result<MapHandle, CliError> {
+    /// The map as stored in the file (file-cell coordinates refer to this grid).
+    pub(crate) fn load_base(&self) -> Result<OccupancyGrid, CliError> {
         let options = LoadOptions {
             resolution: self.resolution,
             ..LoadOptions::default()
         };
-        Ok(MapHandle::new(load_map(&self.file, &options)?))
+        Ok(load_map(&self.file, &options)?)
+    }
+
+    /// `base` upsampled as asked.
+    pub(crate) fn finish(&self, base: &OccupancyGrid) -> Result<MapHandle, CliError> {
+        if self.upsample == 0 {
+            return Err("--upsample must be at least 1".into());
+        }
+        Ok(MapHandle::new(
+            base.upsampled(self.upsample, MapLimits::default())?,
+        ))
+    }
+
+    /// The map, upsampled as asked.
+    pub(crate) fn load(&self) -> Result<MapHandle, CliError> {
+        self.finish(&self.load_base()?)
     }
 }
 

@@ -18,6 +18,9 @@ pub struct PlanArgs {
     /// Resolution (m/cell) for formats that carry none.
     #[arg(long)]
     pub resolution: Option<f64>,
+    /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
+    #[arg(long, default_value_t = 1)]
+    pub upsample: usize,
     /// Start pose `x,y,yaw` (m, m, rad).
     #[arg(long, allow_hyphen_values = true)]
     pub start: String,
@@ -102,6 +105,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let map = MapSource {
         file: args.map.clone(),
         resolution: args.resolution,
+        upsample: args.upsample,
     }
     .load()?;
     let planner = Planner::new(&vehicle, kind, args.tuning.config())?;

@@ -137,6 +137,36 @@ impl OccupancyGrid {
         Ok(())
     }
 
+    /// The same map with every cell split into `factor x factor` cells of side
+    /// `resolution / factor`. Coarse grids (MovingAI maps at a metre per cell) plan and check
+    /// much better this way: clearances are exact only to a cell, and a fine cell keeps that
+    /// slack small. The size is checked against `limits` first.
+    pub fn upsampled(&self, factor: usize, limits: MapLimits) -> Result<Self, MapError> {
+        if factor <= 1 {
+            return Ok(self.clone());
+        }
+        let (w, h) = (
+            self.width.checked_mul(factor).unwrap_or(usize::MAX),
+            self.height.checked_mul(factor).unwrap_or(usize::MAX),
+        );
+        let n = limits.check(w, h)?;
+        let mut cells = Vec::with_capacity(n);
+        for j in 0..h {
+            let row = &self.cells[(j / factor) * self.width..(j / factor + 1) * self.width];
+            for i in 0..w {
+                cells.push(row[i / factor]);
+            }
+        }
+        Ok(Self {
+            width: w,
+            height: h,
+            resolution: self.resolution / factor as f64,
+            origin: self.origin,
+            unknown_is_free: self.unknown_is_free,
+            cells,
+        })
+    }
+
     /// Sets whether [`Cell::Unknown`] counts as free (default: blocked). Part of the version.
     pub fn with_unknown_is_free(mut self, unknown_is_free: bool) -> Self {
         self.unknown_is_free = unknown_is_free;

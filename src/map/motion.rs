@@ -2,20 +2,25 @@
 //!
 //! A motion is walked in steps. At each sample the footprint's cheap clearance lower bound
 //! `c` is taken; no footprint point moves farther than its path length, so when `c` is at
-//! least half a cell the next `c` metres of travel of the fastest point (a corner) are
-//! skipped outright. Otherwise the next sample is half a cell of corner travel away and the
-//! footprint grown by a quarter cell is checked exactly: every intermediate footprint point
-//! is within a quarter cell of its position at one of the two neighbouring samples, so the
-//! grown footprints at the samples cover the whole swept area.
+//! least one step the next `c` metres of travel of the fastest point (a corner) are
+//! skipped outright. Otherwise the next sample is one step of corner travel away and the
+//! footprint grown by half a step is checked exactly: every intermediate footprint point
+//! is within half a step of its position at one of the two neighbouring samples, so the
+//! grown footprints at the samples cover the whole swept area. The step is half a cell,
+//! capped at [`MAX_SWEEP_STEP`] so that coarse maps (MovingAI grids at 1 m per cell) are not
+//! checked with a 25 cm grown footprint.
 //!
 //! Guarantee of [`CollisionChecker::motion_free`]: `true` means the area swept by the
 //! footprint is free (no false "free", no gaps between samples). It may answer `false` for
-//! a motion that passes within a quarter cell of an obstacle (and so for an end pose that
-//! close, even if [`CollisionChecker::pose_free`] accepts it).
+//! a motion that passes within half a step (a quarter cell, at most 1.25 cm) of an obstacle
+//! (and so for an end pose that close, even if [`CollisionChecker::pose_free`] accepts it).
 
 use super::CollisionChecker;
 use crate::geometry::Pose2;
 use std::f64::consts::TAU;
+
+/// Largest corner travel between exact checks along a motion (m).
+pub const MAX_SWEEP_STEP: f64 = 0.025;
 
 /// A motion of the body origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,18 +130,18 @@ impl CollisionChecker {
         }
         let ext = motion.extent();
         let speed = self.point_speed(motion);
-        let half_cell = 0.5 * self.map().grid().resolution();
+        let step = (0.5 * self.map().grid().resolution()).min(MAX_SWEEP_STEP);
         let mut u = 0.0;
         loop {
             let pose = motion.pose_at(u);
             let c = self.quick_clearance(pose);
-            let travel = if c >= half_cell {
+            let travel = if c >= step {
                 c
             } else {
-                if !self.pose_free_with_margin(pose, 0.5 * half_cell) {
+                if !self.pose_free_with_margin(pose, 0.5 * step) {
                     return false;
                 }
-                half_cell
+                step
             };
             if u >= ext {
                 return true;

@@ -24,7 +24,7 @@ pub struct PassableGrid {
 }
 
 impl PassableGrid {
-    /// Pools `map` into cells of `cell` metres; passable when some map cell centre inside has
+    /// Pools `map` into cells of `cell` metres; passable when some free map cell inside has
     /// clearance of at least `radius` minus half a map cell diagonal (m).
     pub fn new(map: &MapHandle, cell: f64, radius: f64) -> Self {
         let grid = map.grid();
@@ -34,7 +34,9 @@ impl PassableGrid {
         let cell = factor as f64 * res;
         let width = grid.width().div_ceil(factor);
         let height = grid.height().div_ceil(factor);
-        let need = (radius - 0.5 * std::f64::consts::SQRT_2 * res) as f32;
+        // Never a blocked cell, however coarse the map (on a 1.5 m grid the slack exceeds the
+        // radius).
+        let need = ((radius - 0.5 * std::f64::consts::SQRT_2 * res) as f32).max(f32::MIN_POSITIVE);
         let values = field.values();
         let mut passable = vec![false; width * height];
         for j in 0..grid.height() {
@@ -217,6 +219,65 @@ mod tests {
         let got = d.distance(Point2::new(3.1, 1.9));
         let want = 0.2 * (4.0 * 2f64.sqrt() + 6.0);
         assert!((got - want).abs() < 1e-5, "{got} vs {want}");
+    }
+
+    #[test]
+    fn lazy_distances_match_the_pathfinding_crates_dijkstra() {
+        // An independent oracle: `pathfinding`'s Dijkstra over the same passable cells and
+        // 8-neighbour moves, in integer micrometres.
+        let mut g = open_map(60, 50);
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..400 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            g.set(
+                (seed % 60) as usize,
+                ((seed >> 20) % 50) as usize,
+                Cell::Occupied,
+            );
+        }
+        let map = MapHandle::new(g);
+        let grid = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.1));
+        let goal = Point2::new(0.5, 0.5);
+        let mut lazy = LazyDistance::new(grid.clone(), goal).unwrap();
+        let (w, h) = (grid.width as i64, grid.height as i64);
+        let start = grid.index_of(goal).unwrap() as i64;
+        let step = (grid.cell * 1e6).round() as u64;
+        let diag = (grid.cell * 2f64.sqrt() * 1e6).round() as u64;
+        let oracle = pathfinding::directed::dijkstra::dijkstra_all(&start, |&u| {
+            let (ux, uy) = (u % w, u / w);
+            let grid = grid.clone();
+            (-1..=1i64)
+                .flat_map(move |dy| (-1..=1i64).map(move |dx| (dx, dy)))
+                .filter(|&(dx, dy)| dx != 0 || dy != 0)
+                .filter_map(move |(dx, dy)| {
+                    let (vx, vy) = (ux + dx, uy + dy);
+                    let v = vy * w + vx;
+                    let inside = vx >= 0 && vy >= 0 && vx < w && vy < h;
+                    (inside && grid.is_passable(v as usize))
+                        .then(|| (v, if dx != 0 && dy != 0 { diag } else { step }))
+                })
+                .collect::<Vec<_>>()
+        });
+        let mut reachable = 0;
+        for j in 0..h {
+            for i in 0..w {
+                let p = Point2::new((i as f64 + 0.5) * grid.cell, (j as f64 + 0.5) * grid.cell);
+                let got = lazy.distance(p);
+                let idx = j * w + i;
+                match oracle.get(&idx) {
+                    Some(&(_, cost)) => {
+                        reachable += 1;
+                        let want = cost as f64 * 1e-6;
+                        assert!((got - want).abs() < 1e-4 * (1.0 + want), "{got} vs {want}");
+                    }
+                    None if idx == start => assert_eq!(got, 0.0),
+                    None => assert!(got.is_infinite(), "cell {i},{j}: {got}"),
+                }
+            }
+        }
+        assert!(reachable > 100);
     }
 
     #[test]

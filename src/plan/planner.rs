@@ -13,7 +13,7 @@ use super::result::{PlanResult, PlanStats};
 use super::search::{search, Outcome, Stop};
 use super::segment::{sample, Segment};
 use super::shots::cost_of;
-use crate::geometry::{angle_diff, wrap_angle, Pose2};
+use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
 use crate::model::{ModelError, ModelKind, TurningModel, Vehicle};
 use std::collections::VecDeque;
@@ -410,6 +410,5 @@ fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
     let mut out = r.clone();
     out.start.yaw = wrap_angle(r.start.yaw);
     out.goal.yaw = wrap_angle(r.goal.yaw);
-    let _ = angle_diff;
     Ok(out)
 }

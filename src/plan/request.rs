@@ -157,8 +157,8 @@ pub struct PlannerConfig {
     pub yaw_bins: usize,
     /// Position cell of the search lattice (m); also the 2D heuristic's grid.
     pub cell: f64,
-    /// Heuristic weight (1 = plain A*). 1.2 expands about 4x fewer nodes than 1.0 on the Nav2
-    /// benchmark for paths about 1 % longer (see the README).
+    /// Heuristic weight (1 = plain A*). 1.2 plans 5x faster than 1.0 on the Nav2 benchmark
+    /// for paths 0.8 % longer (see the README).
     pub heuristic_weight: f64,
     /// Analytic expansion is tried every this many expansions far from the goal.
     pub analytic_interval: usize,
