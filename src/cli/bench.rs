@@ -1,31 +1,23 @@
 //! `trackplan bench`: many plans in one process, with a summary and per-pair rows.
 
-use super::map::MapSource;
+use super::plan::PlanSetup;
 use super::{print_json, CliError};
 use crate::geometry::Pose2;
 use crate::map::{movingai, MapHandle, OccupancyGrid};
-use crate::model::{ModelKind, Vehicle};
 use crate::plan::lower_bound::any_angle_length;
-use crate::plan::{PlanMode, PlanRequest, Planner};
+use crate::plan::Planner;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use serde_json::json;
 use std::path::PathBuf;
-use std::time::Duration;
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Map file (`.yaml` ROS, `.pgm`, `.map` MovingAI).
-    #[arg(long = "map")]
-    pub map: PathBuf,
-    /// Resolution (m/cell) for formats that carry none.
-    #[arg(long)]
-    pub resolution: Option<f64>,
-    /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
-    #[arg(long, default_value_t = 1)]
-    pub upsample: usize,
+    /// Map, vehicle, mode and search settings.
+    #[command(flatten)]
+    pub setup: PlanSetup,
     /// Start/goal pairs: a JSON array of `{"start": [x, y, yaw], "goal": [x, y, yaw]}`.
     #[arg(long, conflicts_with = "scen")]
     pub pairs: Option<PathBuf>,
@@ -35,21 +27,6 @@ pub struct BenchArgs {
     /// Use at most this many pairs (the first ones).
     #[arg(long)]
     pub count: Option<usize>,
-    /// Allowed motions: tracked, forward or reverse.
-    #[arg(long, default_value = "tracked")]
-    pub mode: String,
-    /// Turning model: fitted, physics or ideal.
-    #[arg(long, default_value = "fitted")]
-    pub model: String,
-    /// Vehicle profile (TOML).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Per-plan wall-clock budget (ms).
-    #[arg(long, default_value_t = 1000)]
-    pub time_budget_ms: u64,
-    /// Search tunables.
-    #[command(flatten)]
-    pub tuning: super::plan::Tuning,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -130,21 +107,15 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Runs `trackplan bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
-    let mode: PlanMode = args.mode.parse()?;
-    let kind: ModelKind = args.model.parse()?;
-    let vehicle = Vehicle::load_or_default(args.vehicle.as_deref())?;
-    let source = MapSource {
-        file: args.map.clone(),
-        resolution: args.resolution,
-        upsample: args.upsample,
-    };
+    let setup = &args.setup;
+    setup.request(Pose2::default(), Pose2::default())?;
+    let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
     let pairs = load_pairs(&args, &base)?;
     let map = source.finish(&base)?;
-    let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
-    planner.warm_up();
+    let planner = setup.planner()?;
     map.clearance();
 
     let bar = ProgressBar::new(pairs.len() as u64);
@@ -154,8 +125,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     );
     let mut rows = Vec::with_capacity(pairs.len());
     for &(start, goal) in &pairs {
-        let mut request = PlanRequest::new(start, goal).with_mode(mode);
-        request.time_budget = Duration::from_millis(args.time_budget_ms);
+        let request = setup.request(start, goal)?;
         let result = planner.plan(&map, None, &request);
         let lower_bound = lower_bound(&map, &planner, start, goal);
         rows.push(match result {
@@ -199,9 +169,9 @@ fn report(args: &BenchArgs, rows: &[Row]) {
     let mut times: Vec<f64> = ok.iter().map(|r| r.planning_ms).collect();
     times.sort_by(f64::total_cmp);
     let summary = json!({
-        "map": args.map.display().to_string(),
-        "mode": args.mode,
-        "model": args.model,
+        "map": args.setup.map.display().to_string(),
+        "mode": args.setup.mode,
+        "model": args.setup.model,
         "pairs": rows.len(),
         "success_rate": ok.len() as f64 / rows.len() as f64,
         "time_ms_mean": mean(times.iter().copied()),

@@ -2,6 +2,7 @@
 
 use super::map::{parse_pose, MapSource};
 use super::{print_json, CliError};
+use crate::geometry::Pose2;
 use crate::model::{ModelKind, Vehicle};
 use crate::plan::{PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
 use clap::Args;
@@ -9,9 +10,10 @@ use serde_json::{json, Value};
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Arguments of `trackplan plan`.
+/// What `plan` and `bench` share: the map, the vehicle and model, the mode, the budget and
+/// the search tunables (defaults: [`PlannerConfig::default`]).
 #[derive(Debug, Args)]
-pub struct PlanArgs {
+pub struct PlanSetup {
     /// Map file (`.yaml` ROS, `.pgm`, `.map` MovingAI).
     #[arg(long = "map")]
     pub map: PathBuf,
@@ -21,12 +23,6 @@ pub struct PlanArgs {
     /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
     #[arg(long, default_value_t = 1)]
     pub upsample: usize,
-    /// Start pose `x,y,yaw` (m, m, rad).
-    #[arg(long, allow_hyphen_values = true)]
-    pub start: String,
-    /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
-    #[arg(long, allow_hyphen_values = true)]
-    pub goal: String,
     /// Allowed motions: tracked (forward, reverse, pivots), forward, or reverse.
     #[arg(long, default_value = "tracked")]
     pub mode: String,
@@ -36,20 +32,9 @@ pub struct PlanArgs {
     /// Vehicle profile (TOML); default: the paper's Table 1.
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
-    /// Wall-clock budget (ms).
+    /// Wall-clock budget per plan (ms).
     #[arg(long, default_value_t = 1000)]
     pub time_budget_ms: u64,
-    /// Search tunables.
-    #[command(flatten)]
-    pub tuning: super::plan::Tuning,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// Search tunables shared by `plan` and `bench` (defaults: [`PlannerConfig::default`]).
-#[derive(Debug, Args)]
-pub struct Tuning {
     /// Heuristic weight (>= 1; larger is faster and less optimal).
     #[arg(long)]
     pub heuristic_weight: Option<f64>,
@@ -64,28 +49,66 @@ pub struct Tuning {
     pub turn_levels: Option<usize>,
 }
 
-impl Tuning {
+impl PlanSetup {
+    /// The map source these arguments name.
+    pub(crate) fn source(&self) -> MapSource {
+        MapSource {
+            file: self.map.clone(),
+            resolution: self.resolution,
+            upsample: self.upsample,
+        }
+    }
+
     /// The default config with the given overrides.
     pub fn config(&self) -> PlannerConfig {
         let mut c = PlannerConfig::default();
-        if let Some(w) = self.heuristic_weight {
-            c.heuristic_weight = w;
-        }
-        if let Some(cell) = self.lattice_cell {
-            c.cell = cell;
-        }
-        if let Some(b) = self.yaw_bins {
-            c.yaw_bins = b;
-        }
-        if let Some(t) = self.turn_levels {
-            c.turn_levels = t;
-        }
+        c.heuristic_weight = self.heuristic_weight.unwrap_or(c.heuristic_weight);
+        c.cell = self.lattice_cell.unwrap_or(c.cell);
+        c.yaw_bins = self.yaw_bins.unwrap_or(c.yaw_bins);
+        c.turn_levels = self.turn_levels.unwrap_or(c.turn_levels);
         c
+    }
+
+    /// A planner with its per-vehicle tables built, so plan times exclude start-up work.
+    pub(crate) fn planner(&self) -> Result<Planner, CliError> {
+        let kind: ModelKind = self.model.parse()?;
+        let vehicle = Vehicle::load_or_default(self.vehicle.as_deref())?;
+        let planner = Planner::new(&vehicle, kind, self.config())?;
+        planner.warm_up();
+        Ok(planner)
+    }
+
+    /// A request from `start` to `goal` in the chosen mode and budget.
+    pub(crate) fn request(&self, start: Pose2, goal: Pose2) -> Result<PlanRequest, CliError> {
+        if self.time_budget_ms == 0 {
+            return Err("--time-budget-ms must be positive".into());
+        }
+        let mode: PlanMode = self.mode.parse()?;
+        let mut request = PlanRequest::new(start, goal).with_mode(mode);
+        request.time_budget = Duration::from_millis(self.time_budget_ms);
+        Ok(request)
     }
 }
 
+/// Arguments of `trackplan plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Map, vehicle, mode and search settings.
+    #[command(flatten)]
+    pub setup: PlanSetup,
+    /// Start pose `x,y,yaw` (m, m, rad).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
-pub(crate) fn parse_goal(s: &str) -> Result<(crate::geometry::Pose2, bool), String> {
+pub(crate) fn parse_goal(s: &str) -> Result<(Pose2, bool), String> {
     match s.rsplit_once(',') {
         Some((xy, yaw)) if yaw.trim() == "any" => parse_pose(&format!("{xy},0")).map(|p| (p, true)),
         _ => parse_pose(s).map(|p| (p, false)),
@@ -96,26 +119,12 @@ pub(crate) fn parse_goal(s: &str) -> Result<(crate::geometry::Pose2, bool), Stri
 pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let start = parse_pose(&args.start)?;
     let (goal, yaw_free) = parse_goal(&args.goal)?;
-    let mode: PlanMode = args.mode.parse()?;
-    let kind: ModelKind = args.model.parse()?;
-    if args.time_budget_ms == 0 {
-        return Err("--time-budget-ms must be positive".into());
-    }
-    let vehicle = Vehicle::load_or_default(args.vehicle.as_deref())?;
-    let map = MapSource {
-        file: args.map.clone(),
-        resolution: args.resolution,
-        upsample: args.upsample,
-    }
-    .load()?;
-    let planner = Planner::new(&vehicle, kind, args.tuning.config())?;
-    // Per-vehicle tables are start-up work; keep them out of the reported planning time.
-    planner.warm_up();
-    let mut request = PlanRequest::new(start, goal).with_mode(mode);
-    request.time_budget = Duration::from_millis(args.time_budget_ms);
+    let mut request = args.setup.request(start, goal)?;
     if yaw_free {
         request.tolerance.yaw = None;
     }
+    let planner = args.setup.planner()?;
+    let map = args.setup.source().load()?;
     let result = planner.plan(&map, None, &request);
     match (&result, args.json) {
         (Ok(r), true) => print_json(&result_json(r)),
