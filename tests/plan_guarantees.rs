@@ -83,6 +83,27 @@ fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
 }
 
 #[test]
+fn every_turning_model_plans() {
+    let map = shipped("warehouse");
+    let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));
+    for kind in ModelKind::ALL {
+        let p = trackplan::plan::Planner::new(
+            &Vehicle::default(),
+            kind,
+            trackplan::plan::PlannerConfig::default(),
+        )
+        .unwrap();
+        let plan = p.plan(&map, None, &req).unwrap();
+        for s in plan.segments.iter().filter(|s| !s.is_pivot()) {
+            assert!(
+                s.curvature.abs() <= p.model().max_curvature() * (1.0 + 1e-9),
+                "{kind}"
+            );
+        }
+    }
+}
+
+#[test]
 fn segment_commands_match_their_geometry() {
     let map = shipped("warehouse");
     let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));

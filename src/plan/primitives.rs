@@ -54,10 +54,10 @@ pub fn at_limit(s: SprocketSpeeds, limit: f64) -> SprocketSpeeds {
     }
 }
 
-/// The sprocket command (faster track at the limit) for an arc of `curvature` (1/m) in
-/// `direction`. The model is asked at a slow speed (0.1 m/s, halved while it needs more than
-/// the sprocket limit) so any vehicle can drive the arc.
-pub fn arc_command(
+/// The sprocket command for an arc of `curvature` (1/m) in `direction`, at a slow speed
+/// (0.1 m/s, halved while it needs more than the sprocket limit) so any vehicle can drive it.
+/// For the `Physics` model the ratio changes slightly with speed; this is the slow one.
+pub fn slow_arc_command(
     model: &TurningModel,
     curvature: f64,
     direction: i8,
@@ -65,11 +65,20 @@ pub fn arc_command(
     let mut speed = 0.1;
     loop {
         match model.inverse(curvature, f64::from(direction) * speed) {
-            Ok(s) => return Ok(at_limit(s, model.max_sprocket_speed())),
+            Ok(s) => return Ok(s),
             Err(ModelError::SprocketLimit { .. }) if speed > 1e-6 => speed *= 0.5,
             Err(e) => return Err(e),
         }
     }
+}
+
+/// [`slow_arc_command`] scaled so the faster track runs at the limit: the ratio the arc needs.
+pub fn arc_command(
+    model: &TurningModel,
+    curvature: f64,
+    direction: i8,
+) -> Result<SprocketSpeeds, ModelError> {
+    slow_arc_command(model, curvature, direction).map(|s| at_limit(s, model.max_sprocket_speed()))
 }
 
 /// The counter-rotating command for a pivot with sense `direction` (+1 CCW), at the limit.
@@ -111,8 +120,9 @@ impl PrimitiveSet {
                     let wanted = sign * k as f64 * bin / step;
                     let wanted = wanted.clamp(-model.max_curvature(), model.max_curvature());
                     // Sprocket command for the arc, then the arc that command really drives.
-                    let s = arc_command(model, wanted, dir)?;
-                    let motion = model.forward(s)?;
+                    let slow = slow_arc_command(model, wanted, dir)?;
+                    let motion = model.forward(slow)?;
+                    let s = at_limit(slow, model.max_sprocket_speed());
                     let curvature = if k == 0 { 0.0 } else { motion.curvature() };
                     max_curvature = max_curvature.max(curvature.abs());
                     primitives.push(Primitive {
