@@ -172,8 +172,11 @@ impl SearchProblem for HybridProblem<'_> {
     }
 
     fn try_finish(&mut self, s: &State, _g: f64, h: f64, expansion: usize) -> bool {
+        // Every expansion near the goal; farther away at an interval growing with the
+        // distance (one per `analytic_near` metres of heuristic), capped at `analytic_interval`.
         let near = h <= self.analytic_near;
-        if !(near || expansion % self.analytic_interval.max(1) == 0) {
+        let interval = ((h / self.analytic_near) as usize).clamp(1, self.analytic_interval.max(1));
+        if !(near || expansion % interval == 0) {
             return false;
         }
         self.shots += 1;

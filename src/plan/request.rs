@@ -160,7 +160,8 @@ pub struct PlannerConfig {
     /// Heuristic weight (1 = plain A*). 1.2 plans 5x faster than 1.0 on the Nav2 benchmark
     /// for paths 0.8 % longer (see the README).
     pub heuristic_weight: f64,
-    /// Analytic expansion is tried every this many expansions far from the goal.
+    /// Analytic expansion is tried at an interval of `h / analytic_near` expansions (h the
+    /// heuristic, m), at most this many.
     pub analytic_interval: usize,
     /// Within this heuristic distance of the goal (m) it is tried at every expansion.
     pub analytic_near: f64,
