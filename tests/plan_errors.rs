@@ -203,6 +203,26 @@ fn bad_planner_configs_are_rejected() {
             heuristic_weight: 0.5,
             ..PlannerConfig::default()
         },
+        PlannerConfig {
+            cell: 1e9,
+            ..PlannerConfig::default()
+        },
+        PlannerConfig {
+            turn_levels: 0,
+            ..PlannerConfig::default()
+        },
+        PlannerConfig {
+            pivot_bins: [0, 6],
+            ..PlannerConfig::default()
+        },
+        PlannerConfig {
+            analytic_near: f64::NAN,
+            ..PlannerConfig::default()
+        },
+        PlannerConfig {
+            analytic_interval: 0,
+            ..PlannerConfig::default()
+        },
     ] {
         assert!(matches!(
             Planner::new(&v, ModelKind::Fitted, c),

@@ -104,6 +104,44 @@ fn every_turning_model_plans() {
 }
 
 #[test]
+fn primitive_radii_match_the_closed_form_and_the_physics() {
+    // Independent of the model code: R_y = c1 (d/2)(1 + q)/(1 - q) + c2 for the slow/fast
+    // ratio q of the primitive's own sprocket command (eq. 21 with eq. 19), and the MWD
+    // solver at that command agrees within the fit's 1.1 % error.
+    let v = Vehicle::default();
+    let fit = trackplan::model::fit(&v, &trackplan::model::FitGrid::default())
+        .unwrap()
+        .coefficients;
+    let solver = trackplan::model::MwdSolver::new(&v);
+    for p in planner().primitives(PlanMode::Tracked).primitives.iter() {
+        if p.is_pivot() || p.curvature == 0.0 {
+            continue;
+        }
+        let s = p.sprockets;
+        let (slow, fast) = if s.left.abs() < s.right.abs() {
+            (s.left, s.right)
+        } else {
+            (s.right, s.left)
+        };
+        let q = slow / fast;
+        let radius = fit.c1 * 0.5 * v.gauge * (1.0 + q) / (1.0 - q) + fit.c2;
+        assert!(
+            (1.0 / p.curvature.abs() - radius).abs() < 1e-9 * radius,
+            "{p:?}"
+        );
+        let (truth, _) = solver.solve_motion(s).unwrap();
+        let rel = (truth.icr_y().abs() - radius).abs() / radius;
+        assert!(
+            rel < 0.012,
+            "primitive radius {radius} vs physics {}",
+            truth.icr_y()
+        );
+        // Left turns when the right track is faster, forward or reverse.
+        assert_eq!(p.curvature > 0.0, s.right.abs() > s.left.abs());
+    }
+}
+
+#[test]
 fn segment_commands_match_their_geometry() {
     let map = shipped("warehouse");
     let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));

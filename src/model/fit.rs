@@ -120,12 +120,13 @@ impl FitGrid {
                 self.min_speed, self.max_speed, self.step
             )));
         }
-        let n = ((self.max_speed - self.min_speed) / self.step + 1e-9).floor() as usize + 1;
-        if n > 2001 {
+        let count = ((self.max_speed - self.min_speed) / self.step + 1e-9).floor() + 1.0;
+        if count > 2001.0 {
             return Err(FitError::InvalidGrid(format!(
-                "{n} speeds per axis is more than 2001"
+                "{count:.0} speeds per axis is more than 2001"
             )));
         }
+        let n = count as usize;
         let speeds: Vec<f64> = (0..n)
             .map(|i| self.min_speed + self.step * i as f64)
             .collect();
@@ -150,7 +151,8 @@ impl FitGrid {
 /// `R_y` is fitted to minimise the squared *relative* error `sum ((c1 R_ydd + c2 - R_y) / R_y)²`
 /// (a weighted linear least squares problem), because the planner cares about curvature, and a
 /// plain absolute fit would be dominated by the nearly straight points whose `R_y` is large.
-/// `w_z = c3 w_zdd` and `alpha = c4 v²` are fitted through the origin the same way.
+/// `w_z = c3 w_zdd` is fitted through the origin on relative error the same way, and
+/// `alpha = c4 v²` through the origin on absolute error.
 pub fn fit(vehicle: &Vehicle, grid: &FitGrid) -> Result<FitReport, FitError> {
     let solver = MwdSolver::new(vehicle);
     let points = grid.points()?;
@@ -186,7 +188,9 @@ pub fn fit(vehicle: &Vehicle, grid: &FitGrid) -> Result<FitReport, FitError> {
     let (c1, c2) = (sol[0], sol[1]);
     // w_z: relative least squares through the origin, minimise sum (c3 w_zdd / w_z - 1)².
     let c3 = ratio_fit(samples.iter().map(|s| (s.wz_dd / s.wz, 1.0)));
-    // alpha: same, weighted by 1/alpha; alpha > 0 on this domain (ICR ahead of the centre).
+    // alpha: plain least squares through the origin (alpha > 0 on this domain: the ICR is
+    // ahead of the centre); relative weighting would be dominated by the tiny near-straight
+    // slips.
     let c4 = ratio_fit(samples.iter().map(|s| (s.v * s.v, s.alpha)));
     let coefficients = FitCoefficients { c1, c2, c3, c4 };
     let (mut max_ry, mut sum_ry, mut max_wz, mut sum_wz, mut max_alpha) =

@@ -168,9 +168,11 @@ impl PhysicsTable {
             [o[0] - target[0], o[1] - target[1]]
         };
         let scale = target[0].abs() + target[1].abs();
+        let mut residual = f64::INFINITY;
         for _ in 0..60 {
             let f = eval(s);
-            if f[0].abs() + f[1].abs() <= 1e-13 * scale {
+            residual = (f[0].abs() + f[1].abs()) / scale;
+            if residual <= 1e-13 {
                 break;
             }
             let h = 1e-7 * (1.0 + s.max_abs());
@@ -186,6 +188,15 @@ impl PhysicsTable {
                 s.left - (d * f[0] - b * f[1]) / det,
                 s.right - (-c * f[0] + a * f[1]) / det,
             );
+        }
+        let f = eval(s);
+        residual = residual.min((f[0].abs() + f[1].abs()) / scale);
+        if !(residual <= 1e-9) || !s.is_finite() {
+            return Err(ModelError::NoInverse {
+                curvature: target[1] / target[0],
+                speed: target[0],
+                residual,
+            });
         }
         check_limit(s, self.max_sprocket_speed)
     }

@@ -112,6 +112,16 @@ pub enum ModelError {
         /// Which rule it breaks.
         reason: &'static str,
     },
+    /// The numerical inverse did not converge (Physics model).
+    #[error("no sprocket command found for curvature {curvature:.4} 1/m at {speed:.4} m/s (relative residual {residual:.2e})")]
+    NoInverse {
+        /// Requested curvature (1/m).
+        curvature: f64,
+        /// Requested forward speed (m/s).
+        speed: f64,
+        /// Best relative residual reached.
+        residual: f64,
+    },
     /// The physics solver failed.
     #[error(transparent)]
     Physics(#[from] PhysicsError),

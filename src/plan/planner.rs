@@ -67,12 +67,22 @@ impl Planner {
         kind: ModelKind,
         config: PlannerConfig,
     ) -> Result<Self, PlannerError> {
-        if !(config.cell.is_finite() && config.cell > 0.0)
-            || !(8..=720).contains(&config.yaw_bins)
-            || !(config.heuristic_weight.is_finite() && config.heuristic_weight >= 1.0)
-        {
+        let c = &config;
+        let ok = c.cell.is_finite()
+            && (0.01..=10.0).contains(&c.cell)
+            && (8..=720).contains(&c.yaw_bins)
+            && c.heuristic_weight.is_finite()
+            && (1.0..=10.0).contains(&c.heuristic_weight)
+            && c.analytic_interval >= 1
+            && c.analytic_near.is_finite()
+            && c.analytic_near > 0.0
+            && (1..=8).contains(&c.turn_levels)
+            && c.pivot_bins.iter().all(|&b| b >= 1 && b <= c.yaw_bins / 2);
+        if !ok {
             return Err(PlannerError::Config(format!(
-                "need cell > 0, 8 <= yaw_bins <= 720, heuristic_weight >= 1; got {config:?}"
+                "need 0.01 <= cell <= 10 m, 8 <= yaw_bins <= 720, 1 <= heuristic_weight <= 10, \
+                 analytic_interval >= 1, analytic_near > 0, 1 <= turn_levels <= 8 and pivot bins \
+                 in 1..=yaw_bins/2; got {config:?}"
             )));
         }
         let model = TurningModel::build(kind, vehicle)?;
@@ -190,6 +200,13 @@ impl Planner {
     ) -> Result<PlanResult, PlanError> {
         let started = Instant::now();
         let request = normalise(request)?;
+        let (w, h) = map.grid().extent();
+        if w.max(h) / self.config.cell >= f64::from(1u32 << 21) {
+            return Err(PlanError::InvalidRequest(format!(
+                "the map ({w:.0} m x {h:.0} m) has more than 2^21 lattice cells of {} m per side",
+                self.config.cell
+            )));
+        }
         let mut checker = CollisionChecker::new(map.clone(), self.footprint.clone());
         if let Some(o) = &obstacles {
             checker = checker.with_obstacles(o.clone());
@@ -278,13 +295,20 @@ impl Planner {
         if finished {
             raw.extend(tail);
         }
+        // Shortcuts are costed without clearance, so with a clearance cost they would undo
+        // the detours the search chose for it.
+        let attempts = if request.costs.clearance_weight > 0.0 {
+            0
+        } else {
+            self.config.shortcut_attempts
+        };
         let mut segments = shortcut(
             raw.clone(),
             &checker,
             self.min_radius(),
             request.mode,
             &request.costs,
-            self.config.shortcut_attempts,
+            attempts,
         );
         if !segments.iter().all(|s| checker.motion_free(&s.motion())) {
             // Never return an unchecked path: fall back to the search's own (checked) chain.

@@ -160,10 +160,11 @@ pub struct PlannerConfig {
     /// Heuristic weight (1 = plain A*). 1.2 plans 5x faster than 1.0 on the Nav2 benchmark
     /// for paths 0.8 % longer (see the README).
     pub heuristic_weight: f64,
-    /// Analytic expansion is tried at an interval of `h / analytic_near` expansions (h the
-    /// heuristic, m), at most this many.
+    /// Analytic expansion is tried every `floor(h / analytic_near)` expansions (h the
+    /// heuristic, m; every expansion below `2 * analytic_near`), at most this many.
     pub analytic_interval: usize,
-    /// Within this heuristic distance of the goal (m) it is tried at every expansion.
+    /// Distance scale of the analytic-expansion interval (m); within it shots also try more
+    /// candidates.
     pub analytic_near: f64,
     /// Non-zero curvature levels per side, evenly spaced up to the model's tightest arc.
     pub turn_levels: usize,

@@ -39,8 +39,10 @@ pub struct Segment {
     pub curvature: f64,
     /// +1 forward / -1 reverse; for a pivot +1 CCW / -1 CW.
     pub direction: i8,
-    /// Sprocket speeds that drive it with the faster track at the vehicle's limit (rad/s);
-    /// their ratio is what the segment needs, at any speed.
+    /// Sprocket speeds that drive it with the faster track at the vehicle's limit (rad/s):
+    /// the ratio the segment needs. With the fitted and ideal models the ratio is the same at
+    /// every speed; with the physics model it is the low-speed ratio (centrifugal slip changes
+    /// it slightly at speed, which the profile stage accounts for).
     pub sprockets: SprocketSpeeds,
 }
 
