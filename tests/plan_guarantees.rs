@@ -282,3 +282,32 @@ fn nav2_benchmark_pairs_give_valid_paths() {
         assert_valid(&map, &req, &plan);
     }
 }
+
+#[test]
+fn one_planner_serves_threads_in_parallel_with_the_same_answers() {
+    let map = shipped("yard");
+    let reqs: Vec<PlanRequest> = [(3.0, 3.0), (27.0, 3.0), (3.0, 27.0), (15.0, 5.0)]
+        .iter()
+        .map(|&(x, y)| PlanRequest::new(Pose2::new(x, y, 0.0), Pose2::new(26.0, 26.0, 1.0)))
+        .collect();
+    let serial: Vec<_> = reqs
+        .iter()
+        .map(|r| planner().plan(&map, None, r).unwrap())
+        .collect();
+    let parallel: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = reqs
+            .iter()
+            .map(|r| {
+                let map = map.clone();
+                scope.spawn(move || planner().plan(&map, None, r).unwrap())
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (a, b) in serial.iter().zip(&parallel) {
+        assert_eq!(a.segments, b.segments);
+    }
+    for (r, p) in reqs.iter().zip(&serial) {
+        assert_valid(&map, r, p);
+    }
+}

@@ -111,6 +111,7 @@ pub struct LazyDistance {
     /// Distance (m) per cell; `INFINITY` until settled or when unreachable.
     dist: Vec<f32>,
     settled: Vec<bool>,
+    settled_total: usize,
     heap: BinaryHeap<Reverse<(u32, u32)>>,
 }
 
@@ -127,8 +128,14 @@ impl LazyDistance {
             grid,
             dist,
             settled: vec![false; n],
+            settled_total: 0,
             heap,
         })
+    }
+
+    /// How many cells are settled so far (the work already done).
+    pub fn settled_count(&self) -> usize {
+        self.settled_total
     }
 
     /// Shortest passable distance (m) from `p` to the goal; `INFINITY` when unreachable or
@@ -155,6 +162,7 @@ impl LazyDistance {
                 continue;
             }
             self.settled[u] = true;
+            self.settled_total += 1;
             let (ux, uy) = ((u as i64) % w, (u as i64) / w);
             for (dx, dy) in [
                 (1, 0),

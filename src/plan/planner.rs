@@ -230,7 +230,9 @@ impl Planner {
             }
             None => self.distance_field(map, request.goal).ok_or(goal_outside)?,
         };
-        let mut distance = field.lock().unwrap_or_else(|e| e.into_inner());
+        // Search on a private copy so concurrent plans to the same goal run in parallel; the
+        // copy goes back into the cache afterwards if it settled more of the field.
+        let mut distance = field.lock().unwrap_or_else(|e| e.into_inner()).clone();
         let table = match request.mode {
             PlanMode::Forward => self.curve_table(CurveKind::Dubins),
             _ => self.curve_table(CurveKind::ReedsShepp),
@@ -258,7 +260,12 @@ impl Planner {
         };
         let outcome = search(&mut problem, start, self.config.heuristic_weight);
         let tail = std::mem::take(&mut problem.tail);
-        drop(distance);
+        {
+            let mut cached = field.lock().unwrap_or_else(|e| e.into_inner());
+            if distance.settled_count() > cached.settled_count() {
+                *cached = distance;
+            }
+        }
         let (path, finished, expansions) = match outcome {
             Outcome::Found {
                 path,
