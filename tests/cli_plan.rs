@@ -174,3 +174,18 @@ fn bench_json_summarises_every_pair() {
     assert_ne!(code, 0);
     assert_eq!(err.trim_end().lines().count(), 1);
 }
+
+#[test]
+fn a_closed_output_pipe_ends_quietly_not_with_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+        .args(["model", "fit"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    // Rust's panic exit code is 101; a broken pipe must not look like a crash.
+    assert_ne!(out.status.code(), Some(101));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+}
