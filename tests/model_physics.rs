@@ -226,6 +226,21 @@ fn hard_cases_converge_and_balance() {
 }
 
 #[test]
+fn table1_converges_on_a_dense_grid_of_commands() {
+    let v = table1();
+    let solver = MwdSolver::new(&v);
+    let mut worst = 0.0f64;
+    for i in 0..=100 {
+        for j in 0..=100 {
+            let s = SprocketSpeeds::new(-50.0 + i as f64, -50.0 + j as f64);
+            let t = solver.solve(s).unwrap();
+            worst = worst.max(equilibrium_residual(&v, &t));
+        }
+    }
+    assert!(worst < 1e-11, "worst residual {worst}");
+}
+
+#[test]
 fn friction_turns_slower_and_wider_than_the_ideal_drive() {
     // The paper's eqs. 23–25: R_y > R_ydd and w_z < w_zdd throughout its domain.
     let v = table1();

@@ -11,7 +11,7 @@
 //!
 //! Robustness where `fsolve` is not: the Coulomb law is not differentiable at zero slip
 //! (straight motion, `k = 1`, `b -> 0`), and short tracks really do have sticking wheels
-//! (for `b` below about 0.06 m on Table 1 the wheel at the ICR sticks and carries the
+//! (for `b` below about 0.08 m on Table 1 the wheel at the ICR sticks and carries the
 //! balancing force). We give the law a stick zone of width `stick_speed` (default 1e-8 of
 //! the fastest track speed): inside it the force grows linearly with slip and stays below
 //! `mu N`, which is what Coulomb friction allows a sticking wheel; outside it the law is
