@@ -149,7 +149,8 @@ pub fn result_json(r: &PlanResult) -> Value {
         })).collect::<Vec<_>>(),
         "poses": r.poses.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>(),
         "stats": {
-            "planning_ms": s.planning_ms, "expansions": s.expansions, "length": s.length,
+            "planning_ms": s.planning_ms, "expansions": s.expansions, "shots": s.shots,
+            "length": s.length,
             "reverse_length": s.reverse_length, "cusps": s.cusps, "pivot_angle": s.pivot_angle,
             "min_clearance": s.min_clearance, "cost": s.cost,
         },

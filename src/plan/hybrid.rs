@@ -171,7 +171,7 @@ impl SearchProblem for HybridProblem<'_> {
                 .is_none_or(|y| angle_diff(goal.yaw, s.pose.yaw).abs() <= y)
     }
 
-    fn try_finish(&mut self, s: &State, _g: f64, h: f64, expansion: usize) -> bool {
+    fn try_finish(&mut self, s: &State, h: f64, expansion: usize) -> bool {
         // Every expansion near the goal; farther away at an interval growing with the
         // distance (one per `analytic_near` metres of heuristic), capped at `analytic_interval`.
         let near = h <= self.analytic_near;

@@ -213,26 +213,30 @@ impl Planner {
         }
         self.check_ends(&checker, &request)?;
 
-        let goal_outside = PlanError::GoalOutsideMap {
+        let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,
             y: request.goal.y,
         };
-        let field = match obstacles.as_deref().filter(|o| !o.is_empty()) {
-            // Sensor points change per request: their heuristic field is not cached.
+        // Sensor points change per request, so their 2D field is neither cached nor shared.
+        // Otherwise search on a private copy of the cached field, so concurrent plans to one
+        // goal run in parallel; the copy goes back afterwards if it settled more cells.
+        let (cached, mut distance) = match obstacles.as_deref().filter(|o| !o.is_empty()) {
             Some(points) => {
                 let grid = self
                     .passable_grid(map)
                     .with_points(points, self.footprint.inscribed_radius());
-                Arc::new(Mutex::new(
-                    LazyDistance::new(Arc::new(grid), request.goal.position())
-                        .ok_or(goal_outside)?,
-                ))
+                let field = LazyDistance::new(Arc::new(grid), request.goal.position())
+                    .ok_or_else(goal_outside)?;
+                (None, field)
             }
-            None => self.distance_field(map, request.goal).ok_or(goal_outside)?,
+            None => {
+                let shared = self
+                    .distance_field(map, request.goal)
+                    .ok_or_else(goal_outside)?;
+                let copy = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
+                (Some(shared), copy)
+            }
         };
-        // Search on a private copy so concurrent plans to the same goal run in parallel; the
-        // copy goes back into the cache afterwards if it settled more of the field.
-        let mut distance = field.lock().unwrap_or_else(|e| e.into_inner()).clone();
         let table = match request.mode {
             PlanMode::Forward => self.curve_table(CurveKind::Dubins),
             _ => self.curve_table(CurveKind::ReedsShepp),
@@ -260,10 +264,11 @@ impl Planner {
         };
         let outcome = search(&mut problem, start, self.config.heuristic_weight);
         let tail = std::mem::take(&mut problem.tail);
-        {
-            let mut cached = field.lock().unwrap_or_else(|e| e.into_inner());
-            if distance.settled_count() > cached.settled_count() {
-                *cached = distance;
+        let shots = problem.shots;
+        if let Some(shared) = cached {
+            let mut field = shared.lock().unwrap_or_else(|e| e.into_inner());
+            if distance.settled_count() > field.settled_count() {
+                *field = distance;
             }
         }
         let (path, finished, expansions) = match outcome {
@@ -337,6 +342,7 @@ impl Planner {
         let stats = PlanStats {
             planning_ms: started.elapsed().as_secs_f64() * 1e3,
             expansions,
+            shots,
             // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
             length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
             reverse_length: 0.0

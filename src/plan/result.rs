@@ -11,6 +11,8 @@ pub struct PlanStats {
     pub planning_ms: f64,
     /// Search expansions.
     pub expansions: usize,
+    /// Analytic shots tried during the search.
+    pub shots: usize,
     /// Distance driven by the body origin (m).
     pub length: f64,
     /// Of which in reverse (m).

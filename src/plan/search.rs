@@ -34,9 +34,9 @@ pub trait SearchProblem {
     fn successors(&mut self, state: &Self::State, out: &mut Vec<(Self::State, Self::Action, f64)>);
     /// True when `state` satisfies the goal on its own.
     fn is_goal(&self, state: &Self::State) -> bool;
-    /// Tries to finish from `state` (reached at cost `g`, heuristic `h`) with a tail the
-    /// problem remembers; returns true on success. `expansion` counts expansions so far.
-    fn try_finish(&mut self, state: &Self::State, g: f64, h: f64, expansion: usize) -> bool;
+    /// Tries to finish from `state` (heuristic `h`) with a tail the problem remembers;
+    /// returns true on success. `expansion` counts expansions so far.
+    fn try_finish(&mut self, state: &Self::State, h: f64, expansion: usize) -> bool;
     /// Asked once per expansion; `Some` stops the search.
     fn should_stop(&mut self, expansions: usize) -> Option<Stop>;
 }
@@ -146,7 +146,7 @@ pub fn search<P: SearchProblem>(
         if problem.is_goal(&state) {
             return found(&nodes, n, false, expansions);
         }
-        if problem.try_finish(&state, g, h, expansions) {
+        if problem.try_finish(&state, h, expansions) {
             return found(&nodes, n, true, expansions);
         }
         expansions += 1;
@@ -254,7 +254,7 @@ mod tests {
         fn is_goal(&self, s: &i64) -> bool {
             *s == self.goal
         }
-        fn try_finish(&mut self, _: &i64, _: f64, _: f64, _: usize) -> bool {
+        fn try_finish(&mut self, _: &i64, _: f64, _: usize) -> bool {
             false
         }
         fn should_stop(&mut self, e: usize) -> Option<Stop> {
