@@ -311,3 +311,51 @@ fn one_planner_serves_threads_in_parallel_with_the_same_answers() {
         assert_valid(&map, r, p);
     }
 }
+
+#[test]
+fn a_safety_margin_is_kept_along_the_whole_path() {
+    let map = shipped("yard");
+    let checker = trackplan::map::CollisionChecker::new(
+        map.clone(),
+        trackplan::map::Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
+    for (start, goal) in [
+        (Pose2::new(3.0, 15.0, 0.0), Pose2::new(27.0, 15.0, 0.0)),
+        (Pose2::new(2.0, 2.0, 0.0), Pose2::new(27.0, 27.0, 3.0)),
+    ] {
+        let plain = planner()
+            .plan(&map, None, &PlanRequest::new(start, goal))
+            .unwrap();
+        let mut req = PlanRequest::new(start, goal);
+        req.safety_margin = 0.25;
+        let plan = planner().plan(&map, None, &req).unwrap();
+        assert_valid(&map, &req, &plan);
+        let m = plan.stats.safety_margin;
+        // Reduced where an end has less room (minus the sweeps' own 5 cm), never raised.
+        assert!(m > 0.1 && m <= 0.25, "margin used {m}");
+        for s in &plan.segments {
+            let step = if s.is_pivot() {
+                0.5f64.to_radians()
+            } else {
+                0.005
+            };
+            let n = (s.length / step).ceil() as usize + 1;
+            for k in 0..=n {
+                let p = s.pose_at(s.length * k as f64 / n as f64);
+                assert!(
+                    checker.pose_free_with_margin(p, m - 1e-9),
+                    "closer than {m} at {p:?}"
+                );
+            }
+        }
+        assert!(plan.stats.min_clearance > plain.stats.min_clearance);
+    }
+    let mut bad = PlanRequest::new(Pose2::new(3.0, 15.0, 0.0), Pose2::new(27.0, 15.0, 0.0));
+    for v in [-0.1, f64::NAN, 20.0] {
+        bad.safety_margin = v;
+        assert!(matches!(
+            planner().plan(&map, None, &bad),
+            Err(trackplan::plan::PlanError::InvalidRequest(_))
+        ));
+    }
+}

@@ -35,6 +35,9 @@ pub struct PlanSetup {
     /// Wall-clock budget per plan (ms).
     #[arg(long, default_value_t = 1000)]
     pub time_budget_ms: u64,
+    /// Clearance to keep from obstacles (m); reduced to what the start and goal have.
+    #[arg(long, default_value_t = 0.0)]
+    pub safety_margin: f64,
     /// Heuristic weight (>= 1; larger is faster and less optimal).
     #[arg(long)]
     pub heuristic_weight: Option<f64>,
@@ -86,6 +89,7 @@ impl PlanSetup {
         let mode: PlanMode = self.mode.parse()?;
         let mut request = PlanRequest::new(start, goal).with_mode(mode);
         request.time_budget = Duration::from_millis(self.time_budget_ms);
+        request.safety_margin = self.safety_margin;
         Ok(request)
     }
 }
@@ -150,7 +154,7 @@ pub fn result_json(r: &PlanResult) -> Value {
         "poses": r.poses.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>(),
         "stats": {
             "planning_ms": s.planning_ms, "expansions": s.expansions, "shots": s.shots,
-            "length": s.length,
+            "length": s.length, "safety_margin": s.safety_margin,
             "reverse_length": s.reverse_length, "cusps": s.cusps, "pivot_angle": s.pivot_angle,
             "min_clearance": s.min_clearance, "cost": s.cost,
         },

@@ -32,8 +32,10 @@ pub struct Planner {
     primitives: Vec<(PlanMode, PrimitiveSet)>,
     dubins: OnceLock<Option<CurveDistanceTable>>,
     reeds_shepp: OnceLock<Option<CurveDistanceTable>>,
-    passable: Mutex<VecDeque<(u64, Arc<PassableGrid>)>>,
-    distances: Mutex<VecDeque<((u64, usize), Arc<Mutex<LazyDistance>>)>>,
+    /// Keyed by (map version, disc radius bits).
+    passable: Mutex<VecDeque<((u64, u64), Arc<PassableGrid>)>>,
+    /// Keyed by (map version, disc radius bits, goal cell).
+    distances: Mutex<VecDeque<((u64, u64, usize), Arc<Mutex<LazyDistance>>)>>,
 }
 
 impl std::fmt::Debug for Planner {
@@ -160,24 +162,30 @@ impl Planner {
         .as_ref()
     }
 
-    fn passable_grid(&self, map: &MapHandle) -> Arc<PassableGrid> {
+    fn passable_grid(&self, map: &MapHandle, radius: f64) -> Arc<PassableGrid> {
+        let key = (map.version(), radius.to_bits());
         let mut cache = self.passable.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, g)) = cache.iter().find(|(v, _)| *v == map.version()) {
+        if let Some((_, g)) = cache.iter().find(|(k, _)| *k == key) {
             return g.clone();
         }
-        let g = Arc::new(PassableGrid::new(
-            map,
-            self.config.cell,
-            self.footprint.inscribed_radius(),
-        ));
-        cache.push_front((map.version(), g.clone()));
+        let g = Arc::new(PassableGrid::new(map, self.config.cell, radius));
+        cache.push_front((key, g.clone()));
         cache.truncate(4);
         g
     }
 
-    fn distance_field(&self, map: &MapHandle, goal: Pose2) -> Option<Arc<Mutex<LazyDistance>>> {
-        let grid = self.passable_grid(map);
-        let key = (map.version(), grid.index_of(goal.position())?);
+    fn distance_field(
+        &self,
+        map: &MapHandle,
+        radius: f64,
+        goal: Pose2,
+    ) -> Option<Arc<Mutex<LazyDistance>>> {
+        let grid = self.passable_grid(map, radius);
+        let key = (
+            map.version(),
+            radius.to_bits(),
+            grid.index_of(goal.position())?,
+        );
         let mut cache = self.distances.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(pos) = cache.iter().position(|(k, _)| *k == key) {
             let entry = cache.remove(pos)?;
@@ -207,11 +215,32 @@ impl Planner {
                 self.config.cell
             )));
         }
-        let mut checker = CollisionChecker::new(map.clone(), self.footprint.clone());
-        if let Some(o) = &obstacles {
-            checker = checker.with_obstacles(o.clone());
-        }
-        self.check_ends(&checker, &request)?;
+        let with_points = |c: CollisionChecker| match &obstacles {
+            Some(o) => c.with_obstacles(o.clone()),
+            None => c,
+        };
+        let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()));
+        self.check_ends(&exact, &request)?;
+        // The margin the ends allow, less room for the swept checks' own half step (pose
+        // clearance is a lower bound, so the grown footprint is free at both ends and can
+        // move), then a checker for the grown footprint.
+        let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
+        let margin = request
+            .safety_margin
+            .min(exact.pose_clearance(request.start) - room)
+            .min(exact.pose_clearance(request.goal) - room)
+            .max(0.0);
+        let grown = if margin > 0.0 {
+            Footprint::new(
+                self.footprint.length() + 2.0 * margin,
+                self.footprint.width() + 2.0 * margin,
+            )
+            .map_err(|e| PlanError::InvalidRequest(e.to_string()))?
+        } else {
+            self.footprint.clone()
+        };
+        let checker = with_points(CollisionChecker::new(map.clone(), grown));
+        let radius = checker.footprint().inscribed_radius();
 
         let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,
@@ -222,16 +251,14 @@ impl Planner {
         // goal run in parallel; the copy goes back afterwards if it settled more cells.
         let (cached, mut distance) = match obstacles.as_deref().filter(|o| !o.is_empty()) {
             Some(points) => {
-                let grid = self
-                    .passable_grid(map)
-                    .with_points(points, self.footprint.inscribed_radius());
+                let grid = self.passable_grid(map, radius).with_points(points, radius);
                 let field = LazyDistance::new(Arc::new(grid), request.goal.position())
                     .ok_or_else(goal_outside)?;
                 (None, field)
             }
             None => {
                 let shared = self
-                    .distance_field(map, request.goal)
+                    .distance_field(map, radius, request.goal)
                     .ok_or_else(goal_outside)?;
                 let copy = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                 (Some(shared), copy)
@@ -337,12 +364,13 @@ impl Planner {
         };
         let min_clearance = segments
             .iter()
-            .map(|s| checker.motion_min_clearance(&s.motion()))
-            .fold(checker.pose_clearance(request.start), f64::min);
+            .map(|s| exact.motion_min_clearance(&s.motion()))
+            .fold(exact.pose_clearance(request.start), f64::min);
         let stats = PlanStats {
             planning_ms: started.elapsed().as_secs_f64() * 1e3,
             expansions,
             shots,
+            safety_margin: margin,
             // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
             length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
             reverse_length: 0.0
@@ -437,6 +465,9 @@ fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
         return bad(
             "costs must be finite, reverse_multiplier >= 1, others >= 0 (clearance_range > 0)",
         );
+    }
+    if !(r.safety_margin.is_finite() && r.safety_margin >= 0.0 && r.safety_margin <= 10.0) {
+        return bad("safety margin must be between 0 and 10 m");
     }
     if r.time_budget.is_zero() {
         return bad("time budget must be positive");

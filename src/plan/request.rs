@@ -126,6 +126,11 @@ pub struct PlanRequest {
     pub max_expansions: usize,
     /// Set to `true` from another thread to stop the search (`Cancelled`).
     pub cancel: Option<Arc<AtomicBool>>,
+    /// Clearance to keep from every obstacle along the path (m, >= 0): the footprint is
+    /// grown by this much on every side for the search and its checks. It is reduced to the
+    /// clearance the start and goal poses have, so a robot already closer than this can still
+    /// leave; [`crate::plan::PlanStats::safety_margin`] reports what was used.
+    pub safety_margin: f64,
 }
 
 impl PlanRequest {
@@ -140,6 +145,7 @@ impl PlanRequest {
             time_budget: Duration::from_secs(1),
             max_expansions: 2_000_000,
             cancel: None,
+            safety_margin: 0.0,
         }
     }
 

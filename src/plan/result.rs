@@ -21,8 +21,12 @@ pub struct PlanStats {
     pub cusps: usize,
     /// Total heading change pivoted in place (rad).
     pub pivot_angle: f64,
-    /// Smallest footprint clearance along the path (m, a lower bound).
+    /// Smallest footprint clearance along the path (m): the smallest lower-bound clearance
+    /// of the real footprint over poses sampled every half cell of corner travel.
     pub min_clearance: f64,
+    /// Safety margin the plan keeps (m): the request's, reduced to the start and goal
+    /// clearance when they have less.
+    pub safety_margin: f64,
     /// Path cost under the request's costs (m).
     pub cost: f64,
 }
