@@ -2,7 +2,9 @@
 
 mod plan_common;
 
-use plan_common::{assert_valid, bench_maps, block, open_map, planner, shipped};
+use plan_common::{
+    assert_valid, bench_maps, block, for_each_dense_pose, open_map, planner, shipped,
+};
 use std::f64::consts::PI;
 use trackplan::geometry::Pose2;
 use trackplan::map::{load_map, LoadOptions, MapHandle, PointObstacles};
@@ -333,21 +335,12 @@ fn a_safety_margin_is_kept_along_the_whole_path() {
         let m = plan.stats.safety_margin;
         // Reduced where an end has less room (minus the sweeps' own 5 cm), never raised.
         assert!(m > 0.1 && m <= 0.25, "margin used {m}");
-        for s in &plan.segments {
-            let step = if s.is_pivot() {
-                0.5f64.to_radians()
-            } else {
-                0.005
-            };
-            let n = (s.length / step).ceil() as usize + 1;
-            for k in 0..=n {
-                let p = s.pose_at(s.length * k as f64 / n as f64);
-                assert!(
-                    checker.pose_free_with_margin(p, m - 1e-9),
-                    "closer than {m} at {p:?}"
-                );
-            }
-        }
+        for_each_dense_pose(&plan, |p| {
+            assert!(
+                checker.pose_free_with_margin(p, m - 1e-9),
+                "closer than {m} at {p:?}"
+            )
+        });
         assert!(plan.stats.min_clearance > plain.stats.min_clearance);
     }
     let mut bad = PlanRequest::new(Pose2::new(3.0, 15.0, 0.0), Pose2::new(27.0, 15.0, 0.0));

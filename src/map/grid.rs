@@ -55,6 +55,18 @@ impl MapLimits {
     }
 }
 
+/// The 8-connected neighbourhood of a grid cell as `(di, dj)`: sides first, then diagonals.
+pub const NEIGHBOURS_8: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
 /// An axis-aligned occupancy grid. Immutable geometry; cells may be edited with
 /// [`OccupancyGrid::set`] (which changes [`OccupancyGrid::version`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -29,7 +29,7 @@ pub use clearance::ClearanceField;
 pub use collision::CollisionChecker;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
-pub use grid::{Cell, MapLimits, OccupancyGrid};
+pub use grid::{Cell, MapLimits, OccupancyGrid, NEIGHBOURS_8};
 pub use handle::MapHandle;
 pub use load::{load_map, LoadOptions};
 pub use motion::Motion;

@@ -39,7 +39,7 @@
 //! the pages of the cells it reaches, even on a 2000 x 2000 map.
 
 use crate::geometry::Point2;
-use crate::map::{MapHandle, OccupancyGrid};
+use crate::map::{MapHandle, OccupancyGrid, NEIGHBOURS_8};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -51,18 +51,6 @@ pub const SNAP_CELLS: i64 = 2;
 const UNSEEN: u8 = 0;
 const OPEN: u8 = 1;
 const CLOSED: u8 = 2;
-
-/// The 8-connected neighbourhood as (di, dj).
-const NEIGHBOURS: [(i64, i64); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 
 /// Length (m) of the any-angle shortest path of a disc of `radius` (m) from `start` to
 /// `goal` (world frame, m), found by Lazy Theta* over the cells free for the disc (see the
@@ -330,7 +318,7 @@ impl<'a> Search<'a> {
                 // Lazy Theta*'s SetVertex: the assumed shortcut is blocked; take the best
                 // closed neighbour instead (one exists: the cell that opened this one).
                 let mut best = (f64::INFINITY, u32::MAX);
-                for (di, dj) in NEIGHBOURS {
+                for (di, dj) in NEIGHBOURS_8 {
                     let (ni, nj) = (ci + di, cj + dj);
                     if ni < 0 || nj < 0 || ni >= w || nj >= h {
                         continue;
@@ -356,7 +344,7 @@ impl<'a> Search<'a> {
             }
             let pp = self.parent[k];
             let (gp, ppos) = (self.g[pp as usize], self.pos(pp));
-            for (di, dj) in NEIGHBOURS {
+            for (di, dj) in NEIGHBOURS_8 {
                 let (ni, nj) = (ci + di, cj + dj);
                 if !self.free.at(ni, nj) {
                     continue;

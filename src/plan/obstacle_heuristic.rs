@@ -8,7 +8,7 @@
 //! search is cached per (map version, goal cell), so replanning to the same goal reuses it.
 
 use crate::geometry::{fast_floor, Point2};
-use crate::map::{MapHandle, PointObstacles};
+use crate::map::{MapHandle, PointObstacles, NEIGHBOURS_8};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f32::consts::SQRT_2;
@@ -164,16 +164,7 @@ impl LazyDistance {
             self.settled[u] = true;
             self.settled_total += 1;
             let (ux, uy) = ((u as i64) % w, (u as i64) / w);
-            for (dx, dy) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
+            for (dx, dy) in NEIGHBOURS_8 {
                 let (vx, vy) = (ux + dx, uy + dy);
                 if vx < 0 || vy < 0 || vx >= w || vy >= h {
                     continue;

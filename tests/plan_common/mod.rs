@@ -101,17 +101,10 @@ pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
             "curvature {}",
             s.curvature
         );
-        let step = if s.is_pivot() {
-            0.5f64.to_radians()
-        } else {
-            0.005
-        };
-        let n = (s.length / step).ceil() as usize + 1;
-        for k in 0..=n {
-            let p = s.pose_at(s.length * k as f64 / n as f64);
-            assert!(checker.pose_free(p), "collision at {p:?} on {s:?}");
-        }
     }
+    for_each_dense_pose(plan, |p| {
+        assert!(checker.pose_free(p), "collision at {p:?}")
+    });
     let end = plan.segments.last().unwrap().end();
     let tol = request.tolerance;
     assert!(end.position().distance(request.goal.position()) <= tol.position + 1e-9);
@@ -124,4 +117,19 @@ pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
     }
     let last = plan.poses.last().unwrap();
     assert!(last.position().distance(end.position()) < 1e-9);
+}
+
+/// Calls `f` on poses along every segment of `plan`, 5 mm (or 0.5 degree) apart.
+pub fn for_each_dense_pose(plan: &PlanResult, mut f: impl FnMut(Pose2)) {
+    for s in &plan.segments {
+        let step = if s.is_pivot() {
+            0.5f64.to_radians()
+        } else {
+            0.005
+        };
+        let n = (s.length / step).ceil() as usize + 1;
+        for k in 0..=n {
+            f(s.pose_at(s.length * k as f64 / n as f64));
+        }
+    }
 }
