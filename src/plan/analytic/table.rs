@@ -119,17 +119,52 @@ impl CurveDistanceTable {
             CurveKind::Dubins => 0,
             CurveKind::ReedsShepp => n,
         };
-        for h in 0..bins {
+        // The independent part of each heading plane, computed on every core; the symmetric
+        // copies are scattered afterwards.
+        let plane = |h: usize| -> Vec<f32> {
             let phi = TAU * h as f64 / bins as f64;
-            let mirrored_h = (bins - h) % bins;
+            let (s, c) = phi.sin_cos();
+            let mut out = Vec::with_capacity((side - n) * (side - x_first));
             for iy in n..side {
                 let y = (iy as f64 - n as f64) * config.cell;
                 for ix in x_first..side {
                     let x = (ix as f64 - n as f64) * config.cell;
                     // Goal at the origin seen from start (x, y, phi): in the start's frame.
-                    let (s, c) = phi.sin_cos();
                     let (gx, gy) = (-(c * x + s * y), s * x - c * y);
-                    let length = (r * shortest(gx / r, gy / r, -phi)) as f32;
+                    out.push((r * shortest(gx / r, gy / r, -phi)) as f32);
+                }
+            }
+            out
+        };
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |t| t.get())
+            .clamp(1, bins);
+        let mut planes: Vec<Vec<f32>> = vec![Vec::new(); bins];
+        std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads)
+                .map(|t| {
+                    let plane = &plane;
+                    scope.spawn(move || {
+                        (t..bins)
+                            .step_by(threads)
+                            .map(|h| (h, plane(h)))
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            for w in workers {
+                for (h, p) in w.join().expect("table workers do not panic") {
+                    planes[h] = p;
+                }
+            }
+        });
+        for (h, plane) in planes.iter().enumerate() {
+            let mirrored_h = (bins - h) % bins;
+            let mut k = 0;
+            for iy in n..side {
+                for ix in x_first..side {
+                    let length = plane[k];
+                    k += 1;
                     values[index(h, iy, ix)] = length;
                     values[index(mirrored_h, 2 * n - iy, ix)] = length;
                     if kind == CurveKind::ReedsShepp {
