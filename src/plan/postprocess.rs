@@ -34,26 +34,32 @@ pub fn shortcut(
             let from = segs[i].start;
             let to = segs[j - 1].end();
             tries += 1;
-            let best = candidates(from, to, radius, mode, costs, false)
+            let mut cheaper: Vec<(f64, Vec<Segment>)> =
+                candidates(from, to, radius, mode, costs, false)
+                    .into_iter()
+                    .map(|(_, c)| {
+                        let d = last_direction(&c, before);
+                        (
+                            cost_of(&c, costs, before) + junction(&segs[j..], d, costs),
+                            c,
+                        )
+                    })
+                    .filter(|(cost, _)| *cost < old_cost - 1e-6)
+                    .collect();
+            cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // The cheapest of the cheaper shots that is collision free.
+            let free = cheaper
                 .into_iter()
-                .map(|(_, c)| {
-                    let d = last_direction(&c, before);
-                    (
-                        cost_of(&c, costs, before) + junction(&segs[j..], d, costs),
-                        c,
-                    )
-                })
-                .filter(|(cost, _)| *cost < old_cost - 1e-6)
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((_, new)) = best {
-                if new.iter().all(|s| checker.motion_free(&s.motion())) {
-                    let n = new.len();
-                    segs.splice(i..j, new);
-                    segs = merge(&segs);
-                    i += n.min(segs.len() - i).saturating_sub(1);
-                    replaced = true;
-                    break;
-                }
+                .map(|(_, c)| c)
+                .find(|c| c.iter().all(|s| checker.motion_free(&s.motion())));
+            if let Some(new) = free {
+                let n = new.len();
+                segs.splice(i..j, new);
+                segs = merge(&segs);
+                // Continue from the last new joint; merging may have shortened the list.
+                i = (i + n).min(segs.len()).saturating_sub(1);
+                replaced = true;
+                break;
             }
             span /= 2;
         }
