@@ -1,18 +1,8 @@
 //! The `trackplan model` commands as a user runs them.
 
-use std::process::Command;
+mod cli_common;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trackplan"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
+use cli_common::run;
 
 #[test]
 fn solve_json_has_the_documented_keys() {

@@ -1,27 +1,10 @@
 //! `trackplan plan` and `trackplan bench` as a user runs them.
 
-use std::path::PathBuf;
+mod cli_common;
+
+use cli_common::{run, shipped};
+
 use std::process::Command;
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trackplan"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
-
-fn shipped(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("maps")
-        .join(name)
-        .display()
-        .to_string()
-}
 
 #[test]
 fn plan_json_has_the_documented_shape() {
