@@ -86,6 +86,23 @@ fn short_contact_length_approaches_the_ideal_drive() {
 }
 
 #[test]
+fn short_tracks_stick_and_long_ones_skid() {
+    // Below about 0.08 m of contact length (Table 1 otherwise) the wheel at the ICR sticks and
+    // the turn is the ideal drive's to within the stick zone; at 0.1 m all wheels skid.
+    let s = SprocketSpeeds::new(5.0, 10.0);
+    let ideal = ddv::icr_y(0.5, s);
+    let ry = |b: f64| {
+        let mut v = table1();
+        v.contact_length = b;
+        MwdSolver::new(&v).solve(s).unwrap().icr_y()
+    };
+    for b in [0.01, 0.05, 0.07] {
+        assert!(rel(ry(b), ideal) < 1e-5, "b = {b}: {}", ry(b));
+    }
+    assert!(rel(ry(0.1), ideal) > 1e-3);
+}
+
+#[test]
 fn single_axle_is_the_ideal_drive() {
     let mut v = table1();
     v.axles = 1;
@@ -229,15 +246,18 @@ fn hard_cases_converge_and_balance() {
 fn table1_converges_on_a_dense_grid_of_commands() {
     let v = table1();
     let solver = MwdSolver::new(&v);
-    let mut worst = 0.0f64;
+    let (mut worst, mut iterations) = (0.0f64, 0);
     for i in 0..=100 {
         for j in 0..=100 {
             let s = SprocketSpeeds::new(-50.0 + i as f64, -50.0 + j as f64);
             let t = solver.solve(s).unwrap();
             worst = worst.max(equilibrium_residual(&v, &t));
+            iterations = iterations.max(t.iterations);
         }
     }
     assert!(worst < 1e-11, "worst residual {worst}");
+    eprintln!("dense grid: worst residual {worst:.2e}, most iterations {iterations}");
+    assert!(iterations <= 10, "{iterations} iterations");
 }
 
 #[test]
