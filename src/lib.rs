@@ -7,13 +7,17 @@
 //!   turning model and its inverse (sprocket speeds for a wanted arc).
 //! - [`map`]: occupancy grids, file formats, clearance and footprint collision checks.
 //! - [`plan`]: hybrid A* over turning-model arcs.
-//! - [`cli`]: the `trackplan` command line.
+//! - [`service`] (feature `service`): the gRPC service.
+//!
+//! The `trackplan` command line lives on the binary side (feature `cli`), so library users
+//! compile neither clap nor the service unless they ask for them.
 //!
 //! Units are SI everywhere (m, s, rad, N). World frame: x right, y up, yaw CCW from +x.
 //! Body frame: x forward, y left.
 
-pub mod cli;
 pub mod geometry;
 pub mod map;
 pub mod model;
 pub mod plan;
+#[cfg(feature = "service")]
+pub mod service;

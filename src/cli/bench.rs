@@ -2,15 +2,15 @@
 
 use super::plan::PlanSetup;
 use super::{print_json, CliError};
-use crate::geometry::Pose2;
-use crate::map::{movingai, MapHandle, OccupancyGrid};
-use crate::plan::lower_bound::any_angle_length;
-use crate::plan::Planner;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use serde_json::json;
 use std::path::PathBuf;
+use trackplan::geometry::Pose2;
+use trackplan::map::{movingai, MapHandle, OccupancyGrid};
+use trackplan::plan::lower_bound::any_angle_length;
+use trackplan::plan::Planner;
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]

@@ -1,14 +1,14 @@
 //! `trackplan map ...`: map information and footprint checks.
 
 use super::{print_json, CliError};
-use crate::geometry::Pose2;
-use crate::map::{
-    load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
-};
-use crate::model::Vehicle;
 use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
+use trackplan::geometry::Pose2;
+use trackplan::map::{
+    load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
+};
+use trackplan::model::Vehicle;
 
 /// Map commands.
 #[derive(Debug, Subcommand)]

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod map;
 pub mod model;
 pub mod plan;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,8 @@ pub struct Cli {
 /// The command groups.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Serve the gRPC API (maps from `maps/`, the default vehicle) until Ctrl-C.
+    Serve(serve::ServeArgs),
     /// Turning model: physics solve and fit.
     #[command(subcommand)]
     Model(model::ModelCmd),
@@ -42,6 +45,7 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
+        Command::Serve(args) => serve::run(args),
         Command::Model(cmd) => model::run(cmd),
         Command::Map(cmd) => map::run(cmd),
         Command::Plan(args) => plan::run(args),

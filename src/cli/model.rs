@@ -1,10 +1,10 @@
 //! `trackplan model solve` and `trackplan model fit`.
 
 use super::{print_json, CliError};
-use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
 use clap::Subcommand;
 use serde_json::json;
 use std::path::PathBuf;
+use trackplan::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
 
 /// Model commands.
 #[derive(Debug, Subcommand)]
@@ -135,7 +135,7 @@ fn run_fit(vehicle: Option<PathBuf>, grid: FitGrid, as_json: bool) -> Result<(),
             "grid": {"min_speed": grid.min_speed, "max_speed": grid.max_speed, "step": grid.step},
         }));
     } else {
-        let p = crate::model::FitCoefficients::PAPER;
+        let p = trackplan::model::FitCoefficients::PAPER;
         println!(
             "fitted turning model for vehicle `{}` over {} <= w_l < w_r <= {} rad/s, step {} ({} points)",
             vehicle.name, grid.min_speed, grid.max_speed, grid.step, report.points

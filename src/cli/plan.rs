@@ -2,13 +2,13 @@
 
 use super::map::{parse_pose, MapSource};
 use super::{print_json, CliError};
-use crate::geometry::Pose2;
-use crate::model::{ModelKind, Vehicle};
-use crate::plan::{PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 use std::time::Duration;
+use trackplan::geometry::Pose2;
+use trackplan::model::{ModelKind, Vehicle};
+use trackplan::plan::{PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
 
 /// What `plan` and `bench` share: the map, the vehicle and model, the mode, the budget and
 /// the search tunables (defaults: [`PlannerConfig::default`]).

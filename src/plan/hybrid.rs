@@ -210,6 +210,11 @@ impl SearchProblem for HybridProblem<'_> {
                 return Some(Stop::Cancelled);
             }
         }
+        if expansions % 64 == 0 {
+            if let Some(progress) = &self.request.progress {
+                progress.store(expansions as u64, Ordering::Relaxed);
+            }
+        }
         if expansions >= self.request.max_expansions
             || (expansions % 64 == 0 && self.started.elapsed() > self.request.time_budget)
         {

@@ -23,6 +23,9 @@ use std::time::Instant;
 /// How many goal distance fields to keep per planner.
 const DISTANCE_CACHE: usize = 16;
 
+/// How many passable grids (one per map version and footprint radius) to keep per planner.
+const PASSABLE_CACHE: usize = 16;
+
 /// Plans for one vehicle and turning model.
 pub struct Planner {
     vehicle: Vehicle,
@@ -148,6 +151,15 @@ impl Planner {
         self.curve_table(CurveKind::ReedsShepp);
     }
 
+    /// Prepares `map` now instead of inside a plan's budget: its distance transform and row
+    /// counts, and the 2D heuristic's passable grid for the footprint without a safety
+    /// margin. Per-goal distance fields are still computed lazily during each search.
+    pub fn prepare(&self, map: &MapHandle) {
+        map.clearance();
+        map.blocked_rows();
+        self.passable_grid(map, self.footprint.inscribed_radius());
+    }
+
     fn curve_table(&self, kind: CurveKind) -> Option<&CurveDistanceTable> {
         let cell = match kind {
             CurveKind::Dubins => &self.dubins,
@@ -170,7 +182,7 @@ impl Planner {
         }
         let g = Arc::new(PassableGrid::new(map, self.config.cell, radius));
         cache.push_front((key, g.clone()));
-        cache.truncate(4);
+        cache.truncate(PASSABLE_CACHE);
         g
     }
 

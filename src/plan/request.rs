@@ -4,7 +4,7 @@ use crate::geometry::Pose2;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -126,6 +126,9 @@ pub struct PlanRequest {
     pub max_expansions: usize,
     /// Set to `true` from another thread to stop the search (`Cancelled`).
     pub cancel: Option<Arc<AtomicBool>>,
+    /// When set, the search stores its expansion count here every 64 expansions, for
+    /// progress reports from another thread.
+    pub progress: Option<Arc<AtomicU64>>,
     /// Clearance to keep from every obstacle along the path (m, >= 0): the footprint is
     /// grown by this much on every side for the search and its checks. It is reduced to the
     /// clearance the start and goal poses have, so a robot already closer than this can still
@@ -145,6 +148,7 @@ impl PlanRequest {
             time_budget: Duration::from_secs(1),
             max_expansions: 2_000_000,
             cancel: None,
+            progress: None,
             safety_margin: 0.0,
         }
     }

@@ -1,0 +1,174 @@
+//! `trackplan serve`: the gRPC service on the shipped defaults, or as configured.
+
+use super::CliError;
+use clap::Args;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use trackplan::service::{self, ServiceConfig};
+
+/// Arguments of `trackplan serve`. Flags override the config file, which overrides the
+/// defaults.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// TOML config file (any subset of the settings; unknown keys are refused).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// gRPC listen address [default: 127.0.0.1:50051].
+    #[arg(long)]
+    pub listen: Option<SocketAddr>,
+    /// Directory of maps, served under their file stem [default: maps].
+    #[arg(long)]
+    pub maps: Option<PathBuf>,
+    /// Directory of vehicle profiles (*.toml), served under their file stem.
+    #[arg(long)]
+    pub vehicles: Option<PathBuf>,
+    /// Planning worker threads; 0 is one per core [default: 0].
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Plans that may wait for a worker before RESOURCE_EXHAUSTED [default: 16].
+    #[arg(long)]
+    pub queue: Option<usize>,
+    /// Prometheus `/metrics` address, e.g. 127.0.0.1:9090 [default: off].
+    #[arg(long)]
+    pub metrics_addr: Option<SocketAddr>,
+    /// Largest request message in bytes [default: 67108864].
+    #[arg(long)]
+    pub max_request_bytes: Option<usize>,
+    /// Largest search budget a request may ask for, ms [default: 30000].
+    #[arg(long)]
+    pub max_budget_ms: Option<u64>,
+    /// After SIGTERM or Ctrl-C: how long health is NOT_SERVING before the listener closes, ms
+    /// [default: 500].
+    #[arg(long)]
+    pub drain_delay_ms: Option<u64>,
+    /// Then how long in-flight plans may run before they are cancelled, ms [default: 10000].
+    #[arg(long)]
+    pub grace_period_ms: Option<u64>,
+    /// Treat unknown map cells as free.
+    #[arg(long)]
+    pub allow_unknown: bool,
+    /// Log format: text or json [default: text].
+    #[arg(long, default_value = "text", value_parser = ["text", "json"])]
+    pub log_format: String,
+}
+
+impl ServeArgs {
+    /// The configuration these flags describe.
+    pub fn config(&self) -> Result<ServiceConfig, CliError> {
+        let mut c = match &self.config {
+            Some(path) => ServiceConfig::from_file(path)?,
+            None => ServiceConfig::default(),
+        };
+        c.listen = self.listen.unwrap_or(c.listen);
+        c.maps_dir = self.maps.clone().unwrap_or(c.maps_dir);
+        c.vehicles_dir = self.vehicles.clone().or(c.vehicles_dir);
+        c.workers = self.workers.unwrap_or(c.workers);
+        c.queue = self.queue.unwrap_or(c.queue);
+        c.metrics_addr = self.metrics_addr.or(c.metrics_addr);
+        c.max_request_bytes = self.max_request_bytes.unwrap_or(c.max_request_bytes);
+        c.max_budget_ms = self.max_budget_ms.unwrap_or(c.max_budget_ms);
+        c.drain_delay_ms = self.drain_delay_ms.unwrap_or(c.drain_delay_ms);
+        c.grace_period_ms = self.grace_period_ms.unwrap_or(c.grace_period_ms);
+        c.unknown_is_free |= self.allow_unknown;
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+fn init_logs(format: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    if format == "json" {
+        builder.json().init();
+    } else {
+        builder.init();
+    }
+}
+
+/// Resolves on SIGTERM or Ctrl-C.
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+/// Runs `trackplan serve` until SIGTERM or Ctrl-C.
+pub fn run(args: ServeArgs) -> Result<(), CliError> {
+    let config = args.config()?;
+    init_logs(&args.log_format);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("trackplan-io")
+        .build()?;
+    runtime.block_on(async move {
+        let started = std::time::Instant::now();
+        let server = service::start(config).await?;
+        announce(&server, started.elapsed());
+        shutdown_signal().await;
+        server.begin_shutdown();
+        server.wait().await?;
+        tracing::info!("stopped");
+        Ok(())
+    })
+}
+
+/// Prints what is served and a call to paste.
+fn announce(server: &service::RunningServer, took: std::time::Duration) {
+    let state = server.state();
+    let addr = server.local_addr();
+    println!(
+        "trackplan {} serving gRPC on {addr} (ready in {:.2} s; {} workers, queue {})",
+        env!("CARGO_PKG_VERSION"),
+        took.as_secs_f64(),
+        state.pool.workers(),
+        state.pool.queue_capacity()
+    );
+    for m in state.maps() {
+        let g = m.handle.grid();
+        println!(
+            "  map {:<12} {} x {} cells at {} m, version {}",
+            m.id,
+            g.width(),
+            g.height(),
+            g.resolution(),
+            m.version_hex()
+        );
+    }
+    for v in state.vehicle_records() {
+        println!("  vehicle {:<8} {}", v.id, v.vehicle.name);
+    }
+    if let Some(at) = server.metrics_addr() {
+        println!("  metrics {}", trackplan::service::metrics::describe(at));
+    }
+    // The README's example route is on the shipped warehouse map.
+    let example_map = match state.map("warehouse") {
+        Some(m) => m.id.clone(),
+        None => state
+            .maps()
+            .first()
+            .map_or_else(|| "MAP".into(), |m| m.id.clone()),
+    };
+    println!("try:");
+    println!(
+        "  grpcurl -plaintext -d '{{\"map_id\": \"{example_map}\", \"start\": {{\"x\": 2, \"y\": 3, \"yaw\": 1.5708}}, \"goal\": {{\"x\": 20, \"y\": 16}}, \"omit_poses\": true}}' {addr} trackplan.v1.Planner/Plan"
+    );
+    println!("stop with Ctrl-C (or SIGTERM)");
+}

@@ -1,0 +1,229 @@
+//! The service's settings: defaults, an optional TOML file, validation.
+
+use serde::{Deserialize, Serialize};
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+use thiserror::Error;
+
+/// Everything `trackplan serve` can be told. Every field has a default; a TOML file may set
+/// any subset (unknown keys are refused), and command-line flags override the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServiceConfig {
+    /// gRPC listen address (default 127.0.0.1:50051; port 0 picks a free port).
+    pub listen: SocketAddr,
+    /// Directory of maps served under their file stem (default `maps`).
+    pub maps_dir: PathBuf,
+    /// Optional directory of vehicle profiles (`*.toml`), served under their file stem.
+    pub vehicles_dir: Option<PathBuf>,
+    /// Treat unknown map cells as free when loading the maps directory.
+    pub unknown_is_free: bool,
+    /// Planning worker threads (0: one per core).
+    pub workers: usize,
+    /// Plans that may wait for a worker; one more is refused with RESOURCE_EXHAUSTED.
+    pub queue: usize,
+    /// Search budget when a request sets none (ms).
+    pub default_budget_ms: u64,
+    /// Largest search budget a request may ask for (ms).
+    pub max_budget_ms: u64,
+    /// Time kept back from a call's deadline for the answer to travel (ms); the planner
+    /// gets the deadline minus this (and minus 5 % of what remains).
+    pub deadline_margin_ms: u64,
+    /// Largest request message (bytes); larger ones are refused before decoding.
+    pub max_request_bytes: usize,
+    /// Largest response message (bytes).
+    pub max_response_bytes: usize,
+    /// Largest number of extra obstacle points in one plan request.
+    pub max_obstacle_points: usize,
+    /// Inline vehicle profiles whose planners are kept.
+    pub inline_vehicle_cache: usize,
+    /// After a shutdown signal: how long health reports NOT_SERVING, and new calls are
+    /// refused with UNAVAILABLE, before the listener closes (ms), so load balancers notice.
+    pub drain_delay_ms: u64,
+    /// How long in-flight plans may run after the listener closes before they are cancelled
+    /// (ms).
+    pub grace_period_ms: u64,
+    /// Prometheus metrics endpoint (`/metrics` over HTTP); off when unset.
+    pub metrics_addr: Option<SocketAddr>,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        Self {
+            listen: SocketAddr::from(([127, 0, 0, 1], 50051)),
+            maps_dir: PathBuf::from(crate::map::registry::DEFAULT_MAP_DIR),
+            vehicles_dir: None,
+            unknown_is_free: false,
+            workers: 0,
+            queue: 16,
+            default_budget_ms: 1000,
+            max_budget_ms: 30_000,
+            deadline_margin_ms: 5,
+            max_request_bytes: 64 << 20,
+            max_response_bytes: 64 << 20,
+            max_obstacle_points: 100_000,
+            inline_vehicle_cache: 8,
+            drain_delay_ms: 500,
+            grace_period_ms: 10_000,
+            metrics_addr: None,
+        }
+    }
+}
+
+/// Why a service configuration was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read config {path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The file is not valid TOML for this config.
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What is wrong, with its line.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("config field `{field}` = {value} is invalid: {reason}")]
+    Invalid {
+        /// The TOML key (and flag name without `--`, underscores as dashes).
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        reason: &'static str,
+    },
+}
+
+impl ServiceConfig {
+    /// Reads a TOML file over the defaults.
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let config: Self = toml::from_str(&text).map_err(|e| ConfigError::Parse {
+            path: path.display().to_string(),
+            message: e
+                .to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" "),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks every value's range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        fn check(
+            ok: bool,
+            field: &'static str,
+            value: String,
+            reason: &'static str,
+        ) -> Result<(), ConfigError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::Invalid {
+                    field,
+                    value,
+                    reason,
+                })
+            }
+        }
+        check(
+            self.workers <= 1024,
+            "workers",
+            self.workers.to_string(),
+            "0 (one per core) to 1024",
+        )?;
+        check(
+            self.queue <= 100_000,
+            "queue",
+            self.queue.to_string(),
+            "0 to 100000",
+        )?;
+        check(
+            (1..=3_600_000).contains(&self.max_budget_ms),
+            "max_budget_ms",
+            self.max_budget_ms.to_string(),
+            "1 to 3600000 ms",
+        )?;
+        check(
+            self.default_budget_ms >= 1 && self.default_budget_ms <= self.max_budget_ms,
+            "default_budget_ms",
+            self.default_budget_ms.to_string(),
+            "1 ms to max_budget_ms",
+        )?;
+        check(
+            self.deadline_margin_ms <= 10_000,
+            "deadline_margin_ms",
+            self.deadline_margin_ms.to_string(),
+            "0 to 10000 ms",
+        )?;
+        check(
+            (1024..=1 << 30).contains(&self.max_request_bytes),
+            "max_request_bytes",
+            self.max_request_bytes.to_string(),
+            "1 KiB to 1 GiB",
+        )?;
+        check(
+            (1024..=1 << 30).contains(&self.max_response_bytes),
+            "max_response_bytes",
+            self.max_response_bytes.to_string(),
+            "1 KiB to 1 GiB",
+        )?;
+        check(
+            self.max_obstacle_points <= 10_000_000,
+            "max_obstacle_points",
+            self.max_obstacle_points.to_string(),
+            "0 to 10000000",
+        )?;
+        check(
+            (1..=1024).contains(&self.inline_vehicle_cache),
+            "inline_vehicle_cache",
+            self.inline_vehicle_cache.to_string(),
+            "1 to 1024",
+        )?;
+        check(
+            self.drain_delay_ms <= 600_000,
+            "drain_delay_ms",
+            self.drain_delay_ms.to_string(),
+            "0 to 600000 ms",
+        )?;
+        check(
+            self.grace_period_ms <= 600_000,
+            "grace_period_ms",
+            self.grace_period_ms.to_string(),
+            "0 to 600000 ms",
+        )?;
+        Ok(())
+    }
+
+    /// Worker threads to start: `workers`, or one per core.
+    pub fn worker_count(&self) -> usize {
+        if self.workers > 0 {
+            self.workers
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        }
+    }
+
+    /// [`Self::default_budget_ms`] as a duration.
+    pub fn default_budget(&self) -> Duration {
+        Duration::from_millis(self.default_budget_ms)
+    }
+
+    /// [`Self::max_budget_ms`] as a duration.
+    pub fn max_budget(&self) -> Duration {
+        Duration::from_millis(self.max_budget_ms)
+    }
+}

@@ -1,0 +1,135 @@
+//! `trackplan.v1.Maps`: List, Get, Put.
+
+use super::convert;
+use super::proto;
+use super::state::ServiceState;
+use super::status::{self, FieldViolation};
+use crate::map::MapHandle;
+use std::sync::Arc;
+use std::time::Instant;
+use tonic::{Code, Request, Response, Status};
+
+/// The Maps service.
+#[derive(Debug, Clone)]
+pub struct MapsService {
+    state: Arc<ServiceState>,
+}
+
+impl MapsService {
+    /// The service over `state`.
+    pub fn new(state: Arc<ServiceState>) -> Self {
+        Self { state }
+    }
+}
+
+fn not_found(id: &str) -> Status {
+    status::status(
+        Code::NotFound,
+        "map_not_found",
+        format!("no map `{id}` on this server (see Maps.List)"),
+    )
+}
+
+#[tonic::async_trait]
+impl proto::maps_server::Maps for MapsService {
+    async fn list(
+        &self,
+        _request: Request<proto::MapsListRequest>,
+    ) -> Result<Response<proto::MapsListResponse>, Status> {
+        let maps = self
+            .state
+            .maps()
+            .iter()
+            .map(|m| convert::map_info(m))
+            .collect();
+        Ok(Response::new(proto::MapsListResponse { maps }))
+    }
+
+    async fn get(
+        &self,
+        request: Request<proto::MapsGetRequest>,
+    ) -> Result<Response<proto::MapsGetResponse>, Status> {
+        let r = request.into_inner();
+        convert::check_id(&r.map_id, "map_id").map_err(|v| status::invalid(&[v]))?;
+        let map = self
+            .state
+            .map(&r.map_id)
+            .ok_or_else(|| not_found(&r.map_id))?;
+        Ok(Response::new(proto::MapsGetResponse {
+            info: Some(convert::map_info(&map)),
+            grid: r
+                .include_cells
+                .then(|| convert::grid_msg(map.handle.grid())),
+        }))
+    }
+
+    async fn put(
+        &self,
+        request: Request<proto::MapsPutRequest>,
+    ) -> Result<Response<proto::MapsPutResponse>, Status> {
+        let started = Instant::now();
+        if self
+            .state
+            .draining
+            .load(std::sync::atomic::Ordering::Relaxed)
+        {
+            return Err(status::status(
+                Code::Unavailable,
+                "shutting_down",
+                "the server is shutting down",
+            ));
+        }
+        let r = request.into_inner();
+        let mut violations = Vec::new();
+        if let Err(v) = convert::check_id(&r.map_id, "map_id") {
+            violations.push(v);
+        }
+        let if_version = match r.if_version.as_deref() {
+            None => None,
+            Some("") => Some(None),
+            Some(s) => match convert::parse_version(s, "if_version") {
+                Ok(v) => Some(Some(v)),
+                Err(v) => {
+                    violations.push(v);
+                    None
+                }
+            },
+        };
+        let grid = match &r.grid {
+            None => {
+                violations.push(FieldViolation::new("grid", "is required"));
+                None
+            }
+            Some(g) => convert::grid_from_msg(g, "grid")
+                .map_err(|v| violations.push(v))
+                .ok(),
+        };
+        let Some(grid) = grid.filter(|_| violations.is_empty()) else {
+            return Err(status::invalid(&violations));
+        };
+        // The distance transform and planner grids take tens of milliseconds on large maps.
+        let state = self.state.clone();
+        let id = r.map_id.clone();
+        let stored = tokio::task::spawn_blocking(move || {
+            state.put_map(&id, MapHandle::new(grid), if_version)
+        })
+        .await
+        .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?;
+        let entry = stored.map_err(|current| {
+            status::status(
+                Code::FailedPrecondition,
+                "map_version_mismatch",
+                match current {
+                    Some(v) => format!("map `{}` is at version {v:016x}", r.map_id),
+                    None => format!("map `{}` does not exist", r.map_id),
+                },
+            )
+        })?;
+        let prepare_ms = started.elapsed().as_secs_f64() * 1e3;
+        tracing::info!(map = %entry.id, version = %entry.version_hex(), prepare_ms, "map put");
+        Ok(Response::new(proto::MapsPutResponse {
+            info: Some(convert::map_info(&entry)),
+            prepare_ms,
+        }))
+    }
+}

@@ -1,0 +1,417 @@
+//! `trackplan.v1.Planner`: Plan and PlanStream.
+//!
+//! A call is validated, bound to the map entry and planner it starts with, and handed to the
+//! bounded worker pool. The call's deadline cuts the search budget; a backstop answers
+//! DEADLINE_EXCEEDED just before the deadline if the worker has not answered, and dropping
+//! the call (client cancel or disconnect) cancels the search through its ticket.
+
+use super::convert::{self, PlanInput, VehicleChoice};
+use super::deadline::{parse_grpc_timeout, Deadline};
+use super::pool::PoolError;
+use super::proto;
+use super::state::{MapEntry, ServiceState, VehicleRecord};
+use super::status::{self, FieldViolation};
+use crate::map::PointObstacles;
+use crate::plan::{PlanError, PlanResult};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{mpsc, oneshot};
+use tokio_stream::wrappers::ReceiverStream;
+use tonic::{Code, Request, Response, Status};
+
+/// Default poses per streamed chunk.
+const DEFAULT_POSES_PER_CHUNK: usize = 4096;
+
+/// Default interval between progress messages.
+const DEFAULT_PROGRESS_INTERVAL: Duration = Duration::from_millis(100);
+
+/// The Planner service.
+#[derive(Debug, Clone)]
+pub struct PlannerService {
+    state: Arc<ServiceState>,
+}
+
+impl PlannerService {
+    /// The service over `state`.
+    pub fn new(state: Arc<ServiceState>) -> Self {
+        Self { state }
+    }
+}
+
+/// A plan bound to what it runs on.
+struct Bound {
+    input: PlanInput,
+    map: Arc<MapEntry>,
+    vehicle: Arc<VehicleRecord>,
+    obstacles: Option<Arc<PointObstacles>>,
+}
+
+/// What the worker sends back.
+struct Finished {
+    result: Result<PlanResult, PlanError>,
+    queue_ms: f64,
+    /// The deadline, not the request, set the budget.
+    deadline_cut: bool,
+}
+
+/// The call's deadline from its `grpc-timeout` header.
+fn deadline_of<T>(request: &Request<T>, received: Instant, margin: Duration) -> Option<Deadline> {
+    let value = request.metadata().get("grpc-timeout")?.to_str().ok()?;
+    parse_grpc_timeout(value).map(|t| Deadline::new(received, t, margin))
+}
+
+/// Resolves the map, version and vehicle a validated request names.
+async fn bind(state: &Arc<ServiceState>, input: PlanInput) -> Result<Bound, Status> {
+    let map = state.map(&input.map_id).ok_or_else(|| {
+        status::status(
+            Code::NotFound,
+            "map_not_found",
+            format!("no map `{}` on this server (see Maps.List)", input.map_id),
+        )
+    })?;
+    if let Some(expected) = input.map_version {
+        if expected != map.handle.version() {
+            return Err(status::status(
+                Code::FailedPrecondition,
+                "map_version_mismatch",
+                format!(
+                    "map `{}` is at version {}, not the requested {expected:016x}",
+                    map.id,
+                    map.version_hex()
+                ),
+            ));
+        }
+    }
+    let vehicle = match &input.vehicle {
+        VehicleChoice::Id(id) => state.vehicle(id).ok_or_else(|| {
+            status::status(
+                Code::NotFound,
+                "vehicle_not_found",
+                format!("no vehicle `{id}` on this server (see Vehicles.List)"),
+            )
+        })?,
+        VehicleChoice::Inline(v) => {
+            let (state, v) = (state.clone(), (**v).clone());
+            tokio::task::spawn_blocking(move || state.inline_vehicle(v))
+                .await
+                .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?
+                .map_err(|e| {
+                    status::invalid(&[FieldViolation::new("vehicle.profile", e.to_string())])
+                })?
+        }
+    };
+    let obstacles = if input.obstacles.is_empty() {
+        None
+    } else {
+        let points = PointObstacles::new(&input.obstacles).map_err(|e| {
+            status::invalid(&[FieldViolation::new("obstacle_points", e.to_string())])
+        })?;
+        Some(Arc::new(points))
+    };
+    Ok(Bound {
+        input,
+        map,
+        vehicle,
+        obstacles,
+    })
+}
+
+/// Runs a bound plan on the pool and waits for it, within the deadline.
+async fn execute(
+    state: &Arc<ServiceState>,
+    bound: &Bound,
+    received: Instant,
+    deadline: Option<Deadline>,
+    progress: Option<Arc<AtomicU64>>,
+) -> Result<proto::PlanResponse, Status> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    // Dropped when this future is (the client went away) or returns: either way the search
+    // stops.
+    let _ticket = state.in_flight.register(cancel.clone());
+    let planner = bound.vehicle.planner(bound.input.model).clone();
+    let (tx, rx) = oneshot::channel::<Finished>();
+    let job = {
+        let (state, map, obstacles) = (state.clone(), bound.map.clone(), bound.obstacles.clone());
+        let planner = planner.clone();
+        let mut request = bound.input.request.clone();
+        move || {
+            let queue_ms = received.elapsed().as_secs_f64() * 1e3;
+            let mut deadline_cut = false;
+            if let Some(d) = deadline {
+                match d.budget(Instant::now(), request.time_budget) {
+                    Some(b) => {
+                        deadline_cut = b < request.time_budget;
+                        request.time_budget = b;
+                    }
+                    None => return, // The backstop answers.
+                }
+            }
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            request.cancel = Some(cancel);
+            request.progress = progress;
+            let started = Instant::now();
+            let result = planner.plan(&map.handle, obstacles, &request);
+            state.metrics.record_planning(started.elapsed());
+            let _ = tx.send(Finished {
+                result,
+                queue_ms,
+                deadline_cut,
+            });
+        }
+    };
+    state.pool.try_submit(job).map_err(|e| match e {
+        PoolError::Full { .. } => {
+            status::status(Code::ResourceExhausted, "overloaded", e.to_string())
+        }
+        PoolError::Closed => status::status(Code::Unavailable, "shutting_down", e.to_string()),
+    })?;
+    let finished = match deadline {
+        Some(d) => match tokio::time::timeout_at(d.backstop().into(), rx).await {
+            Ok(r) => r,
+            Err(_) => return Err(status::status(
+                Code::DeadlineExceeded,
+                "deadline_exceeded",
+                format!(
+                    "the call's deadline ({:.1} ms after it arrived) came before the plan finished",
+                    d.at.duration_since(received).as_secs_f64() * 1e3
+                ),
+            )),
+        },
+        None => rx.await,
+    };
+    let Ok(finished) = finished else {
+        // The job ended without answering: cancelled before it started, or it panicked.
+        return Err(if state.aborted.load(Ordering::Relaxed) {
+            status::status(
+                Code::Unavailable,
+                "shutting_down",
+                "the server is shutting down",
+            )
+        } else {
+            status::status(Code::Internal, "internal", "the planning worker failed")
+        });
+    };
+    match &finished.result {
+        Ok(result) => Ok(convert::plan_response(
+            &bound.input,
+            &bound.map,
+            &bound.vehicle,
+            &planner,
+            result,
+            finished.queue_ms,
+        )),
+        Err(e @ PlanError::Timeout { .. }) if finished.deadline_cut => Err(status::status(
+            Code::DeadlineExceeded,
+            e.code(),
+            format!("{e}: the search budget was cut to fit the call's deadline"),
+        )),
+        Err(e) => Err(status::from_plan_error(
+            e,
+            state.aborted.load(Ordering::Relaxed),
+        )),
+    }
+}
+
+/// Validates, binds and runs one plan request.
+async fn plan_once(
+    state: &Arc<ServiceState>,
+    message: &proto::PlanRequest,
+    received: Instant,
+    deadline: Option<Deadline>,
+    progress: Option<Arc<AtomicU64>>,
+) -> Result<proto::PlanResponse, Status> {
+    if state.draining.load(Ordering::Relaxed) {
+        return Err(status::status(
+            Code::Unavailable,
+            "shutting_down",
+            "the server is shutting down; retry on another replica",
+        ));
+    }
+    let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
+    let bound = bind(state, input).await?;
+    execute(state, &bound, received, deadline, progress).await
+}
+
+/// Logs and counts an answered call.
+fn finish_call(
+    state: &ServiceState,
+    method: &str,
+    message: &proto::PlanRequest,
+    received: Instant,
+    outcome: &Result<proto::PlanResponse, Status>,
+) {
+    let elapsed = received.elapsed();
+    let code = outcome.as_ref().map_or_else(Status::code, |_| Code::Ok);
+    state.metrics.record_call(method, code, elapsed);
+    let (planning_ms, queue_ms) = match outcome {
+        Ok(r) => r
+            .stats
+            .as_ref()
+            .map_or((0.0, 0.0), |s| (s.planning_ms, s.queue_ms)),
+        Err(_) => (0.0, 0.0),
+    };
+    let reason = outcome
+        .as_ref()
+        .err()
+        .and_then(status::reason_of)
+        .unwrap_or_else(|| "ok".to_string());
+    tracing::info!(
+        method,
+        request_id = %message.request_id,
+        map = %message.map_id,
+        outcome = %reason,
+        code = ?code,
+        planning_ms,
+        queue_ms,
+        elapsed_ms = elapsed.as_secs_f64() * 1e3,
+        "plan answered"
+    );
+}
+
+#[tonic::async_trait]
+impl proto::planner_server::Planner for PlannerService {
+    async fn plan(
+        &self,
+        request: Request<proto::PlanRequest>,
+    ) -> Result<Response<proto::PlanResponse>, Status> {
+        let received = Instant::now();
+        let margin = Duration::from_millis(self.state.config.deadline_margin_ms);
+        let deadline = deadline_of(&request, received, margin);
+        let message = request.into_inner();
+        let outcome = plan_once(&self.state, &message, received, deadline, None).await;
+        finish_call(&self.state, "Plan", &message, received, &outcome);
+        outcome.map(Response::new)
+    }
+
+    type PlanStreamStream = ReceiverStream<Result<proto::PlanStreamResponse, Status>>;
+
+    async fn plan_stream(
+        &self,
+        request: Request<proto::PlanStreamRequest>,
+    ) -> Result<Response<Self::PlanStreamStream>, Status> {
+        let received = Instant::now();
+        let margin = Duration::from_millis(self.state.config.deadline_margin_ms);
+        let deadline = deadline_of(&request, received, margin);
+        let message = request.into_inner();
+        let (chunk, interval) = stream_settings(&message)?;
+        let Some(plan) = message.request else {
+            return Err(status::invalid(&[FieldViolation::new(
+                "request",
+                "is required",
+            )]));
+        };
+        let (tx, rx) = mpsc::channel(16);
+        let state = self.state.clone();
+        tokio::spawn(async move {
+            stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
+        });
+        Ok(Response::new(ReceiverStream::new(rx)))
+    }
+}
+
+/// Poses per chunk and the progress interval of a stream request.
+fn stream_settings(m: &proto::PlanStreamRequest) -> Result<(usize, Duration), Status> {
+    let chunk = match m.poses_per_chunk {
+        0 => DEFAULT_POSES_PER_CHUNK,
+        n if n <= 1_000_000 => n as usize,
+        n => {
+            return Err(status::invalid(&[FieldViolation::new(
+                "poses_per_chunk",
+                format!("must be 0 (default 4096) to 1000000, got {n}"),
+            )]))
+        }
+    };
+    let interval = match &m.progress_interval {
+        None => DEFAULT_PROGRESS_INTERVAL,
+        Some(d) => {
+            let valid = d.seconds >= 0 && (0..1_000_000_000).contains(&d.nanos);
+            let value = Duration::new(
+                d.seconds.max(0) as u64,
+                d.nanos.clamp(0, 999_999_999) as u32,
+            );
+            if valid && value.is_zero() {
+                DEFAULT_PROGRESS_INTERVAL
+            } else if valid
+                && (Duration::from_millis(10)..=Duration::from_secs(3600)).contains(&value)
+            {
+                value
+            } else {
+                return Err(status::invalid(&[FieldViolation::new(
+                    "progress_interval",
+                    format!(
+                        "must be unset, zero (default 100 ms) or 10 ms to 1 h, got {} s {} ns",
+                        d.seconds, d.nanos
+                    ),
+                )]));
+            }
+        }
+    };
+    Ok((chunk, interval))
+}
+
+/// Runs a streamed plan: progress until the plan ends, then the result and its pose chunks.
+/// Returning early (the client went away) drops the plan future, which cancels the search.
+async fn stream_plan(
+    state: Arc<ServiceState>,
+    plan: proto::PlanRequest,
+    received: Instant,
+    deadline: Option<Deadline>,
+    chunk: usize,
+    interval: Duration,
+    tx: mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
+) {
+    use proto::plan_stream_response::Event;
+    let progress = Arc::new(AtomicU64::new(0));
+    let outcome = {
+        let run = plan_once(&state, &plan, received, deadline, Some(progress.clone()));
+        tokio::pin!(run);
+        let mut ticker = tokio::time::interval_at(tokio::time::Instant::now() + interval, interval);
+        loop {
+            tokio::select! {
+                outcome = &mut run => break outcome,
+                _ = ticker.tick() => {
+                    let event = Event::Progress(proto::PlanProgress {
+                        elapsed_ms: received.elapsed().as_secs_f64() * 1e3,
+                        expansions: progress.load(Ordering::Relaxed),
+                    });
+                    let message = proto::PlanStreamResponse { event: Some(event), pose_count: 0 };
+                    if tx.send(Ok(message)).await.is_err() {
+                        return;
+                    }
+                }
+                _ = tx.closed() => return,
+            }
+        }
+    };
+    finish_call(&state, "PlanStream", &plan, received, &outcome);
+    let mut response = match outcome {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = tx.send(Err(e)).await;
+            return;
+        }
+    };
+    let poses = std::mem::take(&mut response.poses);
+    let header = proto::PlanStreamResponse {
+        event: Some(Event::Result(response)),
+        pose_count: poses.len() as u64,
+    };
+    if tx.send(Ok(header)).await.is_err() {
+        return;
+    }
+    for (i, part) in poses.chunks(chunk).enumerate() {
+        let message = proto::PlanStreamResponse {
+            event: Some(Event::Poses(proto::PoseChunk {
+                offset: (i * chunk) as u64,
+                poses: part.to_vec(),
+            })),
+            pose_count: 0,
+        };
+        if tx.send(Ok(message)).await.is_err() {
+            return;
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! `trackplan.v1.Vehicles`: List, Get, Put.
+
+use super::convert;
+use super::proto;
+use super::state::{ServiceState, DEFAULT_VEHICLE_ID};
+use super::status::{self, FieldViolation};
+use std::sync::Arc;
+use tonic::{Code, Request, Response, Status};
+
+/// The Vehicles service.
+#[derive(Debug, Clone)]
+pub struct VehiclesService {
+    state: Arc<ServiceState>,
+}
+
+impl VehiclesService {
+    /// The service over `state`.
+    pub fn new(state: Arc<ServiceState>) -> Self {
+        Self { state }
+    }
+}
+
+#[tonic::async_trait]
+impl proto::vehicles_server::Vehicles for VehiclesService {
+    async fn list(
+        &self,
+        _request: Request<proto::VehiclesListRequest>,
+    ) -> Result<Response<proto::VehiclesListResponse>, Status> {
+        let vehicles = self
+            .state
+            .vehicle_records()
+            .iter()
+            .map(|r| convert::vehicle_entry(r))
+            .collect();
+        Ok(Response::new(proto::VehiclesListResponse { vehicles }))
+    }
+
+    async fn get(
+        &self,
+        request: Request<proto::VehiclesGetRequest>,
+    ) -> Result<Response<proto::VehiclesGetResponse>, Status> {
+        let r = request.into_inner();
+        convert::check_id(&r.vehicle_id, "vehicle_id").map_err(|v| status::invalid(&[v]))?;
+        let record = self.state.vehicle(&r.vehicle_id).ok_or_else(|| {
+            status::status(
+                Code::NotFound,
+                "vehicle_not_found",
+                format!(
+                    "no vehicle `{}` on this server (see Vehicles.List)",
+                    r.vehicle_id
+                ),
+            )
+        })?;
+        Ok(Response::new(proto::VehiclesGetResponse {
+            vehicle: Some(convert::vehicle_entry(&record)),
+        }))
+    }
+
+    async fn put(
+        &self,
+        request: Request<proto::VehiclesPutRequest>,
+    ) -> Result<Response<proto::VehiclesPutResponse>, Status> {
+        let r = request.into_inner();
+        let mut violations = Vec::new();
+        if let Err(v) = convert::check_id(&r.vehicle_id, "vehicle_id") {
+            violations.push(v);
+        } else if r.vehicle_id == DEFAULT_VEHICLE_ID {
+            violations.push(FieldViolation::new(
+                "vehicle_id",
+                "`default` is the built-in vehicle and cannot be replaced",
+            ));
+        }
+        let vehicle = match &r.profile {
+            None => {
+                violations.push(FieldViolation::new("profile", "is required"));
+                None
+            }
+            Some(p) => convert::vehicle_from_profile(p, "profile")
+                .map_err(|v| violations.push(v))
+                .ok(),
+        };
+        let Some(vehicle) = vehicle.filter(|_| violations.is_empty()) else {
+            return Err(status::invalid(&violations));
+        };
+        // Building planners (turning model, heuristic tables) takes a fraction of a second.
+        let state = self.state.clone();
+        let id = r.vehicle_id.clone();
+        let record = tokio::task::spawn_blocking(move || state.put_vehicle(&id, vehicle))
+            .await
+            .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?
+            .map_err(|e| status::invalid(&[FieldViolation::new("profile", e.to_string())]))?;
+        tracing::info!(vehicle = %record.id, "vehicle put");
+        Ok(Response::new(proto::VehiclesPutResponse {
+            vehicle: Some(convert::vehicle_entry(&record)),
+        }))
+    }
+}

@@ -1,0 +1,199 @@
+//! Shared helpers for the gRPC tests: a real server on an ephemeral port (on its own runtime,
+//! so it outlives each test's runtime), generated clients, and test maps.
+#![allow(dead_code)]
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+use tonic::transport::Channel;
+use trackplan::service::proto;
+use trackplan::service::proto::planner_client::PlannerClient;
+use trackplan::service::{RunningServer, ServiceConfig, ServiceState};
+
+/// The crate's shipped maps.
+pub fn maps_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps")
+}
+
+/// A config serving `maps/` on an ephemeral loopback port.
+pub fn config() -> ServiceConfig {
+    ServiceConfig {
+        listen: SocketAddr::from(([127, 0, 0, 1], 0)),
+        maps_dir: maps_dir(),
+        drain_delay_ms: 0,
+        ..ServiceConfig::default()
+    }
+}
+
+/// A running server and the runtime it runs on.
+pub struct TestServer {
+    /// Where it listens.
+    pub addr: SocketAddr,
+    /// Its shared state.
+    pub state: Arc<ServiceState>,
+    server: Option<RunningServer>,
+    runtime: Option<tokio::runtime::Runtime>,
+}
+
+impl TestServer {
+    /// Starts a server with `config` and the trap map put under the id `trap`.
+    pub fn start(config: ServiceConfig) -> Self {
+        // On a thread of its own: tests call this from inside their own runtime.
+        let (runtime, server) = std::thread::spawn(move || {
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .unwrap();
+            let server = runtime.block_on(trackplan::service::start(config)).unwrap();
+            (runtime, server)
+        })
+        .join()
+        .unwrap();
+        let addr = server.local_addr();
+        let state = server.state().clone();
+        let handle = trackplan::map::MapHandle::new(trap_grid());
+        state.put_map("trap", handle, None).unwrap();
+        Self {
+            addr,
+            state,
+            server: Some(server),
+            runtime: Some(runtime),
+        }
+    }
+
+    /// Starts the shutdown sequence.
+    pub fn begin_shutdown(&self) {
+        if let Some(s) = &self.server {
+            s.begin_shutdown();
+        }
+    }
+
+    /// Shuts down and waits until the server has stopped; returns how long that took.
+    pub fn stop(&mut self) -> Duration {
+        let started = Instant::now();
+        if let (Some(server), Some(rt)) = (self.server.take(), self.runtime.as_ref()) {
+            server.begin_shutdown();
+            std::thread::scope(|s| s.spawn(|| rt.block_on(server.wait())).join())
+                .unwrap()
+                .unwrap();
+        }
+        started.elapsed()
+    }
+}
+
+impl Drop for TestServer {
+    fn drop(&mut self) {
+        self.state.in_flight.cancel_all();
+        if let Some(rt) = self.runtime.take() {
+            rt.shutdown_background();
+        }
+    }
+}
+
+/// One server with the default config for a whole test binary.
+pub fn shared() -> &'static TestServer {
+    static S: OnceLock<TestServer> = OnceLock::new();
+    S.get_or_init(|| TestServer::start(config()))
+}
+
+/// A connected channel.
+pub async fn channel(addr: SocketAddr) -> Channel {
+    Channel::from_shared(format!("http://{addr}"))
+        .unwrap()
+        .connect()
+        .await
+        .unwrap()
+}
+
+/// A Planner client.
+pub async fn planner(addr: SocketAddr) -> PlannerClient<Channel> {
+    PlannerClient::new(channel(addr).await)
+}
+
+/// A pose message.
+pub fn pose(x: f64, y: f64, yaw: f64) -> proto::Pose2D {
+    proto::Pose2D { x, y, yaw }
+}
+
+/// The README's example: across the shipped warehouse.
+pub fn warehouse_request() -> proto::PlanRequest {
+    proto::PlanRequest {
+        request_id: "warehouse-example".into(),
+        map_id: "warehouse".into(),
+        start: Some(pose(2.0, 3.0, std::f64::consts::FRAC_PI_2)),
+        goal: Some(pose(20.0, 16.0, 0.0)),
+        ..Default::default()
+    }
+}
+
+/// A request on the trap map that searches for a long time: the goal room is reachable in
+/// the 2D relaxation (through a 0.65 m corridor with a right-angle bend, which the 0.6 m
+/// inscribed disc passes) but not by the 0.8 m x 0.6 m body, which cannot turn that corner,
+/// so the search explores the whole 40 m x 40 m hall before it could give up.
+pub fn long_request(budget: Duration) -> proto::PlanRequest {
+    proto::PlanRequest {
+        request_id: "long".into(),
+        map_id: "trap".into(),
+        start: Some(pose(5.0, 5.0, 0.0)),
+        goal: Some(pose(34.0, 34.0, 0.0)),
+        time_budget: Some(prost_types::Duration {
+            seconds: budget.as_secs() as i64,
+            nanos: budget.subsec_nanos() as i32,
+        }),
+        ..Default::default()
+    }
+}
+
+/// The trap map: a 40 m x 40 m walled hall at 0.1 m, and in its top-right corner a solid
+/// block with a 6 m x 6 m room carved out, reached by an L-shaped 0.65 m corridor.
+pub fn trap_grid() -> trackplan::map::OccupancyGrid {
+    use trackplan::map::{Cell, MapLimits, OccupancyGrid};
+    let res = 0.1;
+    let n = 400;
+    let mut g = OccupancyGrid::filled(
+        n,
+        n,
+        res,
+        trackplan::geometry::Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap();
+    let centre = |i: usize| (i as f64 + 0.5) * res;
+    let inside = |x: f64, y: f64, x0: f64, y0: f64, x1: f64, y1: f64| {
+        x >= x0 && x <= x1 && y >= y0 && y <= y1
+    };
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (centre(i), centre(j));
+            let border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+            let block = inside(x, y, 25.0, 24.0, 38.0, 38.0);
+            let room = inside(x, y, 31.0, 31.0, 37.0, 37.0);
+            let corridor = inside(x, y, 24.9, 26.0, 33.3, 26.65);
+            let riser = inside(x, y, 32.65, 26.0, 33.3, 31.1);
+            if border || (block && !room && !corridor && !riser) {
+                g.set(i, j, Cell::Occupied);
+            }
+        }
+    }
+    g
+}
+
+/// Waits until `f` holds, polling every 10 ms, for at most `limit`.
+pub fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let started = Instant::now();
+    while started.elapsed() < limit {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    f()
+}
+
+/// The reason metadata of a status (set by the server, never by the client library).
+pub fn reason(status: &tonic::Status) -> Option<String> {
+    trackplan::service::status::reason_of(status)
+}
