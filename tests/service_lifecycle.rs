@@ -175,3 +175,49 @@ async fn shutdown_turns_health_off_refuses_new_calls_and_cancels_after_the_grace
     assert!(took < Duration::from_secs(3), "shutdown took {took:?}");
     assert_eq!(server.state.pool.busy(), 0);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn metrics_count_calls_by_method_and_code() {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut config = config();
+    config.metrics_addr = Some(std::net::SocketAddr::from(([127, 0, 0, 1], 0)));
+    let server = TestServer::start(config);
+    let metrics = server.metrics_addr.expect("metrics enabled");
+    let mut client = planner(server.addr).await;
+    client.plan(warehouse_request()).await.unwrap();
+    client.plan(warehouse_request()).await.unwrap();
+    let bad = trackplan::service::proto::PlanRequest {
+        map_id: "atlantis".into(),
+        ..warehouse_request()
+    };
+    client.plan(bad).await.unwrap_err();
+    let mut stream = tokio::net::TcpStream::connect(metrics).await.unwrap();
+    stream
+        .write_all(b"GET /metrics HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")
+        .await
+        .unwrap();
+    let mut body = String::new();
+    stream.read_to_string(&mut body).await.unwrap();
+    assert!(body.starts_with("HTTP/1.1 200"), "{body}");
+    let count = |labels: &str| -> f64 {
+        body.lines()
+            .find(|l| l.starts_with("trackplan_grpc_requests_total{") && l.contains(labels))
+            .and_then(|l| l.rsplit(' ').next()?.parse().ok())
+            .unwrap_or(0.0)
+    };
+    assert_eq!(
+        count("code=\"Ok\",method=\"Plan\"") + count("method=\"Plan\",code=\"Ok\""),
+        2.0,
+        "{body}"
+    );
+    assert_eq!(
+        count("code=\"NotFound\",method=\"Plan\"") + count("method=\"Plan\",code=\"NotFound\""),
+        1.0,
+        "{body}"
+    );
+    assert!(
+        body.contains("trackplan_planning_duration_seconds_count 2"),
+        "{body}"
+    );
+    assert!(body.contains("trackplan_pool_busy 0"), "{body}");
+}

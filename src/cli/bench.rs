@@ -116,7 +116,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let map = source.finish(&base)?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     let planner = setup.planner()?;
-    map.clearance();
+    planner.prepare(&map);
 
     let bar = ProgressBar::new(pairs.len() as u64);
     bar.set_style(

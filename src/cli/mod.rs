@@ -2,6 +2,7 @@
 //! arguments and printing its own output. Errors become one line on stderr and exit code 2.
 
 pub mod bench;
+pub mod loadtest;
 pub mod map;
 pub mod model;
 pub mod plan;
@@ -36,6 +37,8 @@ pub enum Command {
     /// Maps: information and footprint checks.
     #[command(subcommand)]
     Map(map::MapCmd),
+    /// Load-test the gRPC service on loopback (started in this process).
+    Loadtest(loadtest::LoadtestArgs),
     /// Plan a path on a map.
     Plan(plan::PlanArgs),
     /// Run many plans on one map and summarise them.
@@ -46,6 +49,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Serve(args) => serve::run(args),
+        Command::Loadtest(args) => loadtest::run(args),
         Command::Model(cmd) => model::run(cmd),
         Command::Map(cmd) => map::run(cmd),
         Command::Plan(args) => plan::run(args),

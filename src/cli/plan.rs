@@ -129,6 +129,8 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     }
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
+    // The distance transform and the heuristic's grid are per-map work, outside the budget.
+    planner.prepare(&map);
     let result = planner.plan(&map, None, &request);
     match (&result, args.json) {
         (Ok(r), true) => print_json(&result_json(r)),

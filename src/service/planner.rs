@@ -171,14 +171,16 @@ async fn execute(
     let finished = match deadline {
         Some(d) => match tokio::time::timeout_at(d.backstop().into(), rx).await {
             Ok(r) => r,
-            Err(_) => return Err(status::status(
-                Code::DeadlineExceeded,
-                "deadline_exceeded",
-                format!(
+            Err(_) => {
+                return Err(status::status(
+                    Code::DeadlineExceeded,
+                    "deadline_exceeded",
+                    format!(
                     "the call's deadline ({:.1} ms after it arrived) came before the plan finished",
                     d.at.duration_since(received).as_secs_f64() * 1e3
                 ),
-            )),
+                ))
+            }
         },
         None => rx.await,
     };

@@ -19,7 +19,6 @@ use thiserror::Error;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
-use tokio_stream::wrappers::TcpListenerStream;
 use tonic::server::NamedService;
 use tonic_health::ServingStatus;
 
@@ -194,7 +193,6 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
         }
     };
     let router = tonic::transport::Server::builder()
-        .tcp_nodelay(true)
         .add_service(health_service)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)
@@ -202,9 +200,12 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
         .add_service(turning)
         .add_service(maps)
         .add_service(vehicles);
+    // Options given to the builder apply only to listeners tonic binds itself; accepted
+    // sockets need TCP_NODELAY, or small answers wait on delayed ACKs (40 ms on Linux).
+    let incoming = tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
     let task = tokio::spawn(async move {
         router
-            .serve_with_incoming_shutdown(TcpListenerStream::new(listener), drain)
+            .serve_with_incoming_shutdown(incoming, drain)
             .await
             .map_err(|e| ServiceError::Transport(e.to_string()))
     });

@@ -32,6 +32,8 @@ pub struct TestServer {
     pub addr: SocketAddr,
     /// Its shared state.
     pub state: Arc<ServiceState>,
+    /// Where `/metrics` listens, if enabled.
+    pub metrics_addr: Option<SocketAddr>,
     server: Option<RunningServer>,
     runtime: Option<tokio::runtime::Runtime>,
 }
@@ -52,11 +54,13 @@ impl TestServer {
         .join()
         .unwrap();
         let addr = server.local_addr();
+        let metrics_addr = server.metrics_addr();
         let state = server.state().clone();
         let handle = trackplan::map::MapHandle::new(trap_grid());
         state.put_map("trap", handle, None).unwrap();
         Self {
             addr,
+            metrics_addr,
             state,
             server: Some(server),
             runtime: Some(runtime),
