@@ -220,7 +220,7 @@ async fn added_latency(
     server: &service::RunningServer,
     requests: &[proto::PlanRequest],
     rounds: usize,
-) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), CliError> {
+) -> Result<Latencies, CliError> {
     let state = server.state();
     let record = state
         .vehicle(service::DEFAULT_VEHICLE_ID)
@@ -228,6 +228,11 @@ async fn added_latency(
     let planner = record.planner(trackplan::model::ModelKind::Fitted).clone();
     let mut client = PlannerClient::new(connect(addr).await?);
     let (mut local_ms, mut added_ms, mut overhead_ms) = (Vec::new(), Vec::new(), Vec::new());
+    // The very first call on the fresh server, before anything else has planned.
+    let t = Instant::now();
+    client.plan(requests[0].clone()).await?;
+    let first_ms = t.elapsed().as_secs_f64() * 1e3;
+    let mut again_ms = Vec::new();
     // Round 0 warms the goal fields both sides share; it is not recorded.
     for round in 0..=rounds {
         for r in requests {
@@ -244,6 +249,9 @@ async fn added_latency(
             let t = Instant::now();
             let remote = client.plan(r.clone()).await;
             let remote_elapsed = t.elapsed().as_secs_f64() * 1e3;
+            if r.request_id == requests[0].request_id && round > 0 {
+                again_ms.push(remote_elapsed);
+            }
             if let (Ok(remote), true) = (remote, round > 0) {
                 local_ms.push(local_elapsed);
                 added_ms.push(remote_elapsed - local_elapsed);
@@ -256,7 +264,27 @@ async fn added_latency(
             }
         }
     }
-    Ok((local_ms, added_ms, overhead_ms))
+    Ok(Latencies {
+        local_ms,
+        added_ms,
+        overhead_ms,
+        first_ms,
+        again_ms,
+    })
+}
+
+/// Serial latencies of the request set (ms).
+struct Latencies {
+    /// In-process planning time.
+    local_ms: Vec<f64>,
+    /// gRPC round trip minus the in-process time of the same request.
+    added_ms: Vec<f64>,
+    /// gRPC round trip minus the server's reported planning time.
+    overhead_ms: Vec<f64>,
+    /// The first call on the fresh server.
+    first_ms: f64,
+    /// Later calls of that same request.
+    again_ms: Vec<f64>,
 }
 
 /// Health-check latencies (ms): the transport's floor.
@@ -334,7 +362,9 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
         let capacity = workers + server.state().pool.queue_capacity();
         let mut rss = Vec::new();
 
-        let (local, added, overhead) = added_latency(addr, &server, &requests, 3).await?;
+        let serial = added_latency(addr, &server, &requests, 3).await?;
+        let (local, added, overhead) = (serial.local_ms, serial.added_ms, serial.overhead_ms);
+        let (first_ms, again) = (serial.first_ms, sorted(serial.again_ms));
         let health = sorted(health_floor(addr, 500).await?);
         let clients = args.clients.unwrap_or(workers).max(1);
         let main = run_phase(addr, &requests, clients, args.duration_s, &mut rss).await?;
@@ -365,6 +395,7 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             "added_p50_ms": quantile(&added, 0.5), "added_p99_ms": quantile(&added, 0.99),
             "overhead_p50_ms": quantile(&overhead, 0.5), "overhead_p99_ms": quantile(&overhead, 0.99),
             "health_p50_ms": quantile(&health, 0.5),
+            "first_call_ms": first_ms, "same_request_later_p50_ms": quantile(&again, 0.5),
             "main": main.summary(), "main_clients": clients,
             "main_unexpected_errors": unexpected(&main, &["Ok"]),
             "overload": overload.as_ref().map(Phase::summary),
@@ -402,6 +433,11 @@ fn print_report(r: &serde_json::Value) {
         f(&r["overhead_p50_ms"]),
         f(&r["overhead_p99_ms"]),
         f(&r["health_p50_ms"])
+    );
+    println!(
+        "first call on the fresh server {:.2} ms; the same request later p50 {:.2} ms",
+        f(&r["first_call_ms"]),
+        f(&r["same_request_later_p50_ms"])
     );
     let m = &r["main"];
     println!(
