@@ -1,5 +1,7 @@
 //! The `trackplan map` commands, run as the real binary.
 
+mod data_common;
+
 use std::process::Command;
 
 fn trackplan(args: &[&str]) -> std::process::Output {
@@ -31,15 +33,11 @@ fn map_info_json_reports_the_grid() {
 
 #[test]
 fn map_info_on_movingai_uses_the_given_resolution() {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/bench-maps/movingai/den312d.map"
-    );
-    if !std::path::Path::new(dir).exists() {
-        eprintln!("note: {dir} absent, skipping");
+    let Some(path) = data_common::bench_data("movingai/den312d.map") else {
         return;
-    }
-    let out = trackplan(&["map", "info", dir, "--resolution", "0.25", "--json"]);
+    };
+    let path = path.to_str().unwrap();
+    let out = trackplan(&["map", "info", path, "--resolution", "0.25", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(
         (v["width"].as_u64(), v["height"].as_u64()),

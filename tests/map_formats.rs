@@ -1,6 +1,7 @@
 //! File formats: round trips, ROS semantics, MovingAI maps and scenarios, the benchmark
 //! maps, and every malformed input, one by one.
 
+mod data_common;
 mod map_common;
 
 use map_common::*;
@@ -134,11 +135,9 @@ fn bare_pgm_uses_map_server_defaults() {
 
 #[test]
 fn nav2_benchmark_maps_load_with_their_stated_occupancy() {
-    let dir = bench_maps().join("nav2");
-    if !dir.exists() {
-        eprintln!("note: {} absent, skipping", dir.display());
+    let Some(dir) = data_common::bench_data("nav2") else {
         return;
-    }
+    };
     for (name, stated) in [
         ("100by100_10", 0.10),
         ("100by100_15", 0.15),
@@ -153,11 +152,9 @@ fn nav2_benchmark_maps_load_with_their_stated_occupancy() {
 
 #[test]
 fn movingai_benchmark_scenarios_start_and_end_on_free_cells() {
-    let dir = bench_maps().join("movingai");
-    if !dir.exists() {
-        eprintln!("note: {} absent, skipping", dir.display());
+    let Some(dir) = data_common::bench_data("movingai") else {
         return;
-    }
+    };
     for name in [
         "den312d",
         "AR0011SR",

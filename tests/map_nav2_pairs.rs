@@ -2,20 +2,17 @@
 //! (col, row) = (x, y) / 0.05, rows from the bottom: our distance transform must agree, and
 //! the default footprint must be free there at the published heading.
 
+mod data_common;
+
 use trackplan::geometry::Pose2;
 use trackplan::map::{load_map, CollisionChecker, Footprint, LoadOptions, MapHandle};
 use trackplan::model::Vehicle;
 
 #[test]
 fn nav2_benchmark_poses_are_free_with_the_published_clearance() {
-    let dir = std::path::PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/bench-maps/nav2"
-    ));
-    if !dir.exists() {
-        eprintln!("note: {} absent, skipping", dir.display());
+    let Some(dir) = data_common::bench_data("nav2") else {
         return;
-    }
+    };
     for density in ["10", "15", "20"] {
         let grid = load_map(
             dir.join(format!("100by100_{density}.yaml")),

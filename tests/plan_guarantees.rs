@@ -1,9 +1,10 @@
 //! The planner's guarantees, checked independently of its own swept checks.
 
+mod data_common;
 mod plan_common;
 
 use plan_common::{
-    assert_valid, bench_maps, block, for_each_dense_pose, open_map, planner, shipped,
+    assert_valid, block, for_each_dense_pose, open_map, path_curvature, planner, shipped,
 };
 use std::f64::consts::PI;
 use trackplan::geometry::Pose2;
@@ -85,6 +86,44 @@ fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
 }
 
 #[test]
+fn the_pose_curvature_probe_measures_circles_and_ignores_pivots_and_cusps() {
+    // Points 5 cm apart on a circle of radius 0.5 m (and a straight lead-in) bend at 2 1/m.
+    let r = 0.5;
+    let mut poses: Vec<Pose2> = (0..20)
+        .map(|k| Pose2::new(-1.0 + 0.05 * k as f64, -r, 0.0))
+        .collect();
+    poses.extend((0..=30).map(|k| {
+        let t = 0.1 * k as f64;
+        Pose2::new(r * t.sin(), -r * t.cos(), t)
+    }));
+    assert!((path_curvature(&poses) - 2.0).abs() < 1e-9);
+    // Drive east, pivot a quarter turn in place, drive north: no bend is measured.
+    let mut corner: Vec<Pose2> = (0..=10)
+        .map(|k| Pose2::new(0.05 * k as f64, 0.0, 0.0))
+        .collect();
+    corner.extend((0..=9).map(|k| Pose2::new(0.5, 0.0, 0.1 * PI / 2.0 * k as f64 / 0.9)));
+    corner.extend((1..=10).map(|k| Pose2::new(0.5, 0.05 * k as f64, PI / 2.0)));
+    assert_eq!(path_curvature(&corner), 0.0);
+    // Drive east then back up along a slight curve: the cusp is not a bend, the curve is.
+    let mut cusp: Vec<Pose2> = (0..=10)
+        .map(|k| Pose2::new(0.05 * k as f64, 0.0, 0.0))
+        .collect();
+    cusp.extend((1..=10).map(|k| {
+        let t = 0.05 * k as f64;
+        Pose2::new(
+            0.5 + 10.0 * (-t / 10.0).sin(),
+            10.0 * (1.0 - (t / 10.0).cos()),
+            0.0,
+        )
+    }));
+    assert!(
+        (path_curvature(&cusp) - 0.1).abs() < 1e-6,
+        "{}",
+        path_curvature(&cusp)
+    );
+}
+
+#[test]
 fn every_turning_model_plans() {
     let map = shipped("warehouse");
     let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));
@@ -96,12 +135,11 @@ fn every_turning_model_plans() {
         )
         .unwrap();
         let plan = p.plan(&map, None, &req).unwrap();
-        for s in plan.segments.iter().filter(|s| !s.is_pivot()) {
-            assert!(
-                s.curvature.abs() <= p.model().max_curvature() * (1.0 + 1e-9),
-                "{kind}"
-            );
-        }
+        let bent = path_curvature(&plan.poses);
+        let cap = p.model().max_curvature();
+        assert!(bent <= cap * (1.0 + 1e-6), "{kind}: {bent} > {cap} 1/m");
+        // The probe sees the turns: this route takes the tightest arc somewhere.
+        assert!(bent > 0.5 * cap, "{kind}: {bent} 1/m");
     }
 }
 
@@ -265,11 +303,12 @@ fn sensor_points_are_avoided() {
 
 #[test]
 fn nav2_benchmark_pairs_give_valid_paths() {
-    let Some(dir) = bench_maps() else { return };
-    let map = MapHandle::new(
-        load_map(dir.join("nav2/100by100_20.yaml"), &LoadOptions::default()).unwrap(),
-    );
-    let text = std::fs::read_to_string(dir.join("nav2/pairs_20.json")).unwrap();
+    let Some(dir) = data_common::bench_data("nav2") else {
+        return;
+    };
+    let map =
+        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
+    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
     let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
     for p in pairs.iter().take(12) {
         let pose = |v: &serde_json::Value| {

@@ -1,6 +1,8 @@
 //! The any-angle disc reference length, checked against closed forms (straight lines,
 //! tangent-arc-tangent around an inflated corner) and a brute-force visibility graph.
 
+mod data_common;
+
 use std::f64::consts::PI;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::generate::SplitMix64;
@@ -342,14 +344,9 @@ fn never_shorter_than_euclidean_and_symmetric() {
 
 #[test]
 fn nav2_benchmark_pairs_have_a_reference_length() {
-    let dir = std::path::PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/bench-maps/nav2"
-    ));
-    if !dir.exists() {
-        eprintln!("note: {} absent, skipping", dir.display());
+    let Some(dir) = data_common::bench_data("nav2") else {
         return;
-    }
+    };
     let map =
         MapHandle::new(load_map(dir.join("100by100_10.yaml"), &LoadOptions::default()).unwrap());
     let radius = Vehicle::default().inscribed_radius();

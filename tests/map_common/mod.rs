@@ -5,11 +5,6 @@
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{Cell, MapLimits, OccupancyGrid};
 
-/// The benchmark maps directory (may be absent).
-pub fn bench_maps() -> std::path::PathBuf {
-    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/bench-maps"))
-}
-
 /// A small deterministic generator (independent of the crate's).
 pub struct Lcg(pub u64);
 impl Lcg {

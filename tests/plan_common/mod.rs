@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use trackplan::geometry::{angle_diff, Pose2};
+use trackplan::geometry::{angle_diff, Point2, Pose2};
 use trackplan::map::{
     load_map, Cell, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
@@ -59,21 +59,11 @@ pub fn shipped(name: &str) -> MapHandle {
     MapHandle::new(load_map(path, &LoadOptions::default()).unwrap())
 }
 
-/// The shared benchmark maps, when present beside the crate.
-pub fn bench_maps() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench-maps");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("note: ../shared/bench-maps is absent; skipping");
-        None
-    }
-}
-
 /// Checks a plan against facts independent of the planner's own swept checks: every pose
 /// at 5 mm / 0.5 degree spacing along every segment is free by the exact single-pose test,
-/// segments join up, the start is exact, the end is within tolerance, arcs respect the
-/// model's curvature limit and the dense poses are no more than one cell apart.
+/// segments join up, the start is exact, the end is within tolerance, the dense poses bend no
+/// tighter than the model's curvature limit (measured from the poses, see [`path_curvature`])
+/// and are no more than one cell apart.
 pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
     let checker = CollisionChecker::new(
         map.clone(),
@@ -96,12 +86,12 @@ pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
     }
     for s in &plan.segments {
         assert!(s.length > 0.0);
-        assert!(
-            s.curvature.abs() <= max_curvature * (1.0 + 1e-9),
-            "curvature {}",
-            s.curvature
-        );
     }
+    let bent = path_curvature(&plan.poses);
+    assert!(
+        bent <= max_curvature * (1.0 + 1e-6),
+        "the dense poses bend at curvature {bent} 1/m, beyond the model's {max_curvature} 1/m"
+    );
     for_each_dense_pose(plan, |p| {
         assert!(checker.pose_free(p), "collision at {p:?}")
     });
@@ -132,4 +122,46 @@ pub fn for_each_dense_pose(plan: &PlanResult, mut f: impl FnMut(Pose2)) {
             f(s.pose_at(s.length * k as f64 / n as f64));
         }
     }
+}
+
+/// Curvature (1/m) of the circle through three points: `4 * area / (|ab| |bc| |ca|)`, from
+/// positions alone. 0 for collinear points.
+pub fn circle_curvature(a: Point2, b: Point2, c: Point2) -> f64 {
+    let cross = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    let sides = a.distance(b) * b.distance(c) * c.distance(a);
+    2.0 * cross.abs() / sides
+}
+
+/// The largest curvature (1/m) of the path through `poses`, measured by fitting a circle
+/// through every three consecutive positions; only the positions are used, not headings and
+/// not the segments. The path is cut where the robot stands still (a pivot: two poses at one
+/// position) and where it reverses (a cusp: consecutive displacements pointing apart), since
+/// neither is a bend of the driven curve.
+pub fn path_curvature(poses: &[Pose2]) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut run: Vec<Point2> = Vec::new();
+    let mut flush = |run: &mut Vec<Point2>| {
+        for w in run.windows(3) {
+            worst = worst.max(circle_curvature(w[0], w[1], w[2]));
+        }
+        run.clear();
+    };
+    for p in poses {
+        let q = p.position();
+        if let Some(&last) = run.last() {
+            if last.distance(q) < 1e-9 {
+                flush(&mut run);
+            } else if run.len() >= 2 {
+                let prev = run[run.len() - 2];
+                let dot = (last.x - prev.x) * (q.x - last.x) + (last.y - prev.y) * (q.y - last.y);
+                if dot <= 0.0 {
+                    flush(&mut run);
+                    run.push(last);
+                }
+            }
+        }
+        run.push(q);
+    }
+    flush(&mut run);
+    worst
 }
