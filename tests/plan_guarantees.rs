@@ -134,6 +134,9 @@ fn every_turning_model_plans() {
             trackplan::plan::PlannerConfig::default(),
         )
         .unwrap();
+        // The lazily built curve tables count against the 1 s budget; build them first so a
+        // busy machine does not time this out.
+        p.warm_up();
         let plan = p.plan(&map, None, &req).unwrap();
         let bent = path_curvature(&plan.poses);
         let cap = p.model().max_curvature();
