@@ -62,11 +62,11 @@ fn axle_count_must_be_at_least_one_and_bounded() {
     assert_eq!(field_of(&with("axles", "100000")), "axles");
     assert!(matches!(
         Vehicle::from_toml_str(&with("axles", "-3")),
-        Err(VehicleError::Parse(_))
+        Err(VehicleError::Parse { .. })
     ));
     assert!(matches!(
         Vehicle::from_toml_str(&with("axles", "2.5")),
-        Err(VehicleError::Parse(_))
+        Err(VehicleError::Parse { .. })
     ));
 }
 
@@ -80,24 +80,119 @@ fn the_footprint_must_contain_the_tracks() {
 }
 
 #[test]
-fn malformed_profiles_are_parse_errors() {
+fn malformed_profiles_are_parse_errors_at_their_line_and_column() {
+    for (text, line, column, word) in [
+        ("this is not toml", 1, 6, "key"),
+        ("name = 'x'\ngauge = 'wide'\n", 2, 9, "expected f64"),
+        ("name = 'x'\ngauge = 0.5\naxles = -3\n", 3, 9, "u32"),
+        (
+            &format!("{DEFAULT_VEHICLE_TOML}\ncolour = 'red'\n"),
+            15,
+            1,
+            "unknown field `colour`",
+        ),
+    ] {
+        match Vehicle::from_toml_str(text) {
+            Err(e @ VehicleError::Parse { .. }) => {
+                let VehicleError::Parse {
+                    line: l,
+                    column: c,
+                    ref message,
+                    ..
+                } = e
+                else {
+                    unreachable!()
+                };
+                assert_eq!((l, c), (line, column), "{text:?}: {e}");
+                assert!(message.contains(word) && !message.contains('\n'), "{e}");
+                assert!(
+                    e.to_string()
+                        .starts_with(&format!("vehicle profile, line {line}, column {column}: ")),
+                    "{e}"
+                );
+            }
+            other => panic!("{text:?} gave {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_missing_key_is_named_with_its_meaning_not_quoted_from_line_1() {
     let missing = DEFAULT_VEHICLE_TOML
         .lines()
         .filter(|l| !l.starts_with("gauge"))
         .collect::<Vec<_>>()
         .join("\n");
-    for text in [
-        missing.as_str(),
-        "this is not toml",
-        "name = 'x'\ngauge = 'wide'\n",
-        &format!("{DEFAULT_VEHICLE_TOML}\ncolour = 'red'\n"),
-        "",
-    ] {
-        match Vehicle::from_toml_str(text) {
-            Err(VehicleError::Parse(msg)) => assert!(!msg.contains('\n')),
-            other => panic!("{text:?} gave {other:?}"),
+    let e = Vehicle::from_toml_str(&missing).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            VehicleError::MissingKey {
+                key: "gauge",
+                file: None,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "vehicle profile: required key `gauge` is missing: add a line `gauge = <value>` (track gauge d, m)"
+    );
+    // The first required key in file order that is absent; an empty file lacks the name.
+    assert!(matches!(
+        Vehicle::from_toml_str(""),
+        Err(VehicleError::MissingKey { key: "name", .. })
+    ));
+    // Read from a file, the message names the file and nothing of its first line.
+    let path = std::env::temp_dir().join(format!("trackplan-missing-{}.toml", std::process::id()));
+    std::fs::write(&path, &missing).unwrap();
+    let e = Vehicle::from_file(&path).unwrap_err().to_string();
+    std::fs::remove_file(&path).ok();
+    assert!(
+        e.starts_with(&format!("{}: required key `gauge`", path.display())),
+        "{e}"
+    );
+    assert!(!e.contains("Moghadam"), "{e}");
+}
+
+#[test]
+fn a_misspelt_key_is_reported_as_unknown_where_it_is() {
+    let text = DEFAULT_VEHICLE_TOML.replace("gauge = 0.5", "guage = 0.5");
+    match Vehicle::from_toml_str(&text) {
+        Err(VehicleError::Parse {
+            line: 4,
+            column: 1,
+            message,
+            ..
+        }) => {
+            assert!(message.starts_with("unknown field `guage`"), "{message}")
         }
+        other => panic!("{other:?}"),
     }
+}
+
+#[test]
+fn huge_values_print_in_exponent_form_and_file_errors_name_the_file() {
+    let e = Vehicle::from_toml_str(&with("max_sprocket_accel", "-1e308"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "vehicle field `max_sprocket_accel` = -1e308 is invalid: must be greater than zero"
+    );
+    let path = std::env::temp_dir().join(format!("trackplan-huge-{}.toml", std::process::id()));
+    std::fs::write(&path, with("weight", "0.0")).unwrap();
+    let e = Vehicle::from_file(&path).unwrap_err();
+    std::fs::remove_file(&path).ok();
+    assert!(
+        matches!(&e, VehicleError::InFile { source, .. } if matches!(**source, VehicleError::Invalid { field: "weight", .. })),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().starts_with(&path.display().to_string()),
+        "{e}"
+    );
 }
 
 #[test]

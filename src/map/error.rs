@@ -1,5 +1,6 @@
 //! Why a map could not be built, read or written.
 
+use super::grid::{MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION};
 use thiserror::Error;
 
 /// Every way loading, parsing or building a map can fail. Each variant displays as one
@@ -34,14 +35,16 @@ pub enum MapError {
         /// Bytes actually present.
         found: usize,
     },
-    /// The resolution is not a finite positive number of metres per cell.
-    #[error("resolution {value} m/cell is invalid: it must be finite and greater than zero")]
+    /// The resolution is not a finite number of metres per cell within
+    /// [`MIN_RESOLUTION`]..=[`MAX_RESOLUTION`].
+    #[error("resolution {value:?} m/cell is invalid: it must be a number from {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell")]
     InvalidResolution {
         /// The offending value (m/cell).
         value: f64,
     },
-    /// The origin has a non-finite component.
-    #[error("map origin ({x}, {y}, {yaw}) is invalid: every component must be finite")]
+    /// The origin has a non-finite component or lies farther than [`MAX_COORDINATE`] from
+    /// the world origin.
+    #[error("map origin ({x:?}, {y:?}) m, yaw {yaw:?} rad is invalid: x and y must be finite numbers within ±{MAX_COORDINATE} m and yaw finite")]
     InvalidOrigin {
         /// x (m).
         x: f64,
@@ -51,10 +54,24 @@ pub enum MapError {
         yaw: f64,
     },
     /// Rotated maps are not supported.
-    #[error("map origin yaw {yaw} rad is not supported: only axis-aligned maps (yaw 0) are")]
+    #[error("map origin yaw {yaw:?} rad is not supported: only axis-aligned maps (yaw 0) are")]
     RotatedOrigin {
         /// The offending yaw (rad).
         yaw: f64,
+    },
+    /// The map's far corner lies farther than [`MAX_COORDINATE`] from the world origin.
+    #[error("map reaches ({x_max:?}, {y_max:?}) m ({width} x {height} cells of {resolution:?} m from the origin): every corner must lie within ±{MAX_COORDINATE} m")]
+    OutOfRange {
+        /// Columns.
+        width: usize,
+        /// Rows.
+        height: usize,
+        /// Cell side (m).
+        resolution: f64,
+        /// World x of the right edge (m).
+        x_max: f64,
+        /// World y of the top edge (m).
+        y_max: f64,
     },
     /// Zero width or height.
     #[error("map size {width} x {height} cells is empty")]
@@ -85,12 +102,53 @@ pub enum MapError {
         found: usize,
     },
     /// The ROS thresholds are out of range or out of order.
-    #[error("thresholds occupied_thresh = {occupied} and free_thresh = {free} are invalid: need 0 <= free_thresh < occupied_thresh <= 1")]
+    #[error("thresholds occupied_thresh = {occupied:?} and free_thresh = {free:?} are invalid: need 0 <= free_thresh < occupied_thresh <= 1")]
     Thresholds {
         /// `occupied_thresh` (probability).
         occupied: f64,
         /// `free_thresh` (probability).
         free: f64,
+    },
+    /// A text format's file holds binary data (or text in another encoding).
+    #[error(
+        "{path}:{line}: not a {format}: byte 0x{byte:02x} at offset {offset} is not text{hint}"
+    )]
+    NotText {
+        /// The file.
+        path: String,
+        /// The format the extension promised, e.g. "MovingAI map (.map)".
+        format: &'static str,
+        /// 1-based line of the first offending byte.
+        line: usize,
+        /// 0-based byte offset of the first offending byte.
+        offset: usize,
+        /// The offending byte.
+        byte: u8,
+        /// What the file looks like instead, if recognised (starts with "; ").
+        hint: String,
+    },
+    /// The image a map YAML names cannot be read.
+    #[error("{yaml}:{line}: image `{image}` cannot be read as {resolved}: {message} (a relative image path is taken from the YAML file's folder)")]
+    MissingImage {
+        /// The YAML file.
+        yaml: String,
+        /// 1-based line of its `image:` key.
+        line: usize,
+        /// The image path as written.
+        image: String,
+        /// The path that was tried.
+        resolved: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// An error about a map's contents (size, geometry, thresholds), with the file it came
+    /// from.
+    #[error("{path}: {source}")]
+    InFile {
+        /// The file at fault.
+        path: String,
+        /// What is wrong with it.
+        source: Box<MapError>,
     },
     /// The file extension names no supported format.
     #[error("{path}: unknown map format (expected .yaml, .yml, .pgm or .map)")]
@@ -129,6 +187,24 @@ impl MapError {
             path: path.to_string(),
             line,
             message: message.into(),
+        }
+    }
+
+    /// The same error, naming `path` if it does not already name a file.
+    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            MapError::InvalidResolution { .. }
+            | MapError::InvalidOrigin { .. }
+            | MapError::RotatedOrigin { .. }
+            | MapError::OutOfRange { .. }
+            | MapError::Empty { .. }
+            | MapError::TooLarge { .. }
+            | MapError::CellCount { .. }
+            | MapError::Thresholds { .. } => MapError::InFile {
+                path: path.display().to_string(),
+                source: Box::new(self),
+            },
+            named => named,
         }
     }
 

@@ -21,6 +21,19 @@ pub enum Cell {
     Unknown = 2,
 }
 
+/// The smallest accepted cell side (m): 0.1 mm. Finer grids describe no robot's world and
+/// mostly come from a typo such as `resolution: 1e-300`.
+pub const MIN_RESOLUTION: f64 = 1e-4;
+
+/// The largest accepted cell side (m): 1 km.
+pub const MAX_RESOLUTION: f64 = 1e3;
+
+/// The largest accepted magnitude of any map coordinate (m): every corner of the map lies
+/// within ±1000 km of the world origin. f64 spacing there is 1.2e-10 m, below the 1e-9 m
+/// contact tolerance of the exact footprint check, so its guarantee holds on every accepted
+/// map.
+pub const MAX_COORDINATE: f64 = 1e6;
+
 /// Size limits applied before anything is allocated, so a corrupt header cannot ask for
 /// terabytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,6 +107,7 @@ impl OccupancyGrid {
     ) -> Result<Self, MapError> {
         MapLimits::default().check(width, height)?;
         Self::validate_geometry(resolution, origin)?;
+        Self::validate_extent(width, height, resolution, origin.position())?;
         if cells.len() != width * height {
             return Err(MapError::CellCount {
                 width,
@@ -122,6 +136,7 @@ impl OccupancyGrid {
     ) -> Result<Self, MapError> {
         let n = limits.check(width, height)?;
         Self::validate_geometry(resolution, origin)?;
+        Self::validate_extent(width, height, resolution, origin.position())?;
         Ok(Self {
             width,
             height,
@@ -132,11 +147,15 @@ impl OccupancyGrid {
         })
     }
 
+    /// Checks a cell side (m) and origin pose: the resolution must lie in
+    /// [`MIN_RESOLUTION`]..=[`MAX_RESOLUTION`], the origin be finite within
+    /// [`MAX_COORDINATE`] and unrotated.
     pub(crate) fn validate_geometry(resolution: f64, origin: Pose2) -> Result<(), MapError> {
-        if !(resolution.is_finite() && resolution > 0.0) {
+        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&resolution) {
             return Err(MapError::InvalidResolution { value: resolution });
         }
-        if !origin.is_finite() {
+        let coordinate_ok = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
+        if !(coordinate_ok(origin.x) && coordinate_ok(origin.y) && origin.yaw.is_finite()) {
             return Err(MapError::InvalidOrigin {
                 x: origin.x,
                 y: origin.y,
@@ -149,6 +168,28 @@ impl OccupancyGrid {
         Ok(())
     }
 
+    /// Checks that the far corner of a `width x height` grid of `resolution` (m) cells at
+    /// `origin` lies within [`MAX_COORDINATE`].
+    fn validate_extent(
+        width: usize,
+        height: usize,
+        resolution: f64,
+        origin: Point2,
+    ) -> Result<(), MapError> {
+        let x_max = origin.x + width as f64 * resolution;
+        let y_max = origin.y + height as f64 * resolution;
+        if x_max.abs() <= MAX_COORDINATE && y_max.abs() <= MAX_COORDINATE {
+            return Ok(());
+        }
+        Err(MapError::OutOfRange {
+            width,
+            height,
+            resolution,
+            x_max,
+            y_max,
+        })
+    }
+
     /// The same map with every cell split into `factor x factor` cells of side
     /// `resolution / factor`. Coarse grids (MovingAI maps at a metre per cell) plan and check
     /// much better this way: clearances are exact only to a cell, and a fine cell keeps that
@@ -158,10 +199,12 @@ impl OccupancyGrid {
             return Ok(self.clone());
         }
         let (w, h) = (
-            self.width.checked_mul(factor).unwrap_or(usize::MAX),
-            self.height.checked_mul(factor).unwrap_or(usize::MAX),
+            self.width.saturating_mul(factor),
+            self.height.saturating_mul(factor),
         );
         let n = limits.check(w, h)?;
+        let resolution = self.resolution / factor as f64;
+        Self::validate_geometry(resolution, Pose2::new(self.origin.x, self.origin.y, 0.0))?;
         let mut cells = Vec::with_capacity(n);
         for j in 0..h {
             let row = &self.cells[(j / factor) * self.width..(j / factor + 1) * self.width];
@@ -172,7 +215,7 @@ impl OccupancyGrid {
         Ok(Self {
             width: w,
             height: h,
-            resolution: self.resolution / factor as f64,
+            resolution,
             origin: self.origin,
             unknown_is_free: self.unknown_is_free,
             cells,

@@ -30,7 +30,16 @@ pub fn load_map(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Occupan
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
-    let grid = match ext.as_str() {
+    let grid = load_by_extension(path, &ext, options).map_err(|e| e.in_file(path))?;
+    Ok(grid.with_unknown_is_free(options.unknown_is_free))
+}
+
+fn load_by_extension(
+    path: &Path,
+    ext: &str,
+    options: &LoadOptions,
+) -> Result<OccupancyGrid, MapError> {
+    Ok(match ext {
         "yaml" | "yml" => load_ros_yaml(path, options.limits)?,
         "pgm" => load_pgm(
             path,
@@ -47,6 +56,5 @@ pub fn load_map(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Occupan
                 path: path.display().to_string(),
             })
         }
-    };
-    Ok(grid.with_unknown_is_free(options.unknown_is_free))
+    })
 }

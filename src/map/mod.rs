@@ -24,12 +24,15 @@ pub mod pgm;
 pub mod registry;
 pub mod ros;
 pub mod rows;
+mod text;
 
 pub use clearance::ClearanceField;
 pub use collision::CollisionChecker;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
-pub use grid::{Cell, MapLimits, OccupancyGrid, NEIGHBOURS_8};
+pub use grid::{
+    Cell, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION, NEIGHBOURS_8,
+};
 pub use handle::MapHandle;
 pub use load::{load_map, LoadOptions};
 pub use motion::Motion;

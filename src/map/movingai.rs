@@ -6,6 +6,7 @@
 //! resolution; the caller picks one. Row 0 of the file is the top line; cell (col, row) has
 //! its centre at `origin + ((col + 0.5) * res, (height - 1 - row + 0.5) * res)`.
 
+use super::text::require_text;
 use super::{Cell, MapError, MapLimits, OccupancyGrid};
 use crate::geometry::{Point2, Pose2};
 use std::path::{Path, PathBuf};
@@ -141,8 +142,10 @@ pub fn load_movingai_map(
     resolution: f64,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MapError::io(path, &e))?;
-    parse_movingai_map(&text, &path.display().to_string(), resolution, limits)
+    let bytes = std::fs::read(path).map_err(|e| MapError::io(path, &e))?;
+    let shown = path.display().to_string();
+    let text = require_text(&bytes, &shown, "MovingAI map (.map)")?;
+    parse_movingai_map(text, &shown, resolution, limits)
 }
 
 /// A cell in file coordinates: column from the left, row from the top line (cells).
@@ -328,6 +331,10 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
 
 /// Reads and parses a `.scen` file.
 pub fn load_scen(path: &Path) -> Result<Vec<Scenario>, MapError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MapError::io(path, &e))?;
-    parse_scen(&text, &path.display().to_string())
+    let bytes = std::fs::read(path).map_err(|e| MapError::io(path, &e))?;
+    let shown = path.display().to_string();
+    parse_scen(
+        require_text(&bytes, &shown, "MovingAI scenario (.scen)")?,
+        &shown,
+    )
 }

@@ -11,7 +11,10 @@
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
 
 use super::pgm::{parse_pgm, write_pgm_p5, GreyImage};
-use super::{Cell, MapError, MapLimits, OccupancyGrid};
+use super::text::require_text;
+use super::{
+    Cell, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION,
+};
 use crate::geometry::Pose2;
 use std::path::{Path, PathBuf};
 
@@ -153,11 +156,14 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
             "resolution" => {
                 dup(resolution.is_some())?;
                 let r = number("resolution")?;
-                if !(r.is_finite() && r > 0.0) {
+                if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r) {
                     return Err(MapError::parse(
                         path,
                         line,
-                        format!("resolution {r} m/cell must be finite and greater than zero"),
+                        format!(
+                            "resolution {r:?} m/cell is invalid: it must be a number from \
+                             {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell"
+                        ),
                     ));
                 }
                 resolution = Some(r);
@@ -222,6 +228,17 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
     Ok(meta)
 }
 
+/// The 1-based line on which `key:` is set (1 if it is not found).
+fn key_line(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| {
+            strip_comment(l)
+                .split_once(':')
+                .is_some_and(|(k, _)| k.trim() == key)
+        })
+        .map_or(1, |k| k + 1)
+}
+
 fn strip_comment(line: &str) -> &str {
     match line.find('#') {
         Some(k) => &line[..k],
@@ -271,12 +288,24 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
                 )
             })?;
     }
+    for (name, value) in [("x", v[0]), ("y", v[1])] {
+        if value.abs() > MAX_COORDINATE {
+            return Err(MapError::parse(
+                path,
+                line,
+                format!(
+                    "origin {name} = {value:?} m is out of range: it must lie within \
+                     ±{MAX_COORDINATE} m"
+                ),
+            ));
+        }
+    }
     if v[2] != 0.0 {
         return Err(MapError::parse(
             path,
             line,
             format!(
-                "origin yaw {} rad is not supported: only axis-aligned maps (yaw 0) are",
+                "origin yaw {:?} rad is not supported: only axis-aligned maps (yaw 0) are",
                 v[2]
             ),
         ));
@@ -315,11 +344,16 @@ fn read(path: &Path) -> Result<Vec<u8>, MapError> {
 pub fn load_ros_yaml(path: &Path, limits: MapLimits) -> Result<OccupancyGrid, MapError> {
     let shown = path.display().to_string();
     let bytes = read(path)?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| MapError::parse(&shown, 1, "YAML file is not UTF-8 text"))?;
-    let meta = parse_ros_yaml(&text, &shown)?;
+    let text = require_text(&bytes, &shown, "ROS map YAML (.yaml)")?;
+    let meta = parse_ros_yaml(text, &shown)?;
     let image_path = resolve_image(path, &meta.image);
-    let image_bytes = read(&image_path)?;
+    let image_bytes = std::fs::read(&image_path).map_err(|e| MapError::MissingImage {
+        yaml: shown.clone(),
+        line: key_line(text, "image"),
+        image: meta.image.clone(),
+        resolved: image_path.display().to_string(),
+        message: e.to_string(),
+    })?;
     let image = parse_pgm(&image_bytes, &image_path.display().to_string(), limits)?;
     grid_from_image(&image, &meta, limits)
 }

@@ -62,12 +62,43 @@ fn default_max_sprocket_accel() -> f64 {
     10.0
 }
 
-/// Why a vehicle profile was rejected.
+/// Keys a profile must set (the others have defaults), with what each one is.
+const REQUIRED_KEYS: [(&str, &str); 7] = [
+    ("name", "a human-readable name, in quotes"),
+    ("gauge", "track gauge d, m"),
+    ("contact_length", "contact length b, m"),
+    ("sprocket_radius", "sprocket radius r, m"),
+    ("axles", "axles per track k, a whole number"),
+    ("weight", "vehicle weight W, N"),
+    ("friction", "Coulomb friction coefficient mu"),
+];
+
+/// Why a vehicle profile was rejected. `file` is the profile's path when it was read from a
+/// file, `None` for text given directly.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum VehicleError {
-    /// The TOML text did not parse or had wrong or unknown keys.
-    #[error("vehicle profile does not parse: {0}")]
-    Parse(String),
+    /// The TOML text does not parse, or a key has the wrong type or is unknown.
+    #[error("{}: {message}", place(.file, Some((*.line, *.column))))]
+    Parse {
+        /// The profile's path, if read from a file.
+        file: Option<String>,
+        /// 1-based line of the offending text.
+        line: usize,
+        /// 1-based column (characters) of the offending text.
+        column: usize,
+        /// What is wrong, on one line.
+        message: String,
+    },
+    /// A required key is absent.
+    #[error("{}: required key `{key}` is missing: add a line `{key} = <value>` ({meaning})", place(.file, None))]
+    MissingKey {
+        /// The profile's path, if read from a file.
+        file: Option<String>,
+        /// The TOML key.
+        key: &'static str,
+        /// What the key is, with its unit.
+        meaning: &'static str,
+    },
     /// The file could not be read.
     #[error("cannot read vehicle profile {path}: {message}")]
     Io {
@@ -81,11 +112,40 @@ pub enum VehicleError {
     Invalid {
         /// The TOML key.
         field: &'static str,
-        /// The offending value, as written.
+        /// The offending value (shortest round-trip form, exponent notation for very large
+        /// or small numbers).
         value: String,
         /// What a valid value looks like.
         reason: &'static str,
     },
+    /// A profile file whose values are invalid.
+    #[error("{path}: {source}")]
+    InFile {
+        /// The profile's path.
+        path: String,
+        /// The invalid field.
+        source: Box<VehicleError>,
+    },
+}
+
+/// Where a profile error is: `path:line:column`, or `vehicle profile, line L, column C`.
+fn place(file: &Option<String>, at: Option<(usize, usize)>) -> String {
+    match (file, at) {
+        (Some(f), Some((l, c))) => format!("{f}:{l}:{c}"),
+        (Some(f), None) => f.clone(),
+        (None, Some((l, c))) => format!("vehicle profile, line {l}, column {c}"),
+        (None, None) => "vehicle profile".to_string(),
+    }
+}
+
+/// 1-based line and column (characters) of byte `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line_start = before.rfind('\n').map_or(0, |k| k + 1);
+    (
+        1 + before.matches('\n').count(),
+        1 + before[line_start..].chars().count(),
+    )
 }
 
 impl Default for Vehicle {
@@ -98,20 +158,56 @@ impl Default for Vehicle {
 impl Vehicle {
     /// Parses and validates a profile from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self, VehicleError> {
-        let v: Vehicle =
-            toml::from_str(text).map_err(|e| VehicleError::Parse(one_line(&e.to_string())))?;
-        v.validate()?;
-        Ok(v)
+        Self::parse(text, None)
     }
 
-    /// Reads, parses and validates a profile from a TOML file.
+    /// Reads, parses and validates a profile from a TOML file; errors name the file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
         let path = path.as_ref();
+        let shown = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
-            path: path.display().to_string(),
+            path: shown.clone(),
             message: e.to_string(),
         })?;
-        Self::from_toml_str(&text)
+        Self::parse(&text, Some(shown.as_str())).map_err(|e| match e {
+            invalid @ VehicleError::Invalid { .. } => VehicleError::InFile {
+                path: shown,
+                source: Box::new(invalid),
+            },
+            other => other,
+        })
+    }
+
+    /// Parses so each failure says the right thing: TOML syntax, types and unknown keys with
+    /// their line and column, a missing required key by name.
+    fn parse(text: &str, file: Option<&str>) -> Result<Self, VehicleError> {
+        let parse_error = |e: toml::de::Error| {
+            let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+            VehicleError::Parse {
+                file: file.map(str::to_string),
+                line,
+                column,
+                message: one_line(e.message()),
+            }
+        };
+        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+        let v: Vehicle = toml::from_str(text).map_err(|e| {
+            // serde reports a missing field only after every present key parsed: name it
+            // (and its meaning) rather than point at line 1.
+            let missing = REQUIRED_KEYS.iter().find(|(k, _)| !table.contains_key(*k));
+            match missing {
+                Some(&(key, meaning)) if e.message().starts_with("missing field") => {
+                    VehicleError::MissingKey {
+                        file: file.map(str::to_string),
+                        key,
+                        meaning,
+                    }
+                }
+                _ => parse_error(e),
+            }
+        })?;
+        v.validate()?;
+        Ok(v)
     }
 
     /// Loads `path` if given, else the built-in default.
@@ -203,7 +299,8 @@ impl Vehicle {
 fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
     VehicleError::Invalid {
         field,
-        value: value.to_string(),
+        // Debug: the shortest round-trip form, and 1e308 rather than 309 digits.
+        value: format!("{value:?}"),
         reason,
     }
 }
