@@ -1,5 +1,6 @@
 //! Map benchmarks: distance transform, single-pose checks (open space and near obstacles),
-//! swept checks and point-cloud builds. Uses the Nav2 2000 x 2000 benchmark map when
+//! swept checks, point-cloud builds, and loading and preparing a 10000 x 10000 map (500 m x
+//! 500 m at 5 cm; `large_map_*`, which also prints the map's bytes per cell). Uses the Nav2 2000 x 2000 benchmark map when
 //! `../shared/bench-maps` is present, else the shipped yard map (and a synthetic 2000 x 2000
 //! grid for the transform).
 
@@ -121,9 +122,73 @@ fn benches(c: &mut Criterion) {
     });
 }
 
+/// Writes a 10000 x 10000 P5 map (free, with a 0.5 m wall every 25 m in x and y leaving
+/// 2 m doors, so the distance transform has work to do) and its YAML to a temp folder.
+fn large_map_files() -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("trackplan-bench-large-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let n = 10_000;
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    pgm.reserve(n * n);
+    for row in 0..n {
+        for col in 0..n {
+            let wall = |k: usize| k % 500 < 10;
+            let door = |k: usize| k % 500 > 240 && k % 500 < 280;
+            let blocked = (wall(col) && !door(row)) || (wall(row) && !door(col));
+            pgm.push(if blocked { 0 } else { 254 });
+        }
+    }
+    std::fs::write(dir.join("large.pgm"), pgm).unwrap();
+    std::fs::write(
+        dir.join("large.yaml"),
+        "image: large.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    dir.join("large.yaml")
+}
+
+/// The map and both derived fields, as a planner's collision checks need them.
+fn prepare(grid: OccupancyGrid) -> MapHandle {
+    let map = MapHandle::new(grid);
+    map.clearance();
+    map.blocked_rows();
+    map
+}
+
+fn large_map(c: &mut Criterion) {
+    let yaml = large_map_files();
+    let options = LoadOptions::default();
+    let map = prepare(load_map(&yaml, &options).unwrap());
+    let cells = map.grid().cells().len() as f64;
+    eprintln!(
+        "note: 10000 x 10000 map: grid {:.3} + clearance {:.3} + blocked rows {:.3} = {:.3} bytes per cell",
+        map.grid().heap_bytes() as f64 / cells,
+        map.clearance().heap_bytes() as f64 / cells,
+        map.blocked_rows().heap_bytes() as f64 / cells,
+        map.heap_bytes() as f64 / cells,
+    );
+    let grid = map.grid().clone();
+    drop(map);
+    c.bench_function("large_map_load_10000x10000", |b| {
+        b.iter(|| load_map(black_box(&yaml), &options).unwrap())
+    });
+    c.bench_function("large_map_prepare_10000x10000", |b| {
+        b.iter_batched(|| grid.clone(), prepare, criterion::BatchSize::PerIteration)
+    });
+    c.bench_function("large_map_load_and_prepare_10000x10000", |b| {
+        b.iter(|| prepare(load_map(black_box(&yaml), &options).unwrap()))
+    });
+    let _ = std::fs::remove_dir_all(yaml.parent().unwrap());
+}
+
 criterion_group! {
     name = map_benches;
     config = Criterion::default().sample_size(20);
     targets = benches
 }
-criterion_main!(map_benches);
+criterion_group! {
+    name = large_map_benches;
+    config = Criterion::default().sample_size(10);
+    targets = large_map
+}
+criterion_main!(map_benches, large_map_benches);

@@ -32,7 +32,10 @@ fn shipped(c: &mut Criterion) {
     let map = MapHandle::new(
         load_map(root().join("maps/warehouse.yaml"), &LoadOptions::default()).unwrap(),
     );
-    let req = PlanRequest::new(Pose2::new(2.0, 3.0, 1.5708), Pose2::new(20.0, 16.0, 0.0));
+    let req = PlanRequest::new(
+        Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2),
+        Pose2::new(20.0, 16.0, 0.0),
+    );
     planner.plan(&map, None, &req).unwrap();
     c.bench_function("plan_warehouse_tracked", |b| {
         b.iter(|| planner.plan(&map, None, black_box(&req)).unwrap())

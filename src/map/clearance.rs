@@ -23,61 +23,56 @@ pub struct ClearanceField {
 
 impl ClearanceField {
     /// Computes the transform in O(cells): a column pass (two sweeps, row by row so memory
-    /// is read in order) then the 1D lower envelope of parabolas along each row.
+    /// is read in order) then the 1D lower envelope of parabolas along each row, rows shared
+    /// out over the available cores.
+    ///
+    /// Memory: the 4-byte-per-cell output is the only per-cell buffer. The column pass keeps
+    /// its integer distances in that same buffer (as `u32` bit patterns in the `f32` slots,
+    /// which `f32::from_bits` / `to_bits` carry unchanged: counts are at most the height, far
+    /// below any NaN pattern) and the row pass reads each row's counts into a row-sized
+    /// scratch before overwriting it with distances.
     pub fn compute(grid: &OccupancyGrid) -> Self {
         let (w, h) = (grid.width(), grid.height());
         // Column pass: vertical distance (cells) to the nearest blocked cell or the border.
-        let mut g = vec![0u32; w * h];
+        let mut dist = vec![0f32; w * h];
         let cells = grid.cells();
         for j in 0..h {
             for i in 0..w {
                 let k = j * w + i;
-                g[k] = if grid.blocks(cells[k]) {
+                let g = if grid.blocks(cells[k]) {
                     0
                 } else if j == 0 {
                     1
                 } else {
-                    g[k - w] + 1
+                    dist[k - w].to_bits() + 1
                 };
+                dist[k] = f32::from_bits(g);
             }
         }
         for j in (0..h).rev() {
             for i in 0..w {
                 let k = j * w + i;
-                let up = if j + 1 == h { 1 } else { g[k + w] + 1 };
-                if up < g[k] {
-                    g[k] = up;
+                let up = if j + 1 == h {
+                    1
+                } else {
+                    dist[k + w].to_bits() + 1
+                };
+                if up < dist[k].to_bits() {
+                    dist[k] = f32::from_bits(up);
                 }
             }
         }
-        // Row pass over sites x = -1..=w (the two border columns are blocked: f = 0).
-        let n = w + 2;
-        let mut f = vec![0f64; n];
-        let mut v = vec![0usize; n];
-        let mut z = vec![0f64; n + 1];
-        let mut dist = vec![0f32; w * h];
+        // Row pass: rows are independent, so they are shared out over the available cores.
         let res = grid.resolution();
-        for j in 0..h {
-            let row = &g[j * w..(j + 1) * w];
-            f[0] = 0.0;
-            f[n - 1] = 0.0;
-            for (fi, &gi) in f[1..n - 1].iter_mut().zip(row) {
-                *fi = (gi as f64) * (gi as f64);
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, h.div_ceil(ROWS_PER_THREAD_MIN));
+        let rows_per_thread = h.div_ceil(threads);
+        std::thread::scope(|scope| {
+            for block in dist.chunks_mut(rows_per_thread * w) {
+                scope.spawn(move || row_pass(block, w, res));
             }
-            lower_envelope(&f, &mut v, &mut z);
-            let out = &mut dist[j * w..(j + 1) * w];
-            let mut k = 0;
-            for (q, o) in (1..n - 1).zip(out.iter_mut()) {
-                let qf = q as f64;
-                while z[k + 1] < qf {
-                    k += 1;
-                }
-                let d = qf - v[k] as f64;
-                let d2 = d * d + f[v[k]];
-                // Round down so the stored value never overstates the clearance.
-                *o = (d2.sqrt() * res * (1.0 - 1e-6)) as f32;
-            }
-        }
+        });
         Self {
             width: w,
             height: h,
@@ -86,6 +81,11 @@ impl ClearanceField {
             half_diagonal: res * std::f64::consts::FRAC_1_SQRT_2,
             dist,
         }
+    }
+
+    /// Heap bytes held: 4 per cell.
+    pub fn heap_bytes(&self) -> usize {
+        self.dist.len() * std::mem::size_of::<f32>()
     }
 
     /// Columns.
@@ -155,6 +155,39 @@ impl ClearanceField {
         let cy = self.origin.y + (fy + 0.5) * self.resolution;
         // The stored value was rounded down by a relative 1e-6; undo that for an upper bound.
         Some(d * (1.0 + 2e-6) + ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt())
+    }
+}
+
+/// Fewer rows than this per thread are not worth a thread.
+const ROWS_PER_THREAD_MIN: usize = 256;
+
+/// The row pass over whole rows of `block` (width `w`): each slot holds the column distance
+/// (cells, as `u32` bits) on entry and the centre-to-centre distance (m) on exit. Sites run
+/// over x = -1..=w; the two border columns are blocked (f = 0).
+fn row_pass(block: &mut [f32], w: usize, res: f64) {
+    let n = w + 2;
+    let mut f = vec![0f64; n];
+    let mut v = vec![0usize; n];
+    let mut z = vec![0f64; n + 1];
+    for out in block.chunks_exact_mut(w) {
+        f[0] = 0.0;
+        f[n - 1] = 0.0;
+        for (fi, gi) in f[1..n - 1].iter_mut().zip(out.iter()) {
+            let g = gi.to_bits() as f64;
+            *fi = g * g;
+        }
+        lower_envelope(&f, &mut v, &mut z);
+        let mut k = 0;
+        for (q, o) in (1..n - 1).zip(out.iter_mut()) {
+            let qf = q as f64;
+            while z[k + 1] < qf {
+                k += 1;
+            }
+            let d = qf - v[k] as f64;
+            let d2 = d * d + f[v[k]];
+            // Round down so the stored value never overstates the clearance.
+            *o = (d2.sqrt() * res * (1.0 - 1e-6)) as f32;
+        }
     }
 }
 

@@ -105,7 +105,26 @@ impl OccupancyGrid {
         origin: Pose2,
         cells: Vec<Cell>,
     ) -> Result<Self, MapError> {
-        MapLimits::default().check(width, height)?;
+        Self::new_with_limits(
+            width,
+            height,
+            resolution,
+            origin,
+            cells,
+            MapLimits::default(),
+        )
+    }
+
+    /// [`OccupancyGrid::new`] with the size checked against `limits`.
+    pub fn new_with_limits(
+        width: usize,
+        height: usize,
+        resolution: f64,
+        origin: Pose2,
+        cells: Vec<Cell>,
+        limits: MapLimits,
+    ) -> Result<Self, MapError> {
+        limits.check(width, height)?;
         Self::validate_geometry(resolution, origin)?;
         Self::validate_extent(width, height, resolution, origin.position())?;
         if cells.len() != width * height {
@@ -259,6 +278,11 @@ impl OccupancyGrid {
             self.width as f64 * self.resolution,
             self.height as f64 * self.resolution,
         )
+    }
+
+    /// Heap bytes held by the cells: one per cell.
+    pub fn heap_bytes(&self) -> usize {
+        self.cells.len() * std::mem::size_of::<Cell>()
     }
 
     /// All cells, bottom row first (`[j * width + i]`).

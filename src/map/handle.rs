@@ -1,5 +1,17 @@
 //! A cheaply clonable, shared map: the grid plus its derived fields, each computed once
 //! per map (and so per version) on first use.
+//!
+//! Memory per cell, once both fields are built (what [`MapHandle::heap_bytes`] counts):
+//!
+//! | part | bytes per cell | 10000 x 10000 map |
+//! |---|---|---|
+//! | grid ([`OccupancyGrid`], one `u8` [`super::Cell`]) | 1 | 100 MB |
+//! | clearance ([`ClearanceField`], `f32` metres) | 4 | 400 MB |
+//! | blocked rows ([`BlockedRows`], one bit) | 0.125 | 12.5 MB |
+//! | total | 5.125 | 512.5 MB |
+//!
+//! Transient peaks: loading a PGM holds the file's bytes (1 per cell, 2 for 16-bit images)
+//! beside the grid; the distance transform needs no per-cell scratch beyond its output.
 
 use super::{BlockedRows, ClearanceField, OccupancyGrid};
 use std::sync::{Arc, OnceLock};
@@ -53,6 +65,14 @@ impl MapHandle {
         self.0
             .rows
             .get_or_init(|| BlockedRows::compute(&self.0.grid))
+    }
+
+    /// Heap bytes held by the grid and whichever derived fields have been built (see the
+    /// module docs for the per-cell costs).
+    pub fn heap_bytes(&self) -> usize {
+        self.0.grid.heap_bytes()
+            + self.0.clearance.get().map_or(0, ClearanceField::heap_bytes)
+            + self.0.rows.get().map_or(0, BlockedRows::heap_bytes)
     }
 
     /// True when both handles share one allocation.

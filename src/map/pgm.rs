@@ -71,8 +71,81 @@ impl<'a> Header<'a> {
     }
 }
 
+/// A parsed PGM whose binary pixels still live in the file's bytes, so a loader can turn
+/// them into cells without a 2-byte-per-pixel copy.
+pub(crate) struct PgmRaster<'a> {
+    /// Columns (pixels).
+    pub width: usize,
+    /// Rows (pixels).
+    pub height: usize,
+    /// Largest pixel value (1..=65535).
+    pub maxval: u16,
+    /// The pixels, top row first.
+    pub pixels: Pixels<'a>,
+}
+
+/// Pixel storage of a [`PgmRaster`].
+pub(crate) enum Pixels<'a> {
+    /// P5 with maxval <= 255: one byte per pixel, borrowed from the file.
+    Bytes(&'a [u8]),
+    /// P5 with maxval > 255: two big-endian bytes per pixel, borrowed from the file.
+    Words(&'a [u8]),
+    /// P2: values parsed from the text (or an image's pixels, borrowed).
+    Values(std::borrow::Cow<'a, [u16]>),
+}
+
+impl PgmRaster<'_> {
+    /// Calls `f` with each row's cells (top row first), classifying pixel values through a
+    /// lookup table built once from `classify`, so the cost per pixel is one table read.
+    pub fn for_each_row<C: Copy>(
+        &self,
+        classify: impl Fn(u16) -> C,
+        mut f: impl FnMut(&mut dyn Iterator<Item = C>),
+    ) {
+        let lut: Vec<C> = (0..=self.maxval).map(&classify).collect();
+        let w = self.width;
+        match &self.pixels {
+            Pixels::Bytes(data) => {
+                for row in data.chunks_exact(w) {
+                    f(&mut row.iter().map(|&b| lut[b as usize]));
+                }
+            }
+            Pixels::Words(data) => {
+                for row in data.chunks_exact(2 * w) {
+                    f(&mut row
+                        .chunks_exact(2)
+                        .map(|c| lut[u16::from_be_bytes([c[0], c[1]]) as usize]));
+                }
+            }
+            Pixels::Values(values) => {
+                for row in values.chunks_exact(w) {
+                    f(&mut row.iter().map(|&v| lut[v as usize]));
+                }
+            }
+        }
+    }
+}
+
 /// Parses a PGM file's bytes. `path` is only used in error messages.
 pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImage, MapError> {
+    let raster = parse_pgm_raster(bytes, path, limits)?;
+    let mut pixels = Vec::with_capacity(raster.width * raster.height);
+    raster.for_each_row(|v| v, |row| pixels.extend(row));
+    Ok(GreyImage {
+        width: raster.width,
+        height: raster.height,
+        maxval: raster.maxval,
+        pixels,
+    })
+}
+
+/// Parses a PGM's header and checks its pixels (count, values within maxval); binary pixels
+/// stay borrowed from `bytes`.
+pub(crate) fn parse_pgm_raster<'a>(
+    bytes: &'a [u8],
+    path: &str,
+    limits: MapLimits,
+) -> Result<PgmRaster<'a>, MapError> {
     let binary = match bytes.get(0..2) {
         Some(b"P5") => true,
         Some(b"P2") => false,
@@ -108,8 +181,7 @@ pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImag
     );
     let n = limits.check(width, height)?;
     let maxval = maxval as u16;
-    let mut pixels = Vec::with_capacity(n);
-    if binary {
+    let pixels = if binary {
         // Exactly one whitespace byte separates the header from the raster.
         match bytes.get(h.pos) {
             Some(b) if b.is_ascii_whitespace() => h.pos += 1,
@@ -131,16 +203,28 @@ pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImag
                 found: data.len(),
             });
         }
-        if bytes_per == 1 {
-            pixels.extend(data[..n].iter().map(|&b| b as u16));
+        let data = &data[..expected];
+        let too_big = if bytes_per == 1 {
+            data.iter().map(|&b| b as u16).find(|&v| v > maxval)
         } else {
-            pixels.extend(
-                data[..expected]
-                    .chunks_exact(2)
-                    .map(|c| u16::from_be_bytes([c[0], c[1]])),
-            );
+            data.chunks_exact(2)
+                .map(|c| u16::from_be_bytes([c[0], c[1]]))
+                .find(|&v| v > maxval)
+        };
+        if let Some(bad) = too_big {
+            return Err(MapError::parse(
+                path,
+                h.line,
+                format!("pixel value {bad} exceeds maxval {maxval}"),
+            ));
+        }
+        if bytes_per == 1 {
+            Pixels::Bytes(data)
+        } else {
+            Pixels::Words(data)
         }
     } else {
+        let mut values = Vec::with_capacity(n);
         for k in 0..n {
             let line = {
                 h.skip_space_and_comments();
@@ -154,17 +238,11 @@ pub fn parse_pgm(bytes: &[u8], path: &str, limits: MapLimits) -> Result<GreyImag
                     format!("pixel value {v} exceeds maxval {maxval}"),
                 ));
             }
-            pixels.push(v as u16);
+            values.push(v as u16);
         }
-    }
-    if let Some(&bad) = pixels.iter().find(|&&v| v > maxval) {
-        return Err(MapError::parse(
-            path,
-            h.line,
-            format!("pixel value {bad} exceeds maxval {maxval}"),
-        ));
-    }
-    Ok(GreyImage {
+        Pixels::Values(values.into())
+    };
+    Ok(PgmRaster {
         width,
         height,
         maxval,

@@ -10,7 +10,7 @@
 //! Only axis-aligned maps are supported: an `origin` yaw other than 0 is a line-numbered
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
 
-use super::pgm::{parse_pgm, write_pgm_p5, GreyImage};
+use super::pgm::{parse_pgm_raster, write_pgm_p5, GreyImage, PgmRaster, Pixels};
 use super::text::require_text;
 use super::{
     Cell, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION,
@@ -319,21 +319,38 @@ pub fn grid_from_image(
     meta: &RosMapMeta,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
+    let raster = PgmRaster {
+        width: image.width,
+        height: image.height,
+        maxval: image.maxval,
+        pixels: Pixels::Values((&image.pixels[..]).into()),
+    };
+    grid_from_raster(&raster, meta, limits)
+}
+
+/// Builds the grid straight from the raster: one byte per cell is allocated, rows are
+/// written bottom-up as they are classified.
+fn grid_from_raster(
+    raster: &PgmRaster<'_>,
+    meta: &RosMapMeta,
+    limits: MapLimits,
+) -> Result<OccupancyGrid, MapError> {
     meta.validate()?;
-    let (w, h) = (image.width, image.height);
-    let mut grid =
-        OccupancyGrid::filled(w, h, meta.resolution, meta.origin, Cell::Unknown, limits)?;
-    for row in 0..h {
-        let j = h - 1 - row;
-        for col in 0..w {
-            grid.set(
-                col,
-                j,
-                meta.classify(image.pixels[row * w + col], image.maxval),
-            );
-        }
-    }
-    Ok(grid)
+    let (w, h) = (raster.width, raster.height);
+    let n = limits.check(w, h)?;
+    let mut cells = vec![Cell::Unknown; n];
+    let mut rows = cells.chunks_exact_mut(w).rev();
+    raster.for_each_row(
+        |v| meta.classify(v, raster.maxval),
+        |row| {
+            if let Some(out) = rows.next() {
+                for (o, c) in out.iter_mut().zip(row) {
+                    *o = c;
+                }
+            }
+        },
+    );
+    OccupancyGrid::new_with_limits(w, h, meta.resolution, meta.origin, cells, limits)
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, MapError> {
@@ -354,8 +371,8 @@ pub fn load_ros_yaml(path: &Path, limits: MapLimits) -> Result<OccupancyGrid, Ma
         resolved: image_path.display().to_string(),
         message: e.to_string(),
     })?;
-    let image = parse_pgm(&image_bytes, &image_path.display().to_string(), limits)?;
-    grid_from_image(&image, &meta, limits)
+    let raster = parse_pgm_raster(&image_bytes, &image_path.display().to_string(), limits)?;
+    grid_from_raster(&raster, &meta, limits)
 }
 
 /// Loads a bare PGM with [`RosMapMeta::defaults`] at `resolution` (m/cell).
@@ -366,8 +383,8 @@ pub fn load_pgm(
 ) -> Result<OccupancyGrid, MapError> {
     let bytes = read(path)?;
     let shown = path.display().to_string();
-    let image = parse_pgm(&bytes, &shown, limits)?;
-    grid_from_image(&image, &RosMapMeta::defaults(&shown, resolution), limits)
+    let raster = parse_pgm_raster(&bytes, &shown, limits)?;
+    grid_from_raster(&raster, &RosMapMeta::defaults(&shown, resolution), limits)
 }
 
 fn resolve_image(yaml: &Path, image: &str) -> PathBuf {

@@ -1,35 +1,51 @@
-//! Per-row prefix counts of blocked cells, so "is any cell in row j, columns i0..=i1
-//! blocked?" is two lookups. Used by the exact footprint check.
+//! A bit per cell saying whether it blocks, row by row, so "is any cell in row j, columns
+//! i0..=i1 blocked?" reads the one or two 64-bit words a footprint's row span covers. Used by
+//! the exact footprint check.
+//!
+//! Memory: `ceil(width / 64) * 8` bytes per row, 0.125 bytes per cell (12.5 MB for a
+//! 10000 x 10000 map; per-row prefix counts, which this replaced, took 4 bytes per cell).
 
 use super::OccupancyGrid;
 
-/// Prefix counts of blocked cells per row: `prefix[j * (width + 1) + i]` blocked cells in
-/// row j before column i.
+/// Blocked cells as bits: bit `i % 64` of word `j * words_per_row + i / 64` is set when cell
+/// `(i, j)` blocks (under the grid's unknown policy).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlockedRows {
     width: usize,
     height: usize,
-    prefix: Vec<u32>,
+    words_per_row: usize,
+    bits: Vec<u64>,
 }
 
 impl BlockedRows {
-    /// Counts once per map version (O(cells)).
+    /// Packs the grid once per map version (O(cells)).
     pub fn compute(grid: &OccupancyGrid) -> Self {
         let (w, h) = (grid.width(), grid.height());
-        let mut prefix = Vec::with_capacity(h * (w + 1));
-        for row in grid.cells().chunks_exact(w) {
-            let mut n = 0u32;
-            prefix.push(0);
-            for &c in row {
-                n += grid.blocks(c) as u32;
-                prefix.push(n);
+        let words_per_row = w.div_ceil(64);
+        let mut bits = vec![0u64; words_per_row * h];
+        for (row, out) in grid
+            .cells()
+            .chunks_exact(w)
+            .zip(bits.chunks_exact_mut(words_per_row))
+        {
+            for (cells, word) in row.chunks(64).zip(out.iter_mut()) {
+                *word = cells
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |acc, (k, &c)| acc | ((grid.blocks(c) as u64) << k));
             }
         }
         Self {
             width: w,
             height: h,
-            prefix,
+            words_per_row,
+            bits,
         }
+    }
+
+    /// Heap bytes held (the bit words), for memory accounting.
+    pub fn heap_bytes(&self) -> usize {
+        self.bits.len() * std::mem::size_of::<u64>()
     }
 
     /// True when any cell of row `j`, columns `i0..=i1`, is blocked; indices outside the grid
@@ -42,7 +58,54 @@ impl BlockedRows {
         if i1 < i0 {
             return false;
         }
-        let base = j as usize * (self.width + 1);
-        self.prefix[base + i1 as usize + 1] > self.prefix[base + i0 as usize]
+        let row = &self.bits[j as usize * self.words_per_row..][..self.words_per_row];
+        let (i0, i1) = (i0 as usize, i1 as usize);
+        let (w0, w1) = (i0 / 64, i1 / 64);
+        // Bits i0 % 64 and up of the first word, up to i1 % 64 of the last.
+        let low = u64::MAX << (i0 % 64);
+        let high = u64::MAX >> (63 - i1 % 64);
+        if w0 == w1 {
+            return row[w0] & low & high != 0;
+        }
+        row[w0] & low != 0 || row[w1] & high != 0 || row[w0 + 1..w1].iter().any(|&b| b != 0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, MapLimits};
+
+    /// Every range of every row against a direct scan of the cells, on a width that is not
+    /// a multiple of 64 and spans three words.
+    #[test]
+    fn every_range_agrees_with_a_scan() {
+        let (w, h) = (150, 3);
+        let mut g = OccupancyGrid::filled(
+            w,
+            h,
+            0.1,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        for i in [0, 63, 64, 100, 127, 128, 149] {
+            g.set(i, 1, Cell::Occupied);
+        }
+        g.set(70, 2, Cell::Unknown);
+        let rows = BlockedRows::compute(&g);
+        for j in 0..h as i64 {
+            for i0 in 0..w as i64 {
+                for i1 in i0..w as i64 {
+                    let scan = (i0..=i1).any(|i| g.is_blocked(i, j));
+                    assert_eq!(rows.any_blocked(j, i0, i1), scan, "{j} {i0} {i1}");
+                }
+            }
+        }
+        assert!(rows.any_blocked(-1, 0, 0) && rows.any_blocked(0, 0, w as i64));
+        assert!(!rows.any_blocked(0, 5, 4));
+        assert_eq!(rows.heap_bytes(), 3 * 3 * 8);
     }
 }
