@@ -6,7 +6,7 @@
 //! centre to the nearest blocked cell's *square* is up to half a cell diagonal less;
 //! [`ClearanceField::clearance_at`] and [`ClearanceField::disc_fits`] subtract that.
 
-use super::OccupancyGrid;
+use super::{Cell, OccupancyGrid};
 use crate::geometry::{fast_floor, Point2};
 
 /// Per-cell distance to the nearest blocked cell centre (m), computed once per map version.
@@ -33,33 +33,28 @@ impl ClearanceField {
     /// scratch before overwriting it with distances.
     pub fn compute(grid: &OccupancyGrid) -> Self {
         let (w, h) = (grid.width(), grid.height());
-        // Column pass: vertical distance (cells) to the nearest blocked cell or the border.
+        // Column pass: vertical distance (cells) to the nearest blocked cell or the border,
+        // a row at a time against the row before (then after), branch-free so it vectorises.
         let mut dist = vec![0f32; w * h];
         let cells = grid.cells();
-        for j in 0..h {
-            for i in 0..w {
-                let k = j * w + i;
-                let g = if grid.blocks(cells[k]) {
-                    0
-                } else if j == 0 {
-                    1
-                } else {
-                    dist[k - w].to_bits() + 1
-                };
-                dist[k] = f32::from_bits(g);
+        let open = |c: Cell| u32::from(!grid.blocks(c));
+        for (out, row) in dist[..w].iter_mut().zip(&cells[..w]) {
+            *out = f32::from_bits(open(*row));
+        }
+        for j in 1..h {
+            let (before, current) = dist[(j - 1) * w..(j + 1) * w].split_at_mut(w);
+            let row = &cells[j * w..(j + 1) * w];
+            for ((out, below), &c) in current.iter_mut().zip(before.iter()).zip(row) {
+                *out = f32::from_bits((below.to_bits() + 1) * open(c));
             }
         }
-        for j in (0..h).rev() {
-            for i in 0..w {
-                let k = j * w + i;
-                let up = if j + 1 == h {
-                    1
-                } else {
-                    dist[k + w].to_bits() + 1
-                };
-                if up < dist[k].to_bits() {
-                    dist[k] = f32::from_bits(up);
-                }
+        for out in dist[(h - 1) * w..].iter_mut() {
+            *out = f32::from_bits(out.to_bits().min(1));
+        }
+        for j in (0..h - 1).rev() {
+            let (current, after) = dist[j * w..(j + 2) * w].split_at_mut(w);
+            for (out, above) in current.iter_mut().zip(after.iter()) {
+                *out = f32::from_bits(out.to_bits().min(above.to_bits() + 1));
             }
         }
         // Row pass: rows are independent, so they are shared out over the available cores.
@@ -166,52 +161,76 @@ const ROWS_PER_THREAD_MIN: usize = 256;
 /// over x = -1..=w; the two border columns are blocked (f = 0).
 fn row_pass(block: &mut [f32], w: usize, res: f64) {
     let n = w + 2;
-    let mut f = vec![0f64; n];
+    let mut f = vec![0i64; n];
     let mut v = vec![0usize; n];
-    let mut z = vec![0f64; n + 1];
+    let mut z = vec![Break { num: 0, den: 1 }; n];
     for out in block.chunks_exact_mut(w) {
-        f[0] = 0.0;
-        f[n - 1] = 0.0;
+        f[0] = 0;
+        f[n - 1] = 0;
         for (fi, gi) in f[1..n - 1].iter_mut().zip(out.iter()) {
-            let g = gi.to_bits() as f64;
+            let g = i64::from(gi.to_bits());
             *fi = g * g;
         }
-        lower_envelope(&f, &mut v, &mut z);
+        let top = lower_envelope(&f, &mut v, &mut z);
         let mut k = 0;
         for (q, o) in (1..n - 1).zip(out.iter_mut()) {
-            let qf = q as f64;
-            while z[k + 1] < qf {
+            while k < top && z[k + 1].before(q as i64) {
                 k += 1;
             }
-            let d = qf - v[k] as f64;
-            let d2 = d * d + f[v[k]];
+            let d = q as i64 - v[k] as i64;
+            let d2 = (d * d + f[v[k]]) as f64;
             // Round down so the stored value never overstates the clearance.
             *o = (d2.sqrt() * res * (1.0 - 1e-6)) as f32;
         }
     }
 }
 
-/// Lower envelope of the parabolas `(x - q)^2 + f[q]`; `v` gets the sites, `z` the breaks.
-fn lower_envelope(f: &[f64], v: &mut [usize], z: &mut [f64]) {
+/// Where two parabolas of the envelope cross: `x = num / den` with `den > 0`, kept as a
+/// fraction so the envelope is built in exact integer arithmetic with no division.
+#[derive(Debug, Clone, Copy)]
+struct Break {
+    num: i64,
+    den: i64,
+}
+
+impl Break {
+    /// `self <= other`, exactly (products in i128 cannot overflow).
+    #[inline]
+    fn not_after(self, other: Break) -> bool {
+        i128::from(self.num) * i128::from(other.den) <= i128::from(other.num) * i128::from(self.den)
+    }
+
+    /// `self < x` for a whole number `x`.
+    #[inline]
+    fn before(self, x: i64) -> bool {
+        i128::from(self.num) < i128::from(x) * i128::from(self.den)
+    }
+}
+
+/// Lower envelope of the parabolas `(x - q)^2 + f[q]` for sites `q = 0..f.len()`: `v[0..=top]`
+/// gets the visible sites left to right and `z[k]` (k >= 1) where site `v[k]` takes over from
+/// `v[k - 1]` (`z[0]` stands for minus infinity). Returns `top`.
+fn lower_envelope(f: &[i64], v: &mut [usize], z: &mut [Break]) -> usize {
     let mut k = 0;
     v[0] = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
     for q in 1..f.len() {
-        let qf = q as f64;
+        let qi = q as i64;
         loop {
-            let p = v[k] as f64;
-            let s = ((f[q] + qf * qf) - (f[v[k]] + p * p)) / (2.0 * (qf - p));
-            if s <= z[k] {
-                // Site v[k] is hidden; k > 0 here because z[0] is -inf.
+            let p = v[k] as i64;
+            let s = Break {
+                num: (f[q] + qi * qi) - (f[v[k]] + p * p),
+                den: 2 * (qi - p),
+            };
+            if k > 0 && s.not_after(z[k]) {
+                // Site v[k] is hidden by its neighbours.
                 k -= 1;
                 continue;
             }
             k += 1;
             v[k] = q;
             z[k] = s;
-            z[k + 1] = f64::INFINITY;
             break;
         }
     }
+    k
 }
