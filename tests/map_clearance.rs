@@ -129,3 +129,45 @@ fn version_is_fnv1a_of_the_documented_bytes() {
     g2.set(0, 0, Cell::Occupied);
     assert_ne!(g2.version(), g.version());
 }
+
+#[test]
+fn tall_maps_whose_rows_are_shared_over_threads_match_brute_force() {
+    // 700 rows: more than one thread's share (256 rows) on any multi-core machine. Sparse
+    // obstacles keep the brute force cheap: nearest of the listed cells and the border ring.
+    let (w, h) = (70usize, 700usize);
+    let mut g = OccupancyGrid::filled(
+        w,
+        h,
+        0.05,
+        Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap();
+    let mut rng = Lcg(9);
+    let mut blocked = Vec::new();
+    for _ in 0..40 {
+        let (i, j) = (
+            (rng.next_f64() * w as f64) as usize,
+            (rng.next_f64() * h as f64) as usize,
+        );
+        g.set(i, j, Cell::Occupied);
+        blocked.push((i as i64, j as i64));
+    }
+    let field = ClearanceField::compute(&g);
+    for j in 0..h as i64 {
+        for i in 0..w as i64 {
+            let border = (i + 1).min(w as i64 - i).min(j + 1).min(h as i64 - j) as f64;
+            let cells = blocked
+                .iter()
+                .map(|&(bi, bj)| (((bi - i).pow(2) + (bj - j).pow(2)) as f64).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            let want = border.min(cells) * 0.05;
+            let got = field.distance(i as usize, j as usize).unwrap();
+            assert!(
+                got <= want && got >= want * (1.0 - 1e-5),
+                "cell ({i}, {j}): {got} vs {want}"
+            );
+        }
+    }
+}
