@@ -240,3 +240,29 @@ fn a_yaml_naming_a_missing_image_names_the_yaml_its_line_and_the_resolved_path()
     );
     assert!(text.contains("YAML file's folder"), "{text}");
 }
+
+#[test]
+fn quoted_file_contents_are_cut_short() {
+    let long = "x".repeat(5000);
+    let e = parse_ros_yaml(&format!("image: m.pgm\n{long}\n"), "m.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("m.yaml:2: expected `key: value`, found \"xxxx"),
+        "{e}"
+    );
+    assert_one_short_line(&e);
+    let e = trackplan::map::movingai::parse_movingai_map(
+        &format!("{long}\n"),
+        "m.map",
+        0.1,
+        MapLimits::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("m.map:1: expected `type`, found \"xxxx"),
+        "{e}"
+    );
+    assert_one_short_line(&e);
+}

@@ -6,7 +6,7 @@
 //! resolution; the caller picks one. Row 0 of the file is the top line; cell (col, row) has
 //! its centre at `origin + ((col + 0.5) * res, (height - 1 - row + 0.5) * res)`.
 
-use super::text::require_text;
+use super::text::{quote, require_text};
 use super::{Cell, MapError, MapLimits, OccupancyGrid};
 use crate::geometry::{Point2, Pose2};
 use std::path::{Path, PathBuf};
@@ -43,7 +43,7 @@ pub fn parse_movingai_map(
                         return Err(MapError::parse(
                             path,
                             n,
-                            format!("expected `{key}`, found {l:?}"),
+                            format!("expected `{key}`, found {}", quote(l)),
                         ));
                     }
                     return Ok((n, parts.collect::<Vec<_>>().join(" ")));
@@ -56,7 +56,10 @@ pub fn parse_movingai_map(
         return Err(MapError::parse(
             path,
             n,
-            format!("map type {kind:?} is not supported (expected octile)"),
+            format!(
+                "map type {} is not supported (expected octile)",
+                quote(&kind)
+            ),
         ));
     }
     let dim = |(n, v): (usize, String), key: &str| -> Result<usize, MapError> {
@@ -64,7 +67,7 @@ pub fn parse_movingai_map(
             MapError::parse(
                 path,
                 n,
-                format!("{key} {v:?} is not a non-negative integer"),
+                format!("{key} {} is not a non-negative integer", quote(&v)),
             )
         })
     };
@@ -239,7 +242,7 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
             return Err(MapError::parse(
                 path,
                 n,
-                format!("expected `version 1`, found {l:?}"),
+                format!("expected `version 1`, found {}", quote(l)),
             ))
         }
         None => {
@@ -274,9 +277,9 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
                     path,
                     n,
                     format!(
-                        "column {} ({name}) {:?} is not a non-negative integer",
+                        "column {} ({name}) {} is not a non-negative integer",
                         k + 1,
-                        cols[k]
+                        quote(cols[k])
                     ),
                 )
             })
@@ -291,8 +294,8 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
                     path,
                     n,
                     format!(
-                        "column 9 (optimal length) {:?} is not a non-negative number",
-                        cols[8]
+                        "column 9 (optimal length) {} is not a non-negative number",
+                        quote(cols[8])
                     ),
                 )
             })?;

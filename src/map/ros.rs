@@ -11,7 +11,7 @@
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
 
 use super::pgm::{parse_pgm_raster, write_pgm_p5, GreyImage, PgmRaster, Pixels};
-use super::text::require_text;
+use super::text::{quote, require_text};
 use super::{
     Cell, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION,
 };
@@ -125,13 +125,17 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
             return Err(MapError::parse(
                 path,
                 line,
-                format!("expected `key: value`, found {content:?}"),
+                format!("expected `key: value`, found {}", quote(content)),
             ));
         };
         let (key, value) = (key.trim(), unquote(value.trim()));
         let number = |name: &str| -> Result<f64, MapError> {
             value.parse::<f64>().map_err(|_| {
-                MapError::parse(path, line, format!("{name} {value:?} is not a number"))
+                MapError::parse(
+                    path,
+                    line,
+                    format!("{name} {} is not a number", quote(value)),
+                )
             })
         };
         let dup = |set: bool| -> Result<(), MapError> {
@@ -181,7 +185,7 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
                         return Err(MapError::parse(
                             path,
                             line,
-                            format!("negate {value:?} must be 0 or 1"),
+                            format!("negate {} must be 0 or 1", quote(value)),
                         ))
                     }
                 });
@@ -204,7 +208,7 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
                         return Err(MapError::parse(
                             path,
                             line,
-                            format!("mode {value:?} must be trinary, scale or raw"),
+                            format!("mode {} must be trinary, scale or raw", quote(value)),
                         ))
                     }
                 });
@@ -263,7 +267,7 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
             MapError::parse(
                 path,
                 line,
-                format!("origin {value:?} must look like [x, y, yaw]"),
+                format!("origin {} must look like [x, y, yaw]", quote(value)),
             )
         })?;
     let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
@@ -284,7 +288,7 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
                 MapError::parse(
                     path,
                     line,
-                    format!("origin component {part:?} is not a finite number"),
+                    format!("origin component {} is not a finite number", quote(part)),
                 )
             })?;
     }

@@ -33,6 +33,16 @@ pub(crate) fn require_text<'a>(
     }
 }
 
+/// A piece of a file quoted in a message: in quotes, cut to 40 characters with `...` so a
+/// long line cannot swamp the message.
+pub(crate) fn quote(s: &str) -> String {
+    const MAX: usize = 40;
+    match s.char_indices().nth(MAX) {
+        None => format!("{s:?}"),
+        Some((cut, _)) => format!("{:?}...", &s[..cut]),
+    }
+}
+
 /// What a binary file looks like, from its first bytes.
 fn sniff(bytes: &[u8]) -> Option<&'static str> {
     match bytes {
@@ -60,5 +70,12 @@ mod tests {
             "m.map:2: not a MovingAI map (.map): byte 0x00 at offset 14 is not text"
         );
         assert!(require_text("a\tb\r\nc".as_bytes(), "m", "x").is_ok());
+    }
+
+    #[test]
+    fn quotes_are_cut_to_forty_characters() {
+        assert_eq!(quote("ab"), "\"ab\"");
+        let long = "x".repeat(1000);
+        assert_eq!(quote(&long), format!("{:?}...", "x".repeat(40)));
     }
 }
