@@ -12,7 +12,7 @@
 //! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
 //! lies inside the inscribed circle. The rest get the exact check: for each cell row the
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
-//! exactly and the row's blocked-cell prefix counts answer whether any cell in it is blocked.
+//! exactly and the row's blocked-cell bits answer whether any cell in it is blocked.
 
 use super::{Footprint, MapHandle, PointObstacles};
 use crate::geometry::{fast_floor, Point2, Pose2};

@@ -59,7 +59,7 @@ impl MapHandle {
             .get_or_init(|| ClearanceField::compute(&self.0.grid))
     }
 
-    /// Blocked-cell prefix counts, computed on first call.
+    /// Blocked-cell bits (one per cell, row by row), computed on first call.
     #[inline]
     pub fn blocked_rows(&self) -> &BlockedRows {
         self.0
