@@ -266,3 +266,35 @@ fn quoted_file_contents_are_cut_short() {
     );
     assert_one_short_line(&e);
 }
+
+#[test]
+fn a_caller_built_image_is_checked_not_trusted() {
+    use trackplan::map::pgm::GreyImage;
+    use trackplan::map::ros::{grid_from_image, RosMapMeta};
+    let meta = RosMapMeta::defaults("img", 0.05);
+    let short = GreyImage {
+        width: 3,
+        height: 2,
+        maxval: 255,
+        pixels: vec![254; 5],
+    };
+    let e = grid_from_image(&short, &meta, MapLimits::default()).unwrap_err();
+    assert!(matches!(e, MapError::CellCount { found: 5, .. }), "{e}");
+    let huge = GreyImage {
+        width: usize::MAX,
+        height: 2,
+        maxval: 255,
+        pixels: vec![],
+    };
+    let e = grid_from_image(&huge, &meta, MapLimits::default()).unwrap_err();
+    assert!(matches!(e, MapError::CellCount { .. }), "{e}");
+    // A value above maxval is classified like any other (fully white here, so free).
+    let bright = GreyImage {
+        width: 2,
+        height: 1,
+        maxval: 100,
+        pixels: vec![0, 300],
+    };
+    let g = grid_from_image(&bright, &meta, MapLimits::default()).unwrap();
+    assert_eq!(g.cells(), &[Cell::Occupied, Cell::Free]);
+}

@@ -92,7 +92,7 @@ pub enum MapError {
         max_cells: usize,
     },
     /// The cell buffer does not match width x height.
-    #[error("map has {found} cells but its size {width} x {height} needs {}", width * height)]
+    #[error("map has {found} cells but its size {width} x {height} needs {}", .width.saturating_mul(*.height))]
     CellCount {
         /// Columns.
         width: usize,

@@ -118,8 +118,11 @@ impl PgmRaster<'_> {
                 }
             }
             Pixels::Values(values) => {
+                // Values may come from a caller's image: classify any beyond maxval directly.
                 for row in values.chunks_exact(w) {
-                    f(&mut row.iter().map(|&v| lut[v as usize]));
+                    f(&mut row
+                        .iter()
+                        .map(|&v| lut.get(v as usize).copied().unwrap_or_else(|| classify(v))));
                 }
             }
         }

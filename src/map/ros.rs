@@ -317,12 +317,20 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
     Ok(Pose2::new(v[0], v[1], v[2]))
 }
 
-/// Turns an image (top row first) into a grid (bottom row first) under `meta`.
+/// Turns an image (top row first) into a grid (bottom row first) under `meta`. An image
+/// whose pixel count is not `width * height` is a [`MapError::CellCount`].
 pub fn grid_from_image(
     image: &GreyImage,
     meta: &RosMapMeta,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
+    if Some(image.pixels.len()) != image.width.checked_mul(image.height) {
+        return Err(MapError::CellCount {
+            width: image.width,
+            height: image.height,
+            found: image.pixels.len(),
+        });
+    }
     let raster = PgmRaster {
         width: image.width,
         height: image.height,
