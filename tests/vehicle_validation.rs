@@ -202,3 +202,26 @@ fn a_missing_file_is_an_io_error_naming_it() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_binary_profile_is_a_parse_error_at_the_bad_byte() {
+    let path = std::env::temp_dir().join(format!("trackplan-binary-{}.toml", std::process::id()));
+    std::fs::write(&path, b"name = 'x'\ngau\xffge = 1\n").unwrap();
+    let e = Vehicle::from_file(&path).unwrap_err();
+    std::fs::remove_file(&path).ok();
+    assert!(
+        matches!(
+            e,
+            VehicleError::Parse {
+                line: 2,
+                column: 4,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().ends_with("byte 0xff is not UTF-8 text"),
+        "{e}"
+    );
+}

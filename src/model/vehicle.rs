@@ -140,7 +140,11 @@ fn place(file: &Option<String>, at: Option<(usize, usize)>) -> String {
 
 /// 1-based line and column (characters) of byte `offset` in `text`.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line_start = before.rfind('\n').map_or(0, |k| k + 1);
     (
         1 + before.matches('\n').count(),
@@ -165,11 +169,26 @@ impl Vehicle {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+        let bytes = std::fs::read(path).map_err(|e| VehicleError::Io {
             path: shown.clone(),
             message: e.to_string(),
         })?;
-        Self::parse(&text, Some(shown.as_str())).map_err(|e| match e {
+        let text = std::str::from_utf8(&bytes).map_err(|e| {
+            let (line, column) = line_column(
+                std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or(""),
+                e.valid_up_to(),
+            );
+            VehicleError::Parse {
+                file: Some(shown.clone()),
+                line,
+                column,
+                message: format!(
+                    "not a TOML vehicle profile: byte 0x{:02x} is not UTF-8 text",
+                    bytes[e.valid_up_to()]
+                ),
+            }
+        })?;
+        Self::parse(text, Some(shown.as_str())).map_err(|e| match e {
             invalid @ VehicleError::Invalid { .. } => VehicleError::InFile {
                 path: shown,
                 source: Box::new(invalid),
