@@ -6,6 +6,7 @@
 //! resolution; the caller picks one. Row 0 of the file is the top line; cell (col, row) has
 //! its centre at `origin + ((col + 0.5) * res, (height - 1 - row + 0.5) * res)`.
 
+use super::text::{quote, require_text};
 use super::{Cell, MapError, MapLimits, OccupancyGrid};
 use crate::geometry::{Point2, Pose2};
 use std::path::{Path, PathBuf};
@@ -42,7 +43,7 @@ pub fn parse_movingai_map(
                         return Err(MapError::parse(
                             path,
                             n,
-                            format!("expected `{key}`, found {l:?}"),
+                            format!("expected `{key}`, found {}", quote(l)),
                         ));
                     }
                     return Ok((n, parts.collect::<Vec<_>>().join(" ")));
@@ -55,7 +56,10 @@ pub fn parse_movingai_map(
         return Err(MapError::parse(
             path,
             n,
-            format!("map type {kind:?} is not supported (expected octile)"),
+            format!(
+                "map type {} is not supported (expected octile)",
+                quote(&kind)
+            ),
         ));
     }
     let dim = |(n, v): (usize, String), key: &str| -> Result<usize, MapError> {
@@ -63,7 +67,7 @@ pub fn parse_movingai_map(
             MapError::parse(
                 path,
                 n,
-                format!("{key} {v:?} is not a non-negative integer"),
+                format!("{key} {} is not a non-negative integer", quote(&v)),
             )
         })
     };
@@ -141,8 +145,10 @@ pub fn load_movingai_map(
     resolution: f64,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MapError::io(path, &e))?;
-    parse_movingai_map(&text, &path.display().to_string(), resolution, limits)
+    let bytes = std::fs::read(path).map_err(|e| MapError::io(path, &e))?;
+    let shown = path.display().to_string();
+    let text = require_text(&bytes, &shown, "MovingAI map (.map)")?;
+    parse_movingai_map(text, &shown, resolution, limits)
 }
 
 /// A cell in file coordinates: column from the left, row from the top line (cells).
@@ -236,7 +242,7 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
             return Err(MapError::parse(
                 path,
                 n,
-                format!("expected `version 1`, found {l:?}"),
+                format!("expected `version 1`, found {}", quote(l)),
             ))
         }
         None => {
@@ -271,9 +277,9 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
                     path,
                     n,
                     format!(
-                        "column {} ({name}) {:?} is not a non-negative integer",
+                        "column {} ({name}) {} is not a non-negative integer",
                         k + 1,
-                        cols[k]
+                        quote(cols[k])
                     ),
                 )
             })
@@ -288,8 +294,8 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
                     path,
                     n,
                     format!(
-                        "column 9 (optimal length) {:?} is not a non-negative number",
-                        cols[8]
+                        "column 9 (optimal length) {} is not a non-negative number",
+                        quote(cols[8])
                     ),
                 )
             })?;
@@ -328,6 +334,10 @@ pub fn parse_scen(text: &str, path: &str) -> Result<Vec<Scenario>, MapError> {
 
 /// Reads and parses a `.scen` file.
 pub fn load_scen(path: &Path) -> Result<Vec<Scenario>, MapError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MapError::io(path, &e))?;
-    parse_scen(&text, &path.display().to_string())
+    let bytes = std::fs::read(path).map_err(|e| MapError::io(path, &e))?;
+    let shown = path.display().to_string();
+    parse_scen(
+        require_text(&bytes, &shown, "MovingAI scenario (.scen)")?,
+        &shown,
+    )
 }

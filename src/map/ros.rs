@@ -10,8 +10,11 @@
 //! Only axis-aligned maps are supported: an `origin` yaw other than 0 is a line-numbered
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
 
-use super::pgm::{parse_pgm, write_pgm_p5, GreyImage};
-use super::{Cell, MapError, MapLimits, OccupancyGrid};
+use super::pgm::{parse_pgm_raster, write_pgm_p5, GreyImage, PgmRaster, Pixels};
+use super::text::{quote, require_text};
+use super::{
+    Cell, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION,
+};
 use crate::geometry::Pose2;
 use std::path::{Path, PathBuf};
 
@@ -122,13 +125,17 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
             return Err(MapError::parse(
                 path,
                 line,
-                format!("expected `key: value`, found {content:?}"),
+                format!("expected `key: value`, found {}", quote(content)),
             ));
         };
         let (key, value) = (key.trim(), unquote(value.trim()));
         let number = |name: &str| -> Result<f64, MapError> {
             value.parse::<f64>().map_err(|_| {
-                MapError::parse(path, line, format!("{name} {value:?} is not a number"))
+                MapError::parse(
+                    path,
+                    line,
+                    format!("{name} {} is not a number", quote(value)),
+                )
             })
         };
         let dup = |set: bool| -> Result<(), MapError> {
@@ -153,11 +160,14 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
             "resolution" => {
                 dup(resolution.is_some())?;
                 let r = number("resolution")?;
-                if !(r.is_finite() && r > 0.0) {
+                if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r) {
                     return Err(MapError::parse(
                         path,
                         line,
-                        format!("resolution {r} m/cell must be finite and greater than zero"),
+                        format!(
+                            "resolution {r:?} m/cell is invalid: it must be a number from \
+                             {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell"
+                        ),
                     ));
                 }
                 resolution = Some(r);
@@ -175,7 +185,7 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
                         return Err(MapError::parse(
                             path,
                             line,
-                            format!("negate {value:?} must be 0 or 1"),
+                            format!("negate {} must be 0 or 1", quote(value)),
                         ))
                     }
                 });
@@ -198,7 +208,7 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
                         return Err(MapError::parse(
                             path,
                             line,
-                            format!("mode {value:?} must be trinary, scale or raw"),
+                            format!("mode {} must be trinary, scale or raw", quote(value)),
                         ))
                     }
                 });
@@ -220,6 +230,17 @@ pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
     };
     meta.validate()?;
     Ok(meta)
+}
+
+/// The 1-based line on which `key:` is set (1 if it is not found).
+fn key_line(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| {
+            strip_comment(l)
+                .split_once(':')
+                .is_some_and(|(k, _)| k.trim() == key)
+        })
+        .map_or(1, |k| k + 1)
 }
 
 fn strip_comment(line: &str) -> &str {
@@ -246,7 +267,7 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
             MapError::parse(
                 path,
                 line,
-                format!("origin {value:?} must look like [x, y, yaw]"),
+                format!("origin {} must look like [x, y, yaw]", quote(value)),
             )
         })?;
     let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
@@ -267,16 +288,28 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
                 MapError::parse(
                     path,
                     line,
-                    format!("origin component {part:?} is not a finite number"),
+                    format!("origin component {} is not a finite number", quote(part)),
                 )
             })?;
+    }
+    for (name, value) in [("x", v[0]), ("y", v[1])] {
+        if value.abs() > MAX_COORDINATE {
+            return Err(MapError::parse(
+                path,
+                line,
+                format!(
+                    "origin {name} = {value:?} m is out of range: it must lie within \
+                     ±{MAX_COORDINATE} m"
+                ),
+            ));
+        }
     }
     if v[2] != 0.0 {
         return Err(MapError::parse(
             path,
             line,
             format!(
-                "origin yaw {} rad is not supported: only axis-aligned maps (yaw 0) are",
+                "origin yaw {:?} rad is not supported: only axis-aligned maps (yaw 0) are",
                 v[2]
             ),
         ));
@@ -284,27 +317,52 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
     Ok(Pose2::new(v[0], v[1], v[2]))
 }
 
-/// Turns an image (top row first) into a grid (bottom row first) under `meta`.
+/// Turns an image (top row first) into a grid (bottom row first) under `meta`. An image
+/// whose pixel count is not `width * height` is a [`MapError::CellCount`].
 pub fn grid_from_image(
     image: &GreyImage,
     meta: &RosMapMeta,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
-    meta.validate()?;
-    let (w, h) = (image.width, image.height);
-    let mut grid =
-        OccupancyGrid::filled(w, h, meta.resolution, meta.origin, Cell::Unknown, limits)?;
-    for row in 0..h {
-        let j = h - 1 - row;
-        for col in 0..w {
-            grid.set(
-                col,
-                j,
-                meta.classify(image.pixels[row * w + col], image.maxval),
-            );
-        }
+    if Some(image.pixels.len()) != image.width.checked_mul(image.height) {
+        return Err(MapError::CellCount {
+            width: image.width,
+            height: image.height,
+            found: image.pixels.len(),
+        });
     }
-    Ok(grid)
+    let raster = PgmRaster {
+        width: image.width,
+        height: image.height,
+        maxval: image.maxval,
+        pixels: Pixels::Values((&image.pixels[..]).into()),
+    };
+    grid_from_raster(&raster, meta, limits)
+}
+
+/// Builds the grid straight from the raster: one byte per cell is allocated, rows are
+/// written bottom-up as they are classified.
+fn grid_from_raster(
+    raster: &PgmRaster<'_>,
+    meta: &RosMapMeta,
+    limits: MapLimits,
+) -> Result<OccupancyGrid, MapError> {
+    meta.validate()?;
+    let (w, h) = (raster.width, raster.height);
+    let n = limits.check(w, h)?;
+    let mut cells = vec![Cell::Unknown; n];
+    let mut rows = cells.chunks_exact_mut(w).rev();
+    raster.for_each_row(
+        |v| meta.classify(v, raster.maxval),
+        |row| {
+            if let Some(out) = rows.next() {
+                for (o, c) in out.iter_mut().zip(row) {
+                    *o = c;
+                }
+            }
+        },
+    );
+    OccupancyGrid::new_with_limits(w, h, meta.resolution, meta.origin, cells, limits)
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, MapError> {
@@ -315,13 +373,18 @@ fn read(path: &Path) -> Result<Vec<u8>, MapError> {
 pub fn load_ros_yaml(path: &Path, limits: MapLimits) -> Result<OccupancyGrid, MapError> {
     let shown = path.display().to_string();
     let bytes = read(path)?;
-    let text = String::from_utf8(bytes)
-        .map_err(|_| MapError::parse(&shown, 1, "YAML file is not UTF-8 text"))?;
-    let meta = parse_ros_yaml(&text, &shown)?;
+    let text = require_text(&bytes, &shown, "ROS map YAML (.yaml)")?;
+    let meta = parse_ros_yaml(text, &shown)?;
     let image_path = resolve_image(path, &meta.image);
-    let image_bytes = read(&image_path)?;
-    let image = parse_pgm(&image_bytes, &image_path.display().to_string(), limits)?;
-    grid_from_image(&image, &meta, limits)
+    let image_bytes = std::fs::read(&image_path).map_err(|e| MapError::MissingImage {
+        yaml: shown.clone(),
+        line: key_line(text, "image"),
+        image: meta.image.clone(),
+        resolved: image_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let raster = parse_pgm_raster(&image_bytes, &image_path.display().to_string(), limits)?;
+    grid_from_raster(&raster, &meta, limits)
 }
 
 /// Loads a bare PGM with [`RosMapMeta::defaults`] at `resolution` (m/cell).
@@ -332,8 +395,8 @@ pub fn load_pgm(
 ) -> Result<OccupancyGrid, MapError> {
     let bytes = read(path)?;
     let shown = path.display().to_string();
-    let image = parse_pgm(&bytes, &shown, limits)?;
-    grid_from_image(&image, &RosMapMeta::defaults(&shown, resolution), limits)
+    let raster = parse_pgm_raster(&bytes, &shown, limits)?;
+    grid_from_raster(&raster, &RosMapMeta::defaults(&shown, resolution), limits)
 }
 
 fn resolve_image(yaml: &Path, image: &str) -> PathBuf {
