@@ -62,6 +62,61 @@ impl Pose2 {
         )
     }
 
+    /// Drives from this pose along a clothoid for signed distance `d` (m, negative backs up)
+    /// and returns the end pose. Along the signed distance `q` in `[0, d]` the heading obeys
+    /// `yaw'(q) = curvature + sharpness q`, `x' = cos(yaw)`, `y' = sin(yaw)`: `curvature` is the
+    /// signed curvature at the start (1/m, left positive) and `sharpness` its rate per signed
+    /// metre (1/m²). With `sharpness = 0` this is an arc (or line), computed in closed form;
+    /// otherwise the Fresnel-type integrals are evaluated by composite 6-point Gauss–Legendre
+    /// quadrature on pieces over which the heading changes by at most 0.25 rad (error below
+    /// 1e-13 m per metre; tested against the Fresnel series).
+    ///
+    /// This is the one arc/clothoid integrator of the crate: planner segments and the neutral
+    /// path type both call it.
+    pub fn advance(self, curvature: f64, sharpness: f64, d: f64) -> Pose2 {
+        if sharpness == 0.0 {
+            return self.advance_arc(curvature, d);
+        }
+        // Heading variation bounds the integrand's wiggle: split so each piece turns <= 0.25 rad.
+        let turn = (curvature.abs() + 0.5 * sharpness.abs() * d.abs()) * d.abs();
+        let pieces = (turn / 0.25).ceil().clamp(1.0, 1e6) as usize;
+        let h = d / pieces as f64;
+        let (mut x, mut y) = (0.0, 0.0);
+        for k in 0..pieces {
+            let q0 = h * k as f64;
+            for (node, weight) in GAUSS_LEGENDRE_6 {
+                let q = q0 + 0.5 * h * (1.0 + node);
+                let (s, c) = (self.yaw + curvature * q + 0.5 * sharpness * q * q).sin_cos();
+                x += 0.5 * h * weight * c;
+                y += 0.5 * h * weight * s;
+            }
+        }
+        Pose2::new(
+            self.x + x,
+            self.y + y,
+            wrap_angle(self.yaw + curvature * d + 0.5 * sharpness * d * d),
+        )
+    }
+
+    /// Arc of constant signed `curvature` (1/m) for signed distance `d` (m), exactly.
+    fn advance_arc(self, curvature: f64, d: f64) -> Pose2 {
+        let (s0, c0) = self.yaw.sin_cos();
+        let dyaw = curvature * d;
+        if dyaw.abs() < 1e-9 {
+            // Second-order series keeps near-straight arcs exact to round-off.
+            let x = self.x + d * c0 - 0.5 * d * dyaw * s0;
+            let y = self.y + d * s0 + 0.5 * d * dyaw * c0;
+            return Pose2::new(x, y, wrap_angle(self.yaw + dyaw));
+        }
+        let yaw = self.yaw + dyaw;
+        let (s1, c1) = yaw.sin_cos();
+        Pose2::new(
+            self.x + (s1 - s0) / curvature,
+            self.y - (c1 - c0) / curvature,
+            wrap_angle(yaw),
+        )
+    }
+
     /// Expresses the world point `p` in this pose's body frame (x forward, y left; m).
     pub fn to_body(self, p: Point2) -> Point2 {
         let (s, c) = self.yaw.sin_cos();
@@ -69,6 +124,16 @@ impl Pose2 {
         Point2::new(c * dx + s * dy, -s * dx + c * dy)
     }
 }
+
+/// 6-point Gauss–Legendre nodes on `[-1, 1]` and their weights.
+const GAUSS_LEGENDRE_6: [(f64, f64); 6] = [
+    (-0.932_469_514_203_152, 0.171_324_492_379_170_4),
+    (-0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (-0.238_619_186_083_196_9, 0.467_913_934_572_691),
+    (0.238_619_186_083_196_9, 0.467_913_934_572_691),
+    (0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (0.932_469_514_203_152, 0.171_324_492_379_170_4),
+];
 
 /// `v.floor()` without a library call: baseline x86-64 has no rounding instruction, so
 /// `f64::floor` is a function call, and the collision checks floor several times per pose.
@@ -134,6 +199,68 @@ mod tests {
         }
         assert!(fast_floor(f64::NAN).is_nan());
         assert_eq!(fast_floor(f64::INFINITY), f64::INFINITY);
+    }
+
+    /// Normalised Fresnel integrals `C(z) = int_0^z cos(pi t²/2) dt`, `S(z)` likewise, by
+    /// their power series (independent of the quadrature under test).
+    fn fresnel(z: f64) -> (f64, f64) {
+        let (mut c, mut s) = (0.0, 0.0);
+        let a = PI / 2.0;
+        let mut fact = 1.0; // n!
+        for n in 0..60 {
+            if n > 0 {
+                fact *= n as f64;
+            }
+            let sign = if n % 4 < 2 { 1.0 } else { -1.0 };
+            let term = a.powi(n) * z.powi(2 * n as i32 + 1) / (fact * (2 * n + 1) as f64);
+            if n % 2 == 0 {
+                c += sign * term;
+            } else {
+                s += sign * term;
+            }
+        }
+        (c, s)
+    }
+
+    #[test]
+    fn fresnel_series_reproduces_published_values() {
+        // Abramowitz & Stegun table 7.7: C(1) = 0.7798934004, S(1) = 0.4382591474.
+        let (c, s) = fresnel(1.0);
+        assert!((c - 0.779_893_400_4).abs() < 1e-10 && (s - 0.438_259_147_4).abs() < 1e-10);
+    }
+
+    #[test]
+    fn clothoid_matches_the_fresnel_integrals() {
+        // From the origin facing +x with curvature 0 and sharpness sigma:
+        // x(L) = sqrt(pi/sigma) C(L sqrt(sigma/pi)), y(L) = sqrt(pi/sigma) S(..).
+        for (sigma, len) in [(1.0, 1.0), (2.0, 1.7), (0.5, 3.0), (5.0, 1.2)] {
+            let p = Pose2::default().advance(0.0, sigma, len);
+            let scale = (PI / sigma).sqrt();
+            let (c, s) = fresnel(len / scale);
+            assert!((p.x - scale * c).abs() < 1e-12, "x {sigma} {len}");
+            assert!((p.y - scale * s).abs() < 1e-12, "y {sigma} {len}");
+            assert!((p.yaw - wrap_angle(0.5 * sigma * len * len)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn clothoid_backwards_retraces_forwards() {
+        let start = Pose2::new(1.0, -2.0, 0.4);
+        let (k0, sigma, d) = (0.3, 1.1, 1.5);
+        let end = start.advance(k0, sigma, d);
+        let k_end = k0 + sigma * d;
+        let back = end.advance(k_end, sigma, -d);
+        assert!((back.x - start.x).abs() < 1e-12 && (back.y - start.y).abs() < 1e-12);
+        assert!(angle_diff(back.yaw, start.yaw).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arc_is_a_circle_and_tiny_sharpness_is_continuous() {
+        // Quarter circle of radius 2 to the left from the origin facing +x ends at (2, 2).
+        let p = Pose2::default().advance(0.5, 0.0, PI);
+        assert!((p.x - 2.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12);
+        let q = Pose2::default().advance(0.5, 1e-12, PI);
+        assert!((q.x - 2.0).abs() < 1e-10 && (q.y - 2.0).abs() < 1e-10);
     }
 
     #[test]

@@ -138,23 +138,9 @@ impl Segment {
 }
 
 /// Drives from `p` along signed `curvature` (1/m) for signed distance `d` (m, negative backs
-/// up), exactly.
+/// up), exactly; the one integrator is [`Pose2::advance`].
 pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
-    let (s0, c0) = p.yaw.sin_cos();
-    let dyaw = curvature * d;
-    if dyaw.abs() < 1e-9 {
-        // Second-order series keeps near-straight arcs exact to round-off.
-        let x = p.x + d * c0 - 0.5 * d * dyaw * s0;
-        let y = p.y + d * s0 + 0.5 * d * dyaw * c0;
-        return Pose2::new(x, y, wrap_angle(p.yaw + dyaw));
-    }
-    let yaw = p.yaw + dyaw;
-    let (s1, c1) = yaw.sin_cos();
-    Pose2::new(
-        p.x + (s1 - s0) / curvature,
-        p.y - (c1 - c0) / curvature,
-        wrap_angle(yaw),
-    )
+    p.advance(curvature, 0.0, d)
 }
 
 /// Segments shorter than this (m, or rad for pivots) are round-off, not motion: dropping one
