@@ -6,7 +6,12 @@
 //! - [`model`]: vehicle profile, MWD friction physics, DDV closed forms, the fitted
 //!   turning model and its inverse (sprocket speeds for a wanted arc).
 //! - [`map`]: occupancy grids, file formats, clearance and footprint collision checks.
+//! - [`path`]: the neutral path type (drives along lines, arcs and clothoids; pivots).
 //! - [`plan`]: hybrid A* over turning-model arcs.
+//! - [`profile`]: time-optimal speed along a path, sprocket-speed profiles with torques and
+//!   energy, and tracking references evaluable at any time.
+//! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
+//! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
 //! - [`cli`]: the `trackplan` command line.
 //!
 //! Units are SI everywhere (m, s, rad, N). World frame: x right, y up, yaw CCW from +x.
@@ -16,4 +21,6 @@ pub mod cli;
 pub mod geometry;
 pub mod map;
 pub mod model;
+pub mod path;
 pub mod plan;
+pub mod profile;

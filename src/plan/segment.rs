@@ -143,6 +143,27 @@ pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
     p.advance(curvature, 0.0, d)
 }
 
+/// The neutral [`crate::path::Path`] of `segments`: placed from the first segment's start,
+/// each shape advanced from the previous end. A `Transition` (not produced yet) keeps its one
+/// curvature.
+pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::PathError> {
+    use crate::path::{Direction, Path, Shape};
+    let shapes: Vec<Shape> = segments
+        .iter()
+        .map(|s| {
+            if s.is_pivot() {
+                Shape::Pivot {
+                    angle: s.heading_change(),
+                }
+            } else {
+                Shape::arc(s.length, s.curvature, Direction::of(f64::from(s.direction)))
+            }
+        })
+        .collect();
+    let start = segments.first().map(|s| s.start).unwrap_or_default();
+    Path::new(start, &shapes)
+}
+
 /// Segments shorter than this (m, or rad for pivots) are round-off, not motion: dropping one
 /// moves the rest of the path by at most this much.
 pub const NEGLIGIBLE: f64 = 1e-7;

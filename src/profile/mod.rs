@@ -1,0 +1,193 @@
+//! Timing a path for a tracked vehicle: time-optimal speed, sprocket-speed profiles with
+//! torques and energy, and tracking references evaluable at any time.
+//!
+//! - [`topp`]: the reachability-based time-optimal parameterisation (TOPP-RA).
+//! - [`timing`]: runs between stops, curvature steps, the sprocket constraints, pivots.
+//! - [`trajectory`]: the timed path; [`Trajectory::reference`] at any `t`.
+//! - [`sprocket`]: sampled sprocket speeds, torques, power and energy.
+//! - [`command`]: body `(v, w)` to sprocket speeds through the inverse turning model.
+//!
+//! Depends on `model` and `path`, never on `plan`.
+
+pub mod command;
+pub mod sprocket;
+pub mod timing;
+pub mod topp;
+pub mod trajectory;
+
+pub use command::{body_to_sprockets, saturate};
+pub use sprocket::{SprocketProfile, SprocketSample};
+pub use trajectory::{Reference, Trajectory};
+
+use crate::model::{ModelError, TurningModel, Vehicle};
+use crate::path::Path;
+use std::sync::Arc;
+use thiserror::Error;
+use timing::Limits;
+
+/// Profile settings. Defaults: 10 % reserve, no lateral limit, 2 cm grid, 0.2 m curvature
+/// ramps at steps, 20 ms samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileConfig {
+    /// Fraction of sprocket speed and acceleration left for the tracking controller
+    /// (dimensionless, `0 <= reserve < 1`).
+    pub reserve: f64,
+    /// Largest lateral acceleration `|kappa| v²` (m/s²), if limited.
+    pub lateral_accel: Option<f64>,
+    /// Largest TOPP grid spacing (m, > 0).
+    pub grid_step: f64,
+    /// Length over which a curvature step is followed as a ramp (m, > 0); see [`timing`].
+    pub step_transition: f64,
+    /// Sample period of [`SprocketProfile`] and sampled references (s, > 0).
+    pub sample_period: f64,
+}
+
+impl Default for ProfileConfig {
+    fn default() -> Self {
+        Self {
+            reserve: 0.1,
+            lateral_accel: None,
+            grid_step: 0.02,
+            step_transition: 0.2,
+            sample_period: 0.02,
+        }
+    }
+}
+
+impl ProfileConfig {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), ProfileError> {
+        let bad = |field: &'static str, value: f64, reason: &'static str| {
+            Err(ProfileError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(self.reserve.is_finite() && (0.0..1.0).contains(&self.reserve)) {
+            return bad("reserve", self.reserve, "must be in [0, 1)");
+        }
+        if let Some(a) = self.lateral_accel {
+            if !(a.is_finite() && a > 0.0) {
+                return bad("lateral_accel", a, "must be finite and positive (m/s²)");
+            }
+        }
+        for (field, value, unit) in [
+            (
+                "grid_step",
+                self.grid_step,
+                "must be finite and positive (m)",
+            ),
+            (
+                "step_transition",
+                self.step_transition,
+                "must be finite and positive (m)",
+            ),
+            (
+                "sample_period",
+                self.sample_period,
+                "must be finite and positive (s)",
+            ),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return bad(field, value, unit);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why a profile could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ProfileError {
+    /// A config field is out of range.
+    #[error("profile config `{field}` = {value} {reason}")]
+    InvalidConfig {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What a valid value looks like.
+        reason: &'static str,
+    },
+    /// The turning model cannot drive a shape of the path (e.g. an arc tighter than its
+    /// arc limit: that needs a pivot).
+    #[error("the turning model cannot drive the path: {0}")]
+    Model(#[from] ModelError),
+    /// The vehicle's limits leave no motion (zero speed or acceleration).
+    #[error("vehicle limit `{field}` = {value} leaves no motion")]
+    NoMotion {
+        /// The vehicle field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The time-optimal speed is zero somewhere inside a run (should not happen).
+    #[error("the speed profile stalls {at:.4} m into a run")]
+    Stalled {
+        /// Run-local arc length (m).
+        at: f64,
+    },
+}
+
+/// Times paths for one vehicle and turning model.
+#[derive(Debug, Clone)]
+pub struct Profiler {
+    model: Arc<TurningModel>,
+    vehicle: Vehicle,
+    config: ProfileConfig,
+}
+
+impl Profiler {
+    /// A profiler for `vehicle` driven through `model`; validates `config`.
+    pub fn new(
+        model: Arc<TurningModel>,
+        vehicle: &Vehicle,
+        config: ProfileConfig,
+    ) -> Result<Self, ProfileError> {
+        config.validate()?;
+        for (field, value) in [
+            ("max_sprocket_speed", vehicle.max_sprocket_speed),
+            ("max_sprocket_accel", vehicle.max_sprocket_accel),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ProfileError::NoMotion { field, value });
+            }
+        }
+        Ok(Self {
+            model,
+            vehicle: vehicle.clone(),
+            config,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ProfileConfig {
+        &self.config
+    }
+
+    /// The turning model the profile inverts.
+    pub fn model(&self) -> &Arc<TurningModel> {
+        &self.model
+    }
+
+    /// The time-optimal trajectory along `path`: rest at start, end, cusps and pivots.
+    pub fn trajectory(&self, path: &Path) -> Result<Trajectory, ProfileError> {
+        let keep = 1.0 - self.config.reserve;
+        let limits = Limits {
+            sprocket_speed: keep * self.vehicle.max_sprocket_speed,
+            sprocket_accel: keep * self.vehicle.max_sprocket_accel,
+            lateral_accel: self.config.lateral_accel,
+            step_transition: self.config.step_transition,
+            grid_step: self.config.grid_step,
+        };
+        let pieces = timing::time_path(path, &self.model, &limits)?;
+        Ok(Trajectory::new(path.clone(), pieces, self.model.clone()))
+    }
+
+    /// The sprocket-speed profile of `trajectory`, sampled every `sample_period`, with torques
+    /// and power from the MWD physics of this profiler's vehicle.
+    pub fn sprocket_profile(&self, trajectory: &Trajectory) -> SprocketProfile {
+        SprocketProfile::new(trajectory, &self.vehicle, self.config.sample_period)
+    }
+}

@@ -1,0 +1,343 @@
+//! Timing a path: runs between stops, the curvature the tracks can follow, the TOPP-RA
+//! constraints, and pivot time laws.
+//!
+//! A *run* is a maximal stretch of drive shapes with one direction; the vehicle is at rest
+//! at both ends of every run (path start and end, cusps, pivots).
+//!
+//! **Curvature steps.** Where two shapes meet with different curvature the sprocket speeds
+//! would have to jump, which no finite acceleration does at non-zero speed. The tracks can
+//! only change their speeds over some distance, so a step is followed as a linear curvature
+//! ramp of length `step_transition` (default 0.2 m, shortened to half of either neighbour)
+//! centred on the joint, and the speed there is whatever the sprocket acceleration limit
+//! allows over that ramp: with `w_j = g_j(kappa) v`, a ramp of length `l` at constant speed
+//! needs `|dw_j/dt| = |Δg_j| v² / l <= A`, so `v <= sqrt(A l / |Δg_j|)`. The ramp leaves the
+//! planned curve by at most `|Δkappa| l² / 24` (3.7 mm for the default vehicle's line-to-tightest
+//! arc step at 0.2 m); the reference poses stay on the planned geometry and the controller
+//! absorbs the difference. A continuous-curvature path (clothoid joints) has no steps.
+//!
+//! **Constraints (item 1 of issue 10).** Per track `j`, at every grid point, `w_j = g_j v` with
+//! `g_j = inverse(kappa, dir v) / v` from the turning model (linear in `v` for the ideal and
+//! fitted models; re-evaluated at the first pass's speed for the physics table), so
+//! `|g_j| sqrt(u) <= W'` and `dw_j/dt = g_j a + (dg_j/ds) u` with `u = v²`, `a = u'/2`, where
+//! `W' = (1 - reserve) max_sprocket_speed` and `|dw_j/dt| <= A' = (1 - reserve)
+//! max_sprocket_accel`. Both ends of each grid interval are constrained; with `g_j` affine in
+//! `s` inside an interval (true for the ideal and fitted models) that bounds the whole interval.
+//! An optional lateral acceleration limit gives `|kappa| u <= a_lat`.
+
+use super::topp::{self, HalfPlane, ToppProblem};
+use super::ProfileError;
+use crate::model::TurningModel;
+use crate::path::{Direction, Path, Shape};
+
+/// Squared-speed grid of one drive run.
+#[derive(Debug, Clone)]
+pub(crate) struct DriveRun {
+    /// Path segment indices covered, in order.
+    pub segments: Vec<usize>,
+    /// Run-local arc length where each covered segment starts (m).
+    pub offsets: Vec<f64>,
+    /// Forward or reverse.
+    pub direction: Direction,
+    /// Arc length of each grid point from the run start (m).
+    pub s: Vec<f64>,
+    /// Followed curvature at each grid point (1/m).
+    pub kappa: Vec<f64>,
+    /// Squared path speed at each grid point (m²/s²).
+    pub u: Vec<f64>,
+    /// Time of each grid point from the run start (s).
+    pub t: Vec<f64>,
+}
+
+/// Time law of one pivot: trapezoidal (or triangular) yaw rate.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PivotRun {
+    /// Path segment index.
+    pub segment: usize,
+    /// Signed angle (rad).
+    pub angle: f64,
+    /// Peak yaw rate reached (rad/s, > 0).
+    pub peak_rate: f64,
+    /// Yaw acceleration (rad/s², > 0).
+    pub accel: f64,
+    /// Total time (s).
+    pub duration: f64,
+}
+
+impl PivotRun {
+    /// `(angle turned, rate, rate derivative)` at time `tau` into the pivot, unsigned.
+    pub fn state(&self, tau: f64) -> (f64, f64, f64) {
+        let theta = self.angle.abs();
+        let t_acc = self.peak_rate / self.accel;
+        let tau = tau.clamp(0.0, self.duration);
+        if tau <= t_acc {
+            (0.5 * self.accel * tau * tau, self.accel * tau, self.accel)
+        } else if tau >= self.duration - t_acc {
+            let r = (self.duration - tau).max(0.0);
+            (
+                theta - 0.5 * self.accel * r * r,
+                self.accel * r,
+                -self.accel,
+            )
+        } else {
+            let cruise = tau - t_acc;
+            (
+                0.5 * self.peak_rate * t_acc + self.peak_rate * cruise,
+                self.peak_rate,
+                0.0,
+            )
+        }
+    }
+}
+
+/// A timed piece of the path.
+#[derive(Debug, Clone)]
+pub(crate) enum Piece {
+    Drive(DriveRun),
+    Pivot(PivotRun),
+}
+
+impl Piece {
+    pub fn duration(&self) -> f64 {
+        match self {
+            Piece::Drive(r) => *r.t.last().unwrap_or(&0.0),
+            Piece::Pivot(p) => p.duration,
+        }
+    }
+}
+
+/// Limits after the controller's reserve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Limits {
+    /// `W'` (rad/s).
+    pub sprocket_speed: f64,
+    /// `A'` (rad/s²).
+    pub sprocket_accel: f64,
+    /// Lateral acceleration limit (m/s²), if any.
+    pub lateral_accel: Option<f64>,
+    /// Curvature ramp length at steps (m).
+    pub step_transition: f64,
+    /// Largest grid spacing (m).
+    pub grid_step: f64,
+}
+
+/// Splits `path` into runs and times each one.
+pub(crate) fn time_path(
+    path: &Path,
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<Vec<Piece>, ProfileError> {
+    let mut pieces = Vec::new();
+    let mut current: Vec<usize> = Vec::new();
+    let mut current_dir = Direction::Forward;
+    for (k, seg) in path.segments().iter().enumerate() {
+        match seg.shape {
+            Shape::Drive { direction, .. } => {
+                if !current.is_empty() && direction != current_dir {
+                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    current.clear();
+                }
+                current_dir = direction;
+                current.push(k);
+            }
+            Shape::Pivot { angle } => {
+                if !current.is_empty() {
+                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    current.clear();
+                }
+                pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits)?));
+            }
+        }
+    }
+    if !current.is_empty() {
+        pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+    }
+    Ok(pieces)
+}
+
+/// Yaw rate and yaw acceleration limits of a pivot, from the same sprocket limits.
+pub(crate) fn time_pivot(
+    segment: usize,
+    angle: f64,
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<PivotRun, ProfileError> {
+    // Sprocket speed per unit yaw rate on the pivot ray, refined at the top rate (the physics
+    // table's pivot gain varies slowly with speed; the others are linear).
+    let probe = 0.1;
+    let per_rate = model.pivot(probe)?.max_abs() / probe;
+    let mut rate = limits.sprocket_speed / per_rate;
+    let per_rate_top = model.pivot(rate)?.max_abs() / rate;
+    rate = limits.sprocket_speed / per_rate_top;
+    let accel = limits.sprocket_accel / per_rate_top.max(per_rate);
+    let theta = angle.abs();
+    let (peak, duration) = if theta >= rate * rate / accel {
+        (
+            rate,
+            2.0 * rate / accel + (theta - rate * rate / accel) / rate,
+        )
+    } else {
+        let peak = (theta * accel).sqrt();
+        (peak, 2.0 * peak / accel)
+    };
+    Ok(PivotRun {
+        segment,
+        angle,
+        peak_rate: peak,
+        accel,
+        duration,
+    })
+}
+
+/// Knots `(s, kappa)` of the followed (ramped) curvature of the run: piecewise linear.
+fn curvature_knots(path: &Path, segs: &[usize], ramp: f64) -> (Vec<f64>, Vec<(f64, f64)>) {
+    let shapes: Vec<(f64, f64, f64)> = segs
+        .iter()
+        .map(|&k| match path.segments()[k].shape {
+            Shape::Drive {
+                length,
+                curvature,
+                curvature_end,
+                ..
+            } => (length, curvature, curvature_end),
+            Shape::Pivot { .. } => (0.0, 0.0, 0.0),
+        })
+        .collect();
+    // Half-width of the ramp at the joint after shape i.
+    let half: Vec<f64> = (0..shapes.len())
+        .map(|i| match shapes.get(i + 1) {
+            Some(next) if (shapes[i].2 - next.1).abs() > 1e-9 => {
+                (0.5 * ramp).min(0.5 * shapes[i].0).min(0.5 * next.0)
+            }
+            _ => 0.0,
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(shapes.len());
+    let mut knots = Vec::with_capacity(2 * shapes.len());
+    let mut s0 = 0.0;
+    for (i, &(len, k0, k1)) in shapes.iter().enumerate() {
+        offsets.push(s0);
+        let left = if i == 0 { 0.0 } else { half[i - 1] };
+        let right = half[i];
+        let at = |x: f64| k0 + (k1 - k0) * x / len;
+        knots.push((s0 + left, at(left)));
+        if len - right > left {
+            knots.push((s0 + len - right, at(len - right)));
+        }
+        s0 += len;
+    }
+    (offsets, knots)
+}
+
+/// Grid points: every knot, with at most `step` between neighbours.
+fn grid(knots: &[(f64, f64)], step: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut s, mut kappa) = (vec![knots[0].0], vec![knots[0].1]);
+    for w in knots.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b.0 - a.0 <= 1e-12 {
+            continue; // a joint without a ramp: curvature is continuous there
+        }
+        let n = ((b.0 - a.0) / step).ceil().max(1.0) as usize;
+        for i in 1..=n {
+            let f = i as f64 / n as f64;
+            s.push(a.0 + (b.0 - a.0) * f);
+            kappa.push(a.1 + (b.1 - a.1) * f);
+        }
+    }
+    (s, kappa)
+}
+
+/// Sprockets per unit path speed `(g_l, g_r)` at curvature `kappa`, direction `dir`, speed `v`.
+fn gains(model: &TurningModel, kappa: f64, dir: f64, v: f64) -> Result<(f64, f64), ProfileError> {
+    let s = model.inverse(kappa, dir * v)?;
+    Ok((s.left / v, s.right / v))
+}
+
+/// TOPP-RA over one run; the physics table gets a second pass at the first pass's speeds.
+fn time_run(
+    path: &Path,
+    segs: &[usize],
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<DriveRun, ProfileError> {
+    let direction = match path.segments()[segs[0]].shape {
+        Shape::Drive { direction, .. } => direction,
+        Shape::Pivot { .. } => Direction::Forward,
+    };
+    let dir = direction.sign();
+    let (offsets, knots) = curvature_knots(path, segs, limits.step_transition);
+    let (s, kappa) = grid(&knots, limits.grid_step);
+    let probe = 0.1;
+    let mut g: Vec<(f64, f64)> = kappa
+        .iter()
+        .map(|&k| gains(model, k, dir, probe))
+        .collect::<Result<_, _>>()?;
+    let mut u = topp::solve(&problem(&s, &kappa, &g, limits));
+    if matches!(model, TurningModel::Physics(_)) {
+        for ((gi, &k), &ui) in g.iter_mut().zip(&kappa).zip(&u) {
+            if let Ok(better) = gains(model, k, dir, ui.sqrt().max(probe)) {
+                *gi = better;
+            }
+        }
+        u = topp::solve(&problem(&s, &kappa, &g, limits));
+    }
+    let mut t = Vec::with_capacity(s.len());
+    t.push(0.0);
+    for i in 1..s.len() {
+        let v = u[i - 1].sqrt() + u[i].sqrt();
+        if v <= 0.0 {
+            return Err(ProfileError::Stalled { at: s[i] });
+        }
+        t.push(t[i - 1] + 2.0 * (s[i] - s[i - 1]) / v);
+    }
+    Ok(DriveRun {
+        segments: segs.to_vec(),
+        offsets,
+        direction,
+        s,
+        kappa,
+        u,
+        t,
+    })
+}
+
+/// The TOPP-RA problem of a run's grid.
+fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits) -> ToppProblem {
+    let n = s.len();
+    let w = limits.sprocket_speed;
+    let acc = limits.sprocket_accel;
+    let mut u_max: Vec<f64> = (0..n)
+        .map(|i| {
+            let gmax = g[i].0.abs().max(g[i].1.abs());
+            let mut m = (w / gmax).powi(2);
+            if let Some(lat) = limits.lateral_accel {
+                if kappa[i] != 0.0 {
+                    m = m.min(lat / kappa[i].abs());
+                }
+            }
+            m
+        })
+        .collect();
+    u_max[0] = 0.0;
+    u_max[n - 1] = 0.0;
+    let intervals = (0..n - 1)
+        .map(|i| {
+            let ds = s[i + 1] - s[i];
+            let mut planes = Vec::with_capacity(8);
+            for (g0, g1) in [(g[i].0, g[i + 1].0), (g[i].1, g[i + 1].1)] {
+                let slope = (g1 - g0) / ds;
+                let h = 0.5 / ds;
+                // At the start: g0 a + slope u_i; at the end: g1 a + slope u_{i+1}.
+                for (p, q) in [(-g0 * h + slope, g0 * h), (-g1 * h, g1 * h + slope)] {
+                    planes.push(HalfPlane { p, q, c: acc });
+                    planes.push(HalfPlane {
+                        p: -p,
+                        q: -q,
+                        c: acc,
+                    });
+                }
+            }
+            planes
+        })
+        .collect();
+    ToppProblem { u_max, intervals }
+}

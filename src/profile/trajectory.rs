@@ -1,0 +1,269 @@
+//! The timed path, evaluated in closed form at any time.
+//!
+//! Between two TOPP grid points the path acceleration `a` is constant, so at `tau` into an
+//! interval the arc length is `s_i + v_i tau + a tau² / 2` and the speed `v_i + a tau`; the
+//! followed curvature is linear in `s` there. Pivots follow a trapezoidal yaw rate.
+//!
+//! The reference body heading is the path tangent corrected by the turning model's side-slip
+//! angle at that curvature and speed, `yaw = psi + alpha` (MWD paper eq. 11: `alpha =
+//! atan(R_x / R_y)`; fitted `alpha = c4 (w_r - w_l)²`, eq. 27). With body velocity
+//! `(v_x, v_y)` the path speed is `|v|`, so the body forward speed is `v = dir |v| cos(alpha)`
+//! and, since the tangent is `psi = yaw - alpha`, the yaw rate is
+//! `w = dir kappa |v| + d(alpha)/dt`.
+//!
+//! `d(alpha)/dt` jumps wherever the time-optimal acceleration switches (`alpha` grows with
+//! `v²`, so `d(alpha)/dt = 2 alpha a / v`), and following a jump in yaw rate would need a jump
+//! in sprocket speed. The feed-forward therefore uses its moving average over
+//! `2 SLIP_WINDOW = 1 s`, `(alpha(t + h) - alpha(t - h)) / 2h`: the typical jump at the
+//! tightest arcs (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is then spread
+//! over enough time to fit the 10 % acceleration reserve, and the path tangent still turns by
+//! exactly the right total; the lag costs a few millimetres of lateral offset. Consistently,
+//! the reference heading uses the moving average of `alpha` itself (Simpson's rule), whose
+//! derivative that is, and `dw` is the derivative of the average (5 ms central differences).
+
+use super::body_to_sprockets;
+use super::timing::{DriveRun, Piece, PivotRun};
+use crate::geometry::{wrap_angle, Pose2};
+use crate::model::{SprocketSpeeds, TurningModel};
+use crate::path::{Direction, Path};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Half-width `h` of the side-slip rate's moving average (s).
+const SLIP_WINDOW: f64 = 0.5;
+/// Time step of the central differences inside it (s).
+const SLIP_STEP: f64 = 5e-3;
+
+/// What a tracking controller needs at one instant (MODEL.md §5: `x_r, y_r, theta_r, v_r, w_r`
+/// and, for a dynamic layer, `v_r'`, `w_r'`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reference {
+    /// Time from the trajectory start (s).
+    pub t: f64,
+    /// Reference body pose: position on the path (m) and body heading `theta_r` (rad).
+    pub pose: Pose2,
+    /// Body forward speed `v_r` (m/s, negative backing up).
+    pub v: f64,
+    /// Yaw rate `w_r` (rad/s, CCW positive).
+    pub w: f64,
+    /// `dv_r/dt` (m/s²).
+    pub dv: f64,
+    /// `dw_r/dt` (rad/s²).
+    pub dw: f64,
+    /// Signed curvature followed (1/m); 0 on a pivot.
+    pub curvature: f64,
+    /// Direction of travel; `None` on a pivot.
+    pub direction: Option<Direction>,
+    /// Index of the path segment.
+    pub segment: usize,
+    /// Distance travelled along the path from its start (m).
+    pub travelled: f64,
+    /// Side-slip angle between path tangent and reference heading (rad): the model's steady
+    /// `alpha`, averaged over 1 s (see the module notes).
+    pub side_slip: f64,
+}
+
+/// Path kinematics at one instant, before side slip.
+#[derive(Debug, Clone, Copy)]
+struct Kinematics {
+    pose: Pose2,
+    speed: f64,
+    accel: f64,
+    kappa: f64,
+    direction: Option<Direction>,
+    segment: usize,
+    travelled: f64,
+    yaw_rate: f64,
+    yaw_accel: f64,
+}
+
+/// A path with its time law.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    path: Path,
+    pieces: Vec<Piece>,
+    /// Start time of each piece (s).
+    starts: Vec<f64>,
+    /// Distance travelled before each piece (m).
+    travelled: Vec<f64>,
+    duration: f64,
+    model: Arc<TurningModel>,
+}
+
+impl Trajectory {
+    pub(crate) fn new(path: Path, pieces: Vec<Piece>, model: Arc<TurningModel>) -> Self {
+        let (mut t, mut s) = (0.0, 0.0);
+        let (mut starts, mut travelled) = (Vec::new(), Vec::new());
+        for p in &pieces {
+            starts.push(t);
+            travelled.push(s);
+            t += p.duration();
+            if let Piece::Drive(r) = p {
+                s += r.s.last().copied().unwrap_or(0.0);
+            }
+        }
+        Self {
+            path,
+            pieces,
+            starts,
+            travelled,
+            duration: t,
+            model,
+        }
+    }
+
+    /// Total time (s).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The path timed.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The turning model inverted.
+    pub fn model(&self) -> &TurningModel {
+        &self.model
+    }
+
+    /// Number of stops inside the path (cusps and pivots), excluding start and end.
+    pub fn stops(&self) -> usize {
+        self.pieces.len().saturating_sub(1)
+    }
+
+    /// The reference at time `t` (s), clamped to `[0, duration]`.
+    pub fn reference(&self, t: f64) -> Reference {
+        let t = t.clamp(0.0, self.duration);
+        let k = self.kinematics(t);
+        let slip = |tt: f64| self.slip(&self.kinematics(tt.clamp(0.0, self.duration)));
+        let rate = |tt: f64| (slip(tt + SLIP_STEP) - slip(tt - SLIP_STEP)) / (2.0 * SLIP_STEP);
+        let h = SLIP_WINDOW;
+        // Averaged slip by Simpson's rule on 8 panels; its derivative is exact in closed form.
+        let nodes: [f64; 9] = std::array::from_fn(|i| slip(t - h + 0.25 * h * i as f64));
+        let a0 = (nodes[0]
+            + nodes[8]
+            + 4.0 * (nodes[1] + nodes[3] + nodes[5] + nodes[7])
+            + 2.0 * (nodes[2] + nodes[4] + nodes[6]))
+            / 24.0;
+        let d_alpha = (nodes[8] - nodes[0]) / (2.0 * h);
+        let dd_alpha = (rate(t + h) - rate(t - h)) / (2.0 * h);
+        let dir = k.direction.map_or(0.0, Direction::sign);
+        let cos = a0.cos();
+        Reference {
+            t,
+            pose: Pose2::new(k.pose.x, k.pose.y, wrap_angle(k.pose.yaw + a0)),
+            v: dir * k.speed * cos,
+            w: k.yaw_rate + d_alpha,
+            dv: dir * k.accel * cos,
+            dw: k.yaw_accel + dd_alpha,
+            curvature: k.kappa,
+            direction: k.direction,
+            segment: k.segment,
+            travelled: k.travelled,
+            side_slip: a0,
+        }
+    }
+
+    /// Feed-forward sprocket speeds at `t`: the inverse turning model of the reference's
+    /// `(v, w)` (rad/s).
+    pub fn sprockets(&self, t: f64) -> SprocketSpeeds {
+        let r = self.reference(t);
+        self.sprockets_of(&r)
+    }
+
+    /// Feed-forward sprocket speeds for a reference already evaluated (rad/s).
+    pub fn sprockets_of(&self, r: &Reference) -> SprocketSpeeds {
+        body_to_sprockets(&self.model, r.v, r.w).unwrap_or_default()
+    }
+
+    /// References every `period` seconds from 0, plus the end.
+    pub fn sample(&self, period: f64) -> Vec<Reference> {
+        sample_times(self.duration, period)
+            .map(|t| self.reference(t))
+            .collect()
+    }
+
+    /// Side slip the model predicts at this curvature and speed (rad).
+    fn slip(&self, k: &Kinematics) -> f64 {
+        let Some(direction) = k.direction else {
+            return 0.0;
+        };
+        if k.speed <= 1e-9 {
+            return 0.0;
+        }
+        self.model
+            .inverse(k.kappa, direction.sign() * k.speed)
+            .and_then(|s| self.model.forward(s))
+            .map(|m| m.side_slip())
+            .unwrap_or(0.0)
+    }
+
+    fn kinematics(&self, t: f64) -> Kinematics {
+        let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let tau = t - self.starts[i];
+        match &self.pieces[i] {
+            Piece::Drive(run) => self.drive_kinematics(run, tau, self.travelled[i]),
+            Piece::Pivot(p) => self.pivot_kinematics(p, tau, self.travelled[i]),
+        }
+    }
+
+    fn drive_kinematics(&self, run: &DriveRun, tau: f64, before: f64) -> Kinematics {
+        let n = run.t.len();
+        let i = run.t.partition_point(|&x| x <= tau).clamp(1, n - 1) - 1;
+        let ds = run.s[i + 1] - run.s[i];
+        let (v0, v1) = (run.u[i].sqrt(), run.u[i + 1].sqrt());
+        let a = (run.u[i + 1] - run.u[i]) / (2.0 * ds);
+        let dt = (tau - run.t[i]).clamp(0.0, run.t[i + 1] - run.t[i]);
+        let speed = (v0 + a * dt).clamp(v0.min(v1), v0.max(v1));
+        let s = (run.s[i] + v0 * dt + 0.5 * a * dt * dt).clamp(run.s[i], run.s[i + 1]);
+        let dkappa = (run.kappa[i + 1] - run.kappa[i]) / ds;
+        let kappa = run.kappa[i] + dkappa * (s - run.s[i]);
+        let j = run
+            .offsets
+            .partition_point(|&o| o <= s)
+            .clamp(1, run.offsets.len())
+            - 1;
+        let segment = run.segments[j];
+        let seg = &self.path.segments()[segment];
+        let pose = seg.pose_at((s - run.offsets[j]).min(seg.shape.extent()));
+        let dir = run.direction.sign();
+        Kinematics {
+            pose,
+            speed,
+            accel: a,
+            kappa,
+            direction: Some(run.direction),
+            segment,
+            travelled: before + s,
+            yaw_rate: dir * kappa * speed,
+            yaw_accel: dir * (dkappa * speed * speed + kappa * a),
+        }
+    }
+
+    fn pivot_kinematics(&self, p: &PivotRun, tau: f64, before: f64) -> Kinematics {
+        let (turned, rate, rate_dot) = p.state(tau);
+        let sign = p.angle.signum();
+        let start = self.path.segments()[p.segment].start;
+        Kinematics {
+            pose: Pose2::new(start.x, start.y, wrap_angle(start.yaw + sign * turned)),
+            speed: 0.0,
+            accel: 0.0,
+            kappa: 0.0,
+            direction: None,
+            segment: p.segment,
+            travelled: before,
+            yaw_rate: sign * rate,
+            yaw_accel: sign * rate_dot,
+        }
+    }
+}
+
+/// `0, period, 2 period, ...` below `duration`, then `duration` itself.
+pub(crate) fn sample_times(duration: f64, period: f64) -> impl Iterator<Item = f64> {
+    let n = (duration / period).floor() as usize;
+    let last_is_grid = (n as f64 * period - duration).abs() <= 1e-9;
+    (0..=n)
+        .map(move |k| k as f64 * period)
+        .chain((!last_is_grid).then_some(duration))
+}
