@@ -212,7 +212,7 @@ mod tests {
                 fact *= n as f64;
             }
             let sign = if n % 4 < 2 { 1.0 } else { -1.0 };
-            let term = a.powi(n) * z.powi(2 * n as i32 + 1) / (fact * (2 * n + 1) as f64);
+            let term = a.powi(n) * z.powi(2 * n + 1) / (fact * (2 * n + 1) as f64);
             if n % 2 == 0 {
                 c += sign * term;
             } else {

@@ -18,9 +18,11 @@
 //! Body frame: x forward, y left.
 
 pub mod cli;
+pub mod control;
 pub mod geometry;
 pub mod map;
 pub mod model;
 pub mod path;
 pub mod plan;
 pub mod profile;
+pub mod sim;

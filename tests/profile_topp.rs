@@ -24,8 +24,7 @@ fn sprocket_problem(s: &[f64], kappa: &[f64], w_max: f64, acc: f64) -> ToppProbl
         .map(|i| {
             let ds = s[i + 1] - s[i];
             let mut planes = Vec::new();
-            for j in 0..2 {
-                let (g0, g1) = (g[i][j], g[i + 1][j]);
+            for (&g0, &g1) in g[i].iter().zip(&g[i + 1]) {
                 let slope = (g1 - g0) / ds;
                 // a = (u' - u) / (2 ds)
                 for (p, q) in [
@@ -67,7 +66,7 @@ fn brute_force(problem: &ToppProblem, ds: &[f64], levels: usize) -> f64 {
     };
     let mut values = grid(0);
     let mut best: Vec<f64> = vec![0.0; values.len()];
-    for i in 0..n - 1 {
+    for (i, planes) in problem.intervals.iter().enumerate().take(n - 1) {
         let next = grid(i + 1);
         let mut next_best = vec![f64::INFINITY; next.len()];
         for (a, &u0) in values.iter().enumerate() {
@@ -76,7 +75,7 @@ fn brute_force(problem: &ToppProblem, ds: &[f64], levels: usize) -> f64 {
             }
             for (b, &u1) in next.iter().enumerate() {
                 let v = u0.sqrt() + u1.sqrt();
-                if v > 0.0 && feasible(&problem.intervals[i], u0, u1) {
+                if v > 0.0 && feasible(planes, u0, u1) {
                     let t = best[a] + 2.0 * ds[i] / v;
                     if t < next_best[b] {
                         next_best[b] = t;

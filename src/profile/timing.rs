@@ -26,7 +26,7 @@
 
 use super::topp::{self, HalfPlane, ToppProblem};
 use super::ProfileError;
-use crate::model::TurningModel;
+use crate::model::{SprocketSpeeds, TurningModel};
 use crate::path::{Direction, Path, Shape};
 
 /// Squared-speed grid of one drive run.
@@ -46,6 +46,8 @@ pub(crate) struct DriveRun {
     pub u: Vec<f64>,
     /// Time of each grid point from the run start (s).
     pub t: Vec<f64>,
+    /// Steady side-slip angle the model predicts at each grid point (rad).
+    pub slip: Vec<f64>,
 }
 
 /// Time law of one pivot: trapezoidal (or triangular) yaw rate.
@@ -289,7 +291,23 @@ fn time_run(
         }
         t.push(t[i - 1] + 2.0 * (s[i] - s[i - 1]) / v);
     }
+    // Side slip at each grid point, from the sprockets the gains give at that speed.
+    let slip = g
+        .iter()
+        .zip(&u)
+        .map(|(&(gl, gr), &ui)| {
+            let v = ui.sqrt();
+            if v <= 1e-9 {
+                return 0.0;
+            }
+            model
+                .forward(SprocketSpeeds::new(gl * v, gr * v))
+                .map(|m| m.side_slip())
+                .unwrap_or(0.0)
+        })
+        .collect();
     Ok(DriveRun {
+        slip,
         segments: segs.to_vec(),
         offsets,
         direction,

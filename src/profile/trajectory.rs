@@ -13,13 +13,14 @@
 //!
 //! `d(alpha)/dt` jumps wherever the time-optimal acceleration switches (`alpha` grows with
 //! `v²`, so `d(alpha)/dt = 2 alpha a / v`), and following a jump in yaw rate would need a jump
-//! in sprocket speed. The feed-forward therefore uses its moving average over
-//! `2 SLIP_WINDOW = 1 s`, `(alpha(t + h) - alpha(t - h)) / 2h`: the typical jump at the
-//! tightest arcs (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is then spread
-//! over enough time to fit the 10 % acceleration reserve, and the path tangent still turns by
-//! exactly the right total; the lag costs a few millimetres of lateral offset. Consistently,
-//! the reference heading uses the moving average of `alpha` itself (Simpson's rule), whose
-//! derivative that is, and `dw` is the derivative of the average (5 ms central differences).
+//! in sprocket speed. The reference therefore uses the moving average of `alpha` over
+//! `2 h = 1 s`, `alpha_bar(t) = (1/2h) int_{t-h}^{t+h} alpha`, whose derivative
+//! `(alpha(t + h) - alpha(t - h)) / 2h` is bounded: the typical jump at the tightest arcs
+//! (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is spread over enough time to
+//! fit mostly within the 10 % acceleration reserve, and the tangent still turns by exactly the
+//! right total; the lag costs a few millimetres of lateral offset. `alpha` is computed once
+//! per TOPP grid point and interpolated linearly in time (with its running integral), so a
+//! reference costs a few binary searches.
 
 use super::body_to_sprockets;
 use super::timing::{DriveRun, Piece, PivotRun};
@@ -29,10 +30,8 @@ use crate::path::{Direction, Path};
 use serde::Serialize;
 use std::sync::Arc;
 
-/// Half-width `h` of the side-slip rate's moving average (s).
+/// Half-width `h` of the side-slip moving average (s).
 const SLIP_WINDOW: f64 = 0.5;
-/// Time step of the central differences inside it (s).
-const SLIP_STEP: f64 = 5e-3;
 
 /// What a tracking controller needs at one instant (MODEL.md §5: `x_r, y_r, theta_r, v_r, w_r`
 /// and, for a dynamic layer, `v_r'`, `w_r'`).
@@ -88,6 +87,71 @@ pub struct Trajectory {
     travelled: Vec<f64>,
     duration: f64,
     model: Arc<TurningModel>,
+    slip: SlipTable,
+}
+
+/// Steady side slip `alpha(t)` over the whole trajectory: piecewise linear in time through
+/// the TOPP grid points (zero at rest and on pivots), with its running integral.
+#[derive(Debug, Clone, Default)]
+struct SlipTable {
+    /// Strictly increasing times (s).
+    t: Vec<f64>,
+    /// `alpha` at those times (rad).
+    alpha: Vec<f64>,
+    /// `int_0^t alpha` (rad s).
+    integral: Vec<f64>,
+}
+
+impl SlipTable {
+    fn build(pieces: &[Piece], starts: &[f64]) -> Self {
+        let mut table = SlipTable::default();
+        let mut push = |t: f64, a: f64| {
+            if let Some(&last) = table.t.last() {
+                if t <= last + 1e-12 {
+                    return;
+                }
+                let n = table.t.len();
+                let area = 0.5 * (table.alpha[n - 1] + a) * (t - last);
+                table.integral.push(table.integral[n - 1] + area);
+            } else {
+                table.integral.push(0.0);
+            }
+            table.t.push(t);
+            table.alpha.push(a);
+        };
+        for (piece, &t0) in pieces.iter().zip(starts) {
+            match piece {
+                Piece::Drive(run) => {
+                    for (t, a) in run.t.iter().zip(&run.slip) {
+                        push(t0 + t, *a);
+                    }
+                }
+                Piece::Pivot(p) => {
+                    push(t0, 0.0);
+                    push(t0 + p.duration, 0.0);
+                }
+            }
+        }
+        table
+    }
+
+    /// `(alpha, d alpha / dt, int_0^t alpha)` at `t`; zero outside the table.
+    fn at(&self, t: f64) -> (f64, f64, f64) {
+        let n = self.t.len();
+        if n < 2 || t <= self.t[0] {
+            return (0.0, 0.0, 0.0);
+        }
+        if t >= self.t[n - 1] {
+            let a = self.alpha[n - 1];
+            return (a, 0.0, self.integral[n - 1] + a * (t - self.t[n - 1]));
+        }
+        let i = self.t.partition_point(|&x| x <= t) - 1;
+        let dt = self.t[i + 1] - self.t[i];
+        let slope = (self.alpha[i + 1] - self.alpha[i]) / dt;
+        let tau = t - self.t[i];
+        let a = self.alpha[i] + slope * tau;
+        (a, slope, self.integral[i] + 0.5 * (self.alpha[i] + a) * tau)
+    }
 }
 
 impl Trajectory {
@@ -102,6 +166,7 @@ impl Trajectory {
                 s += r.s.last().copied().unwrap_or(0.0);
             }
         }
+        let slip = SlipTable::build(&pieces, &starts);
         Self {
             path,
             pieces,
@@ -109,6 +174,7 @@ impl Trajectory {
             travelled,
             duration: t,
             model,
+            slip,
         }
     }
 
@@ -136,18 +202,11 @@ impl Trajectory {
     pub fn reference(&self, t: f64) -> Reference {
         let t = t.clamp(0.0, self.duration);
         let k = self.kinematics(t);
-        let slip = |tt: f64| self.slip(&self.kinematics(tt.clamp(0.0, self.duration)));
-        let rate = |tt: f64| (slip(tt + SLIP_STEP) - slip(tt - SLIP_STEP)) / (2.0 * SLIP_STEP);
         let h = SLIP_WINDOW;
-        // Averaged slip by Simpson's rule on 8 panels; its derivative is exact in closed form.
-        let nodes: [f64; 9] = std::array::from_fn(|i| slip(t - h + 0.25 * h * i as f64));
-        let a0 = (nodes[0]
-            + nodes[8]
-            + 4.0 * (nodes[1] + nodes[3] + nodes[5] + nodes[7])
-            + 2.0 * (nodes[2] + nodes[4] + nodes[6]))
-            / 24.0;
-        let d_alpha = (nodes[8] - nodes[0]) / (2.0 * h);
-        let dd_alpha = (rate(t + h) - rate(t - h)) / (2.0 * h);
+        let (ahead, behind) = (self.slip.at(t + h), self.slip.at(t - h));
+        let a0 = (ahead.2 - behind.2) / (2.0 * h);
+        let d_alpha = (ahead.0 - behind.0) / (2.0 * h);
+        let dd_alpha = (ahead.1 - behind.1) / (2.0 * h);
         let dir = k.direction.map_or(0.0, Direction::sign);
         let cos = a0.cos();
         Reference {
@@ -182,21 +241,6 @@ impl Trajectory {
         sample_times(self.duration, period)
             .map(|t| self.reference(t))
             .collect()
-    }
-
-    /// Side slip the model predicts at this curvature and speed (rad).
-    fn slip(&self, k: &Kinematics) -> f64 {
-        let Some(direction) = k.direction else {
-            return 0.0;
-        };
-        if k.speed <= 1e-9 {
-            return 0.0;
-        }
-        self.model
-            .inverse(k.kappa, direction.sign() * k.speed)
-            .and_then(|s| self.model.forward(s))
-            .map(|m| m.side_slip())
-            .unwrap_or(0.0)
     }
 
     fn kinematics(&self, t: f64) -> Kinematics {

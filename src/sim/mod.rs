@@ -1,0 +1,220 @@
+//! Closed-loop (and open-loop) simulation of a timed path on the MWD physics.
+//!
+//! - [`plant`]: the vehicle: steady MWD twist for the current sprocket speeds (with uneven
+//!   axle loads), first-order sprocket lag under the acceleration limit, RK4.
+//! - [`perturb`]: centre of mass, friction, sprocket radius, start offset, measurement noise.
+//! - [`metrics`]: cross-track and heading errors, final pose error, saturation, collisions.
+//!
+//! The controller runs at the simulation rate (default 100 Hz, one RK4 step per period).
+//! After the trajectory ends the final reference is held for `settle` seconds (default 2 s),
+//! so the final pose error is where the vehicle comes to rest. Depends on `model`, `path`,
+//! `profile`, `control` and `map`, never on `plan`.
+
+pub mod metrics;
+pub mod perturb;
+pub mod plant;
+
+pub use metrics::{SimReport, SimSample};
+pub use perturb::{Noise, PerturbError, Perturbations};
+pub use plant::{Actuator, LoadedMwd, Plant, PlantState};
+
+use crate::control::{ControlError, Controller, Gains, Variant};
+use crate::geometry::Pose2;
+use crate::map::CollisionChecker;
+use crate::model::{ModelError, Vehicle};
+use crate::profile::Trajectory;
+use metrics::Recorder;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Simulation settings. Defaults: 100 Hz, 50 ms sprocket lag, 2 s settle, the full
+/// controller with default gains, no perturbation, seed 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Step and control period (s, `0 < dt <= 0.01`: at least 100 Hz).
+    pub dt: f64,
+    /// Sprocket first-order lag (s, > 0).
+    pub sprocket_lag: f64,
+    /// Time the final reference is held after the trajectory ends (s, >= 0).
+    pub settle: f64,
+    /// Controller gains.
+    pub gains: Gains,
+    /// Controller variant.
+    pub variant: Variant,
+    /// What differs from the planned vehicle.
+    pub perturbations: Perturbations,
+    /// Noise seed.
+    pub seed: u64,
+    /// Keep every step in the report (for CSV output).
+    pub record: bool,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            dt: 0.01,
+            sprocket_lag: 0.05,
+            settle: 2.0,
+            gains: Gains::default(),
+            variant: Variant::default(),
+            perturbations: Perturbations::default(),
+            seed: 0,
+            record: false,
+        }
+    }
+}
+
+/// Why a simulation could not run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// A config field is out of range.
+    #[error("simulation config `{field}` = {value} {reason}")]
+    InvalidConfig {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What a valid value looks like.
+        reason: &'static str,
+    },
+    /// A perturbation is out of range.
+    #[error(transparent)]
+    Perturb(#[from] PerturbError),
+    /// The controller could not be built.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// The turning model failed on a command.
+    #[error("the turning model failed on a control command: {0}")]
+    Model(#[from] ModelError),
+}
+
+impl SimConfig {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field, value, reason| {
+            Err(SimError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(self.dt > 0.0 && self.dt <= 0.01) {
+            return bad("dt", self.dt, "must be in (0, 0.01] s (at least 100 Hz)");
+        }
+        if !(self.sprocket_lag.is_finite() && self.sprocket_lag > 0.0) {
+            return bad("sprocket_lag", self.sprocket_lag, "must be positive (s)");
+        }
+        if !(self.settle.is_finite() && self.settle >= 0.0) {
+            return bad("settle", self.settle, "must be finite and >= 0 (s)");
+        }
+        self.perturbations.validate()?;
+        Ok(())
+    }
+}
+
+/// The simulated vehicle for `vehicle` under `p`, at rest at `start`.
+fn build_plant(vehicle: &Vehicle, p: &Perturbations, lag: f64, start: Pose2) -> Plant {
+    let mut real = vehicle.clone();
+    real.friction *= p.friction_scale;
+    real.sprocket_radius *= p.radius_scale;
+    let actuator = Actuator {
+        lag,
+        accel: vehicle.max_sprocket_accel,
+        speed: vehicle.max_sprocket_speed,
+    };
+    let state = PlantState {
+        x: start.x,
+        y: start.y,
+        yaw: start.yaw,
+        ..PlantState::default()
+    };
+    Plant::new(LoadedMwd::new(&real, p.com_x, p.com_y), actuator, state)
+}
+
+/// Runs the backstepping controller along `trajectory` on the MWD plant of `vehicle`
+/// (perturbed as configured), checking the footprint on `collision` at every step if given.
+pub fn simulate(
+    trajectory: &Trajectory,
+    vehicle: &Vehicle,
+    collision: Option<&CollisionChecker>,
+    config: &SimConfig,
+) -> Result<SimReport, SimError> {
+    config.validate()?;
+    let model = Arc::new(trajectory.model().clone());
+    let mut controller = Controller::new(
+        model,
+        config.gains,
+        config.variant,
+        vehicle.max_sprocket_speed,
+    )?;
+    let p = &config.perturbations;
+    let start = p.start_pose(trajectory.path().start());
+    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start);
+    let mut noise = Noise::new(config.seed);
+    let mut rec = Recorder::new(trajectory, collision, config.record);
+    let steps = ((trajectory.duration() + config.settle) / config.dt).ceil() as usize;
+    for k in 0..=steps {
+        let t = k as f64 * config.dt;
+        let r = trajectory.reference(t);
+        let s = plant.state;
+        let measured = Pose2::new(
+            s.x + p.noise * noise.gaussian(),
+            s.y + p.noise * noise.gaussian(),
+            s.yaw + p.noise * noise.gaussian(),
+        );
+        let cmd = controller.step(&r, measured, config.dt)?;
+        rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
+        if k < steps {
+            plant.step(cmd.sprockets, config.dt);
+        }
+    }
+    Ok(rec.finish(plant.failures))
+}
+
+/// Replays the trajectory's feed-forward sprocket profile on the unperturbed plant with no
+/// controller, sampled every `period` seconds and held in between (as a drive would receive
+/// it), integrated at `dt`; returns where the vehicle comes to rest.
+pub fn replay_open_loop(
+    trajectory: &Trajectory,
+    vehicle: &Vehicle,
+    period: f64,
+    dt: f64,
+) -> Result<SimReport, SimError> {
+    let config = SimConfig {
+        dt,
+        ..SimConfig::default()
+    };
+    config.validate()?;
+    if !(period.is_finite() && period >= dt) {
+        return Err(SimError::InvalidConfig {
+            field: "period",
+            value: period,
+            reason: "must be at least dt (s)",
+        });
+    }
+    let start = trajectory.path().start();
+    let mut plant = build_plant(
+        vehicle,
+        &Perturbations::default(),
+        config.sprocket_lag,
+        start,
+    );
+    let mut rec = Recorder::new(trajectory, None, false);
+    let steps = ((trajectory.duration() + config.settle) / dt).ceil() as usize;
+    let mut held = trajectory.sprockets(0.0);
+    let mut next_sample = 0.0;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        if t + 1e-9 >= next_sample {
+            held = trajectory.sprockets(next_sample.min(trajectory.duration()));
+            next_sample += period;
+        }
+        let r = trajectory.reference(t);
+        let s = plant.state;
+        rec.record(t, &r, &s, held, false);
+        if k < steps {
+            plant.step(held, dt);
+        }
+    }
+    Ok(rec.finish(plant.failures))
+}
