@@ -5,6 +5,7 @@ pub mod bench;
 pub mod map;
 pub mod model;
 pub mod plan;
+pub mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -37,6 +38,8 @@ pub enum Command {
     Plan(plan::PlanArgs),
     /// Run many plans on one map and summarise them.
     Bench(bench::BenchArgs),
+    /// Plan, time and drive a path in closed loop on the MWD physics.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Runs a parsed command line.
@@ -46,6 +49,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Map(cmd) => map::run(cmd),
         Command::Plan(args) => plan::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Simulate(args) => simulate::run(args),
     }
 }
 

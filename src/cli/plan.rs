@@ -109,6 +109,12 @@ pub struct PlanArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also time the path: sprocket profile, tracking references, duration and energy.
+    #[arg(long)]
+    pub profile: bool,
+    /// Sample period of the profile and references (s).
+    #[arg(long, default_value_t = 0.02, requires = "profile")]
+    pub dt: f64,
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -130,9 +136,24 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     let result = planner.plan(&map, None, &request);
+    let timed = match (&result, args.profile) {
+        (Ok(r), true) => Some(profile::timed(&args.setup, r, args.dt)?),
+        _ => None,
+    };
     match (&result, args.json) {
-        (Ok(r), true) => print_json(&result_json(r)),
-        (Ok(r), false) => print_text(r),
+        (Ok(r), true) => {
+            let mut value = result_json(r);
+            if let Some(t) = &timed {
+                profile::add_json(&mut value, t);
+            }
+            print_json(&value);
+        }
+        (Ok(r), false) => {
+            print_text(r);
+            if let Some(t) = &timed {
+                profile::print_text(t);
+            }
+        }
         (Err(e), true) => {
             print_json(&json!({"status": e.code(), "message": e.to_string()}));
         }
@@ -180,6 +201,77 @@ fn print_text(r: &PlanResult) {
             g.direction,
             g.sprockets.left,
             g.sprockets.right
+        );
+    }
+}
+
+/// `plan --profile`: the timed path, in its own functions so the planning code stays apart.
+mod profile {
+    use super::{CliError, PlanSetup};
+    use crate::model::{ModelKind, TurningModel, Vehicle};
+    use crate::plan::segment::to_path;
+    use crate::plan::PlanResult;
+    use crate::profile::{ProfileConfig, Profiler, Reference, SprocketProfile};
+    use serde_json::{json, Value};
+    use std::sync::Arc;
+
+    /// A profiled plan.
+    pub(super) struct Timed {
+        pub profile: SprocketProfile,
+        pub reference: Vec<Reference>,
+    }
+
+    /// Profiles `plan` with the setup's vehicle and turning model, sampled every `dt` s.
+    pub(super) fn timed(setup: &PlanSetup, plan: &PlanResult, dt: f64) -> Result<Timed, CliError> {
+        let kind: ModelKind = setup.model.parse()?;
+        let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
+        let model = Arc::new(TurningModel::build(kind, &vehicle)?);
+        let config = ProfileConfig {
+            sample_period: dt,
+            ..ProfileConfig::default()
+        };
+        let profiler = Profiler::new(model, &vehicle, config)?;
+        let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
+        Ok(Timed {
+            profile: profiler.sprocket_profile(&trajectory),
+            reference: trajectory.sample(dt),
+        })
+    }
+
+    /// Adds `profile`, `reference`, `stats.duration_s` and `stats.energy_j` to a plan's JSON.
+    pub(super) fn add_json(value: &mut Value, t: &Timed) {
+        value["profile"] = t
+            .profile
+            .samples
+            .iter()
+            .map(|s| {
+                json!({"t": s.t, "wl": s.wl, "wr": s.wr, "torque_l": s.torque_l,
+                       "torque_r": s.torque_r, "power": s.power,
+                       "fitted_domain": s.fitted_domain})
+            })
+            .collect();
+        value["reference"] = t
+            .reference
+            .iter()
+            .map(|r| {
+                json!({"t": r.t, "x": r.pose.x, "y": r.pose.y, "yaw": r.pose.yaw, "v": r.v,
+                       "w": r.w, "dv": r.dv, "dw": r.dw, "curvature": r.curvature,
+                       "direction": r.direction, "segment": r.segment})
+            })
+            .collect();
+        value["stats"]["duration_s"] = json!(t.profile.duration);
+        value["stats"]["energy_j"] = json!(t.profile.energy);
+    }
+
+    pub(super) fn print_text(t: &Timed) {
+        let p = &t.profile;
+        println!(
+            "profile: {:.2} s, {:.1} J, peak sprocket {:.2} rad/s, {} of {} samples outside the fitted model's domain",
+            p.duration,
+            p.energy,
+            p.peak_sprocket_speed,
+            p.outside_fitted_domain,
+            p.samples.len()
         );
     }
 }
