@@ -39,9 +39,9 @@ fn straight_line_duration_is_the_bang_bang_closed_form() {
     let p = profiler(ModelKind::Fitted);
     let g = p.model().inverse(0.0, 1.0).unwrap().left;
     let (v, a) = (18.0 / g, 9.0 / g);
-    // 0.48 m puts the triangle's peak on a grid point (24 intervals of 2 cm): exact. On 5 m
+    // 0.4 m puts the triangle's peak on a grid point (20 intervals of 2 cm): exact. On 5 m
     // the trapezoid's corners fall between grid points, which costs at most a few ms.
-    for (length, tol) in [(0.48, 1e-9), (5.0, 5e-3)] {
+    for (length, tol) in [(0.4, 1e-9), (5.0, 5e-3)] {
         let traj = p
             .trajectory(&path(&[Shape::arc(length, 0.0, Direction::Forward)]))
             .unwrap();
@@ -132,6 +132,12 @@ fn reference_poses_follow_the_path_and_rates_are_their_derivatives() {
     while t < traj.duration() - 0.05 {
         let (r0, r1) = (traj.reference(t - h), traj.reference(t + h));
         let r = traj.reference(t);
+        // Within half the 0.2 m averaging window of a joint the feed-forward follows the
+        // averaged curvature, not the planned one.
+        if [1.0, 2.0].iter().any(|j| (r.travelled - j).abs() < 0.1) {
+            t += 0.037;
+            continue;
+        }
         let vx = (r1.pose.x - r0.pose.x) / (2.0 * h);
         let vy = (r1.pose.y - r0.pose.y) / (2.0 * h);
         let speed = vx.hypot(vy);
@@ -265,4 +271,34 @@ fn bad_config_and_undrivable_arcs_are_typed_errors() {
         p.trajectory(&too_tight),
         Err(ProfileError::Model(_))
     ));
+}
+
+#[test]
+fn followed_curvature_keeps_the_heading_and_stays_within_millimetres_of_the_plan() {
+    // Line, tightest arc, line: two curvature steps of kappa_max = 2.25 /m. Integrating the
+    // followed (averaged) curvature by the midpoint rule must turn by exactly the planned
+    // heading and leave the planned curve by at most kappa_max l² / 24 = 3.7 mm per step.
+    let p = profiler(ModelKind::Fitted);
+    let kmax = p.model().max_curvature();
+    let pth = path(&[
+        Shape::arc(1.0, 0.0, Direction::Forward),
+        Shape::arc(1.0, kmax, Direction::Forward),
+        Shape::arc(1.0, 0.0, Direction::Forward),
+    ]);
+    let traj = p.trajectory(&pth).unwrap();
+    let first = traj.reference(0.0);
+    let mut pose = Pose2::new(first.pose.x, first.pose.y, pth.start().yaw);
+    let (mut prev, mut worst) = (first, 0.0_f64);
+    let n = 100_000;
+    for k in 1..=n {
+        let r = traj.reference(traj.duration() * k as f64 / n as f64);
+        let ds = r.travelled - prev.travelled;
+        pose = pose.advance(0.5 * (r.curvature + prev.curvature), 0.0, ds);
+        worst = worst.max(pose.position().distance(r.pose.position()));
+        prev = r;
+    }
+    eprintln!("followed curve leaves the plan by at most {worst:.5} m");
+    let step_bound = kmax * 0.2 * 0.2 / 24.0;
+    assert!(worst <= 2.0 * step_bound + 1e-3, "{worst} m");
+    assert!(angle_diff(pose.yaw, pth.end().yaw).abs() < 1e-4);
 }

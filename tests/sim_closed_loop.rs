@@ -17,6 +17,7 @@ fn map() -> MapHandle {
 
 /// The README example (warehouse (2, 3, pi/2) to (20, 16, 0), tracked) planned and profiled
 /// with `kind`.
+#[allow(clippy::approx_constant)] // the README's request, verbatim
 fn readme_trajectory(map: &MapHandle, kind: ModelKind) -> Trajectory {
     let v = Vehicle::default();
     let planner = Planner::new(&v, kind, PlannerConfig::default()).unwrap();

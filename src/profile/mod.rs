@@ -26,7 +26,7 @@ use thiserror::Error;
 use timing::Limits;
 
 /// Profile settings. Defaults: 10 % reserve, no lateral limit, 2 cm grid, 0.2 m curvature
-/// ramps at steps, 20 ms samples.
+/// averaging window, 20 ms samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProfileConfig {
     /// Fraction of sprocket speed and acceleration left for the tracking controller
@@ -36,8 +36,9 @@ pub struct ProfileConfig {
     pub lateral_accel: Option<f64>,
     /// Largest TOPP grid spacing (m, > 0).
     pub grid_step: f64,
-    /// Length over which a curvature step is followed as a ramp (m, > 0); see [`timing`].
-    pub step_transition: f64,
+    /// Window over which the planned curvature is averaged into what the tracks follow (m,
+    /// > 0): a step becomes a ramp of this length; see [`timing`].
+    pub curvature_window: f64,
     /// Sample period of [`SprocketProfile`] and sampled references (s, > 0).
     pub sample_period: f64,
 }
@@ -48,7 +49,7 @@ impl Default for ProfileConfig {
             reserve: 0.1,
             lateral_accel: None,
             grid_step: 0.02,
-            step_transition: 0.2,
+            curvature_window: 0.2,
             sample_period: 0.02,
         }
     }
@@ -79,8 +80,8 @@ impl ProfileConfig {
                 "must be finite and positive (m)",
             ),
             (
-                "step_transition",
-                self.step_transition,
+                "curvature_window",
+                self.curvature_window,
                 "must be finite and positive (m)",
             ),
             (
@@ -178,7 +179,7 @@ impl Profiler {
             sprocket_speed: keep * self.vehicle.max_sprocket_speed,
             sprocket_accel: keep * self.vehicle.max_sprocket_accel,
             lateral_accel: self.config.lateral_accel,
-            step_transition: self.config.step_transition,
+            curvature_window: self.config.curvature_window,
             grid_step: self.config.grid_step,
         };
         let pieces = timing::time_path(path, &self.model, &limits)?;

@@ -6,14 +6,22 @@
 //!
 //! **Curvature steps.** Where two shapes meet with different curvature the sprocket speeds
 //! would have to jump, which no finite acceleration does at non-zero speed. The tracks can
-//! only change their speeds over some distance, so a step is followed as a linear curvature
-//! ramp of length `step_transition` (default 0.2 m, shortened to half of either neighbour)
-//! centred on the joint, and the speed there is whatever the sprocket acceleration limit
-//! allows over that ramp: with `w_j = g_j(kappa) v`, a ramp of length `l` at constant speed
-//! needs `|dw_j/dt| = |Δg_j| v² / l <= A`, so `v <= sqrt(A l / |Δg_j|)`. The ramp leaves the
-//! planned curve by at most `|Δkappa| l² / 24` (3.7 mm for the default vehicle's line-to-tightest
-//! arc step at 0.2 m); the reference poses stay on the planned geometry and the controller
-//! absorbs the difference. A continuous-curvature path (clothoid joints) has no steps.
+//! only change their speeds over some distance, so the profile follows the planned curvature
+//! averaged over a window of `curvature_window` (default 0.2 m) centred on each point: a step
+//! becomes a linear ramp over the window, and a short arc (the planner emits arcs of a few
+//! centimetres at the tightest curvature) becomes a lower, wider bump with the same heading
+//! change. The speed there is whatever the sprocket acceleration limit allows: with
+//! `w_j = g_j(kappa) v`, a ramp of length `l` at constant speed needs
+//! `|dw_j/dt| = |Δg_j| v² / l <= A`, so `v <= sqrt(A l / |Δg_j|)`; nothing is pretended
+//! drivable at speed. A step followed as a ramp leaves the planned curve by `|Δkappa| l² / 24`
+//! (3.7 mm for the default vehicle's line-to-tightest-arc step); the reference poses stay on
+//! the planned geometry and the controller absorbs the difference. At the ends of a run the
+//! curvature is mirrored, which makes the followed curve turn by exactly the planned heading.
+//! Wider windows are faster and less faithful: on the Nav2 forward-mode paths the mean
+//! duration ratio is 1.46 at 0.2 m, 1.42 at 0.3 m, 1.35 at 0.5 m, but at 0.3 m the README
+//! example's closed-loop cross-track error grows from 1.6 cm to 0.5 m (the feed-forward cuts
+//! the S-turns the reference keeps, and the 10 % reserve cannot make up the difference).
+//! Continuous-curvature paths need no averaging.
 //!
 //! **Constraints (item 1 of issue 10).** Per track `j`, at every grid point, `w_j = g_j v` with
 //! `g_j = inverse(kappa, dir v) / v` from the turning model (linear in `v` for the ideal and
@@ -116,8 +124,8 @@ pub(crate) struct Limits {
     pub sprocket_accel: f64,
     /// Lateral acceleration limit (m/s²), if any.
     pub lateral_accel: Option<f64>,
-    /// Curvature ramp length at steps (m).
-    pub step_transition: f64,
+    /// Curvature averaging window (m).
+    pub curvature_window: f64,
     /// Largest grid spacing (m).
     pub grid_step: f64,
 }
@@ -190,62 +198,92 @@ pub(crate) fn time_pivot(
     })
 }
 
-/// Knots `(s, kappa)` of the followed (ramped) curvature of the run: piecewise linear.
-fn curvature_knots(path: &Path, segs: &[usize], ramp: f64) -> (Vec<f64>, Vec<(f64, f64)>) {
-    let shapes: Vec<(f64, f64, f64)> = segs
-        .iter()
-        .map(|&k| match path.segments()[k].shape {
-            Shape::Drive {
+/// Curvature as planned along one run: piecewise linear in `s`, with a running heading
+/// integral `psi(s) = int_0^s kappa`.
+struct RunCurvature {
+    /// Run-local start of each shape, and the run length last (m).
+    bounds: Vec<f64>,
+    /// `(kappa at start, kappa at end)` of each shape (1/m).
+    ends: Vec<(f64, f64)>,
+    /// `psi` at each shape start (rad per unit direction).
+    psi: Vec<f64>,
+}
+
+impl RunCurvature {
+    fn new(path: &Path, segs: &[usize]) -> Self {
+        let (mut bounds, mut ends, mut psi) = (vec![0.0], Vec::new(), vec![0.0]);
+        for &k in segs {
+            if let Shape::Drive {
                 length,
                 curvature,
                 curvature_end,
                 ..
-            } => (length, curvature, curvature_end),
-            Shape::Pivot { .. } => (0.0, 0.0, 0.0),
-        })
-        .collect();
-    // Half-width of the ramp at the joint after shape i.
-    let half: Vec<f64> = (0..shapes.len())
-        .map(|i| match shapes.get(i + 1) {
-            Some(next) if (shapes[i].2 - next.1).abs() > 1e-9 => {
-                (0.5 * ramp).min(0.5 * shapes[i].0).min(0.5 * next.0)
+            } = path.segments()[k].shape
+            {
+                ends.push((curvature, curvature_end));
+                let last = *bounds.last().unwrap_or(&0.0);
+                bounds.push(last + length);
+                let p = *psi.last().unwrap_or(&0.0);
+                psi.push(p + 0.5 * (curvature + curvature_end) * length);
             }
-            _ => 0.0,
-        })
-        .collect();
-    let mut offsets = Vec::with_capacity(shapes.len());
-    let mut knots = Vec::with_capacity(2 * shapes.len());
-    let mut s0 = 0.0;
-    for (i, &(len, k0, k1)) in shapes.iter().enumerate() {
-        offsets.push(s0);
-        let left = if i == 0 { 0.0 } else { half[i - 1] };
-        let right = half[i];
-        let at = |x: f64| k0 + (k1 - k0) * x / len;
-        knots.push((s0 + left, at(left)));
-        if len - right > left {
-            knots.push((s0 + len - right, at(len - right)));
         }
-        s0 += len;
+        Self { bounds, ends, psi }
     }
-    (offsets, knots)
-}
 
-/// Grid points: every knot, with at most `step` between neighbours.
-fn grid(knots: &[(f64, f64)], step: f64) -> (Vec<f64>, Vec<f64>) {
-    let (mut s, mut kappa) = (vec![knots[0].0], vec![knots[0].1]);
-    for w in knots.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if b.0 - a.0 <= 1e-12 {
-            continue; // a joint without a ramp: curvature is continuous there
-        }
-        let n = ((b.0 - a.0) / step).ceil().max(1.0) as usize;
-        for i in 1..=n {
-            let f = i as f64 / n as f64;
-            s.push(a.0 + (b.0 - a.0) * f);
-            kappa.push(a.1 + (b.1 - a.1) * f);
-        }
+    fn length(&self) -> f64 {
+        *self.bounds.last().unwrap_or(&0.0)
     }
-    (s, kappa)
+
+    /// `psi(s)`, extended beyond the run by odd reflection about its end values
+    /// (`psi(-x) = 2 psi(0) - psi(x)`), i.e. with the curvature mirrored evenly.
+    fn heading(&self, s: f64) -> f64 {
+        let len = self.length();
+        if s < 0.0 {
+            return 2.0 * self.psi[0] - self.heading(-s);
+        }
+        if s > len {
+            return 2.0 * self.heading(len) - self.heading(2.0 * len - s);
+        }
+        let i = self
+            .bounds
+            .partition_point(|&b| b <= s)
+            .clamp(1, self.ends.len())
+            - 1;
+        let (k0, k1) = self.ends[i];
+        let len = self.bounds[i + 1] - self.bounds[i];
+        let x = s - self.bounds[i];
+        self.psi[i] + k0 * x + 0.5 * (k1 - k0) * x * x / len
+    }
+
+    /// The followed curvature: the planned one averaged over `[s - h, s + h]`,
+    /// `h = min(width, L) / 2`, on the reflected extension. The moving average of `psi` then
+    /// equals `psi` at both run ends, so the followed curve turns by exactly the planned
+    /// heading change.
+    fn followed(&self, s: f64, width: f64) -> f64 {
+        let h = 0.5 * width.min(self.length());
+        (self.heading(s + h) - self.heading(s - h)) / (2.0 * h)
+    }
+
+    /// Grid points: shape boundaries and their ± width/2 neighbours (where the average
+    /// bends), refined to at most `step` apart.
+    fn grid(&self, width: f64, step: f64) -> Vec<f64> {
+        let len = self.length();
+        let mut knots: Vec<f64> = self
+            .bounds
+            .iter()
+            .flat_map(|&b| [b - 0.5 * width, b, b + 0.5 * width])
+            .map(|x| x.clamp(0.0, len))
+            .collect();
+        knots.sort_by(f64::total_cmp);
+        knots.dedup_by(|a, b| (*a - *b).abs() <= 1e-9);
+        let mut s = vec![knots[0]];
+        for w in knots.windows(2) {
+            // A hair below the ratio so 0.1 / 0.02 is 5 intervals, not 6.
+            let n = ((w[1] - w[0]) / step - 1e-9).ceil().max(1.0) as usize;
+            s.extend((1..=n).map(|i| w[0] + (w[1] - w[0]) * i as f64 / n as f64));
+        }
+        s
+    }
 }
 
 /// Sprockets per unit path speed `(g_l, g_r)` at curvature `kappa`, direction `dir`, speed `v`.
@@ -266,8 +304,11 @@ fn time_run(
         Shape::Pivot { .. } => Direction::Forward,
     };
     let dir = direction.sign();
-    let (offsets, knots) = curvature_knots(path, segs, limits.step_transition);
-    let (s, kappa) = grid(&knots, limits.grid_step);
+    let curve = RunCurvature::new(path, segs);
+    let offsets = curve.bounds[..curve.bounds.len() - 1].to_vec();
+    let width = limits.curvature_window;
+    let s = curve.grid(width, limits.grid_step);
+    let kappa: Vec<f64> = s.iter().map(|&x| curve.followed(x, width)).collect();
     let probe = 0.1;
     let mut g: Vec<(f64, f64)> = kappa
         .iter()
