@@ -1,11 +1,11 @@
 //! Speed of the profile, controller and simulation, and the quality of the time law on the
-//! Nav2 maps. `cargo bench --bench profile`. The Nav2 measurement skips with a note when
-//! `../shared/bench-maps` is absent.
+//! Nav2 maps. `cargo bench --bench profile` (`-- nav2` for the Nav2 ratio alone). The Nav2
+//! group skips with a note when `../shared/bench-maps` is absent.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use trackplan::control::{Controller, Gains, Variant};
 use trackplan::geometry::Pose2;
 use trackplan::map::{load_map, LoadOptions, MapHandle};
@@ -73,22 +73,20 @@ fn speed(c: &mut Criterion) {
     group.finish();
 }
 
-/// Mean of duration / (length / top speed) over the Nav2 pairs in forward mode, printed
-/// (a property of the time law, not a timing).
-fn nav2_duration_ratio(_: &mut Criterion) {
+/// The Nav2 forward-mode paths (all pairs of the three maps), planned once.
+fn nav2_paths() -> Option<Vec<(usize, Path)>> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench-maps/nav2");
     if !dir.is_dir() {
         eprintln!(
-            "note: {} is absent; skipping the duration ratio",
+            "note: {} is absent; skipping the Nav2 profiles",
             dir.display()
         );
-        return;
+        return None;
     }
     let v = Vehicle::default();
-    let top = v.sprocket_radius * v.max_sprocket_speed;
     let planner = Planner::new(&v, ModelKind::Fitted, PlannerConfig::default()).unwrap();
     planner.warm_up();
-    let p = profiler();
+    let mut out = Vec::new();
     for density in [10, 15, 20] {
         let map = MapHandle::new(
             load_map(
@@ -106,25 +104,59 @@ fn nav2_duration_ratio(_: &mut Criterion) {
                 v[2].as_f64().unwrap(),
             )
         };
-        let mut ratios = Vec::new();
         for pair in &pairs {
             let req = PlanRequest::new(pose(&pair["start"]), pose(&pair["goal"]))
                 .with_mode(PlanMode::Forward);
-            let Ok(plan) = planner.plan(&map, None, &req) else {
-                continue;
-            };
-            let path = to_path(&plan.segments).unwrap();
-            let traj = p.trajectory(&path).unwrap();
-            ratios.push(traj.duration() / (path.length() / top));
+            if let Ok(plan) = planner.plan(&map, None, &req) {
+                out.push((density, to_path(&plan.segments).unwrap()));
+            }
         }
-        let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
-        let max = ratios.iter().cloned().fold(0.0, f64::max);
-        println!(
-            "nav2 {density} % forward: {} paths, duration / (length / {top} m/s): mean {mean:.3}, max {max:.3}",
-            ratios.len()
-        );
     }
+    Some(out)
 }
 
-criterion_group!(benches, nav2_duration_ratio, speed);
+/// Profiles every Nav2 forward-mode path; first prints the mean of
+/// duration / (length / top speed) per map (a property of the time law, not a timing).
+fn nav2(c: &mut Criterion) {
+    let cache: OnceLock<Option<Vec<(usize, Path)>>> = OnceLock::new();
+    let p = profiler();
+    let v = Vehicle::default();
+    let top = v.sprocket_radius * v.max_sprocket_speed;
+    let mut group = c.benchmark_group("nav2_forward");
+    group.sample_size(10);
+    group.bench_function("profile_every_path", |b| {
+        let Some(paths) = cache
+            .get_or_init(|| {
+                let paths = nav2_paths()?;
+                for density in [10, 15, 20] {
+                    let ratios: Vec<f64> = paths
+                        .iter()
+                        .filter(|(d, _)| *d == density)
+                        .map(|(_, path)| {
+                            p.trajectory(path).unwrap().duration() / (path.length() / top)
+                        })
+                        .collect();
+                    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+                    let max = ratios.iter().cloned().fold(0.0, f64::max);
+                    println!(
+                        "nav2 {density} % forward: {} paths, duration / (length / {top} m/s): mean {mean:.3}, max {max:.3}",
+                        ratios.len()
+                    );
+                }
+                Some(paths)
+            })
+            .as_ref()
+        else {
+            return;
+        };
+        b.iter(|| {
+            for (_, path) in paths {
+                black_box(p.trajectory(path).unwrap());
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, speed, nav2);
 criterion_main!(benches);

@@ -20,29 +20,28 @@ fn sprocket_problem(s: &[f64], kappa: &[f64], w_max: f64, acc: f64) -> ToppProbl
         .collect();
     u_max[0] = 0.0;
     u_max[n - 1] = 0.0;
-    let intervals = (0..n - 1)
-        .map(|i| {
-            let ds = s[i + 1] - s[i];
-            let mut planes = Vec::new();
-            for (&g0, &g1) in g[i].iter().zip(&g[i + 1]) {
-                let slope = (g1 - g0) / ds;
-                // a = (u' - u) / (2 ds)
-                for (p, q) in [
-                    (-g0 / (2.0 * ds) + slope, g0 / (2.0 * ds)),
-                    (-g1 / (2.0 * ds), g1 / (2.0 * ds) + slope),
-                ] {
-                    planes.push(HalfPlane { p, q, c: acc });
-                    planes.push(HalfPlane {
-                        p: -p,
-                        q: -q,
-                        c: acc,
-                    });
-                }
+    let mut problem = ToppProblem::new(u_max);
+    for i in 0..n - 1 {
+        let ds = s[i + 1] - s[i];
+        let mut planes = Vec::new();
+        for (&g0, &g1) in g[i].iter().zip(&g[i + 1]) {
+            let slope = (g1 - g0) / ds;
+            // a = (u' - u) / (2 ds)
+            for (p, q) in [
+                (-g0 / (2.0 * ds) + slope, g0 / (2.0 * ds)),
+                (-g1 / (2.0 * ds), g1 / (2.0 * ds) + slope),
+            ] {
+                planes.push(HalfPlane { p, q, c: acc });
+                planes.push(HalfPlane {
+                    p: -p,
+                    q: -q,
+                    c: acc,
+                });
             }
-            planes
-        })
-        .collect();
-    ToppProblem { u_max, intervals }
+        }
+        problem.push_interval(&planes);
+    }
+    problem
 }
 
 fn feasible(planes: &[HalfPlane], u0: f64, u1: f64) -> bool {
@@ -66,7 +65,8 @@ fn brute_force(problem: &ToppProblem, ds: &[f64], levels: usize) -> f64 {
     };
     let mut values = grid(0);
     let mut best: Vec<f64> = vec![0.0; values.len()];
-    for (i, planes) in problem.intervals.iter().enumerate().take(n - 1) {
+    for i in 0..n - 1 {
+        let planes = problem.interval(i);
         let next = grid(i + 1);
         let mut next_best = vec![f64::INFINITY; next.len()];
         for (a, &u0) in values.iter().enumerate() {
@@ -105,8 +105,11 @@ fn check(n: usize, length: f64, ramp: f64, kappa: f64) {
     let problem = sprocket_problem(&s, &k, 18.0, 9.0);
     let ds: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
     let u = solve(&problem);
-    for (i, planes) in problem.intervals.iter().enumerate() {
-        assert!(feasible(planes, u[i], u[i + 1]), "interval {i} violated");
+    for i in 0..problem.intervals() {
+        assert!(
+            feasible(problem.interval(i), u[i], u[i + 1]),
+            "interval {i} violated"
+        );
         assert!(u[i] <= problem.u_max[i] * (1.0 + 1e-9) + 1e-15);
     }
     let t_topp = duration(&ds, &u);

@@ -378,25 +378,30 @@ fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits) -> ToppP
         .collect();
     u_max[0] = 0.0;
     u_max[n - 1] = 0.0;
-    let intervals = (0..n - 1)
-        .map(|i| {
-            let ds = s[i + 1] - s[i];
-            let mut planes = Vec::with_capacity(8);
-            for (g0, g1) in [(g[i].0, g[i + 1].0), (g[i].1, g[i + 1].1)] {
-                let slope = (g1 - g0) / ds;
-                let h = 0.5 / ds;
-                // At the start: g0 a + slope u_i; at the end: g1 a + slope u_{i+1}.
-                for (p, q) in [(-g0 * h + slope, g0 * h), (-g1 * h, g1 * h + slope)] {
-                    planes.push(HalfPlane { p, q, c: acc });
-                    planes.push(HalfPlane {
-                        p: -p,
-                        q: -q,
-                        c: acc,
-                    });
-                }
+    let mut problem = ToppProblem::new(u_max);
+    for i in 0..n - 1 {
+        let ds = s[i + 1] - s[i];
+        let h = 0.5 / ds;
+        let mut planes = [HalfPlane {
+            p: 0.0,
+            q: 0.0,
+            c: 0.0,
+        }; 8];
+        let mut k = 0;
+        for (g0, g1) in [(g[i].0, g[i + 1].0), (g[i].1, g[i + 1].1)] {
+            let slope = (g1 - g0) / ds;
+            // At the start: g0 a + slope u_i; at the end: g1 a + slope u_{i+1}.
+            for (p, q) in [(-g0 * h + slope, g0 * h), (-g1 * h, g1 * h + slope)] {
+                planes[k] = HalfPlane { p, q, c: acc };
+                planes[k + 1] = HalfPlane {
+                    p: -p,
+                    q: -q,
+                    c: acc,
+                };
+                k += 2;
             }
-            planes
-        })
-        .collect();
-    ToppProblem { u_max, intervals }
+        }
+        problem.push_interval(&planes);
+    }
+    problem
 }

@@ -28,13 +28,44 @@ pub struct HalfPlane {
     pub c: f64,
 }
 
-/// The discretised problem: `u_max.len() = N + 1` points, `intervals.len() = N`.
+/// The discretised problem: `N + 1` points and `N` intervals, the half-planes of all intervals
+/// stored back to back (no allocation per interval).
 #[derive(Debug, Clone, Default)]
 pub struct ToppProblem {
     /// Upper bound on `u_i = v_i²` at every grid point (m²/s²).
     pub u_max: Vec<f64>,
-    /// Per interval, its half-planes.
-    pub intervals: Vec<Vec<HalfPlane>>,
+    planes: Vec<HalfPlane>,
+    /// End of each interval's planes in `planes`.
+    ends: Vec<usize>,
+}
+
+impl ToppProblem {
+    /// A problem over grid points with these squared-speed bounds and no intervals yet.
+    pub fn new(u_max: Vec<f64>) -> Self {
+        let n = u_max.len();
+        Self {
+            u_max,
+            planes: Vec::with_capacity(8 * n),
+            ends: Vec::with_capacity(n),
+        }
+    }
+
+    /// Appends the next interval's half-planes (at most 15 are used).
+    pub fn push_interval(&mut self, planes: &[HalfPlane]) {
+        self.planes.extend_from_slice(planes);
+        self.ends.push(self.planes.len());
+    }
+
+    /// The half-planes of interval `i`.
+    pub fn interval(&self, i: usize) -> &[HalfPlane] {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        &self.planes[start..self.ends[i]]
+    }
+
+    /// Number of intervals pushed.
+    pub fn intervals(&self) -> usize {
+        self.ends.len()
+    }
 }
 
 /// Relative slack of the forward pass's feasibility test, for round-off; the backward pass is
@@ -110,14 +141,14 @@ pub fn solve(problem: &ToppProblem) -> Vec<f64> {
     let mut sets = vec![(0.0, 0.0); n];
     for i in (0..n - 1).rev() {
         let (lo, hi) = sets[i + 1];
-        let (a, b) = controllable(&problem.intervals[i], problem.u_max[i].max(0.0), lo, hi);
+        let (a, b) = controllable(problem.interval(i), problem.u_max[i].max(0.0), lo, hi);
         sets[i] = if b >= a { (a.max(0.0), b) } else { (0.0, 0.0) };
     }
     // Forward pass: greedy largest reachable.
     let mut u = vec![0.0; n];
     for i in 0..n - 1 {
         let (lo, hi) = sets[i + 1];
-        u[i + 1] = best_next(&problem.intervals[i], u[i], lo, hi)
+        u[i + 1] = best_next(problem.interval(i), u[i], lo, hi)
             .unwrap_or(lo)
             .clamp(0.0, hi.max(0.0));
     }
@@ -140,16 +171,14 @@ mod tests {
     /// Straight line, acceleration limit `a` only: `|a_i| <= A` is `|u' - u| <= 2 A ds`.
     fn straight(n: usize, ds: f64, accel: f64, u_max: f64) -> ToppProblem {
         let c = 2.0 * accel * ds;
-        ToppProblem {
-            u_max: vec![u_max; n + 1],
-            intervals: vec![
-                vec![
-                    HalfPlane { p: -1.0, q: 1.0, c },
-                    HalfPlane { p: 1.0, q: -1.0, c },
-                ];
-                n
-            ],
+        let mut p = ToppProblem::new(vec![u_max; n + 1]);
+        for _ in 0..n {
+            p.push_interval(&[
+                HalfPlane { p: -1.0, q: 1.0, c },
+                HalfPlane { p: 1.0, q: -1.0, c },
+            ]);
         }
+        p
     }
 
     #[test]
