@@ -65,7 +65,7 @@ fn brute_force(problem: &ToppProblem, ds: &[f64], levels: usize) -> f64 {
     };
     let mut values = grid(0);
     let mut best: Vec<f64> = vec![0.0; values.len()];
-    for i in 0..n - 1 {
+    for (i, &d) in ds.iter().enumerate().take(n - 1) {
         let planes = problem.interval(i);
         let next = grid(i + 1);
         let mut next_best = vec![f64::INFINITY; next.len()];
@@ -76,7 +76,7 @@ fn brute_force(problem: &ToppProblem, ds: &[f64], levels: usize) -> f64 {
             for (b, &u1) in next.iter().enumerate() {
                 let v = u0.sqrt() + u1.sqrt();
                 if v > 0.0 && feasible(planes, u0, u1) {
-                    let t = best[a] + 2.0 * ds[i] / v;
+                    let t = best[a] + 2.0 * d / v;
                     if t < next_best[b] {
                         next_best[b] = t;
                     }
