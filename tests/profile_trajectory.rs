@@ -302,3 +302,24 @@ fn followed_curvature_keeps_the_heading_and_stays_within_millimetres_of_the_plan
     assert!(worst <= 2.0 * step_bound + 1e-3, "{worst} m");
     assert!(angle_diff(pose.yaw, pth.end().yaw).abs() < 1e-4);
 }
+
+#[test]
+fn lateral_acceleration_limit_caps_the_arc_speed() {
+    // |kappa| v² <= a_lat on a 1 m radius arc: v <= sqrt(0.1) = 0.316 m/s, and reached.
+    let v = Vehicle::default();
+    let model = Arc::new(TurningModel::build(ModelKind::Fitted, &v).unwrap());
+    let config = ProfileConfig {
+        lateral_accel: Some(0.1),
+        ..ProfileConfig::default()
+    };
+    let p = Profiler::new(model, &v, config).unwrap();
+    let traj = p
+        .trajectory(&path(&[Shape::arc(6.0, 1.0, Direction::Forward)]))
+        .unwrap();
+    let peak = (0..2000)
+        .map(|k| traj.reference(traj.duration() * k as f64 / 2000.0))
+        .map(|r| r.v / r.side_slip.cos())
+        .fold(0.0, f64::max);
+    assert!(peak <= 0.1f64.sqrt() * (1.0 + 1e-9), "{peak}");
+    assert!(peak >= 0.1f64.sqrt() * 0.999, "{peak}");
+}
