@@ -146,3 +146,39 @@ fn noise_is_seeded() {
     assert_eq!(a, b);
     assert_ne!(a.rms_cross_track_m, c.rms_cross_track_m);
 }
+
+#[test]
+fn closed_loop_tracks_cusps_reverse_arcs_and_pivots() {
+    // No map: forward, a pivot, a left arc, a cusp, a reverse arc and a final pivot.
+    use std::f64::consts::FRAC_PI_2;
+    use trackplan::path::{Direction, Path, Shape};
+    let v = Vehicle::default();
+    let model = Arc::new(TurningModel::build(ModelKind::Fitted, &v).unwrap());
+    let p = Profiler::new(model, &v, ProfileConfig::default()).unwrap();
+    let path = Path::new(
+        Pose2::new(0.0, 0.0, 0.0),
+        &[
+            Shape::arc(2.0, 0.0, Direction::Forward),
+            Shape::Pivot { angle: FRAC_PI_2 },
+            Shape::arc(1.5, 1.0, Direction::Forward),
+            Shape::arc(1.5, -0.8, Direction::Reverse),
+            Shape::Pivot { angle: -1.0 },
+        ],
+    )
+    .unwrap();
+    let traj = p.trajectory(&path).unwrap();
+    assert_eq!(traj.stops(), 4);
+    let r = simulate(&traj, &v, None, &SimConfig::default()).unwrap();
+    eprintln!("cusps and pivots: {r:?}");
+    assert!(r.max_cross_track_m <= 0.05, "{}", r.max_cross_track_m);
+    assert!(
+        r.final_position_error_m <= 0.05,
+        "{}",
+        r.final_position_error_m
+    );
+    assert!(
+        r.final_heading_error_rad <= 0.02,
+        "{}",
+        r.final_heading_error_rad
+    );
+}
