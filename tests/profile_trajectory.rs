@@ -22,9 +22,9 @@ fn path(shapes: &[Shape]) -> Path {
 fn sprocket_extremes(traj: &Trajectory, dt: f64) -> (f64, f64) {
     let n = (traj.duration() / dt).floor() as usize;
     let (mut w, mut a) = (0.0_f64, 0.0_f64);
-    let mut prev = traj.sprockets(0.0);
+    let mut prev = traj.sprockets(0.0).unwrap();
     for k in 1..=n {
-        let s = traj.sprockets(k as f64 * dt);
+        let s = traj.sprockets(k as f64 * dt).unwrap();
         w = w.max(s.max_abs());
         a = a.max((s.left - prev.left).abs().max((s.right - prev.right).abs()) / dt);
         prev = s;
@@ -182,7 +182,11 @@ fn mirrored_and_reversed_paths_take_the_same_time() {
     assert!((left.duration() - back.duration()).abs() < 1e-12);
     for k in 1..20 {
         let t = left.duration() * k as f64 / 20.0;
-        let (l, r, b) = (left.sprockets(t), right.sprockets(t), back.sprockets(t));
+        let (l, r, b) = (
+            left.sprockets(t).unwrap(),
+            right.sprockets(t).unwrap(),
+            back.sprockets(t).unwrap(),
+        );
         assert!((l.left - r.right).abs() < 1e-9 && (l.right - r.left).abs() < 1e-9);
         assert!((l.left + b.left).abs() < 1e-9 && (l.right + b.right).abs() < 1e-9);
     }
@@ -197,7 +201,7 @@ fn straight_run_energy_is_the_kinetic_energy() {
     let traj = p
         .trajectory(&path(&[Shape::arc(4.0, 0.0, Direction::Forward)]))
         .unwrap();
-    let profile = p.sprocket_profile(&traj);
+    let profile = p.sprocket_profile(&traj).unwrap();
     let peak = (0..1000)
         .map(|k| traj.reference(traj.duration() * k as f64 / 1000.0).v)
         .fold(0.0, f64::max);
@@ -220,7 +224,7 @@ fn steady_sprocket_power_equals_friction_dissipation() {
         SprocketSpeeds::new(-8.0, 8.0),
         SprocketSpeeds::new(12.0, 3.0),
     ] {
-        let (fl, fr) = track_forces(&solver, s);
+        let (fl, fr) = track_forces(&solver, s).unwrap();
         let power = v.sprocket_radius * (fl * s.left + fr * s.right);
         let turn = solver.solve(s).unwrap();
         let dissipated: f64 = turn
@@ -244,7 +248,7 @@ fn pivots_are_flagged_outside_the_fitted_domain() {
             Shape::Pivot { angle: 1.0 },
         ]))
         .unwrap();
-    let profile = p.sprocket_profile(&traj);
+    let profile = p.sprocket_profile(&traj).unwrap();
     let pivoting = profile.samples.iter().filter(|s| s.wl * s.wr < 0.0).count();
     assert!(pivoting > 0);
     assert_eq!(profile.outside_fitted_domain, pivoting);

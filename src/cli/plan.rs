@@ -233,7 +233,7 @@ mod profile {
         let profiler = Profiler::new(model, &vehicle, config)?;
         let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
         Ok(Timed {
-            profile: profiler.sprocket_profile(&trajectory),
+            profile: profiler.sprocket_profile(&trajectory)?,
             reference: trajectory.sample(dt),
         })
     }

@@ -188,7 +188,14 @@ impl Profiler {
 
     /// The sprocket-speed profile of `trajectory`, sampled every `sample_period`, with torques
     /// and power from the MWD physics of this profiler's vehicle.
-    pub fn sprocket_profile(&self, trajectory: &Trajectory) -> SprocketProfile {
-        SprocketProfile::new(trajectory, &self.vehicle, self.config.sample_period)
+    pub fn sprocket_profile(
+        &self,
+        trajectory: &Trajectory,
+    ) -> Result<SprocketProfile, ProfileError> {
+        Ok(SprocketProfile::new(
+            trajectory,
+            &self.vehicle,
+            self.config.sample_period,
+        )?)
     }
 }

@@ -13,7 +13,7 @@
 
 use super::trajectory::{sample_times, Trajectory};
 use crate::model::physics::Side;
-use crate::model::{MwdSolver, SprocketSpeeds, TurningModel, Vehicle};
+use crate::model::{ModelError, MwdSolver, PhysicsError, SprocketSpeeds, TurningModel, Vehicle};
 use serde::Serialize;
 
 /// One sample of the sprocket profile.
@@ -53,8 +53,13 @@ pub struct SprocketProfile {
 
 impl SprocketProfile {
     /// Samples `trajectory` every `period` seconds (`period > 0`, checked by the profiler's
-    /// config) with torques from the MWD physics of `vehicle`.
-    pub fn new(trajectory: &Trajectory, vehicle: &Vehicle, period: f64) -> Self {
+    /// config) with torques from the MWD physics of `vehicle`. Errors if the model's inverse
+    /// or the physics fails on a sample.
+    pub fn new(
+        trajectory: &Trajectory,
+        vehicle: &Vehicle,
+        period: f64,
+    ) -> Result<Self, ModelError> {
         let solver = MwdSolver::new(vehicle);
         let mass = vehicle.mass();
         let inertia =
@@ -63,8 +68,8 @@ impl SprocketProfile {
         let mut samples = Vec::new();
         for t in sample_times(trajectory.duration(), period) {
             let r = trajectory.reference(t);
-            let s = trajectory.sprockets_of(&r);
-            let (fl, fr) = track_forces(&solver, s);
+            let s = trajectory.sprockets_of(&r)?;
+            let (fl, fr) = track_forces(&solver, s)?;
             let drive = 0.5 * mass * r.dv;
             let turn = inertia * r.dw / vehicle.gauge;
             let torque_l = vehicle.sprocket_radius * (fl + drive - turn);
@@ -93,28 +98,26 @@ impl SprocketProfile {
             .map(|x| x.wl.abs().max(x.wr.abs()))
             .fold(0.0, f64::max);
         let outside = samples.iter().filter(|x| !x.fitted_domain).count();
-        Self {
+        Ok(Self {
             samples,
             duration: trajectory.duration(),
             energy,
             peak_sprocket_speed: peak,
             outside_fitted_domain: outside,
-        }
+        })
     }
 }
 
-/// Sum of the ground forces along body x on each track `(left, right)` (N); zero if the
-/// physics does not converge (never seen within the limits; tested over the whole grid).
-pub fn track_forces(solver: &MwdSolver, s: SprocketSpeeds) -> (f64, f64) {
-    let Ok(turn) = solver.solve(s) else {
-        return (0.0, 0.0);
-    };
-    turn.wheels
+/// Sum of the ground forces along body x on each track `(left, right)` (N).
+pub fn track_forces(solver: &MwdSolver, s: SprocketSpeeds) -> Result<(f64, f64), PhysicsError> {
+    let turn = solver.solve(s)?;
+    Ok(turn
+        .wheels
         .iter()
         .fold((0.0, 0.0), |(l, r), w| match w.side {
             Side::Left => (l + w.force_x, r),
             Side::Right => (l, r + w.force_x),
-        })
+        }))
 }
 
 /// The fitted model's slow/fast ratio floor: its own when it is the fitted model, else the

@@ -25,7 +25,7 @@
 use super::body_to_sprockets;
 use super::timing::{DriveRun, Piece, PivotRun};
 use crate::geometry::{wrap_angle, Pose2};
-use crate::model::{SprocketSpeeds, TurningModel};
+use crate::model::{ModelError, SprocketSpeeds, TurningModel};
 use crate::path::{Direction, Path};
 use serde::Serialize;
 use std::sync::Arc;
@@ -225,15 +225,15 @@ impl Trajectory {
     }
 
     /// Feed-forward sprocket speeds at `t`: the inverse turning model of the reference's
-    /// `(v, w)` (rad/s).
-    pub fn sprockets(&self, t: f64) -> SprocketSpeeds {
+    /// `(v, w)` (rad/s). Errors only if the model's numerical inverse fails.
+    pub fn sprockets(&self, t: f64) -> Result<SprocketSpeeds, ModelError> {
         let r = self.reference(t);
         self.sprockets_of(&r)
     }
 
     /// Feed-forward sprocket speeds for a reference already evaluated (rad/s).
-    pub fn sprockets_of(&self, r: &Reference) -> SprocketSpeeds {
-        body_to_sprockets(&self.model, r.v, r.w).unwrap_or_default()
+    pub fn sprockets_of(&self, r: &Reference) -> Result<SprocketSpeeds, ModelError> {
+        body_to_sprockets(&self.model, r.v, r.w)
     }
 
     /// References every `period` seconds from 0, plus the end.

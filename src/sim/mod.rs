@@ -201,12 +201,12 @@ pub fn replay_open_loop(
     );
     let mut rec = Recorder::new(trajectory, None, false);
     let steps = ((trajectory.duration() + config.settle) / dt).ceil() as usize;
-    let mut held = trajectory.sprockets(0.0);
+    let mut held = trajectory.sprockets(0.0)?;
     let mut next_sample = 0.0;
     for k in 0..=steps {
         let t = k as f64 * dt;
         if t + 1e-9 >= next_sample {
-            held = trajectory.sprockets(next_sample.min(trajectory.duration()));
+            held = trajectory.sprockets(next_sample.min(trajectory.duration()))?;
             next_sample += period;
         }
         let r = trajectory.reference(t);
