@@ -7,6 +7,7 @@ pub mod map;
 pub mod model;
 pub mod plan;
 pub mod serve;
+pub mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -31,18 +32,20 @@ pub struct Cli {
 pub enum Command {
     /// Serve the gRPC API (maps from `maps/`, the default vehicle) until Ctrl-C.
     Serve(serve::ServeArgs),
+    /// Plan a path on a map.
+    Plan(plan::PlanArgs),
+    /// Plan, time and drive a path in closed loop on the MWD physics.
+    Simulate(simulate::SimulateArgs),
+    /// Run many plans on one map and summarise them.
+    Bench(bench::BenchArgs),
+    /// Load-test the gRPC service on loopback (started in this process).
+    Loadtest(loadtest::LoadtestArgs),
     /// Turning model: physics solve and fit.
     #[command(subcommand)]
     Model(model::ModelCmd),
     /// Maps: information and footprint checks.
     #[command(subcommand)]
     Map(map::MapCmd),
-    /// Load-test the gRPC service on loopback (started in this process).
-    Loadtest(loadtest::LoadtestArgs),
-    /// Plan a path on a map.
-    Plan(plan::PlanArgs),
-    /// Run many plans on one map and summarise them.
-    Bench(bench::BenchArgs),
 }
 
 /// Runs a parsed command line.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Map(cmd) => map::run(cmd),
         Command::Plan(args) => plan::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Simulate(args) => simulate::run(args),
     }
 }
 

@@ -1,0 +1,407 @@
+//! Timing a path: runs between stops, the curvature the tracks can follow, the TOPP-RA
+//! constraints, and pivot time laws.
+//!
+//! A *run* is a maximal stretch of drive shapes with one direction; the vehicle is at rest
+//! at both ends of every run (path start and end, cusps, pivots).
+//!
+//! **Curvature steps.** Where two shapes meet with different curvature the sprocket speeds
+//! would have to jump, which no finite acceleration does at non-zero speed. The tracks can
+//! only change their speeds over some distance, so the profile follows the planned curvature
+//! averaged over a window of `curvature_window` (default 0.2 m) centred on each point: a step
+//! becomes a linear ramp over the window, and a short arc (the planner emits arcs of a few
+//! centimetres at the tightest curvature) becomes a lower, wider bump with the same heading
+//! change. The speed there is whatever the sprocket acceleration limit allows: with
+//! `w_j = g_j(kappa) v`, a ramp of length `l` at constant speed needs
+//! `|dw_j/dt| = |Δg_j| v² / l <= A`, so `v <= sqrt(A l / |Δg_j|)`; nothing is pretended
+//! drivable at speed. A step followed as a ramp leaves the planned curve by `|Δkappa| l² / 24`
+//! (3.7 mm for the default vehicle's line-to-tightest-arc step); the reference poses stay on
+//! the planned geometry and the controller absorbs the difference. At the ends of a run the
+//! curvature is mirrored, which makes the followed curve turn by exactly the planned heading.
+//! Wider windows are faster and less faithful: on the Nav2 forward-mode paths the mean
+//! duration ratio is 1.46 at 0.2 m, 1.42 at 0.3 m, 1.35 at 0.5 m, but at 0.3 m the README
+//! example's closed-loop cross-track error grows from 1.6 cm to 0.5 m (the feed-forward cuts
+//! the S-turns the reference keeps, and the 10 % reserve cannot make up the difference).
+//! Continuous-curvature paths need no averaging.
+//!
+//! **Constraints (item 1 of issue 10).** Per track `j`, at every grid point, `w_j = g_j v` with
+//! `g_j = inverse(kappa, dir v) / v` from the turning model (linear in `v` for the ideal and
+//! fitted models; re-evaluated at the first pass's speed for the physics table), so
+//! `|g_j| sqrt(u) <= W'` and `dw_j/dt = g_j a + (dg_j/ds) u` with `u = v²`, `a = u'/2`, where
+//! `W' = (1 - reserve) max_sprocket_speed` and `|dw_j/dt| <= A' = (1 - reserve)
+//! max_sprocket_accel`. Both ends of each grid interval are constrained; with `g_j` affine in
+//! `s` inside an interval (true for the ideal and fitted models) that bounds the whole interval.
+//! An optional lateral acceleration limit gives `|kappa| u <= a_lat`.
+
+use super::topp::{self, HalfPlane, ToppProblem};
+use super::ProfileError;
+use crate::model::{SprocketSpeeds, TurningModel};
+use crate::path::{Direction, Path, Shape};
+
+/// Squared-speed grid of one drive run.
+#[derive(Debug, Clone)]
+pub(crate) struct DriveRun {
+    /// Path segment indices covered, in order.
+    pub segments: Vec<usize>,
+    /// Run-local arc length where each covered segment starts (m).
+    pub offsets: Vec<f64>,
+    /// Forward or reverse.
+    pub direction: Direction,
+    /// Arc length of each grid point from the run start (m).
+    pub s: Vec<f64>,
+    /// Followed curvature at each grid point (1/m).
+    pub kappa: Vec<f64>,
+    /// Squared path speed at each grid point (m²/s²).
+    pub u: Vec<f64>,
+    /// Time of each grid point from the run start (s).
+    pub t: Vec<f64>,
+    /// Steady side-slip angle the model predicts at each grid point (rad).
+    pub slip: Vec<f64>,
+}
+
+/// Time law of one pivot: trapezoidal (or triangular) yaw rate.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PivotRun {
+    /// Path segment index.
+    pub segment: usize,
+    /// Signed angle (rad).
+    pub angle: f64,
+    /// Peak yaw rate reached (rad/s, > 0).
+    pub peak_rate: f64,
+    /// Yaw acceleration (rad/s², > 0).
+    pub accel: f64,
+    /// Total time (s).
+    pub duration: f64,
+}
+
+impl PivotRun {
+    /// `(angle turned, rate, rate derivative)` at time `tau` into the pivot, unsigned.
+    pub fn state(&self, tau: f64) -> (f64, f64, f64) {
+        let theta = self.angle.abs();
+        let t_acc = self.peak_rate / self.accel;
+        let tau = tau.clamp(0.0, self.duration);
+        if tau <= t_acc {
+            (0.5 * self.accel * tau * tau, self.accel * tau, self.accel)
+        } else if tau >= self.duration - t_acc {
+            let r = (self.duration - tau).max(0.0);
+            (
+                theta - 0.5 * self.accel * r * r,
+                self.accel * r,
+                -self.accel,
+            )
+        } else {
+            let cruise = tau - t_acc;
+            (
+                0.5 * self.peak_rate * t_acc + self.peak_rate * cruise,
+                self.peak_rate,
+                0.0,
+            )
+        }
+    }
+}
+
+/// A timed piece of the path.
+#[derive(Debug, Clone)]
+pub(crate) enum Piece {
+    Drive(DriveRun),
+    Pivot(PivotRun),
+}
+
+impl Piece {
+    pub fn duration(&self) -> f64 {
+        match self {
+            Piece::Drive(r) => *r.t.last().unwrap_or(&0.0),
+            Piece::Pivot(p) => p.duration,
+        }
+    }
+}
+
+/// Limits after the controller's reserve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Limits {
+    /// `W'` (rad/s).
+    pub sprocket_speed: f64,
+    /// `A'` (rad/s²).
+    pub sprocket_accel: f64,
+    /// Lateral acceleration limit (m/s²), if any.
+    pub lateral_accel: Option<f64>,
+    /// Curvature averaging window (m).
+    pub curvature_window: f64,
+    /// Largest grid spacing (m).
+    pub grid_step: f64,
+}
+
+/// Splits `path` into runs and times each one.
+pub(crate) fn time_path(
+    path: &Path,
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<Vec<Piece>, ProfileError> {
+    let mut pieces = Vec::new();
+    let mut current: Vec<usize> = Vec::new();
+    let mut current_dir = Direction::Forward;
+    for (k, seg) in path.segments().iter().enumerate() {
+        match seg.shape {
+            Shape::Drive { direction, .. } => {
+                if !current.is_empty() && direction != current_dir {
+                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    current.clear();
+                }
+                current_dir = direction;
+                current.push(k);
+            }
+            Shape::Pivot { angle } => {
+                if !current.is_empty() {
+                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    current.clear();
+                }
+                pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits)?));
+            }
+        }
+    }
+    if !current.is_empty() {
+        pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+    }
+    Ok(pieces)
+}
+
+/// Yaw rate and yaw acceleration limits of a pivot, from the same sprocket limits.
+pub(crate) fn time_pivot(
+    segment: usize,
+    angle: f64,
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<PivotRun, ProfileError> {
+    // Sprocket speed per unit yaw rate on the pivot ray, refined at the top rate (the physics
+    // table's pivot gain varies slowly with speed; the others are linear).
+    let probe = 0.1;
+    let per_rate = model.pivot(probe)?.max_abs() / probe;
+    let mut rate = limits.sprocket_speed / per_rate;
+    let per_rate_top = model.pivot(rate)?.max_abs() / rate;
+    rate = limits.sprocket_speed / per_rate_top;
+    let accel = limits.sprocket_accel / per_rate_top.max(per_rate);
+    let theta = angle.abs();
+    let (peak, duration) = if theta >= rate * rate / accel {
+        (
+            rate,
+            2.0 * rate / accel + (theta - rate * rate / accel) / rate,
+        )
+    } else {
+        let peak = (theta * accel).sqrt();
+        (peak, 2.0 * peak / accel)
+    };
+    Ok(PivotRun {
+        segment,
+        angle,
+        peak_rate: peak,
+        accel,
+        duration,
+    })
+}
+
+/// Curvature as planned along one run: piecewise linear in `s`, with a running heading
+/// integral `psi(s) = int_0^s kappa`.
+struct RunCurvature {
+    /// Run-local start of each shape, and the run length last (m).
+    bounds: Vec<f64>,
+    /// `(kappa at start, kappa at end)` of each shape (1/m).
+    ends: Vec<(f64, f64)>,
+    /// `psi` at each shape start (rad per unit direction).
+    psi: Vec<f64>,
+}
+
+impl RunCurvature {
+    fn new(path: &Path, segs: &[usize]) -> Self {
+        let (mut bounds, mut ends, mut psi) = (vec![0.0], Vec::new(), vec![0.0]);
+        for &k in segs {
+            if let Shape::Drive {
+                length,
+                curvature,
+                curvature_end,
+                ..
+            } = path.segments()[k].shape
+            {
+                ends.push((curvature, curvature_end));
+                let last = *bounds.last().unwrap_or(&0.0);
+                bounds.push(last + length);
+                let p = *psi.last().unwrap_or(&0.0);
+                psi.push(p + 0.5 * (curvature + curvature_end) * length);
+            }
+        }
+        Self { bounds, ends, psi }
+    }
+
+    fn length(&self) -> f64 {
+        *self.bounds.last().unwrap_or(&0.0)
+    }
+
+    /// `psi(s)`, extended beyond the run by odd reflection about its end values
+    /// (`psi(-x) = 2 psi(0) - psi(x)`), i.e. with the curvature mirrored evenly.
+    fn heading(&self, s: f64) -> f64 {
+        let len = self.length();
+        if s < 0.0 {
+            return 2.0 * self.psi[0] - self.heading(-s);
+        }
+        if s > len {
+            return 2.0 * self.heading(len) - self.heading(2.0 * len - s);
+        }
+        let i = self
+            .bounds
+            .partition_point(|&b| b <= s)
+            .clamp(1, self.ends.len())
+            - 1;
+        let (k0, k1) = self.ends[i];
+        let len = self.bounds[i + 1] - self.bounds[i];
+        let x = s - self.bounds[i];
+        self.psi[i] + k0 * x + 0.5 * (k1 - k0) * x * x / len
+    }
+
+    /// The followed curvature: the planned one averaged over `[s - h, s + h]`,
+    /// `h = min(width, L) / 2`, on the reflected extension. The moving average of `psi` then
+    /// equals `psi` at both run ends, so the followed curve turns by exactly the planned
+    /// heading change.
+    fn followed(&self, s: f64, width: f64) -> f64 {
+        let h = 0.5 * width.min(self.length());
+        (self.heading(s + h) - self.heading(s - h)) / (2.0 * h)
+    }
+
+    /// Grid points: shape boundaries and their ± width/2 neighbours (where the average
+    /// bends), refined to at most `step` apart.
+    fn grid(&self, width: f64, step: f64) -> Vec<f64> {
+        let len = self.length();
+        let mut knots: Vec<f64> = self
+            .bounds
+            .iter()
+            .flat_map(|&b| [b - 0.5 * width, b, b + 0.5 * width])
+            .map(|x| x.clamp(0.0, len))
+            .collect();
+        knots.sort_by(f64::total_cmp);
+        knots.dedup_by(|a, b| (*a - *b).abs() <= 1e-9);
+        let mut s = vec![knots[0]];
+        for w in knots.windows(2) {
+            // A hair below the ratio so 0.1 / 0.02 is 5 intervals, not 6.
+            let n = ((w[1] - w[0]) / step - 1e-9).ceil().max(1.0) as usize;
+            s.extend((1..=n).map(|i| w[0] + (w[1] - w[0]) * i as f64 / n as f64));
+        }
+        s
+    }
+}
+
+/// Sprockets per unit path speed `(g_l, g_r)` at curvature `kappa`, direction `dir`, speed `v`.
+fn gains(model: &TurningModel, kappa: f64, dir: f64, v: f64) -> Result<(f64, f64), ProfileError> {
+    let s = model.inverse(kappa, dir * v)?;
+    Ok((s.left / v, s.right / v))
+}
+
+/// TOPP-RA over one run; the physics table gets a second pass at the first pass's speeds.
+fn time_run(
+    path: &Path,
+    segs: &[usize],
+    model: &TurningModel,
+    limits: &Limits,
+) -> Result<DriveRun, ProfileError> {
+    let direction = match path.segments()[segs[0]].shape {
+        Shape::Drive { direction, .. } => direction,
+        Shape::Pivot { .. } => Direction::Forward,
+    };
+    let dir = direction.sign();
+    let curve = RunCurvature::new(path, segs);
+    let offsets = curve.bounds[..curve.bounds.len() - 1].to_vec();
+    let width = limits.curvature_window;
+    let s = curve.grid(width, limits.grid_step);
+    let kappa: Vec<f64> = s.iter().map(|&x| curve.followed(x, width)).collect();
+    let probe = 0.1;
+    let mut g: Vec<(f64, f64)> = kappa
+        .iter()
+        .map(|&k| gains(model, k, dir, probe))
+        .collect::<Result<_, _>>()?;
+    let mut u = topp::solve(&problem(&s, &kappa, &g, limits));
+    if matches!(model, TurningModel::Physics(_)) {
+        for ((gi, &k), &ui) in g.iter_mut().zip(&kappa).zip(&u) {
+            if let Ok(better) = gains(model, k, dir, ui.sqrt().max(probe)) {
+                *gi = better;
+            }
+        }
+        u = topp::solve(&problem(&s, &kappa, &g, limits));
+    }
+    let mut t = Vec::with_capacity(s.len());
+    t.push(0.0);
+    for i in 1..s.len() {
+        let v = u[i - 1].sqrt() + u[i].sqrt();
+        if v <= 0.0 {
+            return Err(ProfileError::Stalled { at: s[i] });
+        }
+        t.push(t[i - 1] + 2.0 * (s[i] - s[i - 1]) / v);
+    }
+    // Side slip at each grid point, from the sprockets the gains give at that speed.
+    let slip = g
+        .iter()
+        .zip(&u)
+        .map(|(&(gl, gr), &ui)| {
+            let v = ui.sqrt();
+            if v <= 1e-9 {
+                return 0.0;
+            }
+            model
+                .forward(SprocketSpeeds::new(gl * v, gr * v))
+                .map(|m| m.side_slip())
+                .unwrap_or(0.0)
+        })
+        .collect();
+    Ok(DriveRun {
+        slip,
+        segments: segs.to_vec(),
+        offsets,
+        direction,
+        s,
+        kappa,
+        u,
+        t,
+    })
+}
+
+/// The TOPP-RA problem of a run's grid.
+fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits) -> ToppProblem {
+    let n = s.len();
+    let w = limits.sprocket_speed;
+    let acc = limits.sprocket_accel;
+    let mut u_max: Vec<f64> = (0..n)
+        .map(|i| {
+            let gmax = g[i].0.abs().max(g[i].1.abs());
+            let mut m = (w / gmax).powi(2);
+            if let Some(lat) = limits.lateral_accel {
+                if kappa[i] != 0.0 {
+                    m = m.min(lat / kappa[i].abs());
+                }
+            }
+            m
+        })
+        .collect();
+    u_max[0] = 0.0;
+    u_max[n - 1] = 0.0;
+    let mut problem = ToppProblem::new(u_max);
+    for i in 0..n - 1 {
+        let ds = s[i + 1] - s[i];
+        let h = 0.5 / ds;
+        let mut planes = [HalfPlane {
+            p: 0.0,
+            q: 0.0,
+            c: 0.0,
+        }; 8];
+        let mut k = 0;
+        for (g0, g1) in [(g[i].0, g[i + 1].0), (g[i].1, g[i + 1].1)] {
+            let slope = (g1 - g0) / ds;
+            // At the start: g0 a + slope u_i; at the end: g1 a + slope u_{i+1}.
+            for (p, q) in [(-g0 * h + slope, g0 * h), (-g1 * h, g1 * h + slope)] {
+                planes[k] = HalfPlane { p, q, c: acc };
+                planes[k + 1] = HalfPlane {
+                    p: -p,
+                    q: -q,
+                    c: acc,
+                };
+                k += 2;
+            }
+        }
+        problem.push_interval(&planes);
+    }
+    problem
+}

@@ -1,0 +1,313 @@
+//! The timed path, evaluated in closed form at any time.
+//!
+//! Between two TOPP grid points the path acceleration `a` is constant, so at `tau` into an
+//! interval the arc length is `s_i + v_i tau + a tau² / 2` and the speed `v_i + a tau`; the
+//! followed curvature is linear in `s` there. Pivots follow a trapezoidal yaw rate.
+//!
+//! The reference body heading is the path tangent corrected by the turning model's side-slip
+//! angle at that curvature and speed, `yaw = psi + alpha` (MWD paper eq. 11: `alpha =
+//! atan(R_x / R_y)`; fitted `alpha = c4 (w_r - w_l)²`, eq. 27). With body velocity
+//! `(v_x, v_y)` the path speed is `|v|`, so the body forward speed is `v = dir |v| cos(alpha)`
+//! and, since the tangent is `psi = yaw - alpha`, the yaw rate is
+//! `w = dir kappa |v| + d(alpha)/dt`.
+//!
+//! `d(alpha)/dt` jumps wherever the time-optimal acceleration switches (`alpha` grows with
+//! `v²`, so `d(alpha)/dt = 2 alpha a / v`), and following a jump in yaw rate would need a jump
+//! in sprocket speed. The reference therefore uses the moving average of `alpha` over
+//! `2 h = 1 s`, `alpha_bar(t) = (1/2h) int_{t-h}^{t+h} alpha`, whose derivative
+//! `(alpha(t + h) - alpha(t - h)) / 2h` is bounded: the typical jump at the tightest arcs
+//! (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is spread over enough time to
+//! fit mostly within the 10 % acceleration reserve, and the tangent still turns by exactly the
+//! right total; the lag costs a few millimetres of lateral offset. `alpha` is computed once
+//! per TOPP grid point and interpolated linearly in time (with its running integral), so a
+//! reference costs a few binary searches.
+
+use super::body_to_sprockets;
+use super::timing::{DriveRun, Piece, PivotRun};
+use crate::geometry::{wrap_angle, Pose2};
+use crate::model::{ModelError, SprocketSpeeds, TurningModel};
+use crate::path::{Direction, Path};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Half-width `h` of the side-slip moving average (s).
+const SLIP_WINDOW: f64 = 0.5;
+
+/// What a tracking controller needs at one instant (MODEL.md §5: `x_r, y_r, theta_r, v_r, w_r`
+/// and, for a dynamic layer, `v_r'`, `w_r'`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reference {
+    /// Time from the trajectory start (s).
+    pub t: f64,
+    /// Reference body pose: position on the path (m) and body heading `theta_r` (rad).
+    pub pose: Pose2,
+    /// Body forward speed `v_r` (m/s, negative backing up).
+    pub v: f64,
+    /// Yaw rate `w_r` (rad/s, CCW positive).
+    pub w: f64,
+    /// `dv_r/dt` (m/s²).
+    pub dv: f64,
+    /// `dw_r/dt` (rad/s²).
+    pub dw: f64,
+    /// Signed curvature followed (1/m); 0 on a pivot.
+    pub curvature: f64,
+    /// Direction of travel; `None` on a pivot.
+    pub direction: Option<Direction>,
+    /// Index of the path segment.
+    pub segment: usize,
+    /// Distance travelled along the path from its start (m).
+    pub travelled: f64,
+    /// Side-slip angle between path tangent and reference heading (rad): the model's steady
+    /// `alpha`, averaged over 1 s (see the module notes).
+    pub side_slip: f64,
+}
+
+/// Path kinematics at one instant, before side slip.
+#[derive(Debug, Clone, Copy)]
+struct Kinematics {
+    pose: Pose2,
+    speed: f64,
+    accel: f64,
+    kappa: f64,
+    direction: Option<Direction>,
+    segment: usize,
+    travelled: f64,
+    yaw_rate: f64,
+    yaw_accel: f64,
+}
+
+/// A path with its time law.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    path: Path,
+    pieces: Vec<Piece>,
+    /// Start time of each piece (s).
+    starts: Vec<f64>,
+    /// Distance travelled before each piece (m).
+    travelled: Vec<f64>,
+    duration: f64,
+    model: Arc<TurningModel>,
+    slip: SlipTable,
+}
+
+/// Steady side slip `alpha(t)` over the whole trajectory: piecewise linear in time through
+/// the TOPP grid points (zero at rest and on pivots), with its running integral.
+#[derive(Debug, Clone, Default)]
+struct SlipTable {
+    /// Strictly increasing times (s).
+    t: Vec<f64>,
+    /// `alpha` at those times (rad).
+    alpha: Vec<f64>,
+    /// `int_0^t alpha` (rad s).
+    integral: Vec<f64>,
+}
+
+impl SlipTable {
+    fn build(pieces: &[Piece], starts: &[f64]) -> Self {
+        let mut table = SlipTable::default();
+        let mut push = |t: f64, a: f64| {
+            if let Some(&last) = table.t.last() {
+                if t <= last + 1e-12 {
+                    return;
+                }
+                let n = table.t.len();
+                let area = 0.5 * (table.alpha[n - 1] + a) * (t - last);
+                table.integral.push(table.integral[n - 1] + area);
+            } else {
+                table.integral.push(0.0);
+            }
+            table.t.push(t);
+            table.alpha.push(a);
+        };
+        for (piece, &t0) in pieces.iter().zip(starts) {
+            match piece {
+                Piece::Drive(run) => {
+                    for (t, a) in run.t.iter().zip(&run.slip) {
+                        push(t0 + t, *a);
+                    }
+                }
+                Piece::Pivot(p) => {
+                    push(t0, 0.0);
+                    push(t0 + p.duration, 0.0);
+                }
+            }
+        }
+        table
+    }
+
+    /// `(alpha, d alpha / dt, int_0^t alpha)` at `t`; zero outside the table.
+    fn at(&self, t: f64) -> (f64, f64, f64) {
+        let n = self.t.len();
+        if n < 2 || t <= self.t[0] {
+            return (0.0, 0.0, 0.0);
+        }
+        if t >= self.t[n - 1] {
+            let a = self.alpha[n - 1];
+            return (a, 0.0, self.integral[n - 1] + a * (t - self.t[n - 1]));
+        }
+        let i = self.t.partition_point(|&x| x <= t) - 1;
+        let dt = self.t[i + 1] - self.t[i];
+        let slope = (self.alpha[i + 1] - self.alpha[i]) / dt;
+        let tau = t - self.t[i];
+        let a = self.alpha[i] + slope * tau;
+        (a, slope, self.integral[i] + 0.5 * (self.alpha[i] + a) * tau)
+    }
+}
+
+impl Trajectory {
+    pub(crate) fn new(path: Path, pieces: Vec<Piece>, model: Arc<TurningModel>) -> Self {
+        let (mut t, mut s) = (0.0, 0.0);
+        let (mut starts, mut travelled) = (Vec::new(), Vec::new());
+        for p in &pieces {
+            starts.push(t);
+            travelled.push(s);
+            t += p.duration();
+            if let Piece::Drive(r) = p {
+                s += r.s.last().copied().unwrap_or(0.0);
+            }
+        }
+        let slip = SlipTable::build(&pieces, &starts);
+        Self {
+            path,
+            pieces,
+            starts,
+            travelled,
+            duration: t,
+            model,
+            slip,
+        }
+    }
+
+    /// Total time (s).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The path timed.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The turning model inverted.
+    pub fn model(&self) -> &TurningModel {
+        &self.model
+    }
+
+    /// Number of stops inside the path (cusps and pivots), excluding start and end.
+    pub fn stops(&self) -> usize {
+        self.pieces.len().saturating_sub(1)
+    }
+
+    /// The reference at time `t` (s), clamped to `[0, duration]`.
+    pub fn reference(&self, t: f64) -> Reference {
+        let t = t.clamp(0.0, self.duration);
+        let k = self.kinematics(t);
+        let h = SLIP_WINDOW;
+        let (ahead, behind) = (self.slip.at(t + h), self.slip.at(t - h));
+        let a0 = (ahead.2 - behind.2) / (2.0 * h);
+        let d_alpha = (ahead.0 - behind.0) / (2.0 * h);
+        let dd_alpha = (ahead.1 - behind.1) / (2.0 * h);
+        let dir = k.direction.map_or(0.0, Direction::sign);
+        let cos = a0.cos();
+        Reference {
+            t,
+            pose: Pose2::new(k.pose.x, k.pose.y, wrap_angle(k.pose.yaw + a0)),
+            v: dir * k.speed * cos,
+            w: k.yaw_rate + d_alpha,
+            dv: dir * k.accel * cos,
+            dw: k.yaw_accel + dd_alpha,
+            curvature: k.kappa,
+            direction: k.direction,
+            segment: k.segment,
+            travelled: k.travelled,
+            side_slip: a0,
+        }
+    }
+
+    /// Feed-forward sprocket speeds at `t`: the inverse turning model of the reference's
+    /// `(v, w)` (rad/s). Errors only if the model's numerical inverse fails.
+    pub fn sprockets(&self, t: f64) -> Result<SprocketSpeeds, ModelError> {
+        let r = self.reference(t);
+        self.sprockets_of(&r)
+    }
+
+    /// Feed-forward sprocket speeds for a reference already evaluated (rad/s).
+    pub fn sprockets_of(&self, r: &Reference) -> Result<SprocketSpeeds, ModelError> {
+        body_to_sprockets(&self.model, r.v, r.w)
+    }
+
+    /// References every `period` seconds from 0, plus the end.
+    pub fn sample(&self, period: f64) -> Vec<Reference> {
+        sample_times(self.duration, period)
+            .map(|t| self.reference(t))
+            .collect()
+    }
+
+    fn kinematics(&self, t: f64) -> Kinematics {
+        let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let tau = t - self.starts[i];
+        match &self.pieces[i] {
+            Piece::Drive(run) => self.drive_kinematics(run, tau, self.travelled[i]),
+            Piece::Pivot(p) => self.pivot_kinematics(p, tau, self.travelled[i]),
+        }
+    }
+
+    fn drive_kinematics(&self, run: &DriveRun, tau: f64, before: f64) -> Kinematics {
+        let n = run.t.len();
+        let i = run.t.partition_point(|&x| x <= tau).clamp(1, n - 1) - 1;
+        let ds = run.s[i + 1] - run.s[i];
+        let (v0, v1) = (run.u[i].sqrt(), run.u[i + 1].sqrt());
+        let a = (run.u[i + 1] - run.u[i]) / (2.0 * ds);
+        let dt = (tau - run.t[i]).clamp(0.0, run.t[i + 1] - run.t[i]);
+        let speed = (v0 + a * dt).clamp(v0.min(v1), v0.max(v1));
+        let s = (run.s[i] + v0 * dt + 0.5 * a * dt * dt).clamp(run.s[i], run.s[i + 1]);
+        let dkappa = (run.kappa[i + 1] - run.kappa[i]) / ds;
+        let kappa = run.kappa[i] + dkappa * (s - run.s[i]);
+        let j = run
+            .offsets
+            .partition_point(|&o| o <= s)
+            .clamp(1, run.offsets.len())
+            - 1;
+        let segment = run.segments[j];
+        let seg = &self.path.segments()[segment];
+        let pose = seg.pose_at((s - run.offsets[j]).min(seg.shape.extent()));
+        let dir = run.direction.sign();
+        Kinematics {
+            pose,
+            speed,
+            accel: a,
+            kappa,
+            direction: Some(run.direction),
+            segment,
+            travelled: before + s,
+            yaw_rate: dir * kappa * speed,
+            yaw_accel: dir * (dkappa * speed * speed + kappa * a),
+        }
+    }
+
+    fn pivot_kinematics(&self, p: &PivotRun, tau: f64, before: f64) -> Kinematics {
+        let (turned, rate, rate_dot) = p.state(tau);
+        let sign = p.angle.signum();
+        let start = self.path.segments()[p.segment].start;
+        Kinematics {
+            pose: Pose2::new(start.x, start.y, wrap_angle(start.yaw + sign * turned)),
+            speed: 0.0,
+            accel: 0.0,
+            kappa: 0.0,
+            direction: None,
+            segment: p.segment,
+            travelled: before,
+            yaw_rate: sign * rate,
+            yaw_accel: sign * rate_dot,
+        }
+    }
+}
+
+/// `0, period, 2 period, ...` below `duration`, then `duration` itself.
+pub(crate) fn sample_times(duration: f64, period: f64) -> impl Iterator<Item = f64> {
+    let n = (duration / period).floor() as usize;
+    let last_is_grid = (n as f64 * period - duration).abs() <= 1e-9;
+    (0..=n)
+        .map(move |k| k as f64 * period)
+        .chain((!last_is_grid).then_some(duration))
+}
