@@ -199,6 +199,9 @@ async fn plan_stream_reports_then_answers_with_the_poses_plan_returns() {
                 assert!(chunk.poses.len() <= 100);
                 poses.extend(chunk.poses);
             }
+            Event::ProfileSamples(_) | Event::ReferenceSamples(_) => {
+                panic!("no profile was asked for")
+            }
         }
     }
     let header = header.expect("a result");
@@ -406,7 +409,21 @@ async fn malformed_plan_requests_are_invalid_argument_naming_the_field() {
         (
             "profile_sample_period",
             proto::PlanRequest {
-                profile_sample_period: Some(0.02),
+                profile_sample_period: Some(0.0),
+                ..base()
+            },
+        ),
+        (
+            "profile_sample_period",
+            proto::PlanRequest {
+                profile_sample_period: Some(20.0),
+                ..base()
+            },
+        ),
+        (
+            "profile_sample_period",
+            proto::PlanRequest {
+                profile_sample_period: Some(f64::NAN),
                 ..base()
             },
         ),
@@ -937,4 +954,107 @@ async fn reflection_lists_every_service_and_health_reports_serving() {
             tonic_health::pb::health_check_response::ServingStatus::Serving as i32
         );
     }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_sample_period_adds_a_sprocket_profile_and_references_within_the_vehicles_limits() {
+    let server = shared();
+    let mut client = planner(server.addr).await;
+    let request = proto::PlanRequest {
+        profile_sample_period: Some(0.02),
+        ..warehouse_request()
+    };
+    let r = client.plan(request.clone()).await.unwrap().into_inner();
+    let profile = r.profile.clone().expect("a profile");
+    let reference = r.reference.clone().expect("a reference");
+    let vehicle = Vehicle::default();
+    let length = r.stats.clone().unwrap().length;
+    // No faster than the top speed r * w_max allows, and finite.
+    let top_speed = vehicle.sprocket_radius * vehicle.max_sprocket_speed;
+    assert!(
+        profile.duration >= length / top_speed,
+        "{} s",
+        profile.duration
+    );
+    assert!(profile.duration < 10.0 * length / top_speed);
+    assert!(profile.energy > 0.0);
+    let samples = &profile.samples;
+    assert!(samples.len() as f64 >= profile.duration / 0.02);
+    for (i, s) in samples.iter().enumerate() {
+        if i + 1 < samples.len() {
+            assert!(
+                (s.t - 0.02 * i as f64).abs() < 1e-9,
+                "sample {i} at {}",
+                s.t
+            );
+        }
+        assert!(s.left.abs() <= vehicle.max_sprocket_speed + 1e-9);
+        assert!(s.right.abs() <= vehicle.max_sprocket_speed + 1e-9);
+    }
+    // Sprocket accelerations between samples within the vehicle's limit (plus rounding).
+    for w in samples.windows(2) {
+        let dt = w[1].t - w[0].t;
+        if dt > 1e-6 {
+            let a = ((w[1].left - w[0].left) / dt)
+                .abs()
+                .max(((w[1].right - w[0].right) / dt).abs());
+            assert!(
+                a <= vehicle.max_sprocket_accel * 1.05,
+                "{a} rad/s² at t = {}",
+                w[0].t
+            );
+        }
+    }
+    // No forward motion at either end. (The reference heading carries the side slip averaged
+    // over 1 s, so the ends keep a slow counter-rotation of a few hundredths of a rad/s.)
+    for s in [&samples[0], samples.last().unwrap()] {
+        assert!((s.left + s.right).abs() < 1e-6, "{s:?}");
+        assert!((s.left - s.right).abs() < 0.1, "{s:?}");
+    }
+    // The reference starts at the start and ends at the path's end, at the same instants.
+    let refs = &reference.samples;
+    assert_eq!(refs.len(), samples.len());
+    let p0 = refs[0].pose.clone().unwrap();
+    assert!((p0.x - 2.0).abs() < 1e-6 && (p0.y - 3.0).abs() < 1e-6);
+    let pn = refs.last().unwrap().pose.clone().unwrap();
+    assert!((pn.x - 20.0).hypot(pn.y - 16.0) <= 0.1 + 1e-6, "{pn:?}");
+    assert!(refs
+        .iter()
+        .zip(samples)
+        .all(|(a, b)| (a.t - b.t).abs() < 1e-12));
+    // The stream carries the same samples in chunks.
+    let mut stream = client
+        .plan_stream(proto::PlanStreamRequest {
+            request: Some(request),
+            poses_per_chunk: 500,
+            progress_interval: None,
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let (mut got_samples, mut got_refs, mut counts) = (Vec::new(), Vec::new(), (0, 0));
+    while let Some(m) = stream.message().await.unwrap() {
+        use proto::plan_stream_response::Event;
+        match m.event.unwrap() {
+            Event::Result(h) => {
+                assert!(h.profile.unwrap().samples.is_empty());
+                counts = (
+                    m.profile_sample_count as usize,
+                    m.reference_sample_count as usize,
+                );
+            }
+            Event::ProfileSamples(c) => {
+                assert_eq!(c.offset as usize, got_samples.len());
+                got_samples.extend(c.samples);
+            }
+            Event::ReferenceSamples(c) => {
+                assert_eq!(c.offset as usize, got_refs.len());
+                got_refs.extend(c.samples);
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(counts, (samples.len(), refs.len()));
+    assert_eq!(&got_samples, samples);
+    assert_eq!(&got_refs, refs);
 }

@@ -210,12 +210,12 @@ fn print_text(r: &PlanResult) {
 /// `plan --profile`: the timed path, in its own functions so the planning code stays apart.
 mod profile {
     use super::{CliError, PlanSetup};
+    use serde_json::{json, Value};
+    use std::sync::Arc;
     use trackplan::model::{ModelKind, TurningModel, Vehicle};
     use trackplan::plan::segment::to_path;
     use trackplan::plan::PlanResult;
     use trackplan::profile::{ProfileConfig, Profiler, Reference, SprocketProfile};
-    use serde_json::{json, Value};
-    use std::sync::Arc;
 
     /// A profiled plan.
     pub(super) struct Timed {

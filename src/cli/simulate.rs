@@ -4,17 +4,17 @@
 use super::map::parse_pose;
 use super::plan::{parse_goal, PlanSetup};
 use super::{print_json, CliError};
+use clap::Args;
+use serde_json::json;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
 use trackplan::control::Variant;
 use trackplan::map::{CollisionChecker, Footprint};
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
 use trackplan::plan::segment::to_path;
 use trackplan::profile::{ProfileConfig, Profiler};
 use trackplan::sim::{simulate, Perturbations, SimConfig, SimReport};
-use clap::Args;
-use serde_json::json;
-use std::io::Write;
-use std::path::PathBuf;
-use std::sync::Arc;
 
 /// Arguments of `trackplan simulate`.
 #[derive(Debug, Args)]

@@ -8,9 +8,11 @@ use super::status::FieldViolation;
 use crate::geometry::{Point2, Pose2};
 use crate::map::{Cell, OccupancyGrid};
 use crate::model::{FitCoefficients, FitReport, ModelKind, SteadyTurn, Vehicle, VehicleError};
+use crate::path::Direction;
 use crate::plan::{
     GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, Segment, SegmentKind,
 };
+use crate::profile::{Reference, SprocketProfile};
 use std::time::Duration;
 
 /// Largest |x|, |y| of a pose or point (m): far beyond any map, small enough to keep
@@ -51,7 +53,15 @@ pub struct PlanInput {
     pub obstacles: Vec<Point2>,
     /// Leave out the dense poses.
     pub omit_poses: bool,
+    /// Sample period of the profile and reference (s), when asked for.
+    pub profile_period: Option<f64>,
 }
+
+/// Shortest profile sample period (s).
+pub const MIN_SAMPLE_PERIOD: f64 = 0.001;
+
+/// Longest profile sample period (s).
+pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
 
 fn finite_coordinate(v: f64) -> bool {
     v.is_finite() && v.abs() <= MAX_COORDINATE
@@ -300,10 +310,12 @@ pub fn plan_input(
         ));
     }
     if let Some(p) = r.profile_sample_period {
-        out.push(FieldViolation::new(
-            "profile_sample_period",
-            format!("timed profiles are not served yet; leave it unset (got {p} s)"),
-        ));
+        if !(p.is_finite() && (MIN_SAMPLE_PERIOD..=MAX_SAMPLE_PERIOD).contains(&p)) {
+            out.push(FieldViolation::new(
+                "profile_sample_period",
+                format!("must be {MIN_SAMPLE_PERIOD} to {MAX_SAMPLE_PERIOD} s, got {p}"),
+            ));
+        }
     }
     let (vehicle, mode, model, budget) = match (vehicle, mode, model, budget) {
         (Ok(v), Ok(m), Ok(k), Ok(b)) if out.is_empty() => (v, m, k, b),
@@ -322,6 +334,7 @@ pub fn plan_input(
         request,
         obstacles,
         omit_poses: r.omit_poses,
+        profile_period: r.profile_sample_period,
     })
 }
 
@@ -374,6 +387,52 @@ fn model_kind_msg(kind: ModelKind) -> proto::ModelKind {
     }
 }
 
+/// A sprocket profile as a message.
+pub fn sprocket_profile_msg(p: &SprocketProfile, period: f64) -> proto::SprocketProfile {
+    proto::SprocketProfile {
+        sample_period: period,
+        duration: p.duration,
+        energy: p.energy,
+        peak_sprocket_speed: p.peak_sprocket_speed,
+        outside_fitted_domain: p.outside_fitted_domain as u32,
+        samples: p
+            .samples
+            .iter()
+            .map(|s| proto::SprocketSample {
+                t: s.t,
+                left: s.wl,
+                right: s.wr,
+                torque_left: s.torque_l,
+                torque_right: s.torque_r,
+                power: s.power,
+                in_fitted_domain: s.fitted_domain,
+            })
+            .collect(),
+    }
+}
+
+/// Tracking references as a message.
+pub fn reference_msg(samples: &[Reference]) -> proto::TrackingReference {
+    proto::TrackingReference {
+        samples: samples
+            .iter()
+            .map(|r| proto::ReferenceSample {
+                t: r.t,
+                pose: Some(pose_msg(r.pose)),
+                v: r.v,
+                w: r.w,
+                dv: r.dv,
+                dw: r.dw,
+                curvature: r.curvature,
+                reverse: r.direction == Some(Direction::Reverse),
+                pivot: r.direction.is_none(),
+                segment: r.segment as u32,
+                side_slip: r.side_slip,
+            })
+            .collect(),
+    }
+}
+
 /// The answer to a successful plan.
 pub fn plan_response(
     input: &PlanInput,
@@ -414,6 +473,8 @@ pub fn plan_response(
             cost: s.cost,
             queue_ms,
         }),
+        profile: None,
+        reference: None,
     }
 }
 

@@ -12,7 +12,11 @@ use super::proto;
 use super::state::{MapEntry, ServiceState, VehicleRecord};
 use super::status::{self, FieldViolation};
 use crate::map::PointObstacles;
+use crate::model::{TurningModel, Vehicle};
+use crate::path::PathError;
+use crate::plan::segment::to_path;
 use crate::plan::{PlanError, PlanResult};
+use crate::profile::{ProfileConfig, ProfileError, Profiler, Reference, SprocketProfile};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -50,9 +54,49 @@ struct Bound {
 /// What the worker sends back.
 struct Finished {
     result: Result<PlanResult, PlanError>,
+    /// The timed profile and references, when asked for and the plan succeeded.
+    timed: Option<Result<Timed, TimingError>>,
     queue_ms: f64,
     /// The deadline, not the request, set the budget.
     deadline_cut: bool,
+}
+
+/// A plan's time law, sampled.
+struct Timed {
+    profile: SprocketProfile,
+    reference: Vec<Reference>,
+    period: f64,
+}
+
+/// Why a found plan could not be timed.
+#[derive(Debug, thiserror::Error)]
+enum TimingError {
+    /// The segments do not make a path.
+    #[error(transparent)]
+    Path(#[from] PathError),
+    /// The time parameterisation failed.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+}
+
+/// Times `result`'s path with the vehicle's limits through `model`, sampled every `period`.
+fn time_plan(
+    result: &PlanResult,
+    model: &Arc<TurningModel>,
+    vehicle: &Vehicle,
+    period: f64,
+) -> Result<Timed, TimingError> {
+    let config = ProfileConfig {
+        sample_period: period,
+        ..ProfileConfig::default()
+    };
+    let profiler = Profiler::new(model.clone(), vehicle, config)?;
+    let trajectory = profiler.trajectory(&to_path(&result.segments)?)?;
+    Ok(Timed {
+        profile: profiler.sprocket_profile(&trajectory)?,
+        reference: trajectory.sample(period),
+        period,
+    })
 }
 
 /// The call's deadline from its `grpc-timeout` header.
@@ -134,6 +178,9 @@ async fn execute(
     let job = {
         let (state, map, obstacles) = (state.clone(), bound.map.clone(), bound.obstacles.clone());
         let planner = planner.clone();
+        let model = bound.vehicle.model(bound.input.model).clone();
+        let vehicle = bound.vehicle.clone();
+        let period = bound.input.profile_period;
         let mut request = bound.input.request.clone();
         move || {
             let queue_ms = received.elapsed().as_secs_f64() * 1e3;
@@ -155,8 +202,13 @@ async fn execute(
             let started = Instant::now();
             let result = planner.plan(&map.handle, obstacles, &request);
             state.metrics.record_planning(started.elapsed());
+            let timed = match (&result, period) {
+                (Ok(r), Some(p)) => Some(time_plan(r, &model, &vehicle.vehicle, p)),
+                _ => None,
+            };
             let _ = tx.send(Finished {
                 result,
+                timed,
                 queue_ms,
                 deadline_cut,
             });
@@ -197,14 +249,32 @@ async fn execute(
         });
     };
     match &finished.result {
-        Ok(result) => Ok(convert::plan_response(
-            &bound.input,
-            &bound.map,
-            &bound.vehicle,
-            &planner,
-            result,
-            finished.queue_ms,
-        )),
+        Ok(result) => {
+            let mut response = convert::plan_response(
+                &bound.input,
+                &bound.map,
+                &bound.vehicle,
+                &planner,
+                result,
+                finished.queue_ms,
+            );
+            match finished.timed {
+                None => {}
+                Some(Ok(t)) => {
+                    response.profile = Some(convert::sprocket_profile_msg(&t.profile, t.period));
+                    response.reference = Some(convert::reference_msg(&t.reference));
+                }
+                // The plan is valid, so a failure to time it is the server's, not the caller's.
+                Some(Err(e)) => {
+                    return Err(status::status(
+                        Code::Internal,
+                        "profile_failed",
+                        format!("the plan was found but could not be timed: {e}"),
+                    ))
+                }
+            }
+            Ok(response)
+        }
         Err(e @ PlanError::Timeout { .. }) if finished.deadline_cut => Err(status::status(
             Code::DeadlineExceeded,
             e.code(),
@@ -379,7 +449,10 @@ async fn stream_plan(
                         elapsed_ms: received.elapsed().as_secs_f64() * 1e3,
                         expansions: progress.load(Ordering::Relaxed),
                     });
-                    let message = proto::PlanStreamResponse { event: Some(event), pose_count: 0 };
+                    let message = proto::PlanStreamResponse {
+                        event: Some(event),
+                        ..Default::default()
+                    };
                     if tx.send(Ok(message)).await.is_err() {
                         return;
                     }
@@ -397,21 +470,49 @@ async fn stream_plan(
         }
     };
     let poses = std::mem::take(&mut response.poses);
+    let samples = response
+        .profile
+        .as_mut()
+        .map(|p| std::mem::take(&mut p.samples))
+        .unwrap_or_default();
+    let references = response
+        .reference
+        .as_mut()
+        .map(|r| std::mem::take(&mut r.samples))
+        .unwrap_or_default();
     let header = proto::PlanStreamResponse {
         event: Some(Event::Result(response)),
         pose_count: poses.len() as u64,
+        profile_sample_count: samples.len() as u64,
+        reference_sample_count: references.len() as u64,
     };
     if tx.send(Ok(header)).await.is_err() {
         return;
     }
+    let event = |e: Event| proto::PlanStreamResponse {
+        event: Some(e),
+        ..Default::default()
+    };
+    let mut messages = Vec::new();
     for (i, part) in poses.chunks(chunk).enumerate() {
-        let message = proto::PlanStreamResponse {
-            event: Some(Event::Poses(proto::PoseChunk {
-                offset: (i * chunk) as u64,
-                poses: part.to_vec(),
-            })),
-            pose_count: 0,
-        };
+        messages.push(event(Event::Poses(proto::PoseChunk {
+            offset: (i * chunk) as u64,
+            poses: part.to_vec(),
+        })));
+    }
+    for (i, part) in samples.chunks(chunk).enumerate() {
+        messages.push(event(Event::ProfileSamples(proto::ProfileChunk {
+            offset: (i * chunk) as u64,
+            samples: part.to_vec(),
+        })));
+    }
+    for (i, part) in references.chunks(chunk).enumerate() {
+        messages.push(event(Event::ReferenceSamples(proto::ReferenceChunk {
+            offset: (i * chunk) as u64,
+            samples: part.to_vec(),
+        })));
+    }
+    for message in messages {
         if tx.send(Ok(message)).await.is_err() {
             return;
         }

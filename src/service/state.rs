@@ -9,7 +9,7 @@ use super::config::ServiceConfig;
 use super::metrics::Metrics;
 use super::pool::WorkerPool;
 use crate::map::{LoadOptions, MapError, MapHandle, MapRegistry};
-use crate::model::{fit, FitCoefficients, FitGrid, ModelKind, Vehicle, VehicleError};
+use crate::model::{fit, FitCoefficients, FitGrid, ModelKind, TurningModel, Vehicle, VehicleError};
 use crate::plan::{Planner, PlannerConfig, PlannerError};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::Path;
@@ -49,6 +49,7 @@ pub struct VehicleRecord {
     /// Fitted constants of this profile.
     pub coefficients: FitCoefficients,
     planners: Vec<(ModelKind, Arc<Planner>)>,
+    models: Vec<(ModelKind, Arc<TurningModel>)>,
 }
 
 impl VehicleRecord {
@@ -74,11 +75,16 @@ impl VehicleRecord {
                 .map(|h| h.join().expect("planner build does not panic"))
                 .collect::<Result<Vec<_>, _>>()
         })?;
+        let models = planners
+            .iter()
+            .map(|(kind, p)| (*kind, Arc::new(p.model().clone())))
+            .collect();
         Ok(Self {
             id: id.to_string(),
             vehicle,
             coefficients,
             planners,
+            models,
         })
     }
 
@@ -86,6 +92,16 @@ impl VehicleRecord {
     pub fn planner(&self, kind: ModelKind) -> &Arc<Planner> {
         &self
             .planners
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .expect("every kind is built")
+            .1
+    }
+
+    /// The turning model of `kind`, shared with the profiler.
+    pub fn model(&self, kind: ModelKind) -> &Arc<TurningModel> {
+        &self
+            .models
             .iter()
             .find(|(k, _)| *k == kind)
             .expect("every kind is built")
