@@ -221,3 +221,14 @@ async fn metrics_count_calls_by_method_and_code() {
     );
     assert!(body.contains("trackplan_pool_busy 0"), "{body}");
 }
+
+#[test]
+fn the_shipped_example_config_is_the_defaults_plus_metrics() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/trackplan.toml");
+    let parsed = trackplan::service::ServiceConfig::from_file(&path).unwrap();
+    let expected = trackplan::service::ServiceConfig {
+        metrics_addr: Some(std::net::SocketAddr::from(([127, 0, 0, 1], 9090))),
+        ..trackplan::service::ServiceConfig::default()
+    };
+    assert_eq!(parsed, expected);
+}

@@ -303,7 +303,7 @@ async fn health_floor(addr: SocketAddr, calls: usize) -> Result<Vec<f64>, CliErr
     Ok(out)
 }
 
-/// Calls whose deadline is half their plan's in-process time: how late (ms) each answer
+/// Calls whose deadline is half their plan's in-process time (10 ms at least): how late (ms) each answer
 /// came after the deadline (negative: before).
 async fn deadline_overshoot(
     addr: SocketAddr,
@@ -320,7 +320,7 @@ async fn deadline_overshoot(
             .get(i % local_ms.len().max(1))
             .copied()
             .unwrap_or(10.0);
-        let deadline = Duration::from_secs_f64((need / 2.0).clamp(2.0, 500.0) / 1e3);
+        let deadline = Duration::from_secs_f64((need / 2.0).clamp(10.0, 500.0) / 1e3);
         let mut request = tonic::Request::new(r.clone());
         request.set_timeout(deadline);
         let t = Instant::now();
@@ -389,6 +389,10 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
                 .map(|(_, n)| n)
                 .sum()
         };
+        let quartiles = [0.25, 0.5, 0.75].map(|q| {
+            let i = ((rss.len().max(1) - 1) as f64 * q) as usize;
+            rss.get(i).map_or(f64::NAN, |r| r.1)
+        });
         let report = json!({
             "requests": requests.len(), "workers": workers, "queue": capacity - workers,
             "in_process_p50_ms": quantile(&local, 0.5),
@@ -406,6 +410,7 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             "deadline_answered_by_server": server_answered, "deadline_probes": late.len(),
             "rss_mib_start": rss_first, "rss_mib_end": rss_last,
             "rss_mib_max": rss.iter().map(|r| r.1).fold(f64::NAN, f64::max),
+            "rss_mib_quartiles": quartiles,
         });
         if args.json {
             print_json(&report);
@@ -465,9 +470,13 @@ fn print_report(r: &serde_json::Value) {
         r["deadline_answered_by_server"],
         r["deadline_probes"]
     );
+    let q = &r["rss_mib_quartiles"];
     println!(
-        "resident memory: {:.1} MiB at the start of the main phase, {:.1} MiB at its end, {:.1} MiB max",
+        "resident memory over the main phase: {:.1} MiB at the start, {:.1} / {:.1} / {:.1} MiB at 1/4, 1/2, 3/4, {:.1} MiB at the end, {:.1} MiB max",
         f(&r["rss_mib_start"]),
+        f(&q[0]),
+        f(&q[1]),
+        f(&q[2]),
         f(&r["rss_mib_end"]),
         f(&r["rss_mib_max"])
     );
