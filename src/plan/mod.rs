@@ -12,6 +12,7 @@
 
 pub mod analytic;
 pub mod error;
+pub mod fine_sweep;
 pub mod hybrid;
 pub mod lower_bound;
 pub mod obstacle_heuristic;

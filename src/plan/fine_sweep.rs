@@ -1,0 +1,206 @@
+//! A swept check for tight spots: exact down to a gap of [`MIN_GAP`].
+//!
+//! The map's [`CollisionChecker::motion_free`] checks the footprint grown by half its step
+//! (1.25 cm at most), so it rejects every motion that starts, passes or ends within 1.25 cm
+//! of an obstacle. A MovingAI start at a cell centre next to a wall, with a diagonal heading,
+//! is often 5 mm from it: no motion at all can leave. This check keeps the same covering
+//! argument with an adaptive step. At each sample `k` it finds a radius `r_k` the footprint
+//! is free by (the clearance lower bound, or the largest margin of a halving ladder that the
+//! exact grown-rectangle test accepts). Every footprint point moves at most the corner travel
+//! `t` between samples `k` and `k + 1`, so when `r_k + r_{k+1} >= t` each intermediate
+//! footprint lies within `r_k` of sample `k` or within `r_{k+1}` of sample `k + 1`: the
+//! swept area is covered by free sets. The step is halved until that holds; a motion whose
+//! free radius falls below [`MIN_GAP`] is rejected.
+//!
+//! Guarantee: `true` means the swept area is free (no false "free"). It may answer `false`
+//! only for motions passing within [`MIN_GAP`] of an obstacle.
+
+use crate::map::motion::MAX_SWEEP_STEP;
+use crate::map::{CollisionChecker, Motion};
+
+/// Smallest free radius the fine check works with (m): motions passing closer are rejected.
+pub const MIN_GAP: f64 = 2.5e-4;
+
+/// Largest margin asked of the exact test (m): beyond it the normal check already decides.
+const MAX_MARGIN: f64 = 0.5 * MAX_SWEEP_STEP;
+
+/// True when the swept footprint of `motion` is free (see the module docs): the normal check
+/// first, then the adaptive one where it was too conservative.
+pub fn fine_motion_free(checker: &CollisionChecker, motion: &Motion) -> bool {
+    checker.motion_free(motion) || adaptive_free(checker, motion)
+}
+
+/// A radius (m, >= `MIN_GAP`) by which the footprint at `pose` is free, or `None` when it is
+/// not free by `MIN_GAP`.
+pub fn free_radius(checker: &CollisionChecker, pose: crate::geometry::Pose2) -> Option<f64> {
+    let quick = checker.quick_clearance(pose);
+    if quick >= MAX_MARGIN {
+        return Some(quick);
+    }
+    let mut margin = MAX_MARGIN;
+    while margin >= MIN_GAP {
+        if margin <= quick || checker.pose_free_with_margin(pose, margin) {
+            return Some(margin.max(quick));
+        }
+        margin *= 0.5;
+    }
+    None
+}
+
+/// Fastest footprint point per unit of the motion parameter (m/m or m/rad).
+fn point_speed(checker: &CollisionChecker, motion: &Motion) -> f64 {
+    match *motion {
+        Motion::Arc { curvature, .. } => checker.footprint().corner_speed_per_metre(curvature),
+        Motion::Pivot { .. } => checker.footprint().circumscribed_radius(),
+    }
+}
+
+fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
+    if !motion.is_finite() {
+        return false;
+    }
+    let ext = motion.extent();
+    let speed = point_speed(checker, motion);
+    let mut u = 0.0;
+    let Some(mut r) = free_radius(checker, motion.pose_at(0.0)) else {
+        return false;
+    };
+    while u < ext {
+        // Try a step the two radii may cover, halving until they do.
+        let mut travel = 2.0 * r;
+        loop {
+            let next = (u + travel / speed).min(ext);
+            let t = (next - u) * speed;
+            match free_radius(checker, motion.pose_at(next)) {
+                Some(r2) if r + r2 >= t => {
+                    u = next;
+                    r = r2;
+                    break;
+                }
+                _ if travel < MIN_GAP => return false,
+                _ => travel *= 0.5,
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, Footprint, MapHandle, MapLimits, OccupancyGrid};
+
+    /// A 4 m x 4 m map at 0.1 m with a wall at x >= 2 m.
+    fn wall() -> CollisionChecker {
+        let mut g = OccupancyGrid::filled(
+            40,
+            40,
+            0.1,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        for j in 0..40 {
+            for i in 20..40 {
+                g.set(i, j, Cell::Occupied);
+            }
+        }
+        CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap())
+    }
+
+    #[test]
+    fn leaves_a_wall_it_starts_5_mm_from() {
+        let c = wall();
+        // Front edge 5 mm from the wall, facing it; backing away is free.
+        let start = Pose2::new(2.0 - 0.405, 1.0, 0.0);
+        assert!(c.pose_free(start));
+        let back = Motion::Arc {
+            start,
+            curvature: 0.0,
+            length: -0.3,
+        };
+        assert!(!c.motion_free(&back), "the normal check is conservative here");
+        assert!(fine_motion_free(&c, &back));
+        // Driving into it is not.
+        let into = Motion::Arc {
+            start,
+            curvature: 0.0,
+            length: 0.01,
+        };
+        assert!(!fine_motion_free(&c, &into));
+    }
+
+    #[test]
+    fn sliding_along_a_wall_at_2_mm_is_free_and_every_pose_is() {
+        let c = wall();
+        // Side 2 mm from the wall, driving parallel to it.
+        let start = Pose2::new(2.0 - 0.302, 1.0, std::f64::consts::FRAC_PI_2);
+        let slide = Motion::Arc {
+            start,
+            curvature: 0.0,
+            length: 1.5,
+        };
+        assert!(fine_motion_free(&c, &slide));
+        // Turning towards the wall while sliding hits it within a few degrees.
+        let turn = Motion::Arc {
+            start,
+            curvature: -2.0,
+            length: 0.2,
+        };
+        assert!(!fine_motion_free(&c, &turn));
+        // Independent: every pose along the turn at 1 mm steps, some collides.
+        let hit = (0..=200).any(|k| !c.pose_free(turn.pose_at(k as f64 * 1e-3)));
+        assert!(hit);
+    }
+
+    #[test]
+    fn accepted_motions_have_every_dense_pose_free() {
+        // Random short motions near the wall: whenever the fine check accepts, every pose at
+        // 1 mm (or 0.05 degree) spacing passes the exact pose test.
+        let c = wall();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut accepted = 0;
+        for _ in 0..400 {
+            let yaw = rnd() * std::f64::consts::TAU;
+            let reach = 0.4 * yaw.cos().abs() + 0.3 * yaw.sin().abs();
+            let start = Pose2::new(2.0 - reach - rnd() * 0.02, 1.0 + rnd() * 2.0, yaw);
+            if !c.pose_free(start) {
+                continue;
+            }
+            let motion = if rnd() < 0.3 {
+                Motion::Pivot {
+                    pose: start,
+                    delta_yaw: (rnd() - 0.5) * 0.6,
+                }
+            } else {
+                Motion::Arc {
+                    start,
+                    curvature: (rnd() - 0.5) * 4.0,
+                    length: (rnd() - 0.5) * 0.6,
+                }
+            };
+            if fine_motion_free(&c, &motion) {
+                accepted += 1;
+                let ext = motion.extent();
+                let step = match motion {
+                    Motion::Pivot { .. } => 0.05f64.to_radians(),
+                    Motion::Arc { .. } => 1e-3,
+                };
+                let n = (ext / step).ceil() as usize;
+                for k in 0..=n {
+                    let p = motion.pose_at(ext * k as f64 / n.max(1) as f64);
+                    assert!(c.pose_free(p), "{motion:?} collides at {p:?}");
+                }
+            }
+        }
+        assert!(accepted > 50, "{accepted}");
+    }
+}
