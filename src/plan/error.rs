@@ -1,6 +1,53 @@
 //! Why a plan failed. Names follow Nav2's planner error codes so fleet software can map them.
 
+use crate::geometry::Pose2;
+use std::fmt;
 use thiserror::Error;
+
+/// Why a request has no path: which proof the planner has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoPathReason {
+    /// The 2D relaxation has no route: the inscribed disc cannot get from the start to the
+    /// goal through cells where it may fit, so no footprint pose can either (no search ran).
+    Unreachable2D,
+    /// The search exhausted every state it could reach at its finest resolution: the lattice
+    /// with the exact fine sweeps everywhere and the fine lattice and fine motions at tight
+    /// spots.
+    SearchExhausted,
+}
+
+impl fmt::Display for NoPathReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            NoPathReason::Unreachable2D => {
+                "the 2D relaxation proves the goal unreachable (no room for the inscribed disc)"
+            }
+            NoPathReason::SearchExhausted => {
+                "the search exhausted every reachable state at its finest resolution"
+            }
+        })
+    }
+}
+
+/// The best partial result of a failed search: the expanded pose closest to the goal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Approach {
+    /// The pose (world frame) of the expanded state with the lowest heuristic.
+    pub pose: Pose2,
+    /// Its straight-line distance to the goal position (m).
+    pub distance: f64,
+}
+
+/// ", closest approach ..." for a timeout message, or nothing.
+fn closest_text(closest: &Option<Approach>) -> String {
+    match closest {
+        Some(a) => format!(
+            "; closest approach {:.3} m from the goal at ({:.3}, {:.3}, {:.3})",
+            a.distance, a.pose.x, a.pose.y, a.pose.yaw
+        ),
+        None => String::new(),
+    }
+}
 
 /// A planning failure.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -44,21 +91,26 @@ pub enum PlanError {
         /// Goal yaw (rad).
         yaw: f64,
     },
-    /// The search space was exhausted without reaching the goal.
-    #[error(
-        "no valid path: the search exhausted {expansions} expansions without reaching the goal"
-    )]
+    /// There is no path, and the planner knows why (`reason`).
+    #[error("no valid path: {reason} ({expansions} expansions)")]
     NoValidPath {
         /// Expansions made.
         expansions: usize,
+        /// Which proof: the 2D relaxation, or an exhausted search at the finest resolution.
+        reason: NoPathReason,
     },
-    /// The time or expansion budget ran out first.
-    #[error("timed out after {elapsed_ms:.1} ms and {expansions} expansions")]
+    /// The time or expansion budget ran out first; a path may still exist.
+    #[error(
+        "timed out after {elapsed_ms:.1} ms and {expansions} expansions{}",
+        closest_text(.closest)
+    )]
     Timeout {
         /// Time spent (ms).
         elapsed_ms: f64,
         /// Expansions made.
         expansions: usize,
+        /// The closest approach to the goal, when the search expanded anything.
+        closest: Option<Approach>,
     },
     /// The caller's cancellation flag was set.
     #[error("cancelled after {expansions} expansions")]

@@ -13,13 +13,20 @@
 //! free radius falls below [`MIN_GAP`] is rejected.
 //!
 //! Guarantee: `true` means the swept area is free (no false "free"). It may answer `false`
-//! only for motions passing within [`MIN_GAP`] of an obstacle.
+//! only for motions passing within [`MIN_GAP`] of an obstacle, or needing more than
+//! [`MAX_SAMPLES`] samples.
 
 use crate::map::motion::MAX_SWEEP_STEP;
 use crate::map::{CollisionChecker, Motion};
 
 /// Smallest free radius the fine check works with (m): motions passing closer are rejected.
-pub const MIN_GAP: f64 = 2.5e-4;
+/// MovingAI starts at cell centres can be 0.04 mm from a wall (a 0.8 m x 0.6 m body at a
+/// diagonal heading spans 0.49996 m from its centre); leaving them needs gaps that small.
+pub const MIN_GAP: f64 = 1e-5;
+
+/// Most samples one fine check takes; a motion needing more (grazing an obstacle by
+/// micrometres over a long way) is rejected.
+pub const MAX_SAMPLES: usize = 4096;
 
 /// Largest margin asked of the exact test (m): beyond it the normal check already decides.
 const MAX_MARGIN: f64 = 0.5 * MAX_SWEEP_STEP;
@@ -30,14 +37,22 @@ pub fn fine_motion_free(checker: &CollisionChecker, motion: &Motion) -> bool {
     checker.motion_free(motion) || adaptive_free(checker, motion)
 }
 
+/// Corner travel between the exact pose tests that reject colliding motions cheaply (m).
+const PROBE_STEP: f64 = 0.05;
+
 /// A radius (m, >= `MIN_GAP`) by which the footprint at `pose` is free, or `None` when it is
-/// not free by `MIN_GAP`.
-pub fn free_radius(checker: &CollisionChecker, pose: crate::geometry::Pose2) -> Option<f64> {
+/// not free by `MIN_GAP`. The margin ladder halves from `hint` (the previous sample's radius
+/// doubled, since neighbouring samples have similar radii).
+pub fn free_radius(
+    checker: &CollisionChecker,
+    pose: crate::geometry::Pose2,
+    hint: f64,
+) -> Option<f64> {
     let quick = checker.quick_clearance(pose);
     if quick >= MAX_MARGIN {
         return Some(quick);
     }
-    let mut margin = MAX_MARGIN;
+    let mut margin = hint.clamp(MIN_GAP, MAX_MARGIN);
     while margin >= MIN_GAP {
         if margin <= quick || checker.pose_free_with_margin(pose, margin) {
             return Some(margin.max(quick));
@@ -61,17 +76,32 @@ fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
     }
     let ext = motion.extent();
     let speed = point_speed(checker, motion);
+    // Most motions the normal check rejects really collide: find that with a few exact
+    // pose tests before walking finely.
+    let probes = (ext * speed / PROBE_STEP).ceil().max(1.0);
+    let mut k = probes;
+    while k >= 0.0 {
+        if !checker.pose_free(motion.pose_at(ext * k / probes)) {
+            return false;
+        }
+        k -= 1.0;
+    }
     let mut u = 0.0;
-    let Some(mut r) = free_radius(checker, motion.pose_at(0.0)) else {
+    let Some(mut r) = free_radius(checker, motion.pose_at(0.0), MAX_MARGIN) else {
         return false;
     };
+    let mut samples = 0usize;
     while u < ext {
+        samples += 1;
+        if samples > MAX_SAMPLES {
+            return false;
+        }
         // Try a step the two radii may cover, halving until they do.
         let mut travel = 2.0 * r;
         loop {
             let next = (u + travel / speed).min(ext);
             let t = (next - u) * speed;
-            match free_radius(checker, motion.pose_at(next)) {
+            match free_radius(checker, motion.pose_at(next), 2.0 * r) {
                 Some(r2) if r + r2 >= t => {
                     u = next;
                     r = r2;
@@ -121,7 +151,10 @@ mod tests {
             curvature: 0.0,
             length: -0.3,
         };
-        assert!(!c.motion_free(&back), "the normal check is conservative here");
+        assert!(
+            !c.motion_free(&back),
+            "the normal check is conservative here"
+        );
         assert!(fine_motion_free(&c, &back));
         // Driving into it is not.
         let into = Motion::Arc {

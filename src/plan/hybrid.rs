@@ -1,14 +1,18 @@
 //! The hybrid-A* problem: continuous poses, a (x, y, yaw) lattice as the closed set,
-//! turning-model primitives as moves, and analytic shots to finish.
+//! turning-model primitives as moves, and analytic shots to finish. At tight spots (see
+//! [`super::tight`]) states move to a finer lattice with finer motions and exact fine sweeps;
+//! the refining pass ([`HybridProblem::refine`]) checks every rejected move finely.
 
 use super::analytic::CurveDistanceTable;
+use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
 use super::primitives::PrimitiveSet;
 use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
-use super::segment::{advance, Segment};
+use super::segment::Segment;
 use super::shots::{candidates, cost_of};
-use crate::geometry::{angle_diff, fast_floor, wrap_angle, Point2, Pose2};
+use super::tight::FineMoves;
+use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::TAU;
 use std::sync::atomic::Ordering;
@@ -21,6 +25,17 @@ pub struct State {
     pub pose: Pose2,
     /// Last driving direction, +1, -1 or 0.
     pub direction: i8,
+    /// On the fine lattice: the pose is tight or was reached by a fine motion.
+    pub fine: bool,
+}
+
+/// How a state was reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Move {
+    /// The lattice primitive with this index.
+    Primitive(u16),
+    /// The fine motion with this index in [`HybridProblem::fine_moves`].
+    Fine(u32),
 }
 
 /// Everything one search needs; borrowed from the planner for one request.
@@ -41,9 +56,166 @@ pub struct HybridProblem<'a> {
     pub(crate) tail: Vec<Segment>,
     /// Analytic shots tried (for statistics).
     pub(crate) shots: usize,
+    /// The fine lattice and motions for tight spots.
+    pub(crate) fine: &'a FineMoves,
+    /// Every fine motion the search generated, indexed by [`Move::Fine`].
+    pub(crate) fine_moves: Vec<Segment>,
+    /// The refining pass: every move the normal sweep rejects is checked finely.
+    pub(crate) refine: bool,
+    /// The goal pose is tight, so shots to it are checked finely.
+    pub(crate) goal_tight: bool,
+    /// Expansions of earlier passes, counted against the budget.
+    pub(crate) spent: usize,
+    /// Scratch list of fine motions (no allocation per expansion).
+    scratch: Vec<Segment>,
 }
 
-impl HybridProblem<'_> {
+impl<'a> HybridProblem<'a> {
+    /// The problem for one request; `fine` describes its fine lattice.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        checker: &'a CollisionChecker,
+        primitives: &'a PrimitiveSet,
+        curve_table: Option<&'a CurveDistanceTable>,
+        distance: &'a mut LazyDistance,
+        request: &'a PlanRequest,
+        fine: &'a FineMoves,
+        config: &super::request::PlannerConfig,
+        radius: f64,
+        started: Instant,
+    ) -> Self {
+        let goal_tight =
+            request.tolerance.yaw.is_none() || FineMoves::is_tight(checker, request.goal);
+        Self {
+            checker,
+            primitives,
+            curve_table,
+            distance,
+            request,
+            radius,
+            origin: checker.map().grid().origin(),
+            cell: config.cell,
+            yaw_bins: config.yaw_bins,
+            analytic_interval: config.analytic_interval,
+            analytic_near: config.analytic_near,
+            started,
+            tail: Vec::new(),
+            shots: 0,
+            fine,
+            fine_moves: Vec::new(),
+            refine: false,
+            goal_tight,
+            spent: 0,
+            scratch: Vec::new(),
+        }
+    }
+
+    /// The start state (on the fine lattice when the start is tight).
+    pub(crate) fn start(&self) -> State {
+        State {
+            pose: self.request.start,
+            direction: 0,
+            fine: FineMoves::is_tight(self.checker, self.request.start),
+        }
+    }
+
+    /// The segment that `action` drives from `from`.
+    pub(crate) fn segment(&self, from: Pose2, action: Move) -> Segment {
+        match action {
+            Move::Primitive(i) => {
+                let p = self.primitives.primitives[i as usize];
+                if p.is_pivot() {
+                    Segment::pivot(from, p.pivot)
+                } else {
+                    Segment::drive(from, p.length, p.curvature, p.direction)
+                }
+            }
+            Move::Fine(i) => self.fine_moves[i as usize],
+        }
+    }
+
+    /// Starts a new pass: the refining one when `refine`.
+    pub(crate) fn next_pass(&mut self, refine: bool, expansions: usize) {
+        self.refine = refine;
+        self.spent += expansions;
+        self.fine_moves.clear();
+        self.tail.clear();
+    }
+
+    /// The swept check, fine when `careful`.
+    fn free(&self, seg: &Segment, careful: bool) -> bool {
+        let m = seg.motion();
+        if careful {
+            fine_motion_free(self.checker, &m)
+        } else {
+            self.checker.motion_free(&m)
+        }
+    }
+
+    /// Cost of driving `seg` after arriving in `direction`, with the clearance cost.
+    fn step_cost(&self, direction: i8, seg: &Segment) -> f64 {
+        cost_of(std::slice::from_ref(seg), self.costs(), direction)
+            + if seg.is_pivot() {
+                0.0
+            } else {
+                self.clearance_cost(seg.end(), seg.length)
+            }
+    }
+
+    /// Appends the free primitive moves from `s`; `careful` checks rejected ones finely.
+    fn push_primitives(&mut self, s: &State, careful: bool, out: &mut Vec<(State, Move, f64)>) {
+        for i in 0..self.primitives.primitives.len() {
+            let seg = self.segment(s.pose, Move::Primitive(i as u16));
+            let end = seg.end();
+            if !seg.is_pivot() && !self.checker.in_bounds(end.position()) {
+                continue;
+            }
+            if !self.free(&seg, careful) {
+                continue;
+            }
+            let direction = if seg.is_pivot() {
+                s.direction
+            } else {
+                seg.direction
+            };
+            // Primitives lead back to the lattice; only the refining pass keeps tight poses
+            // on the fine lattice (in the first pass a search hugging a wall would crawl).
+            let next = State {
+                pose: end,
+                direction,
+                fine: self.refine && FineMoves::is_tight(self.checker, end),
+            };
+            out.push((
+                next,
+                Move::Primitive(i as u16),
+                self.step_cost(s.direction, &seg),
+            ));
+        }
+    }
+
+    /// Appends the free fine motions from `s`; the states they reach are fine.
+    fn push_fine(&mut self, s: &State, out: &mut Vec<(State, Move, f64)>) {
+        let mut moves = std::mem::take(&mut self.scratch);
+        moves.clear();
+        self.fine.moves(self.checker, s.pose, &mut moves);
+        for seg in &moves {
+            let direction = if seg.is_pivot() {
+                s.direction
+            } else {
+                seg.direction
+            };
+            let next = State {
+                pose: seg.end(),
+                direction,
+                fine: true,
+            };
+            let cost = self.step_cost(s.direction, seg);
+            out.push((next, Move::Fine(self.fine_moves.len() as u32), cost));
+            self.fine_moves.push(*seg);
+        }
+        self.scratch = moves;
+    }
+
     fn costs(&self) -> &Costs {
         &self.request.costs
     }
@@ -82,8 +254,8 @@ impl HybridProblem<'_> {
         curve.min(euclid + pivot * turn)
     }
 
-    fn shot_allowed(&self, segs: &[Segment]) -> bool {
-        segs.iter().all(|s| self.checker.motion_free(&s.motion()))
+    fn shot_allowed(&self, segs: &[Segment], careful: bool) -> bool {
+        segs.iter().all(|s| self.free(s, careful))
     }
 
     fn clearance_cost(&self, end: Pose2, length: f64) -> f64 {
@@ -98,9 +270,12 @@ impl HybridProblem<'_> {
 
 impl SearchProblem for HybridProblem<'_> {
     type State = State;
-    type Action = u16;
+    type Action = Move;
 
     fn key(&self, s: &State) -> u64 {
+        if s.fine {
+            return self.fine.key(s.pose);
+        }
         let ix = fast_floor((s.pose.x - self.origin.x) / self.cell) as i64;
         let iy = fast_floor((s.pose.y - self.origin.y) / self.cell) as i64;
         let bins = self.yaw_bins as i64;
@@ -116,49 +291,16 @@ impl SearchProblem for HybridProblem<'_> {
         planar.max(self.curve_heuristic(s.pose))
     }
 
-    fn successors(&mut self, s: &State, out: &mut Vec<(State, u16, f64)>) {
-        let costs = *self.costs();
-        for (i, p) in self.primitives.primitives.iter().enumerate() {
-            if p.is_pivot() {
-                if !self.checker.pivot_free(s.pose, p.pivot) {
-                    continue;
-                }
-                let pose = Pose2::new(s.pose.x, s.pose.y, wrap_angle(s.pose.yaw + p.pivot));
-                let cost = costs.pivot_per_radian * p.pivot.abs();
-                out.push((
-                    State {
-                        pose,
-                        direction: s.direction,
-                    },
-                    i as u16,
-                    cost,
-                ));
-                continue;
-            }
-            let signed = f64::from(p.direction) * p.length;
-            let end = advance(s.pose, p.curvature, signed);
-            if !self.checker.in_bounds(end.position())
-                || !self.checker.arc_free(s.pose, p.curvature, signed)
-            {
-                continue;
-            }
-            let mut cost = if p.direction < 0 {
-                costs.reverse_multiplier * p.length
-            } else {
-                p.length
-            };
-            if s.direction != 0 && s.direction != p.direction {
-                cost += costs.cusp_penalty;
-            }
-            cost += self.clearance_cost(end, p.length);
-            out.push((
-                State {
-                    pose: end,
-                    direction: p.direction,
-                },
-                i as u16,
-                cost,
-            ));
+    fn successors(&mut self, s: &State, out: &mut Vec<(State, Move, f64)>) {
+        // Ordinary states: primitives by the normal sweep. Fine states and the refining pass
+        // check what it rejects finely; a state nothing leaves gets the fine treatment too.
+        let careful = s.fine || self.refine;
+        self.push_primitives(s, careful, out);
+        if out.is_empty() && !careful {
+            self.push_primitives(s, true, out);
+        }
+        if out.is_empty() || (s.fine && FineMoves::is_tight(self.checker, s.pose)) {
+            self.push_fine(s, out);
         }
     }
 
@@ -195,8 +337,9 @@ impl SearchProblem for HybridProblem<'_> {
             .map(|(_, segs)| (cost_of(&segs, self.costs(), s.direction), segs))
             .collect();
         costed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let careful = s.fine || self.refine || self.goal_tight;
         for (_, segs) in costed.into_iter().take(if near { 6 } else { 3 }) {
-            if self.shot_allowed(&segs) {
+            if self.shot_allowed(&segs, careful) {
                 self.tail = segs;
                 return true;
             }
@@ -210,7 +353,7 @@ impl SearchProblem for HybridProblem<'_> {
                 return Some(Stop::Cancelled);
             }
         }
-        if expansions >= self.request.max_expansions
+        if self.spent + expansions >= self.request.max_expansions
             || (expansions % 64 == 0 && self.started.elapsed() > self.request.time_budget)
         {
             return Some(Stop::Budget);

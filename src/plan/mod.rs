@@ -24,8 +24,9 @@ pub mod result;
 pub mod search;
 pub mod segment;
 pub mod shots;
+pub mod tight;
 
-pub use error::PlanError;
+pub use error::{Approach, NoPathReason, PlanError};
 pub use planner::{Planner, PlannerError};
 pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig};
 pub use result::{PlanResult, PlanStats};

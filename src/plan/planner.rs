@@ -3,8 +3,9 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
-use super::error::PlanError;
-use super::hybrid::{HybridProblem, State};
+use super::error::{Approach, NoPathReason, PlanError};
+use super::fine_sweep::fine_motion_free;
+use super::hybrid::HybridProblem;
 use super::obstacle_heuristic::{LazyDistance, PassableGrid};
 use super::postprocess::{assign_sprockets, cusps, shortcut};
 use super::primitives::PrimitiveSet;
@@ -13,6 +14,7 @@ use super::result::{PlanResult, PlanStats};
 use super::search::{search, Outcome, Stop};
 use super::segment::{sample, Segment};
 use super::shots::cost_of;
+use super::tight::FineMoves;
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
 use crate::model::{ModelError, ModelKind, TurningModel, Vehicle};
@@ -208,6 +210,37 @@ impl Planner {
     ) -> Result<PlanResult, PlanError> {
         let started = Instant::now();
         let request = normalise(request)?;
+        self.check_map_size(map)?;
+        let with_points = |c: CollisionChecker| match &obstacles {
+            Some(o) => c.with_obstacles(o.clone()),
+            None => c,
+        };
+        let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()));
+        self.check_ends(&exact, &request)?;
+        let margin = usable_margin(&exact, &request);
+        let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?));
+        let (cached, mut distance) =
+            self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
+        let searched = self.search(&checker, &mut distance, &request, started);
+        if let Some(shared) = cached {
+            give_back(&shared, distance);
+        }
+        let searched = searched?;
+        let segments = self.post_process(searched.raw, &checker, &request)?;
+        Ok(self.assemble(
+            map,
+            &exact,
+            &request,
+            segments,
+            searched.expansions,
+            searched.shots,
+            margin,
+            started,
+        ))
+    }
+
+    /// Refuses maps too large for the lattice keys.
+    fn check_map_size(&self, map: &MapHandle) -> Result<(), PlanError> {
         let (w, h) = map.grid().extent();
         if w.max(h) / self.config.cell >= f64::from(1u32 << 21) {
             return Err(PlanError::InvalidRequest(format!(
@@ -215,125 +248,165 @@ impl Planner {
                 self.config.cell
             )));
         }
-        let with_points = |c: CollisionChecker| match &obstacles {
-            Some(o) => c.with_obstacles(o.clone()),
-            None => c,
-        };
-        let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()));
-        self.check_ends(&exact, &request)?;
-        // The margin the ends allow, less room for the swept checks' own half step (pose
-        // clearance is a lower bound, so the grown footprint is free at both ends and can
-        // move), then a checker for the grown footprint.
-        let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
-        let margin = request
-            .safety_margin
-            .min(exact.pose_clearance(request.start) - room)
-            .min(exact.pose_clearance(request.goal) - room)
-            .max(0.0);
-        let grown = if margin > 0.0 {
-            Footprint::new(
-                self.footprint.length() + 2.0 * margin,
-                self.footprint.width() + 2.0 * margin,
-            )
-            .map_err(|e| PlanError::InvalidRequest(e.to_string()))?
-        } else {
-            self.footprint.clone()
-        };
-        let checker = with_points(CollisionChecker::new(map.clone(), grown));
-        let radius = checker.footprint().inscribed_radius();
+        Ok(())
+    }
 
+    /// The footprint grown by `margin` (m) on every side.
+    fn grown(&self, margin: f64) -> Result<Footprint, PlanError> {
+        if margin <= 0.0 {
+            return Ok(self.footprint.clone());
+        }
+        Footprint::new(
+            self.footprint.length() + 2.0 * margin,
+            self.footprint.width() + 2.0 * margin,
+        )
+        .map_err(|e| PlanError::InvalidRequest(e.to_string()))
+    }
+
+    /// The 2D distance field to the goal, and the shared cached field it was copied from.
+    /// Sensor points change per request, so their field is neither cached nor shared;
+    /// otherwise the search runs on a private copy of the cached field, so concurrent plans
+    /// to one goal run in parallel.
+    fn goal_field(
+        &self,
+        map: &MapHandle,
+        obstacles: Option<&PointObstacles>,
+        checker: &CollisionChecker,
+        request: &PlanRequest,
+    ) -> Result<(Option<Arc<Mutex<LazyDistance>>>, LazyDistance), PlanError> {
+        let radius = checker.footprint().inscribed_radius();
         let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,
             y: request.goal.y,
         };
-        // Sensor points change per request, so their 2D field is neither cached nor shared.
-        // Otherwise search on a private copy of the cached field, so concurrent plans to one
-        // goal run in parallel; the copy goes back afterwards if it settled more cells.
-        let (cached, mut distance) = match obstacles.as_deref().filter(|o| !o.is_empty()) {
+        match obstacles.filter(|o| !o.is_empty()) {
             Some(points) => {
                 let grid = self.passable_grid(map, radius).with_points(points, radius);
                 let field = LazyDistance::new(Arc::new(grid), request.goal.position())
                     .ok_or_else(goal_outside)?;
-                (None, field)
+                Ok((None, field))
             }
             None => {
                 let shared = self
                     .distance_field(map, radius, request.goal)
                     .ok_or_else(goal_outside)?;
                 let copy = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
-                (Some(shared), copy)
+                Ok((Some(shared), copy))
             }
-        };
+        }
+    }
+
+    /// Hybrid A* in passes: the lattice (fine only at tight spots), then, when that
+    /// exhausts and the 2D relaxation leaves the goal reachable, the refining pass that
+    /// checks every rejected move with the exact fine sweep. Returns the raw segments.
+    fn search(
+        &self,
+        checker: &CollisionChecker,
+        distance: &mut LazyDistance,
+        request: &PlanRequest,
+        started: Instant,
+    ) -> Result<Searched, PlanError> {
         let table = match request.mode {
             PlanMode::Forward => self.curve_table(CurveKind::Dubins),
             _ => self.curve_table(CurveKind::ReedsShepp),
         };
         let primitives = self.primitives(request.mode);
-        let mut problem = HybridProblem {
-            checker: &checker,
+        let (w, h) = checker.map().grid().extent();
+        let fine = FineMoves::new(
             primitives,
-            curve_table: table,
-            distance: &mut distance,
-            request: &request,
-            radius: self.min_radius(),
-            origin: map.grid().origin(),
-            cell: self.config.cell,
-            yaw_bins: self.config.yaw_bins,
-            analytic_interval: self.config.analytic_interval,
-            analytic_near: self.config.analytic_near,
+            request.mode,
+            checker.map().grid().origin(),
+            self.config.cell,
+            self.config.yaw_bins,
+            w.max(h),
+        );
+        let mut problem = HybridProblem::new(
+            checker,
+            primitives,
+            table,
+            distance,
+            request,
+            &fine,
+            &self.config,
+            self.min_radius(),
             started,
-            tail: Vec::new(),
-            shots: 0,
-        };
-        let start = State {
-            pose: request.start,
-            direction: 0,
-        };
-        let outcome = search(&mut problem, start, self.config.heuristic_weight);
-        let tail = std::mem::take(&mut problem.tail);
-        let shots = problem.shots;
-        if let Some(shared) = cached {
-            let mut field = shared.lock().unwrap_or_else(|e| e.into_inner());
-            if distance.settled_count() > field.settled_count() {
-                *field = distance;
-            }
+        );
+        let start = problem.start();
+        let mut outcome = search(&mut problem, start, self.config.heuristic_weight);
+        if let Outcome::Exhausted {
+            expansions,
+            closest: Some(_),
+        } = outcome
+        {
+            problem.next_pass(true, expansions);
+            outcome = search(&mut problem, start, self.config.heuristic_weight);
         }
+        let total = |n: usize| problem.spent + n;
         let (path, finished, expansions) = match outcome {
             Outcome::Found {
                 path,
                 finished,
                 expansions,
-            } => (path, finished, expansions),
-            Outcome::Exhausted { expansions } => return Err(PlanError::NoValidPath { expansions }),
+            } => (path, finished, total(expansions)),
+            Outcome::Exhausted {
+                expansions,
+                closest,
+            } => {
+                return Err(PlanError::NoValidPath {
+                    expansions: total(expansions),
+                    reason: if closest.is_none() {
+                        NoPathReason::Unreachable2D
+                    } else {
+                        NoPathReason::SearchExhausted
+                    },
+                })
+            }
             Outcome::Stopped {
                 reason: Stop::Cancelled,
                 expansions,
-            } => return Err(PlanError::Cancelled { expansions }),
+                ..
+            } => {
+                return Err(PlanError::Cancelled {
+                    expansions: total(expansions),
+                })
+            }
             Outcome::Stopped {
                 reason: Stop::Budget,
                 expansions,
+                closest,
             } => {
                 return Err(PlanError::Timeout {
                     elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
-                    expansions,
+                    expansions: total(expansions),
+                    closest: closest.map(|s| Approach {
+                        pose: s.pose,
+                        distance: s.pose.position().distance(request.goal.position()),
+                    }),
                 })
             }
         };
-
-        // Rebuild the exact geometry of the primitive chain, then the analytic tail.
-        let mut raw = Vec::with_capacity(path.len() + tail.len());
-        for w in path.windows(2) {
-            let (from, (_, action)) = (w[0].0, w[1]);
-            let p = primitives.primitives[action.expect("non-start nodes have actions") as usize];
-            raw.push(if p.is_pivot() {
-                Segment::pivot(from.pose, p.pivot)
-            } else {
-                Segment::drive(from.pose, p.length, p.curvature, p.direction)
-            });
-        }
+        // Rebuild the exact geometry of the move chain, then the analytic tail.
+        let mut raw: Vec<Segment> = path
+            .windows(2)
+            .map(|w| problem.segment(w[0].0.pose, w[1].1.expect("non-start nodes have actions")))
+            .collect();
         if finished {
-            raw.extend(tail);
+            raw.append(&mut problem.tail);
         }
+        Ok(Searched {
+            raw,
+            expansions,
+            shots: problem.shots,
+        })
+    }
+
+    /// Shortcuts the raw path, re-checks every segment and assigns sprocket commands.
+    fn post_process(
+        &self,
+        raw: Vec<Segment>,
+        checker: &CollisionChecker,
+        request: &PlanRequest,
+    ) -> Result<Vec<Segment>, PlanError> {
         // Shortcuts are costed without clearance, so with a clearance cost they would undo
         // the detours the search chose for it.
         let attempts = if request.costs.clearance_weight > 0.0 {
@@ -343,19 +416,37 @@ impl Planner {
         };
         let mut segments = shortcut(
             raw.clone(),
-            &checker,
+            checker,
             self.min_radius(),
             request.mode,
             &request.costs,
             attempts,
         );
-        if !segments.iter().all(|s| checker.motion_free(&s.motion())) {
+        if !segments
+            .iter()
+            .all(|s| fine_motion_free(checker, &s.motion()))
+        {
             // Never return an unchecked path: fall back to the search's own (checked) chain.
             segments = super::segment::merge(&raw);
         }
         assign_sprockets(&mut segments, &self.model)
             .map_err(|e| PlanError::InvalidRequest(format!("turning model: {e}")))?;
+        Ok(segments)
+    }
 
+    /// The result: segments, dense poses and statistics.
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        &self,
+        map: &MapHandle,
+        exact: &CollisionChecker,
+        request: &PlanRequest,
+        segments: Vec<Segment>,
+        expansions: usize,
+        shots: usize,
+        margin: f64,
+        started: Instant,
+    ) -> PlanResult {
         let res = map.grid().resolution();
         let poses = if segments.is_empty() {
             vec![request.start]
@@ -389,11 +480,11 @@ impl Planner {
             min_clearance,
             cost: cost_of(&segments, &request.costs, 0),
         };
-        Ok(PlanResult {
+        PlanResult {
             segments,
             poses,
             stats,
-        })
+        }
     }
 
     fn check_ends(&self, checker: &CollisionChecker, r: &PlanRequest) -> Result<(), PlanError> {
@@ -429,6 +520,33 @@ impl Planner {
             });
         }
         Ok(())
+    }
+}
+
+/// What the search hands to post-processing.
+struct Searched {
+    raw: Vec<Segment>,
+    expansions: usize,
+    shots: usize,
+}
+
+/// The request's safety margin, reduced to what the ends allow less room for the swept
+/// checks' own half step (pose clearance is a lower bound, so the grown footprint is free at
+/// both ends and can move).
+fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
+    let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
+    request
+        .safety_margin
+        .min(exact.pose_clearance(request.start) - room)
+        .min(exact.pose_clearance(request.goal) - room)
+        .max(0.0)
+}
+
+/// Puts a search's copy of a cached goal field back when it settled more cells.
+fn give_back(shared: &Mutex<LazyDistance>, distance: LazyDistance) {
+    let mut field = shared.lock().unwrap_or_else(|e| e.into_inner());
+    if distance.settled_count() > field.settled_count() {
+        *field = distance;
     }
 }
 

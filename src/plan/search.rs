@@ -58,6 +58,8 @@ pub enum Outcome<S, A> {
     Exhausted {
         /// Expansions made.
         expansions: usize,
+        /// The expanded state with the lowest heuristic (`None` when the start was pruned).
+        closest: Option<S>,
     },
     /// Stopped by `should_stop`.
     Stopped {
@@ -65,6 +67,8 @@ pub enum Outcome<S, A> {
         reason: Stop,
         /// Expansions made.
         expansions: usize,
+        /// The expanded state with the lowest heuristic so far.
+        closest: Option<S>,
     },
 }
 
@@ -115,7 +119,10 @@ pub fn search<P: SearchProblem>(
 
     let h0 = problem.heuristic(&start);
     if !h0.is_finite() {
-        return Outcome::Exhausted { expansions: 0 };
+        return Outcome::Exhausted {
+            expansions: 0,
+            closest: None,
+        };
     }
     nodes.push(Node {
         state: start,
@@ -132,6 +139,8 @@ pub fn search<P: SearchProblem>(
     });
 
     let mut expansions = 0usize;
+    // The closed node with the lowest heuristic: the closest approach to the goal.
+    let mut closest = (f64::INFINITY, 0usize);
     while let Some(Open { h, node, .. }) = open.pop() {
         let n = node as usize;
         if nodes[n].closed {
@@ -139,7 +148,14 @@ pub fn search<P: SearchProblem>(
         }
         nodes[n].closed = true;
         if let Some(reason) = problem.should_stop(expansions) {
-            return Outcome::Stopped { reason, expansions };
+            return Outcome::Stopped {
+                reason,
+                expansions,
+                closest: Some(nodes[closest.1].state),
+            };
+        }
+        if h < closest.0 {
+            closest = (h, n);
         }
         let state = nodes[n].state;
         let g = nodes[n].g;
@@ -200,7 +216,10 @@ pub fn search<P: SearchProblem>(
             });
         }
     }
-    Outcome::Exhausted { expansions }
+    Outcome::Exhausted {
+        expansions,
+        closest: Some(nodes[closest.1].state),
+    }
 }
 
 fn found<S: Copy, A: Copy>(
@@ -282,5 +301,58 @@ mod tests {
     fn unreachable_goals_exhaust() {
         let mut p = Line { goal: 500, wall: 3 };
         assert!(matches!(search(&mut p, 0, 1.0), Outcome::Exhausted { .. }));
+    }
+
+    #[test]
+    fn a_failed_search_reports_its_closest_approach() {
+        // The line ends at 99 (|n| < 100): the closest reachable state to 500 is 99.
+        let mut p = Line { goal: 500, wall: 3 };
+        match search(&mut p, 0, 1.0) {
+            Outcome::Exhausted { closest, .. } => assert_eq!(closest, Some(99)),
+            o => panic!("{o:?}"),
+        }
+        // Stopped by the budget on the way, the closest is the best state expanded so far:
+        // beyond the wall, short of the goal.
+        let mut p = Line { goal: 50, wall: 3 };
+        let mut budget = Budget {
+            inner: &mut p,
+            left: 20,
+        };
+        match search(&mut budget, 0, 1.0) {
+            Outcome::Stopped { closest, .. } => {
+                let c = closest.unwrap();
+                assert!(c > 3 && c < 50, "{c}");
+            }
+            o => panic!("{o:?}"),
+        }
+    }
+
+    /// `Line` with an expansion budget of `left`.
+    struct Budget<'a> {
+        inner: &'a mut Line,
+        left: usize,
+    }
+
+    impl SearchProblem for Budget<'_> {
+        type State = i64;
+        type Action = i64;
+        fn key(&self, s: &i64) -> u64 {
+            self.inner.key(s)
+        }
+        fn heuristic(&mut self, s: &i64) -> f64 {
+            self.inner.heuristic(s)
+        }
+        fn successors(&mut self, s: &i64, out: &mut Vec<(i64, i64, f64)>) {
+            self.inner.successors(s, out)
+        }
+        fn is_goal(&self, s: &i64) -> bool {
+            self.inner.is_goal(s)
+        }
+        fn try_finish(&mut self, _: &i64, _: f64, _: usize) -> bool {
+            false
+        }
+        fn should_stop(&mut self, e: usize) -> Option<Stop> {
+            (e >= self.left).then_some(Stop::Budget)
+        }
     }
 }

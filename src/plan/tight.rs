@@ -1,0 +1,149 @@
+//! Fallback motions for tight spots: where the lattice's primitives cannot move.
+//!
+//! A pose is *tight* when its footprint grown by [`TIGHT_MARGIN`] collides: there the normal
+//! swept check (which rejects motions within 1.25 cm of an obstacle) and the 0.286 m
+//! primitives are too coarse. The search then treats the state on a finer lattice (cells a
+//! quarter of the lattice cell, four times the heading bins), checks its primitives with the
+//! exact fine sweep ([`super::fine_sweep`]) and adds finer motions: straights and arcs of a
+//! quarter and half a primitive, small pivots of one and two fine bins, and the largest pivot
+//! each way the swept check admits (bisected to a fine bin). States those motions reach stay
+//! on the fine lattice until a primitive carries the search back into ordinary space.
+
+use super::fine_sweep::fine_motion_free;
+use super::primitives::PrimitiveSet;
+use super::request::PlanMode;
+use super::segment::Segment;
+use crate::geometry::{fast_floor, Point2, Pose2};
+use crate::map::CollisionChecker;
+use std::f64::consts::{PI, TAU};
+
+/// A pose is tight when the footprint grown by this much (m) on every side collides.
+pub const TIGHT_MARGIN: f64 = crate::map::motion::MAX_SWEEP_STEP;
+
+/// Fine lattice cells per lattice cell side, and fine heading bins per lattice bin.
+const REFINE: f64 = 4.0;
+
+/// The fine lattice and the fine motions of one request.
+#[derive(Debug, Clone)]
+pub struct FineMoves {
+    origin: Point2,
+    cell: f64,
+    yaw_bins: usize,
+    /// (signed curvature 1/m, signed length m) of the fine drives.
+    drives: Vec<(f64, f64)>,
+    /// Fixed small pivots (rad, signed).
+    pivots: Vec<f64>,
+    /// Whether the largest free pivot each way is added.
+    widest_pivot: bool,
+}
+
+impl FineMoves {
+    /// Fine motions for `primitives` in `mode`, on a lattice `REFINE` times finer than
+    /// `cell` (m) x `yaw_bins`, anchored at `origin`, over a map `extent` (m) across.
+    pub fn new(
+        primitives: &PrimitiveSet,
+        mode: PlanMode,
+        origin: Point2,
+        cell: f64,
+        yaw_bins: usize,
+        extent: f64,
+    ) -> Self {
+        // Keys hold 21 bits per axis: coarsen the fine cell on huge maps rather than alias.
+        let fine_cell = (cell / REFINE).max(extent / f64::from(1u32 << 21));
+        let fine_bins = yaw_bins * REFINE as usize;
+        let directions: &[f64] = if mode.allows_reverse() {
+            &[1.0, -1.0]
+        } else {
+            &[1.0]
+        };
+        let k = primitives.max_curvature;
+        let mut drives = Vec::new();
+        for &dir in directions {
+            for length in [0.25 * primitives.step, 0.5 * primitives.step] {
+                for curvature in [0.0, k, -k] {
+                    drives.push((curvature, dir * length));
+                }
+            }
+        }
+        let bin = TAU / fine_bins as f64;
+        let pivots = if mode.allows_pivot() {
+            vec![bin * 2.0, -bin * 2.0, bin * 4.0, -bin * 4.0]
+        } else {
+            Vec::new()
+        };
+        Self {
+            origin,
+            cell: fine_cell,
+            yaw_bins: fine_bins,
+            drives,
+            pivots,
+            widest_pivot: mode.allows_pivot(),
+        }
+    }
+
+    /// True when `pose` is tight (see the module docs).
+    pub fn is_tight(checker: &CollisionChecker, pose: Pose2) -> bool {
+        !checker.pose_free_with_margin(pose, TIGHT_MARGIN)
+    }
+
+    /// The fine-lattice key of `pose`: its own namespace (top bit set), so fine states never
+    /// merge with lattice states.
+    pub fn key(&self, pose: Pose2) -> u64 {
+        let ix = fast_floor((pose.x - self.origin.x) / self.cell) as i64;
+        let iy = fast_floor((pose.y - self.origin.y) / self.cell) as i64;
+        let bins = self.yaw_bins as i64;
+        let iyaw = ((pose.yaw.rem_euclid(TAU) / TAU * bins as f64).round() as i64) % bins;
+        (1u64 << 63)
+            | ((ix as u64 & 0x1f_ffff) << 42)
+            | ((iy as u64 & 0x1f_ffff) << 21)
+            | (iyaw as u64 & 0x1f_ffff)
+    }
+
+    /// Appends every fine motion from `from` that stays on the map and sweeps free by the
+    /// exact fine check.
+    pub fn moves(&self, checker: &CollisionChecker, from: Pose2, out: &mut Vec<Segment>) {
+        for &(curvature, length) in &self.drives {
+            let seg = Segment::drive(from, length.abs(), curvature, length.signum() as i8);
+            if checker.in_bounds(seg.end().position()) && fine_motion_free(checker, &seg.motion()) {
+                out.push(seg);
+            }
+        }
+        for &delta in &self.pivots {
+            let seg = Segment::pivot(from, delta);
+            if fine_motion_free(checker, &seg.motion()) {
+                out.push(seg);
+            }
+        }
+        if self.widest_pivot {
+            for sign in [1.0, -1.0] {
+                let widest = self.widest_pivot(checker, from, sign);
+                if widest > 4.5 * TAU / self.yaw_bins as f64 {
+                    out.push(Segment::pivot(from, sign * widest));
+                }
+            }
+        }
+    }
+
+    /// The largest pivot angle (rad, up to a half turn) in sense `sign` that sweeps free,
+    /// bisected to a fine heading bin; 0 when none.
+    fn widest_pivot(&self, checker: &CollisionChecker, from: Pose2, sign: f64) -> f64 {
+        let free = |a: f64| {
+            let seg = Segment::pivot(from, sign * a);
+            checker.pose_free(seg.end()) && fine_motion_free(checker, &seg.motion())
+        };
+        if free(PI) {
+            return PI;
+        }
+        let bin = TAU / self.yaw_bins as f64;
+        let (mut lo, mut hi) = (0.0, PI);
+        while hi - lo > bin {
+            let mid = 0.5 * (lo + hi);
+            if free(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
