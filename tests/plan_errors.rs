@@ -88,7 +88,7 @@ fn an_unreachable_goal_is_no_valid_path() {
         Pose2::new(10.025, 7.0, std::f64::consts::FRAC_PI_2),
     );
     match planner().plan(&bend, None, &r) {
-        Err(PlanError::NoValidPath { expansions }) => assert!(expansions > 10),
+        Err(PlanError::NoValidPath { expansions, .. }) => assert!(expansions > 10),
         other => panic!("{other:?}"),
     }
 }
@@ -249,10 +249,15 @@ fn error_codes_are_stable_names() {
             yaw: 0.0,
         }
         .code(),
-        PlanError::NoValidPath { expansions: 0 }.code(),
+        PlanError::NoValidPath {
+            expansions: 0,
+            reason: trackplan::plan::NoPathReason::Unreachable2D,
+        }
+        .code(),
         PlanError::Timeout {
             elapsed_ms: 0.0,
             expansions: 0,
+            closest: None,
         }
         .code(),
         PlanError::Cancelled { expansions: 0 }.code(),

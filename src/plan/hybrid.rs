@@ -25,9 +25,14 @@ pub struct State {
     pub pose: Pose2,
     /// Last driving direction, +1, -1 or 0.
     pub direction: i8,
-    /// On the fine lattice: the pose is tight or was reached by a fine motion.
-    pub fine: bool,
+    /// 0 on the lattice; otherwise on the fine lattice, 1 plus the number of fine motions
+    /// that led here (a tight start is 1). Fine motions stop at [`MAX_FINE_DEPTH`].
+    pub fine: u8,
 }
+
+/// Most fine motions in a row: enough to pivot and back out of a pocket, few enough that the
+/// fine lattice around a tight spot stays small (each fine state takes about 30 fine checks).
+pub const MAX_FINE_DEPTH: u8 = 4;
 
 /// How a state was reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -115,7 +120,7 @@ impl<'a> HybridProblem<'a> {
         State {
             pose: self.request.start,
             direction: 0,
-            fine: FineMoves::is_tight(self.checker, self.request.start),
+            fine: u8::from(FineMoves::is_tight(self.checker, self.request.start)),
         }
     }
 
@@ -178,12 +183,12 @@ impl<'a> HybridProblem<'a> {
             } else {
                 seg.direction
             };
-            // Primitives lead back to the lattice; only the refining pass keeps tight poses
-            // on the fine lattice (in the first pass a search hugging a wall would crawl).
+            // Primitives lead back to the lattice (keeping tight poses on the fine lattice, a
+            // search hugging a wall would crawl along it).
             let next = State {
                 pose: end,
                 direction,
-                fine: self.refine && FineMoves::is_tight(self.checker, end),
+                fine: 0,
             };
             out.push((
                 next,
@@ -207,7 +212,7 @@ impl<'a> HybridProblem<'a> {
             let next = State {
                 pose: seg.end(),
                 direction,
-                fine: true,
+                fine: s.fine + 1,
             };
             let cost = self.step_cost(s.direction, seg);
             out.push((next, Move::Fine(self.fine_moves.len() as u32), cost));
@@ -273,7 +278,7 @@ impl SearchProblem for HybridProblem<'_> {
     type Action = Move;
 
     fn key(&self, s: &State) -> u64 {
-        if s.fine {
+        if s.fine > 0 {
             return self.fine.key(s.pose);
         }
         let ix = fast_floor((s.pose.x - self.origin.x) / self.cell) as i64;
@@ -294,12 +299,15 @@ impl SearchProblem for HybridProblem<'_> {
     fn successors(&mut self, s: &State, out: &mut Vec<(State, Move, f64)>) {
         // Ordinary states: primitives by the normal sweep. Fine states and the refining pass
         // check what it rejects finely; a state nothing leaves gets the fine treatment too.
-        let careful = s.fine || self.refine;
+        // Fine motions where nothing else leaves, or from tight fine states (and from every
+        // tight state in the refining pass), a bounded number in a row.
+        let careful = s.fine > 0 || self.refine;
         self.push_primitives(s, careful, out);
         if out.is_empty() && !careful {
             self.push_primitives(s, true, out);
         }
-        if out.is_empty() || (s.fine && FineMoves::is_tight(self.checker, s.pose)) {
+        let tight = (s.fine > 0 || self.refine) && FineMoves::is_tight(self.checker, s.pose);
+        if s.fine < MAX_FINE_DEPTH && (out.is_empty() || tight) {
             self.push_fine(s, out);
         }
     }
@@ -337,7 +345,7 @@ impl SearchProblem for HybridProblem<'_> {
             .map(|(_, segs)| (cost_of(&segs, self.costs(), s.direction), segs))
             .collect();
         costed.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let careful = s.fine || self.refine || self.goal_tight;
+        let careful = s.fine > 0 || self.refine || self.goal_tight;
         for (_, segs) in costed.into_iter().take(if near { 6 } else { 3 }) {
             if self.shot_allowed(&segs, careful) {
                 self.tail = segs;

@@ -316,7 +316,7 @@ mod tests {
         let mut p = Line { goal: 50, wall: 3 };
         let mut budget = Budget {
             inner: &mut p,
-            left: 20,
+            left: 5,
         };
         match search(&mut budget, 0, 1.0) {
             Outcome::Stopped { closest, .. } => {
