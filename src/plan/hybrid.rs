@@ -11,7 +11,7 @@ use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
 use super::segment::Segment;
 use super::shots::{candidates, cost_of};
-use super::tight::FineMoves;
+use super::tight::{goal_targets, FineMoves};
 use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::TAU;
@@ -69,6 +69,9 @@ pub struct HybridProblem<'a> {
     pub(crate) refine: bool,
     /// The goal pose is tight, so shots to it are checked finely.
     pub(crate) goal_tight: bool,
+    /// Where shots end: the goal, then poses inside the tolerance with more room when the
+    /// goal is tight.
+    pub(crate) targets: Vec<Pose2>,
     /// Expansions of earlier passes, counted against the budget.
     pub(crate) spent: usize,
     /// Scratch list of fine motions (no allocation per expansion).
@@ -110,6 +113,7 @@ impl<'a> HybridProblem<'a> {
             fine_moves: Vec::new(),
             refine: false,
             goal_tight,
+            targets: goal_targets(checker, request.goal, request.tolerance),
             spent: 0,
             scratch: Vec::new(),
         }
@@ -326,30 +330,38 @@ impl SearchProblem for HybridProblem<'_> {
         // distance (one per `analytic_near` metres of heuristic), capped at `analytic_interval`.
         let near = h <= self.analytic_near;
         let interval = ((h / self.analytic_near) as usize).clamp(1, self.analytic_interval.max(1));
-        if !(near || expansion % interval == 0) {
+        if !(near || expansion.is_multiple_of(interval)) {
             return false;
         }
         self.shots += 1;
-
-        let cands = candidates(
-            s.pose,
-            self.request.goal,
-            self.radius,
-            self.request.mode,
-            self.costs(),
-            self.yaw_free(),
-        );
-        // Re-cost with the direction we arrive in; try the cheapest few.
-        let mut costed: Vec<(f64, Vec<Segment>)> = cands
-            .into_iter()
-            .map(|(_, segs)| (cost_of(&segs, self.costs(), s.direction), segs))
-            .collect();
-        costed.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let careful = s.fine > 0 || self.refine || self.goal_tight;
-        for (_, segs) in costed.into_iter().take(if near { 6 } else { 3 }) {
-            if self.shot_allowed(&segs, careful) {
-                self.tail = segs;
-                return true;
+        for (k, &target) in self.targets.iter().enumerate() {
+            // The stand-in targets have room: only a tight state needs the fine sweep there.
+            let careful = s.fine > 0 || self.refine || (k == 0 && self.goal_tight);
+            let cands = candidates(
+                s.pose,
+                target,
+                self.radius,
+                self.request.mode,
+                self.costs(),
+                self.yaw_free(),
+            );
+            // Re-cost with the direction we arrive in; try the cheapest few (fewer for the
+            // stand-in targets of a tight goal).
+            let mut costed: Vec<(f64, Vec<Segment>)> = cands
+                .into_iter()
+                .map(|(_, segs)| (cost_of(&segs, self.costs(), s.direction), segs))
+                .collect();
+            costed.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let tries = match (near, k) {
+                (true, 0) => 6,
+                (false, 0) | (true, _) => 3,
+                (false, _) => 1,
+            };
+            for (_, segs) in costed.into_iter().take(tries) {
+                if self.shot_allowed(&segs, careful) {
+                    self.tail = segs;
+                    return true;
+                }
             }
         }
         false
@@ -362,7 +374,7 @@ impl SearchProblem for HybridProblem<'_> {
             }
         }
         if self.spent + expansions >= self.request.max_expansions
-            || (expansions % 64 == 0 && self.started.elapsed() > self.request.time_budget)
+            || (expansions.is_multiple_of(64) && self.started.elapsed() > self.request.time_budget)
         {
             return Some(Stop::Budget);
         }

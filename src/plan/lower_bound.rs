@@ -177,7 +177,7 @@ impl Endpoint {
             for i in ci - SNAP_CELLS..=ci + SNAP_CELLS {
                 if free.at(i, j) {
                     let d = p.distance(grid.cell_centre(i, j));
-                    if best.map_or(true, |(bd, _, _)| d < bd) {
+                    if best.is_none_or(|(bd, _, _)| d < bd) {
                         best = Some((d, i, j));
                     }
                 }

@@ -255,7 +255,7 @@ mod tests {
                     let v = vy * w + vx;
                     let inside = vx >= 0 && vy >= 0 && vx < w && vy < h;
                     (inside && grid.is_passable(v as usize))
-                        .then(|| (v, if dx != 0 && dy != 0 { diag } else { step }))
+                        .then_some((v, if dx != 0 && dy != 0 { diag } else { step }))
                 })
                 .collect::<Vec<_>>()
         });

@@ -22,6 +22,15 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
+/// A shared, lazily completed goal distance field.
+type SharedField = Arc<Mutex<LazyDistance>>;
+
+/// (map version, disc radius bits).
+type PassableKey = (u64, u64);
+
+/// (map version, disc radius bits, goal cell).
+type FieldKey = (u64, u64, usize);
+
 /// How many goal distance fields to keep per planner.
 const DISTANCE_CACHE: usize = 16;
 
@@ -35,9 +44,9 @@ pub struct Planner {
     dubins: OnceLock<Option<CurveDistanceTable>>,
     reeds_shepp: OnceLock<Option<CurveDistanceTable>>,
     /// Keyed by (map version, disc radius bits).
-    passable: Mutex<VecDeque<((u64, u64), Arc<PassableGrid>)>>,
+    passable: Mutex<VecDeque<(PassableKey, Arc<PassableGrid>)>>,
     /// Keyed by (map version, disc radius bits, goal cell).
-    distances: Mutex<VecDeque<((u64, u64, usize), Arc<Mutex<LazyDistance>>)>>,
+    distances: Mutex<VecDeque<(FieldKey, SharedField)>>,
 }
 
 impl std::fmt::Debug for Planner {
@@ -176,12 +185,7 @@ impl Planner {
         g
     }
 
-    fn distance_field(
-        &self,
-        map: &MapHandle,
-        radius: f64,
-        goal: Pose2,
-    ) -> Option<Arc<Mutex<LazyDistance>>> {
+    fn distance_field(&self, map: &MapHandle, radius: f64, goal: Pose2) -> Option<SharedField> {
         let grid = self.passable_grid(map, radius);
         let key = (
             map.version(),
@@ -273,7 +277,7 @@ impl Planner {
         obstacles: Option<&PointObstacles>,
         checker: &CollisionChecker,
         request: &PlanRequest,
-    ) -> Result<(Option<Arc<Mutex<LazyDistance>>>, LazyDistance), PlanError> {
+    ) -> Result<(Option<SharedField>, LazyDistance), PlanError> {
         let radius = checker.footprint().inscribed_radius();
         let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,

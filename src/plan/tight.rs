@@ -147,3 +147,46 @@ impl FineMoves {
         lo
     }
 }
+
+/// Where shots may end for `goal` (with `tolerance`): the goal itself first, then, when the
+/// goal is tight, up to three poses inside the tolerance with the most room (a shot to a pose
+/// 5 mm from two walls must arrive exactly aligned; one a few centimetres out need not).
+pub fn goal_targets(
+    checker: &CollisionChecker,
+    goal: Pose2,
+    tolerance: super::request::GoalTolerance,
+) -> Vec<Pose2> {
+    let mut out = vec![goal];
+    if !FineMoves::is_tight(checker, goal) {
+        return out;
+    }
+    let room = |p: Pose2| {
+        [0.05, 0.035, TIGHT_MARGIN, 0.5 * TIGHT_MARGIN]
+            .into_iter()
+            .find(|&m| checker.pose_free_with_margin(p, m))
+    };
+    let yaws: Vec<f64> = match tolerance.yaw {
+        Some(y) => vec![0.0, 0.5 * y, -0.5 * y],
+        None => vec![0.0],
+    };
+    let mut found: Vec<(f64, f64, Pose2)> = Vec::new();
+    for r in [0.5, 0.8] {
+        for k in 0..8 {
+            let a = k as f64 * TAU / 8.0;
+            for &dy in &yaws {
+                let p = Pose2::new(
+                    goal.x + r * tolerance.position * a.cos(),
+                    goal.y + r * tolerance.position * a.sin(),
+                    crate::geometry::wrap_angle(goal.yaw + dy),
+                );
+                if let Some(m) = room(p) {
+                    found.push((m, r + dy.abs(), p));
+                }
+            }
+        }
+    }
+    // Most room first, then nearest the goal.
+    found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    out.extend(found.into_iter().take(3).map(|(_, _, p)| p));
+    out
+}

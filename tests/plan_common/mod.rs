@@ -133,3 +133,59 @@ pub fn for_each_dense_pose(plan: &PlanResult, mut f: impl FnMut(Pose2)) {
         }
     }
 }
+
+/// The shared benchmark maps for tests that need them: `None` (with a skip line) when
+/// absent, unless `TRACKPLAN_REQUIRE_DATA=1`, when their absence fails the test.
+pub fn required_bench_maps() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench-maps");
+    if p.is_dir() {
+        return Some(p);
+    }
+    assert!(
+        std::env::var("TRACKPLAN_REQUIRE_DATA").as_deref() != Ok("1"),
+        "TRACKPLAN_REQUIRE_DATA=1 but {} is missing",
+        p.display()
+    );
+    eprintln!("skip: {} is absent", p.display());
+    None
+}
+
+/// An all-free map of `w` x `h` metres at `res` metres per cell.
+pub fn open_map_at(w: f64, h: f64, res: f64) -> OccupancyGrid {
+    OccupancyGrid::filled(
+        (w / res).round() as usize,
+        (h / res).round() as usize,
+        res,
+        Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap()
+}
+
+/// True when every pose along `segments` at 5 mm / 0.5 degree spacing is free for the
+/// default footprint by the exact single-pose test, and the segments join up: an
+/// independent witness that a hand-made path is feasible.
+pub fn path_free(map: &MapHandle, segments: &[trackplan::plan::Segment]) -> bool {
+    let checker = CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
+    let joined = segments.windows(2).all(|w| {
+        let (a, b) = (w[0].end(), w[1].start);
+        a.position().distance(b.position()) < 1e-9 && angle_diff(a.yaw, b.yaw).abs() < 1e-9
+    });
+    let mut free = true;
+    for s in segments {
+        let step = if s.is_pivot() {
+            0.5f64.to_radians()
+        } else {
+            0.005
+        };
+        let n = (s.length / step).ceil() as usize + 1;
+        for k in 0..=n {
+            free &= checker.pose_free(s.pose_at(s.length * k as f64 / n as f64));
+        }
+    }
+    joined && free
+}
