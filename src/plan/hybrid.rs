@@ -1,7 +1,7 @@
 //! The hybrid-A* problem: continuous poses, a (x, y, yaw) lattice as the closed set,
 //! turning-model primitives as moves, and analytic shots to finish. At tight spots (see
 //! [`super::tight`]) states move to a finer lattice with finer motions and exact fine sweeps;
-//! the refining pass ([`HybridProblem::refine`]) checks every rejected move finely.
+//! the refining pass (`refine`) checks every move the normal sweep rejects finely.
 
 use super::analytic::CurveDistanceTable;
 use super::fine_sweep::fine_motion_free;

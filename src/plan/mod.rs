@@ -5,6 +5,8 @@
 //! - [`search`]: the A* core, generic over the problem.
 //! - [`hybrid`]: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
+//! - [`tight`], [`fine_sweep`]: the fallback at tight spots (fine lattice, fine motions,
+//!   stand-in goal targets) and its exact fine swept check.
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
 //! - [`postprocess`]: shortcutting, sprocket commands, statistics.

@@ -2,12 +2,21 @@
 //!
 //! A pose is *tight* when its footprint grown by [`TIGHT_MARGIN`] collides: there the normal
 //! swept check (which rejects motions within 1.25 cm of an obstacle) and the 0.286 m
-//! primitives are too coarse. The search then treats the state on a finer lattice (cells a
-//! quarter of the lattice cell, four times the heading bins), checks its primitives with the
-//! exact fine sweep ([`super::fine_sweep`]) and adds finer motions: straights and arcs of a
-//! quarter and half a primitive, small pivots of one and two fine bins, and the largest pivot
-//! each way the swept check admits (bisected to a fine bin). States those motions reach stay
-//! on the fine lattice until a primitive carries the search back into ordinary space.
+//! primitives are too coarse. MovingAI starts at cell centres beside a wall are often within
+//! a fraction of a millimetre of it, and every primitive from them collides.
+//!
+//! The search (see [`super::hybrid`]) gives the fine treatment to a tight start, to fine
+//! states, and to any state that no primitive leaves: its primitives are checked with the
+//! exact fine sweep ([`super::fine_sweep`]), and it gets finer motions: straights and arcs of
+//! a quarter and half a primitive (tightest curvature both ways), pivots of two and four fine
+//! bins, and the widest pivot each way that sweeps free (bisected to a fine bin). States those
+//! motions reach live on a fine lattice (cells a quarter of the lattice cell, four times the
+//! heading bins, keys in their own namespace) for at most `MAX_FINE_DEPTH` fine motions in a
+//! row; a primitive carries the search back onto the ordinary lattice.
+//!
+//! On the goal side, [`goal_targets`] adds stand-in shot targets inside the goal tolerance
+//! with more room than a tight goal, so an analytic shot need not arrive exactly aligned
+//! 5 mm from two walls.
 
 use super::fine_sweep::fine_motion_free;
 use super::primitives::PrimitiveSet;
