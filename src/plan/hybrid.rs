@@ -39,7 +39,7 @@ pub const MAX_FINE_DEPTH: u8 = 4;
 pub enum Move {
     /// The lattice primitive with this index.
     Primitive(u16),
-    /// The fine motion with this index in [`HybridProblem::fine_moves`].
+    /// The fine motion with this index in the problem's list of generated fine motions.
     Fine(u32),
 }
 
