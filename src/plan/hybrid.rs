@@ -11,7 +11,7 @@ use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
 use super::segment::Segment;
 use super::shots::{candidates, cost_of};
-use super::tight::{goal_targets, FineMoves};
+use super::tight::{goal_targets, FineMoves, GoalTarget};
 use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::TAU;
@@ -71,7 +71,7 @@ pub struct HybridProblem<'a> {
     pub(crate) goal_tight: bool,
     /// Where shots end: the goal, then poses inside the tolerance with more room when the
     /// goal is tight.
-    pub(crate) targets: Vec<Pose2>,
+    pub(crate) targets: Vec<GoalTarget>,
     /// Expansions of earlier passes, counted against the budget.
     pub(crate) spent: usize,
     /// Scratch list of fine motions (no allocation per expansion).
@@ -334,7 +334,7 @@ impl SearchProblem for HybridProblem<'_> {
             return false;
         }
         self.shots += 1;
-        for (k, &target) in self.targets.iter().enumerate() {
+        for (k, &GoalTarget { pose: target, then }) in self.targets.iter().enumerate() {
             // The stand-in targets have room: only a tight state needs the fine sweep there.
             let careful = s.fine > 0 || self.refine || (k == 0 && self.goal_tight);
             let cands = candidates(
@@ -360,6 +360,7 @@ impl SearchProblem for HybridProblem<'_> {
             for (_, segs) in costed.into_iter().take(tries) {
                 if self.shot_allowed(&segs, careful) {
                     self.tail = segs;
+                    self.tail.extend(then);
                     return true;
                 }
             }

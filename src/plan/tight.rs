@@ -157,15 +157,31 @@ impl FineMoves {
     }
 }
 
+/// Where shots may end for a goal, and what follows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalTarget {
+    /// The pose a shot aims at.
+    pub pose: Pose2,
+    /// The checked segment from `pose` to the goal, for targets that are not inside the
+    /// tolerance.
+    pub then: Option<Segment>,
+}
+
+/// Longest straight slide into a tight goal that [`goal_targets`] considers (m).
+const MAX_SLIDE: f64 = 2.0;
+
 /// Where shots may end for `goal` (with `tolerance`): the goal itself first, then, when the
 /// goal is tight, up to three poses inside the tolerance with the most room (a shot to a pose
-/// 5 mm from two walls must arrive exactly aligned; one a few centimetres out need not).
+/// 5 mm from two walls must arrive exactly aligned; one a few centimetres out need not), and
+/// the nearest pose with room straight ahead of and behind the goal from which a checked
+/// straight slides into it (a pocket along a wall is entered that way).
 pub fn goal_targets(
     checker: &CollisionChecker,
     goal: Pose2,
     tolerance: super::request::GoalTolerance,
-) -> Vec<Pose2> {
-    let mut out = vec![goal];
+) -> Vec<GoalTarget> {
+    let at = |pose| GoalTarget { pose, then: None };
+    let mut out = vec![at(goal)];
     if !FineMoves::is_tight(checker, goal) {
         return out;
     }
@@ -196,6 +212,34 @@ pub fn goal_targets(
     }
     // Most room first, then nearest the goal.
     found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
-    out.extend(found.into_iter().take(3).map(|(_, _, p)| p));
+    out.extend(found.into_iter().take(3).map(|(_, _, p)| at(p)));
+    out.extend(
+        [1.0, -1.0]
+            .into_iter()
+            .filter_map(|side| slide(checker, goal, side)),
+    );
     out
+}
+
+/// The nearest pose on the goal's heading line (ahead when `side > 0`, behind otherwise),
+/// 5 cm steps up to [`MAX_SLIDE`], that is not tight and from which the straight to the
+/// goal sweeps free by the fine check.
+fn slide(checker: &CollisionChecker, goal: Pose2, side: f64) -> Option<GoalTarget> {
+    let step = 0.05;
+    let mut d = step;
+    while d <= MAX_SLIDE {
+        let pose = super::segment::advance(goal, 0.0, side * d);
+        if !checker.pose_free(pose) {
+            return None;
+        }
+        if !FineMoves::is_tight(checker, pose) {
+            let seg = Segment::drive(pose, d, 0.0, if side > 0.0 { -1 } else { 1 });
+            return fine_motion_free(checker, &seg.motion()).then_some(GoalTarget {
+                pose,
+                then: Some(seg),
+            });
+        }
+        d += step;
+    }
+    None
 }
