@@ -41,7 +41,14 @@ pub enum Move {
     Primitive(u16),
     /// The fine motion with this index in the problem's list of generated fine motions.
     Fine(u32),
+    /// No motion: the same pose moved onto the fine lattice, so it gets the fine treatment
+    /// when (and only if) the search gets to it.
+    Refine,
 }
+
+/// Cost of [`Move::Refine`] (m): dead ends are refined only when the search has nothing much
+/// cheaper to do (about one primitive's length).
+const REFINE_COST: f64 = 0.3;
 
 /// Everything one search needs; borrowed from the planner for one request.
 pub struct HybridProblem<'a> {
@@ -128,9 +135,18 @@ impl<'a> HybridProblem<'a> {
         }
     }
 
-    /// The segment that `action` drives from `from`.
-    pub(crate) fn segment(&self, from: Pose2, action: Move) -> Segment {
+    /// The segment that `action` drives from `from` (`None` for [`Move::Refine`]).
+    pub(crate) fn step(&self, from: Pose2, action: Move) -> Option<Segment> {
         match action {
+            Move::Refine => None,
+            _ => Some(self.segment(from, action)),
+        }
+    }
+
+    /// The segment of a primitive or fine motion from `from`.
+    fn segment(&self, from: Pose2, action: Move) -> Segment {
+        match action {
+            Move::Refine => unreachable!("Refine moves nothing"),
             Move::Primitive(i) => {
                 let p = self.primitives.primitives[i as usize];
                 if p.is_pivot() {
@@ -307,11 +323,18 @@ impl SearchProblem for HybridProblem<'_> {
         // tight state in the refining pass), a bounded number in a row.
         let careful = s.fine > 0 || self.refine;
         self.push_primitives(s, careful, out);
-        if out.is_empty() && !careful {
-            self.push_primitives(s, true, out);
+        let stuck = out.is_empty();
+        let tight = (careful || stuck) && FineMoves::is_tight(self.checker, s.pose);
+        if stuck && !careful {
+            // A tight lattice state nothing leaves: refine it later, when the search gets to
+            // it (most dead ends never matter, and the fine treatment costs ~30 fine checks).
+            if tight {
+                let refined = State { fine: 1, ..*s };
+                out.push((refined, Move::Refine, REFINE_COST));
+            }
+            return;
         }
-        let tight = (s.fine > 0 || self.refine) && FineMoves::is_tight(self.checker, s.pose);
-        if s.fine < MAX_FINE_DEPTH && (out.is_empty() || tight) {
+        if s.fine < MAX_FINE_DEPTH && (tight || stuck) {
             self.push_fine(s, out);
         }
     }

@@ -392,7 +392,9 @@ impl Planner {
         // Rebuild the exact geometry of the move chain, then the analytic tail.
         let mut raw: Vec<Segment> = path
             .windows(2)
-            .map(|w| problem.segment(w[0].0.pose, w[1].1.expect("non-start nodes have actions")))
+            .filter_map(|w| {
+                problem.step(w[0].0.pose, w[1].1.expect("non-start nodes have actions"))
+            })
             .collect();
         if finished {
             raw.append(&mut problem.tail);

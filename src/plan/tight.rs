@@ -6,7 +6,10 @@
 //! a fraction of a millimetre of it, and every primitive from them collides.
 //!
 //! The search (see [`super::hybrid`]) gives the fine treatment to a tight start, to fine
-//! states, and to any state that no primitive leaves: its primitives are checked with the
+//! states, and to tight states that no primitive leaves (deferred: such a dead end gets a
+//! zero-length `Refine` move onto the fine lattice, costed like a primitive, so it is
+//! refined only if the search gets to it; the refining pass treats every dead end and every
+//! tight state): its primitives are checked with the
 //! exact fine sweep ([`super::fine_sweep`]), and it gets finer motions: straights and arcs of
 //! a quarter and half a primitive (tightest curvature both ways), pivots of two and four fine
 //! bins, and the widest pivot each way that sweeps free (bisected to a fine bin). States those
