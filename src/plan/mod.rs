@@ -5,6 +5,8 @@
 //! - [`search`]: the A* core, generic over the problem.
 //! - [`hybrid`]: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
+//! - [`tight`], [`fine_sweep`]: the fallback at tight spots (fine lattice, fine motions,
+//!   stand-in goal targets) and its exact fine swept check.
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
 //! - [`postprocess`]: shortcutting, sprocket commands, statistics.
@@ -12,6 +14,7 @@
 
 pub mod analytic;
 pub mod error;
+pub mod fine_sweep;
 pub mod hybrid;
 pub mod lower_bound;
 pub mod obstacle_heuristic;
@@ -23,8 +26,9 @@ pub mod result;
 pub mod search;
 pub mod segment;
 pub mod shots;
+pub mod tight;
 
-pub use error::PlanError;
+pub use error::{Approach, NoPathReason, PlanError};
 pub use planner::{Planner, PlannerError};
 pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig};
 pub use result::{PlanResult, PlanStats};

@@ -165,3 +165,44 @@ pub fn path_curvature(poses: &[Pose2]) -> f64 {
     flush(&mut run);
     worst
 }
+
+
+/// An all-free map of `w` x `h` metres at `res` metres per cell.
+pub fn open_map_at(w: f64, h: f64, res: f64) -> OccupancyGrid {
+    OccupancyGrid::filled(
+        (w / res).round() as usize,
+        (h / res).round() as usize,
+        res,
+        Pose2::default(),
+        Cell::Free,
+        MapLimits::default(),
+    )
+    .unwrap()
+}
+
+/// True when every pose along `segments` at 5 mm / 0.5 degree spacing is free for the
+/// default footprint by the exact single-pose test, and the segments join up: an
+/// independent witness that a hand-made path is feasible.
+pub fn path_free(map: &MapHandle, segments: &[trackplan::plan::Segment]) -> bool {
+    let checker = CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    );
+    let joined = segments.windows(2).all(|w| {
+        let (a, b) = (w[0].end(), w[1].start);
+        a.position().distance(b.position()) < 1e-9 && angle_diff(a.yaw, b.yaw).abs() < 1e-9
+    });
+    let mut free = true;
+    for s in segments {
+        let step = if s.is_pivot() {
+            0.5f64.to_radians()
+        } else {
+            0.005
+        };
+        let n = (s.length / step).ceil() as usize + 1;
+        for k in 0..=n {
+            free &= checker.pose_free(s.pose_at(s.length * k as f64 / n as f64));
+        }
+    }
+    joined && free
+}
