@@ -55,8 +55,8 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
         round_trip_ms
     );
     for s in &response.segments {
-        let p = s.start.clone().unwrap_or_default();
-        let sp = s.sprockets.clone().unwrap_or_default();
+        let p = s.start.unwrap_or_default();
+        let sp = s.sprockets.unwrap_or_default();
         println!(
             "  kind {} from ({:.2}, {:.2}, {:.2}) length {:.3} m curvature {:+.3} 1/m pivot {:+.3} rad sprockets ({:+.2}, {:+.2}) rad/s",
             s.kind, p.x, p.y, p.yaw, s.length, s.curvature, s.pivot_angle, sp.left, sp.right

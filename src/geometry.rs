@@ -140,7 +140,7 @@ const GAUSS_LEGENDRE_6: [(f64, f64); 6] = [
 /// Exact for `|v| < 2^52`; other values (and NaN) come back unchanged or as `v as i64`.
 #[inline]
 pub fn fast_floor(v: f64) -> f64 {
-    if !(v.abs() < 4.5e15) {
+    if v.is_nan() || v.abs() >= 4.5e15 {
         return v.floor();
     }
     let t = v as i64 as f64;

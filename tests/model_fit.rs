@@ -45,8 +45,10 @@ fn the_papers_c2_does_not_follow_from_the_physics() {
 
 #[test]
 fn a_single_axle_vehicle_fits_the_ideal_drive() {
-    let mut v = Vehicle::default();
-    v.axles = 1;
+    let v = Vehicle {
+        axles: 1,
+        ..Vehicle::default()
+    };
     let c = fit(&v, &FitGrid::default()).unwrap().coefficients;
     assert!((c.c1 - 1.0).abs() < 1e-6, "c1 = {}", c.c1);
     assert!(c.c2.abs() < 1e-6, "c2 = {}", c.c2);

@@ -27,9 +27,12 @@ fn movingai(name: &str) -> Option<MapHandle> {
     ))
 }
 
+/// A start and a goal cell centre (m).
+type Pair = ((f64, f64), (f64, f64));
+
 /// Plans every pair on `map` with a fresh planner (its goal-field cache is dropped after)
 /// and a generous budget: this checks answers, not speed.
-fn solves_all(map: &MapHandle, pairs: &[((f64, f64), (f64, f64))]) {
+fn solves_all(map: &MapHandle, pairs: &[Pair]) {
     let planner = Planner::new(
         &Vehicle::default(),
         ModelKind::Fitted,

@@ -32,7 +32,7 @@ fn info_reason(status: &tonic::Status) -> Option<String> {
 
 fn end_pose(s: &proto::Segment) -> Pose2 {
     // Integrated here from the segment's own numbers, independently of the library.
-    let p = s.start.clone().unwrap();
+    let p = s.start.unwrap();
     if s.kind == proto::SegmentKind::Pivot as i32 {
         return Pose2::new(p.x, p.y, p.yaw + s.pivot_angle);
     }
@@ -70,12 +70,12 @@ async fn a_plan_on_a_shipped_map_is_a_joined_path_from_start_to_goal_on_the_file
 
     // Segments join up, start at the start, end within the default 0.1 m / 0.1 rad.
     let start = Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2);
-    let first = r.segments[0].start.clone().unwrap();
+    let first = r.segments[0].start.unwrap();
     assert!((first.x - start.x).abs() < 1e-9 && (first.y - start.y).abs() < 1e-9);
     let mut at = start;
     let mut length = 0.0;
     for s in &r.segments {
-        let p = s.start.clone().unwrap();
+        let p = s.start.unwrap();
         assert!((p.x - at.x).hypot(p.y - at.y) < 1e-6, "gap before {s:?}");
         assert!(angle_diff(p.yaw, at.yaw).abs() < 1e-6);
         at = end_pose(s);
@@ -116,7 +116,7 @@ async fn the_service_answers_what_the_library_answers_in_process() {
     let local = planner.plan(&map, None, &request).unwrap();
     assert_eq!(remote.segments.len(), local.segments.len());
     for (a, b) in remote.segments.iter().zip(&local.segments) {
-        let p = a.start.clone().unwrap();
+        let p = a.start.unwrap();
         assert_eq!((p.x, p.y, p.yaw), (b.start.x, b.start.y, b.start.yaw));
         assert_eq!(a.length, b.travel());
         assert_eq!(a.curvature, b.curvature);
@@ -968,7 +968,7 @@ async fn a_sample_period_adds_a_sprocket_profile_and_references_within_the_vehic
     let profile = r.profile.clone().expect("a profile");
     let reference = r.reference.clone().expect("a reference");
     let vehicle = Vehicle::default();
-    let length = r.stats.clone().unwrap().length;
+    let length = r.stats.unwrap().length;
     // No faster than the top speed r * w_max allows, and finite.
     let top_speed = vehicle.sprocket_radius * vehicle.max_sprocket_speed;
     assert!(
@@ -1014,9 +1014,9 @@ async fn a_sample_period_adds_a_sprocket_profile_and_references_within_the_vehic
     // The reference starts at the start and ends at the path's end, at the same instants.
     let refs = &reference.samples;
     assert_eq!(refs.len(), samples.len());
-    let p0 = refs[0].pose.clone().unwrap();
+    let p0 = refs[0].pose.unwrap();
     assert!((p0.x - 2.0).abs() < 1e-6 && (p0.y - 3.0).abs() < 1e-6);
-    let pn = refs.last().unwrap().pose.clone().unwrap();
+    let pn = refs.last().unwrap().pose.unwrap();
     assert!((pn.x - 20.0).hypot(pn.y - 16.0) <= 0.1 + 1e-6, "{pn:?}");
     assert!(refs
         .iter()

@@ -73,13 +73,16 @@ fn requests(args: &LoadtestArgs) -> Result<Vec<proto::PlanRequest>, CliError> {
             serde_json::from_str(&text)
                 .map_err(|e| format!("{}: not a pairs file: {e}", path.display()))?
         }
-        None => [
-            ([2.0, 3.0, 1.5708], [20.0, 16.0, 0.0]),
-            ([2.0, 3.0, 1.5708], [28.0, 3.0, 0.0]),
-            ([15.0, 10.0, 0.0], [6.0, 16.0, 3.1416]),
-            ([27.0, 10.0, 1.5708], [2.0, 3.0, -1.5708]),
-            ([6.0, 16.0, 0.0], [27.0, 10.0, -1.5708]),
-        ]
+        None => {
+            use std::f64::consts::{FRAC_PI_2, PI};
+            [
+                ([2.0, 3.0, FRAC_PI_2], [20.0, 16.0, 0.0]),
+                ([2.0, 3.0, FRAC_PI_2], [28.0, 3.0, 0.0]),
+                ([15.0, 10.0, 0.0], [6.0, 16.0, PI]),
+                ([27.0, 10.0, FRAC_PI_2], [2.0, 3.0, -FRAC_PI_2]),
+                ([6.0, 16.0, 0.0], [27.0, 10.0, -FRAC_PI_2]),
+            ]
+        }
         .into_iter()
         .map(|(start, goal)| Pair { start, goal })
         .collect(),

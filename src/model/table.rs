@@ -191,7 +191,7 @@ impl PhysicsTable {
         }
         let f = eval(s);
         residual = residual.min((f[0].abs() + f[1].abs()) / scale);
-        if !(residual <= 1e-9) || !s.is_finite() {
+        if residual.is_nan() || residual > 1e-9 || !s.is_finite() {
             return Err(ModelError::NoInverse {
                 curvature: target[1] / target[0],
                 speed: target[0],

@@ -1,7 +1,7 @@
 //! The planner's output geometry: maximal segments of constant command.
 //!
-//! Conventions match [`crate::plan::analytic::path`]: `length` is travelled arc length (m,
-//! > 0), `direction` is +1 forward / -1 reverse, and the signed `curvature` (1/m, left
+//! Conventions match [`crate::plan::analytic::path`]: `length` is travelled arc length
+//! (m, positive), `direction` is +1 forward / -1 reverse, and the signed `curvature` (1/m, left
 //! positive) is that of the circle traced, whatever the direction, so per metre travelled
 //! `x' = dir cos(yaw)`, `y' = dir sin(yaw)`, `yaw' = dir * curvature`. It equals the turning
 //! model's `w_z / v_x`. A pivot turns in place: `length` is the heading change (rad, > 0),

@@ -529,7 +529,7 @@ pub fn grid_from_msg(
             ),
         ));
     }
-    let origin = g.origin.clone().unwrap_or_default();
+    let origin = g.origin.unwrap_or_default();
     if !(finite_coordinate(origin.x) && finite_coordinate(origin.y)) {
         return Err(FieldViolation::new(
             format!("{field}.origin"),

@@ -166,7 +166,6 @@ pub fn path_curvature(poses: &[Pose2]) -> f64 {
     worst
 }
 
-
 /// An all-free map of `w` x `h` metres at `res` metres per cell.
 pub fn open_map_at(w: f64, h: f64, res: f64) -> OccupancyGrid {
     OccupancyGrid::filled(
