@@ -9,6 +9,28 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// A clap error on one line with all of its content (what is wrong, the missing arguments,
+/// "a similar argument exists" tips) but without the usage block and the `--help` pointer.
+fn clap_one_line(text: &str) -> String {
+    let mut kept = Vec::new();
+    let mut in_usage = false;
+    for line in text.lines() {
+        if line.starts_with("Usage:") {
+            in_usage = true;
+        } else if line.trim().is_empty() {
+            in_usage = false;
+        } else if !in_usage && !line.starts_with("For more information") {
+            kept.push(line.trim());
+        }
+    }
+    let line = one_line(&kept.join(" "));
+    if line.is_empty() {
+        "error: invalid arguments".into()
+    } else {
+        line
+    }
+}
+
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, so printing into a closed pipe panics; behave like a Unix tool.
     #[cfg(unix)]
@@ -23,15 +45,18 @@ fn main() -> ExitCode {
         }
         Err(e) if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
         Err(e) => {
-            // clap's first line says what is wrong; the usage block after it is noise here.
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
-            eprintln!("{}", one_line(first));
+            eprintln!("{}", clap_one_line(&e.to_string()));
             return ExitCode::from(2);
         }
     };
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // Stdout failed (e.g. a full disk): not the caller's input, so not status 2.
+        // So is a run below `bench --min-success`.
+        Err(e) if e.is::<cli::WriteError>() || e.is::<cli::bench::BelowMinSuccess>() => {
+            eprintln!("error: {}", one_line(&e.to_string()));
+            ExitCode::from(1)
+        }
         Err(e) => {
             eprintln!("error: {}", one_line(&e.to_string()));
             ExitCode::from(2)

@@ -1,8 +1,9 @@
 //! `trackplan bench`: many plans in one process, with a summary and per-pair rows.
 
+use super::map::check_yaw;
 use super::plan::PlanSetup;
-use super::{print_json, CliError};
-use clap::Args;
+use super::{emit_json, outln, value, CliError};
+use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Deserialize;
 use serde_json::json;
@@ -14,25 +15,36 @@ use trackplan::plan::Planner;
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("input").required(true).args(["pairs", "scen"])))]
 pub struct BenchArgs {
     /// Map, vehicle, mode and search settings.
     #[command(flatten)]
     pub setup: PlanSetup,
     /// Start/goal pairs: a JSON array of `{"start": [x, y, yaw], "goal": [x, y, yaw]}`.
-    #[arg(long, conflicts_with = "scen")]
+    #[arg(long, value_name = "FILE")]
     pub pairs: Option<PathBuf>,
     /// MovingAI scenario file; headings are taken from the start toward the goal.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub scen: Option<PathBuf>,
-    /// Use at most this many pairs (the first ones).
+    /// Use at most this many pairs (the first ones) [default: all].
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = value::positive_int)]
+    pub count: Option<u64>,
+    /// Skip the 2D reference length (most of the bench's time); no length ratios then.
     #[arg(long)]
-    pub count: Option<usize>,
+    pub no_reference: bool,
+    /// Exit with status 1 when fewer than this fraction of the plans succeed (0 to 1).
+    #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = value::fraction)]
+    pub min_success: Option<f64>,
+    /// Also write one CSV row per pair to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct Pair {
     start: [f64; 3],
     goal: [f64; 3],
@@ -74,26 +86,34 @@ fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose
         }
         out
     } else {
-        return Err("give --pairs FILE.json or --scen FILE.scen".into());
+        return Err("one of --pairs FILE.json or --scen FILE.scen is required".into());
     };
     if let Some(n) = args.count {
-        pairs.truncate(n);
+        pairs.truncate(usize::try_from(n).unwrap_or(usize::MAX));
     }
     if pairs.is_empty() {
         return Err("no pairs to run".into());
     }
-    if pairs.iter().any(|(a, b)| !a.is_finite() || !b.is_finite()) {
-        return Err("pairs must be finite numbers".into());
+    for (i, (a, b)) in pairs.iter().enumerate() {
+        if !a.is_finite() || !b.is_finite() {
+            return Err(format!("pair {i}: poses must be finite numbers").into());
+        }
+        check_yaw(a.yaw)
+            .and_then(|()| check_yaw(b.yaw))
+            .map_err(|e| format!("pair {i}: {e}"))?;
     }
     Ok(pairs)
 }
 
+/// The `q` quantile of sorted values, interpolating linearly between neighbours (so the
+/// median of an even count is the midpoint of the middle two).
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
-    let k = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[k]
+    let at = (sorted.len() - 1) as f64 * q;
+    let (lo, hi) = (at.floor() as usize, at.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (at - lo as f64)
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
@@ -108,7 +128,7 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 /// Runs `trackplan bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let setup = &args.setup;
-    setup.request(Pose2::default(), Pose2::default())?;
+    setup.request(Pose2::default(), Pose2::default(), false)?;
     let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
@@ -125,9 +145,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     );
     let mut rows = Vec::with_capacity(pairs.len());
     for &(start, goal) in &pairs {
-        let request = setup.request(start, goal)?;
+        let request = setup.request(start, goal, false)?;
         let result = planner.plan(&map, None, &request);
-        let lower_bound = lower_bound(&map, &planner, start, goal);
+        let lower_bound = if args.no_reference {
+            None
+        } else {
+            lower_bound(&map, &planner, start, goal)
+        };
         rows.push(match result {
             Ok(r) => Row {
                 start,
@@ -151,8 +175,72 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    report(&args, &rows);
-    Ok(())
+    if let Some(file) = &args.csv {
+        write_csv(file, &rows)?;
+    }
+    let success = rows.iter().filter(|r| r.status == "ok").count() as f64 / rows.len() as f64;
+    report(&args, &rows)?;
+    match args.min_success {
+        Some(min) if success < min => Err(BelowMinSuccess { success, min }.into()),
+        _ => Ok(()),
+    }
+}
+
+/// `--min-success` was not met; `main` exits 1 (the run itself was valid).
+#[derive(Debug)]
+pub struct BelowMinSuccess {
+    /// Fraction of plans that succeeded.
+    pub success: f64,
+    /// The fraction asked for.
+    pub min: f64,
+}
+
+impl std::fmt::Display for BelowMinSuccess {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "success rate {:.1} % is below --min-success {:.1} %",
+            100.0 * self.success,
+            100.0 * self.min
+        )
+    }
+}
+
+impl std::error::Error for BelowMinSuccess {}
+
+/// A pair's length over its 2D reference, when both exist and the reference is not zero
+/// (a start == goal pair has no ratio).
+fn ratio(r: &Row) -> Option<f64> {
+    let (l, b) = (r.length?, r.lower_bound?);
+    (b > 1e-9).then(|| l / b)
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| v.to_string())
+}
+
+fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
+    let mut text = String::from(
+        "start_x,start_y,start_yaw,goal_x,goal_y,goal_yaw,status,planning_ms,length,reference,ratio,cusps\n",
+    );
+    for r in rows {
+        text.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.start.x,
+            r.start.y,
+            r.start.yaw,
+            r.goal.x,
+            r.goal.y,
+            r.goal.yaw,
+            r.status,
+            opt(r.planning_ms.is_finite().then_some(r.planning_ms)),
+            opt(r.length),
+            opt(r.lower_bound),
+            opt(ratio(r)),
+            r.cusps
+        ));
+    }
+    std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
 }
 
 /// The 2D reference length: the any-angle shortest path of the inscribed disc, over cells
@@ -164,7 +252,7 @@ fn lower_bound(map: &MapHandle, planner: &Planner, start: Pose2, goal: Pose2) ->
     any_angle_length(map, radius, start.position(), goal.position(), 20_000_000)
 }
 
-fn report(args: &BenchArgs, rows: &[Row]) {
+fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.status == "ok").collect();
     let mut times: Vec<f64> = ok.iter().map(|r| r.planning_ms).collect();
     times.sort_by(f64::total_cmp);
@@ -174,14 +262,14 @@ fn report(args: &BenchArgs, rows: &[Row]) {
         "model": args.setup.model,
         "pairs": rows.len(),
         "success_rate": ok.len() as f64 / rows.len() as f64,
-        "time_ms_mean": mean(times.iter().copied()),
-        "time_ms_median": percentile(&times, 0.5),
-        "time_ms_p95": percentile(&times, 0.95),
-        "time_ms_max": times.last().copied().unwrap_or(f64::NAN),
-        "length_mean": mean(ok.iter().filter_map(|r| r.length)),
-        "lower_bound_mean": mean(ok.iter().filter_map(|r| r.lower_bound)),
-        "length_ratio_mean": mean(ok.iter().filter_map(|r| Some(r.length? / r.lower_bound?))),
-        "cusps_mean": mean(ok.iter().map(|r| r.cusps as f64)),
+        "time_ms_mean": finite(mean(times.iter().copied())),
+        "time_ms_median": finite(percentile(&times, 0.5)),
+        "time_ms_p95": finite(percentile(&times, 0.95)),
+        "time_ms_max": finite(times.last().copied().unwrap_or(f64::NAN)),
+        "length_mean": finite(mean(ok.iter().filter_map(|r| r.length))),
+        "lower_bound_mean": finite(mean(ok.iter().filter_map(|r| r.lower_bound))),
+        "length_ratio_mean": finite(mean(ok.iter().filter_map(|r| ratio(r)))),
+        "cusps_mean": finite(mean(ok.iter().map(|r| r.cusps as f64))),
     });
     if args.json {
         let rows: Vec<_> = rows
@@ -198,27 +286,45 @@ fn report(args: &BenchArgs, rows: &[Row]) {
                 })
             })
             .collect();
-        print_json(&json!({"summary": summary, "rows": rows}));
-        return;
+        return emit_json(&json!({"summary": summary, "rows": rows}));
     }
+    let cell = |x: Option<f64>, digits: usize| x.map_or("-".into(), |v| format!("{v:.digits$}"));
+    outln!(
+        "{:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5}",
+        "pair",
+        "status",
+        "time ms",
+        "length m",
+        "ref m",
+        "ratio",
+        "cusps"
+    )?;
     for (i, r) in rows.iter().enumerate() {
-        println!(
-            "{i:4} {:<16} {:>8} ms  length {:>8}  lower bound {:>8}  cusps {}",
+        outln!(
+            "{i:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5}",
             r.status,
-            if r.planning_ms.is_finite() {
-                format!("{:.2}", r.planning_ms)
-            } else {
-                "-".into()
-            },
-            r.length.map_or("-".into(), |l| format!("{l:.2}")),
-            r.lower_bound.map_or("-".into(), |l| format!("{l:.2}")),
+            cell(r.planning_ms.is_finite().then_some(r.planning_ms), 2),
+            cell(r.length, 2),
+            cell(r.lower_bound, 2),
+            cell(ratio(r), 3),
             r.cusps
-        );
+        )?;
     }
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&summary).unwrap_or_default()
-    );
+    let num = |key: &str, digits: usize| cell(summary[key].as_f64(), digits);
+    outln!(
+        "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
+         length mean {} m, 2D reference mean {} m, ratio mean {}; cusps mean {}",
+        rows.len(),
+        100.0 * ok.len() as f64 / rows.len() as f64,
+        num("time_ms_mean", 2),
+        num("time_ms_median", 2),
+        num("time_ms_p95", 2),
+        num("time_ms_max", 2),
+        num("length_mean", 2),
+        num("lower_bound_mean", 2),
+        num("length_ratio_mean", 3),
+        num("cusps_mean", 2)
+    )
 }
 
 fn finite(x: f64) -> serde_json::Value {

@@ -1,6 +1,6 @@
 //! `trackplan map ...`: map information and footprint checks.
 
-use super::{print_json, CliError};
+use super::{emit_json, outln, short, value, CliError};
 use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
@@ -9,6 +9,7 @@ use trackplan::map::{
     load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
 use trackplan::model::Vehicle;
+use trackplan::service::convert::MAX_YAW;
 
 /// Map commands.
 #[derive(Debug, Subcommand)]
@@ -22,15 +23,18 @@ pub enum MapCmd {
         #[arg(long)]
         json: bool,
     },
-    /// Check whether the default footprint is free at a pose, and its clearance.
+    /// Check whether the vehicle's footprint is free at a pose, and its clearance. A pose
+    /// outside the map is an error (exit 2).
     Check {
         /// Which map to load.
         #[command(flatten)]
         source: MapSource,
-        /// The pose as `x,y,yaw` (m, m, rad). Parsed by the command (not clap) so a bad
-        /// value is a one-line error like every other.
+        /// The pose as `x,y,yaw` (m, m, rad).
         #[arg(long, allow_hyphen_values = true)]
         pose: String,
+        /// Vehicle profile (TOML) whose footprint to check [default: the paper's Table 1].
+        #[arg(long, value_name = "FILE")]
+        vehicle: Option<PathBuf>,
         /// Print one line of JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -42,19 +46,37 @@ pub enum MapCmd {
 pub struct MapSource {
     /// Map file: `.yaml`/`.yml` (ROS), `.pgm` (ROS defaults) or `.map` (MovingAI).
     pub file: PathBuf,
-    /// Resolution (m/cell) for formats that carry none (`.map`, bare `.pgm`).
-    #[arg(long)]
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// `.map`; refused for `.yaml`, which states its own].
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,
     /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "K", default_value_t = 1, allow_hyphen_values = true,
+          value_parser = value::int_within(1, 64))]
     pub upsample: usize,
+    /// Treat the map's unknown cells as free (default: blocked).
+    #[arg(long)]
+    pub allow_unknown: bool,
 }
 
 impl MapSource {
     /// The map as stored in the file (file-cell coordinates refer to this grid).
     pub(crate) fn load_base(&self) -> Result<OccupancyGrid, CliError> {
+        let ext = self
+            .file
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if self.resolution.is_some() && matches!(ext.as_deref(), Some("yaml" | "yml")) {
+            return Err(format!(
+                "--resolution is for maps that carry none (.pgm, .map); {} states its own",
+                self.file.display()
+            )
+            .into());
+        }
         let options = LoadOptions {
             resolution: self.resolution,
+            unknown_is_free: self.allow_unknown,
             ..LoadOptions::default()
         };
         Ok(load_map(&self.file, &options)?)
@@ -62,9 +84,6 @@ impl MapSource {
 
     /// `base` upsampled as asked.
     pub(crate) fn finish(&self, base: &OccupancyGrid) -> Result<MapHandle, CliError> {
-        if self.upsample == 0 {
-            return Err("--upsample must be at least 1".into());
-        }
         Ok(MapHandle::new(
             base.upsampled(self.upsample, MapLimits::default())?,
         ))
@@ -89,7 +108,20 @@ pub(crate) fn parse_pose(s: &str) -> Result<Pose2, String> {
             .filter(|x| x.is_finite())
             .ok_or_else(|| format!("pose component {p:?} is not a finite number"))?;
     }
+    check_yaw(v[2])?;
     Ok(Pose2::new(v[0], v[1], v[2]))
+}
+
+/// Refuses a heading beyond ±[`MAX_YAW`] rad (it has lost its precision), like the service.
+pub(crate) fn check_yaw(yaw: f64) -> Result<(), String> {
+    if yaw.is_finite() && yaw.abs() <= MAX_YAW {
+        Ok(())
+    } else {
+        Err(format!(
+            "yaw {} rad is beyond ±{MAX_YAW:e} rad, where an angle has lost its precision",
+            short(yaw)
+        ))
+    }
 }
 
 /// Runs a map command.
@@ -100,36 +132,50 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
             let g = map.grid();
             let version = format!("{:016x}", map.version());
             if json {
-                print_json(&json!({
+                emit_json(&json!({
                     "width": g.width(),
                     "height": g.height(),
                     "resolution": g.resolution(),
                     "occupied_fraction": g.occupied_fraction(),
                     "version": version,
-                }));
+                }))?;
             } else {
-                println!("width: {} cells", g.width());
-                println!("height: {} cells", g.height());
-                println!("resolution: {} m/cell", g.resolution());
-                println!("occupied_fraction: {:.4}", g.occupied_fraction());
-                println!("version: {version}");
+                outln!("width: {} cells", g.width())?;
+                outln!("height: {} cells", g.height())?;
+                outln!("resolution: {} m/cell", g.resolution())?;
+                outln!("occupied_fraction: {:.4}", g.occupied_fraction())?;
+                outln!("version: {version}")?;
             }
         }
-        MapCmd::Check { source, pose, json } => {
+        MapCmd::Check {
+            source,
+            pose,
+            vehicle,
+            json,
+        } => {
             let pose = parse_pose(&pose)?;
+            let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
             let map = source.load()?;
-            let checker = CollisionChecker::new(map, Footprint::from_vehicle(&Vehicle::default())?);
+            if !map.grid().contains(pose.position()) {
+                return Err(format!(
+                    "pose ({}, {}) is outside the map",
+                    short(pose.x),
+                    short(pose.y)
+                )
+                .into());
+            }
+            let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
             let free = checker.pose_free(pose);
             let clearance = checker.pose_clearance(pose);
             if json {
-                print_json(&json!({
+                emit_json(&json!({
                     "pose": [pose.x, pose.y, pose.yaw],
                     "free": free,
                     "clearance": clearance,
-                }));
+                }))?;
             } else {
-                println!("free: {free}");
-                println!("clearance: {clearance:.3} m");
+                outln!("free: {free}")?;
+                outln!("clearance: {clearance:.3} m")?;
             }
         }
     }

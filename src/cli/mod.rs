@@ -61,7 +61,140 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
-/// Prints `value` as one line of JSON on stdout.
+/// Prints `value` as one line of JSON on stdout (panics if stdout fails; prefer
+/// [`emit_json`]).
 pub fn print_json(value: &serde_json::Value) {
     println!("{value}");
+}
+
+/// Prints `value` as one line of JSON on stdout; a write error is an error.
+pub fn emit_json(value: &serde_json::Value) -> Result<(), CliError> {
+    out(format_args!("{value}\n"))
+}
+
+/// Stdout could not be written (a full disk, `> /dev/full`); `main` exits 1 with one line.
+#[derive(Debug)]
+pub struct WriteError(pub std::io::Error);
+
+impl std::fmt::Display for WriteError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write to stdout: {}", self.0)
+    }
+}
+
+impl std::error::Error for WriteError {}
+
+/// Writes to stdout and flushes, so a write error is an error here and not a panic in
+/// `println!`. (A closed pipe ends the process quietly through SIGPIPE, see `main`.) Every
+/// command prints through this, usually via [`outln!`].
+pub fn out(args: std::fmt::Arguments<'_>) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_fmt(args)
+        .and_then(|()| stdout.flush())
+        .map_err(|e| WriteError(e).into())
+}
+
+/// `println!` that returns a [`CliError`] instead of panicking when stdout fails.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::out(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+pub(crate) use outln;
+
+/// A number for messages: plain when that is short, else to 6 decimals or 4 significant
+/// digits in exponent form, so `1e308` does not print 309 digits.
+pub fn short(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 12 {
+        plain
+    } else if (1e-3..1e6).contains(&x.abs()) {
+        let fixed = format!("{x:.6}");
+        fixed
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// Value parsers for numeric options: each names what is allowed, and clap adds the option.
+pub mod value {
+    use super::short;
+
+    fn number(s: &str) -> Result<f64, String> {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| "must be a finite number".to_string())
+    }
+
+    /// A finite number `>= 0`.
+    pub fn non_negative(s: &str) -> Result<f64, String> {
+        let x = number(s)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("must be at least 0, got {}", short(x)))
+        }
+    }
+
+    /// A finite number `> 0`.
+    pub fn positive(s: &str) -> Result<f64, String> {
+        let x = number(s)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("must be greater than 0, got {}", short(x)))
+        }
+    }
+
+    /// A finite number (any sign).
+    pub fn finite(s: &str) -> Result<f64, String> {
+        number(s)
+    }
+
+    /// A finite number in `lo..=hi`.
+    pub fn within(lo: f64, hi: f64) -> impl Fn(&str) -> Result<f64, String> + Clone {
+        move |s| {
+            let x = number(s)?;
+            if (lo..=hi).contains(&x) {
+                Ok(x)
+            } else {
+                Err(format!(
+                    "must be between {} and {}, got {}",
+                    short(lo),
+                    short(hi),
+                    short(x)
+                ))
+            }
+        }
+    }
+
+    /// A whole number `>= 1` (milliseconds, counts).
+    pub fn positive_int(s: &str) -> Result<u64, String> {
+        match s.trim().parse::<i128>() {
+            Ok(n) if n >= 1 && n <= u64::MAX as i128 => Ok(n as u64),
+            Ok(n) if n < 1 => Err(format!("must be at least 1, got {n}")),
+            _ => Err("must be a whole number".into()),
+        }
+    }
+
+    /// A whole number in `lo..=hi`.
+    pub fn int_within(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+        move |s| match s.trim().parse::<i128>() {
+            Ok(n) if (lo as i128..=hi as i128).contains(&n) => Ok(n as usize),
+            Ok(n) => Err(format!("must be between {lo} and {hi}, got {n}")),
+            _ => Err(format!("must be a whole number between {lo} and {hi}")),
+        }
+    }
+
+    /// A fraction in `0..=1`.
+    pub fn fraction(s: &str) -> Result<f64, String> {
+        within(0.0, 1.0)(s)
+    }
 }

@@ -1,55 +1,89 @@
 //! `trackplan plan`: one plan on a map file.
 
 use super::map::{parse_pose, MapSource};
-use super::{print_json, CliError};
+use super::{emit_json, outln, short, value, CliError};
 use clap::Args;
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
-use trackplan::geometry::Pose2;
+use trackplan::geometry::{Point2, Pose2};
+use trackplan::map::PointObstacles;
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
+use trackplan::plan::{GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
 
-/// What `plan` and `bench` share: the map, the vehicle and model, the mode, the budget and
-/// the search tunables (defaults: [`PlannerConfig::default`]).
+/// What `plan`, `bench` and `simulate` share: the map, the vehicle and model, the mode, the
+/// budget, the goal tolerance and the search tunables.
 #[derive(Debug, Args)]
 pub struct PlanSetup {
     /// Map file (`.yaml` ROS, `.pgm`, `.map` MovingAI).
     #[arg(long = "map")]
     pub map: PathBuf,
-    /// Resolution (m/cell) for formats that carry none.
-    #[arg(long)]
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// `.map`; refused for `.yaml`, which states its own].
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,
     /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "K", default_value_t = 1, allow_hyphen_values = true,
+          value_parser = value::int_within(1, 64))]
     pub upsample: usize,
+    /// Treat the map's unknown cells as free (default: blocked).
+    #[arg(long)]
+    pub allow_unknown: bool,
     /// Allowed motions: tracked (forward, reverse, pivots), forward, or reverse.
     #[arg(long, default_value = "tracked")]
     pub mode: String,
     /// Turning model for the primitives: fitted, physics or ideal.
     #[arg(long, default_value = "fitted")]
     pub model: String,
-    /// Vehicle profile (TOML); default: the paper's Table 1.
-    #[arg(long)]
+    /// Vehicle profile (TOML) [default: the paper's Table 1].
+    #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
     /// Wall-clock budget per plan (ms).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, value_name = "MS", default_value_t = 1000, allow_hyphen_values = true,
+          value_parser = value::positive_int)]
     pub time_budget_ms: u64,
     /// Clearance to keep from obstacles (m); reduced to what the start and goal have.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, value_name = "M", default_value_t = 0.0, allow_hyphen_values = true,
+          value_parser = value::non_negative)]
     pub safety_margin: f64,
-    /// Heuristic weight (>= 1; larger is faster and less optimal).
-    #[arg(long)]
-    pub heuristic_weight: Option<f64>,
+    /// How close the end must come to the goal: `POS` (m) or `POS,YAW` (m, rad); a goal yaw
+    /// of `any` overrides YAW.
+    #[arg(long, value_name = "POS[,YAW]", default_value = "0.1,0.1",
+          allow_hyphen_values = true, value_parser = parse_tolerance)]
+    pub goal_tolerance: GoalTolerance,
+    /// Heuristic weight (1 = plain A*; larger is faster and less optimal).
+    #[arg(long, value_name = "W", default_value_t = PlannerConfig::default().heuristic_weight,
+          allow_hyphen_values = true, value_parser = value::within(1.0, 10.0))]
+    pub heuristic_weight: f64,
     /// Search lattice cell (m).
-    #[arg(long)]
-    pub lattice_cell: Option<f64>,
-    /// Heading bins of the search lattice.
-    #[arg(long)]
-    pub yaw_bins: Option<usize>,
+    #[arg(long, value_name = "M", default_value_t = PlannerConfig::default().cell,
+          allow_hyphen_values = true, value_parser = value::within(0.01, 10.0))]
+    pub lattice_cell: f64,
+    /// Heading bins of the search lattice (the pivot primitives need at least 12).
+    #[arg(long, value_name = "N", default_value_t = PlannerConfig::default().yaw_bins,
+          allow_hyphen_values = true, value_parser = value::int_within(12, 720))]
+    pub yaw_bins: usize,
     /// Curvature levels per side for the driving primitives.
-    #[arg(long)]
-    pub turn_levels: Option<usize>,
+    #[arg(long, value_name = "N", default_value_t = PlannerConfig::default().turn_levels,
+          allow_hyphen_values = true, value_parser = value::int_within(1, 8))]
+    pub turn_levels: usize,
+}
+
+/// Parses `POS` or `POS,YAW` (both finite and > 0; YAW at most pi).
+fn parse_tolerance(s: &str) -> Result<GoalTolerance, String> {
+    let (pos, yaw) = match s.split_once(',') {
+        Some((p, y)) => (p, Some(y)),
+        None => (s, None),
+    };
+    let position = value::positive(pos).map_err(|e| format!("position {e}"))?;
+    let yaw = match yaw {
+        None => GoalTolerance::default().yaw,
+        Some(y) => Some(
+            value::within(1e-6, std::f64::consts::PI)(y).map_err(|e| format!("yaw {e} (rad)"))?,
+        ),
+    };
+    Ok(GoalTolerance { position, yaw })
 }
 
 impl PlanSetup {
@@ -59,17 +93,19 @@ impl PlanSetup {
             file: self.map.clone(),
             resolution: self.resolution,
             upsample: self.upsample,
+            allow_unknown: self.allow_unknown,
         }
     }
 
     /// The default config with the given overrides.
     pub fn config(&self) -> PlannerConfig {
-        let mut c = PlannerConfig::default();
-        c.heuristic_weight = self.heuristic_weight.unwrap_or(c.heuristic_weight);
-        c.cell = self.lattice_cell.unwrap_or(c.cell);
-        c.yaw_bins = self.yaw_bins.unwrap_or(c.yaw_bins);
-        c.turn_levels = self.turn_levels.unwrap_or(c.turn_levels);
-        c
+        PlannerConfig {
+            heuristic_weight: self.heuristic_weight,
+            cell: self.lattice_cell,
+            yaw_bins: self.yaw_bins,
+            turn_levels: self.turn_levels,
+            ..PlannerConfig::default()
+        }
     }
 
     /// A planner with its per-vehicle tables built, so plan times exclude start-up work.
@@ -81,15 +117,22 @@ impl PlanSetup {
         Ok(planner)
     }
 
-    /// A request from `start` to `goal` in the chosen mode and budget.
-    pub(crate) fn request(&self, start: Pose2, goal: Pose2) -> Result<PlanRequest, CliError> {
-        if self.time_budget_ms == 0 {
-            return Err("--time-budget-ms must be positive".into());
-        }
+    /// A request from `start` to `goal` in the chosen mode, budget and tolerance;
+    /// `yaw_free` accepts any final heading.
+    pub(crate) fn request(
+        &self,
+        start: Pose2,
+        goal: Pose2,
+        yaw_free: bool,
+    ) -> Result<PlanRequest, CliError> {
         let mode: PlanMode = self.mode.parse()?;
         let mut request = PlanRequest::new(start, goal).with_mode(mode);
         request.time_budget = Duration::from_millis(self.time_budget_ms);
         request.safety_margin = self.safety_margin;
+        request.tolerance = self.goal_tolerance;
+        if yaw_free {
+            request.tolerance.yaw = None;
+        }
         Ok(request)
     }
 }
@@ -106,6 +149,12 @@ pub struct PlanArgs {
     /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
     #[arg(long, allow_hyphen_values = true)]
     pub goal: String,
+    /// Sensor points to avoid: `x y` (m) per line, or CSV with an `x,y` header.
+    #[arg(long, value_name = "FILE")]
+    pub points: Option<PathBuf>,
+    /// Write the dense poses to FILE: CSV (`x,y,yaw`) or JSON, by the extension.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -113,7 +162,8 @@ pub struct PlanArgs {
     #[arg(long)]
     pub profile: bool,
     /// Sample period of the profile and references (s).
-    #[arg(long, default_value_t = 0.02, requires = "profile")]
+    #[arg(long, value_name = "S", default_value_t = 0.02, requires = "profile",
+          allow_hyphen_values = true, value_parser = value::positive)]
     pub dt: f64,
 }
 
@@ -125,39 +175,138 @@ pub(crate) fn parse_goal(s: &str) -> Result<(Pose2, bool), String> {
     }
 }
 
+/// How `--out` writes poses.
+#[derive(Debug, Clone, Copy)]
+enum PoseFormat {
+    Csv,
+    Json,
+}
+
+fn pose_format(file: &Path) -> Result<PoseFormat, CliError> {
+    match file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("csv") => Ok(PoseFormat::Csv),
+        Some("json") => Ok(PoseFormat::Json),
+        _ => Err(format!(
+            "--out {}: the file must end in .csv or .json",
+            file.display()
+        )
+        .into()),
+    }
+}
+
+fn write_poses(file: &Path, format: PoseFormat, poses: &[Pose2]) -> Result<(), CliError> {
+    let text = match format {
+        PoseFormat::Csv => {
+            let mut t = String::from("x,y,yaw\n");
+            for p in poses {
+                t.push_str(&format!("{},{},{}\n", p.x, p.y, p.yaw));
+            }
+            t
+        }
+        PoseFormat::Json => {
+            let v: Vec<Value> = poses
+                .iter()
+                .map(|p| json!({"x": p.x, "y": p.y, "yaw": p.yaw}))
+                .collect();
+            format!("{}\n", Value::from(v))
+        }
+    };
+    std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
+}
+
+/// Reads sensor points: `x y` or `x,y` per line; blank lines and `#` comments are skipped,
+/// and a first line that is not two numbers is taken as a CSV header. Errors name file:line.
+pub(crate) fn read_points(file: &Path) -> Result<Vec<Point2>, CliError> {
+    let text = std::fs::read(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    let text = String::from_utf8(text).map_err(|e| {
+        format!(
+            "{}: not a text file (invalid UTF-8 at byte {})",
+            file.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    let mut points = Vec::new();
+    let mut seen_line = false;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let numbers: Option<Vec<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
+        let first = !seen_line;
+        seen_line = true;
+        match numbers {
+            Some(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => {
+                points.push(Point2::new(v[0], v[1]));
+            }
+            None if first && fields.len() == 2 => {} // a CSV header such as `x,y`
+            _ => {
+                let shown: String = line.chars().take(40).collect();
+                return Err(format!(
+                    "{}:{}: expected two finite numbers `x y` (m), got `{shown}`",
+                    file.display(),
+                    i + 1
+                )
+                .into());
+            }
+        }
+    }
+    Ok(points)
+}
+
 /// Runs `trackplan plan`.
 pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let start = parse_pose(&args.start)?;
     let (goal, yaw_free) = parse_goal(&args.goal)?;
-    let mut request = args.setup.request(start, goal)?;
-    if yaw_free {
-        request.tolerance.yaw = None;
-    }
+    let request = args.setup.request(start, goal, yaw_free)?;
+    let out_format = args.out.as_deref().map(pose_format).transpose()?;
+    let points = match &args.points {
+        Some(file) => {
+            let points = read_points(file)?;
+            Some(Arc::new(
+                PointObstacles::new(&points).map_err(|e| format!("{}: {e}", file.display()))?,
+            ))
+        }
+        None => None,
+    };
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
     planner.prepare(&map);
-    let result = planner.plan(&map, None, &request);
+    let result = planner.plan(&map, points, &request);
     let timed = match (&result, args.profile) {
-        (Ok(r), true) => Some(profile::timed(&args.setup, r, args.dt)?),
+        (Ok(r), true) if !r.segments.is_empty() => Some(profile::timed(&args.setup, r, args.dt)?),
         _ => None,
     };
+    if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
+        write_poses(file, format, &r.poses)?;
+    }
     match (&result, args.json) {
         (Ok(r), true) => {
             let mut value = result_json(r);
+            value["already_at_goal"] = json!(r.segments.is_empty());
             if let Some(t) = &timed {
                 profile::add_json(&mut value, t);
             }
-            print_json(&value);
+            emit_json(&value)?;
         }
         (Ok(r), false) => {
-            print_text(r);
+            print_text(r, &request)?;
             if let Some(t) = &timed {
-                profile::print_text(t);
+                profile::print_text(t)?;
             }
         }
         (Err(e), true) => {
-            print_json(&json!({"status": e.code(), "message": e.to_string()}));
+            emit_json(&json!({"status": e.code(), "message": e.to_string()}))?;
         }
         (Err(_), false) => {}
     }
@@ -184,32 +333,63 @@ pub fn result_json(r: &PlanResult) -> Value {
     })
 }
 
-fn print_text(r: &PlanResult) {
+fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
     let s = r.stats;
-    println!(
+    if r.segments.is_empty() {
+        let d = request.start.position().distance(request.goal.position());
+        return outln!(
+            "plan: nothing to drive: the start is already within the goal tolerance ({} m away, \
+             tolerance {} m; see --goal-tolerance)",
+            short(d),
+            short(request.tolerance.position)
+        );
+    }
+    outln!(
         "plan: {:.2} m ({:.2} m reverse), {} cusps, {:.2} rad pivoted, min clearance {:.3} m, {} expansions, {:.1} ms",
         s.length, s.reverse_length, s.cusps, s.pivot_angle, s.min_clearance, s.expansions, s.planning_ms
-    );
+    )?;
+    outln!(
+        "  {:<6} {:>8} {:>8} {:>8}  {:>8}  {:>8}  {:>10}  {:>3}  {:>15}",
+        "kind",
+        "x m",
+        "y m",
+        "yaw rad",
+        "length m",
+        "turn rad",
+        "curv 1/m",
+        "dir",
+        "sprockets rad/s"
+    )?;
     for g in &r.segments {
-        println!(
-            "  {:<6} from ({:8.3}, {:8.3}, {:7.3})  length {:7.3}{}  curvature {:+.4}  dir {:+}  sprockets ({:+.2}, {:+.2}) rad/s",
+        let (length, turn) = if g.is_pivot() {
+            (
+                "-".to_string(),
+                format!("{:+.3}", g.length * f64::from(g.direction)),
+            )
+        } else {
+            (format!("{:.3}", g.length), "-".to_string())
+        };
+        outln!(
+            "  {:<6} {:8.3} {:8.3} {:8.3}  {:>8}  {:>8}  {:>+10.4}  {:>+3}  {:+7.2} {:+7.2}",
             format!("{:?}", g.kind).to_lowercase(),
             g.start.x,
             g.start.y,
             g.start.yaw,
-            g.length,
-            if g.is_pivot() { " rad" } else { " m  " },
+            length,
+            turn,
             g.curvature,
             g.direction,
             g.sprockets.left,
             g.sprockets.right
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// `plan --profile`: the timed path, in its own functions so the planning code stays apart.
 mod profile {
     use super::{CliError, PlanSetup};
+    use crate::cli::outln;
     use serde_json::{json, Value};
     use std::sync::Arc;
     use trackplan::model::{ModelKind, TurningModel, Vehicle};
@@ -265,15 +445,15 @@ mod profile {
         value["stats"]["energy_j"] = json!(t.profile.energy);
     }
 
-    pub(super) fn print_text(t: &Timed) {
+    pub(super) fn print_text(t: &Timed) -> Result<(), CliError> {
         let p = &t.profile;
-        println!(
+        outln!(
             "profile: {:.2} s, {:.1} J, peak sprocket {:.2} rad/s, {} of {} samples outside the fitted model's domain",
             p.duration,
             p.energy,
             p.peak_sprocket_speed,
             p.outside_fitted_domain,
             p.samples.len()
-        );
+        )
     }
 }

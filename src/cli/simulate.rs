@@ -3,7 +3,7 @@
 
 use super::map::parse_pose;
 use super::plan::{parse_goal, PlanSetup};
-use super::{print_json, CliError};
+use super::{emit_json, outln, CliError};
 use clap::Args;
 use serde_json::json;
 use std::io::Write;
@@ -34,13 +34,13 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "")]
     pub perturb: String,
     /// Seed of the measurement noise.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
-    /// Controller: full (default), plain, integral or pivot-safe.
+    /// Controller: full, plain, integral or pivot-safe.
     #[arg(long, default_value = "full")]
     pub controller: String,
     /// Write every simulation step to this CSV file.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -68,10 +68,7 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let (goal, yaw_free) = parse_goal(&args.goal)?;
     let perturbations: Perturbations = args.perturb.parse()?;
     let variant = parse_variant(&args.controller)?;
-    let mut request = args.setup.request(start, goal)?;
-    if yaw_free {
-        request.tolerance.yaw = None;
-    }
+    let request = args.setup.request(start, goal, yaw_free)?;
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     let plan = planner.plan(&map, None, &request)?;
@@ -93,13 +90,13 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         write_csv(file, &report)?;
     }
     if args.json {
-        print_json(&report_json(
+        emit_json(&report_json(
             &report,
             trajectory.duration(),
             plan.stats.length,
-        ));
+        ))?;
     } else {
-        print_text(&report, trajectory.duration(), plan.stats.length);
+        print_text(&report, trajectory.duration(), plan.stats.length)?;
     }
     Ok(())
 }
@@ -122,19 +119,21 @@ pub fn report_json(r: &SimReport, duration: f64, length: f64) -> serde_json::Val
     })
 }
 
-fn print_text(r: &SimReport, duration: f64, length: f64) {
-    println!("path {length:.2} m in {duration:.2} s");
-    println!(
+fn print_text(r: &SimReport, duration: f64, length: f64) -> Result<(), CliError> {
+    outln!("path {length:.2} m in {duration:.2} s")?;
+    outln!(
         "cross-track: max {:.4} m, rms {:.4} m, max after 3 s {:.4} m",
-        r.max_cross_track_m, r.rms_cross_track_m, r.max_cross_track_after_3s_m
-    );
-    println!(
+        r.max_cross_track_m,
+        r.rms_cross_track_m,
+        r.max_cross_track_after_3s_m
+    )?;
+    outln!(
         "final: position {:.4} m, heading {:.4} rad; saturated {:.1} % of steps; collision-free: {}",
         r.final_position_error_m,
         r.final_heading_error_rad,
         100.0 * r.saturated_fraction,
         r.collision_free.unwrap_or(false)
-    );
+    )
 }
 
 fn write_csv(file: &PathBuf, r: &SimReport) -> Result<(), CliError> {
