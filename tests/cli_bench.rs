@@ -1,0 +1,190 @@
+//! `trackplan bench`: summaries computed from its own rows by the usual definitions, its
+//! inputs, its CSV and its exit status.
+
+mod cli_common;
+
+use cli_common::{run, shipped};
+use serde_json::Value;
+use std::path::PathBuf;
+
+fn temp_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("trackplan-cli-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// One real plan and one start == goal pair (0 m path, 0 m reference: no ratio).
+const TWO_PAIRS: &str = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+                            {"start": [2, 3, 1.5708], "goal": [2, 3, 1.5708]}]"#;
+
+fn bench_json(extra: &[&str]) -> Value {
+    let pairs = temp_file("two.json", TWO_PAIRS);
+    let map = shipped("warehouse.yaml");
+    let mut args = vec![
+        "bench",
+        "--map",
+        &map,
+        "--pairs",
+        pairs.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend(extra);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn a_start_equal_to_goal_pair_is_left_out_of_the_ratio_and_the_median_of_two_is_their_midpoint() {
+    let v = bench_json(&[]);
+    let rows = v["rows"].as_array().unwrap();
+    let s = &v["summary"];
+    assert_eq!(rows[1]["status"], "ok");
+    // The one defined ratio is the mean.
+    let ratio = rows[0]["length"].as_f64().unwrap() / rows[0]["lower_bound"].as_f64().unwrap();
+    let mean = s["length_ratio_mean"].as_f64().expect("a number, not null");
+    assert!((mean - ratio).abs() < 1e-12, "{mean} vs {ratio}");
+    let (t0, t1) = (
+        rows[0]["planning_ms"].as_f64().unwrap(),
+        rows[1]["planning_ms"].as_f64().unwrap(),
+    );
+    let median = s["time_ms_median"].as_f64().unwrap();
+    assert!(
+        (median - 0.5 * (t0 + t1)).abs() < 1e-9,
+        "{median} vs {t0}, {t1}"
+    );
+}
+
+#[test]
+fn no_reference_skips_the_2d_reference_and_csv_has_one_row_per_pair() {
+    let csv = std::env::temp_dir().join(format!("trackplan-bench-{}.csv", std::process::id()));
+    let v = bench_json(&["--no-reference", "--csv", csv.to_str().unwrap()]);
+    let rows = v["rows"].as_array().unwrap();
+    assert!(rows.iter().all(|r| r["lower_bound"].is_null()));
+    assert!(v["summary"]["length_ratio_mean"].is_null());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + rows.len());
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let length_col = header.iter().position(|h| *h == "length").unwrap();
+    let status_col = header.iter().position(|h| *h == "status").unwrap();
+    for (line, row) in lines[1..].iter().zip(rows) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len());
+        assert_eq!(cells[status_col], row["status"].as_str().unwrap());
+        let len: f64 = cells[length_col].parse().unwrap();
+        assert!((len - row["length"].as_f64().unwrap()).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn text_output_is_a_table_with_a_header_and_a_summary_line_not_json() {
+    let pairs = temp_file("text.json", TWO_PAIRS);
+    let map = shipped("warehouse.yaml");
+    let (code, out, err) = run(&[
+        "bench",
+        "--map",
+        &map,
+        "--pairs",
+        pairs.to_str().unwrap(),
+        "--no-reference",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 4, "{out}");
+    assert!(lines[0].contains("status") && lines[0].contains("length m"));
+    assert!(lines[3].starts_with("2 pairs, 100.0 % succeeded"), "{out}");
+    assert!(!out.contains('{'), "{out}");
+}
+
+#[test]
+fn min_success_turns_a_failed_pair_into_exit_status_1() {
+    // The second start is inside a rack: 50 % succeed.
+    let pairs = temp_file(
+        "half.json",
+        r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+            {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#,
+    );
+    let map = shipped("warehouse.yaml");
+    let base = [
+        "bench",
+        "--map",
+        &map,
+        "--pairs",
+        pairs.to_str().unwrap(),
+        "--no-reference",
+    ];
+    let with = |r: &str| {
+        let mut a = base.to_vec();
+        a.extend(["--min-success", r, "--json"]);
+        run(&a)
+    };
+    let (code, out, err) = with("0.6");
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("50.0 %"), "{err}");
+    // The report is still printed.
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["summary"]["success_rate"], 0.5);
+    assert_eq!(with("0.5").0, 0);
+    let (code, _, err) = with("1.5");
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--min-success") && err.contains("between 0 and 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_pairs_files_and_missing_inputs_are_one_line_errors() {
+    let map = shipped("warehouse.yaml");
+    let unknown_key = temp_file(
+        "extra.json",
+        r#"[{"start": [2, 3, 0], "goal": [20, 16, 0], "tolerance": 1}]"#,
+    );
+    let huge_yaw = temp_file(
+        "yaw.json",
+        r#"[{"start": [2, 3, 1e300], "goal": [20, 16, 0]}]"#,
+    );
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "bench",
+                "--map",
+                &map,
+                "--pairs",
+                unknown_key.to_str().unwrap(),
+            ],
+            "unknown field `tolerance`",
+        ),
+        (
+            vec![
+                "bench",
+                "--map",
+                &map,
+                "--pairs",
+                huge_yaw.to_str().unwrap(),
+            ],
+            "1e4",
+        ),
+        (vec!["bench", "--map", &map], "--pairs"),
+        (
+            vec![
+                "bench", "--map", &map, "--pairs", "a.json", "--scen", "b.scen",
+            ],
+            "cannot be used with",
+        ),
+    ];
+    for (args, needle) in cases {
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    // The usage says one of the two is required.
+    let (_, help, _) = run(&["bench", "--help"]);
+    assert!(help.contains("<--pairs <FILE>|--scen <FILE>>"), "{help}");
+}

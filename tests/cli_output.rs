@@ -1,0 +1,81 @@
+//! Where the CLI's output goes: a failing stdout is a clean error, a closed pipe is quiet.
+
+mod cli_common;
+
+use cli_common::shipped;
+use std::process::{Command, Stdio};
+
+/// Runs `trackplan args...` with stdout on `/dev/full` (every write fails with ENOSPC).
+fn run_into_full_disk(args: &[&str]) -> (Option<i32>, String) {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full exists on Linux");
+    let out = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+        .args(args)
+        .stdout(full)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_full_stdout_is_one_line_and_status_1_for_every_output_kind() {
+    let map = shipped("warehouse.yaml");
+    let cases: Vec<Vec<&str>> = vec![
+        // text and JSON of plan, map, model
+        vec![
+            "plan",
+            "--map",
+            &map,
+            "--start",
+            "2,3,1.5708",
+            "--goal",
+            "20,16,0",
+        ],
+        vec![
+            "plan",
+            "--map",
+            &map,
+            "--start",
+            "2,3,1.5708",
+            "--goal",
+            "20,16,0",
+            "--json",
+        ],
+        vec!["map", "info", &map],
+        vec!["map", "info", &map, "--json"],
+        vec!["map", "check", &map, "--pose", "8.5,1.1,0.3"],
+        vec!["model", "solve", "--wl", "5", "--wr", "10"],
+        vec!["model", "solve", "--wl", "5", "--wr", "10", "--json"],
+    ];
+    for args in &cases {
+        let (code, err) = run_into_full_disk(args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("No space left on device"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_closed_pipe_ends_without_a_word_on_stderr() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+        .args(["model", "fit"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_ne!(out.status.code(), Some(101));
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
