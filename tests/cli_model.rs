@@ -109,3 +109,38 @@ fn bad_input_exits_non_zero_with_one_line() {
     assert_ne!(code, 0);
     assert!(err.contains("axles"), "{err}");
 }
+
+#[test]
+fn a_standstill_has_no_radius_and_no_icr() {
+    let (code, out, err) = run(&["model", "solve", "--wl", "0", "--wr", "0", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["radius"].is_null(), "{out}");
+    assert!(v["rx"].is_null() && v["ry"].is_null(), "{out}");
+    assert_eq!(v["wz"].as_f64(), Some(0.0));
+    let (code, out, _) = run(&["model", "solve", "--wl", "0", "--wr", "0"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("radius = none (standstill)"), "{out}");
+    assert!(!out.contains("radius = 0.0"), "{out}");
+}
+
+#[test]
+fn speeds_beyond_the_vehicles_limit_are_refused_with_the_limit() {
+    let limit = trackplan::model::Vehicle::default().max_sprocket_speed;
+    let over = format!("{}", limit * 5.0);
+    let under_minus = format!("{}", -limit * 1.01);
+    for args in [
+        vec!["model", "solve", "--wl", "1", "--wr", over.as_str()],
+        vec!["model", "solve", "--wl", under_minus.as_str(), "--wr", "1"],
+    ] {
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(out.is_empty());
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(&format!("±{limit} rad/s")), "{err}");
+    }
+    // At the limit itself it solves.
+    let at = format!("{limit}");
+    let (code, _, err) = run(&["model", "solve", "--wl", "1", "--wr", &at]);
+    assert_eq!(code, 0, "{err}");
+}
