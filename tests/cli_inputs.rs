@@ -37,7 +37,7 @@ fn negative_numbers_are_read_as_values_and_refused_for_what_they_are() {
         ("--resolution", "-1", "greater than 0"),
         ("--time-budget-ms", "-5", "at least 1"),
         ("--heuristic-weight", "-2", "between 1 and 10"),
-        ("--upsample", "-3", "between 1 and 64"),
+        ("--upsample", "-3", "between 1 and 1000"),
     ] {
         let err = plan_with(&[option, value]);
         assert!(!err.contains("unexpected argument"), "{err}");

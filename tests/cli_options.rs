@@ -8,6 +8,10 @@ use serde_json::Value;
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 
+/// The start yaw as typed on the command line (`1.5708`, not exactly pi/2).
+#[allow(clippy::approx_constant)]
+const TYPED_NORTH: f64 = 1.5708;
+
 fn temp_path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("trackplan-cli-options-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -142,7 +146,7 @@ fn a_goal_within_tolerance_says_so_and_a_tighter_tolerance_drives_there() {
         ((x - 2.05).powi(2) + (y - 3.0).powi(2)).sqrt() <= 0.01 + 1e-9,
         "{last}"
     );
-    let dyaw = (yaw - 1.5708 + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+    let dyaw = (yaw - TYPED_NORTH + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
         - std::f64::consts::PI;
     assert!(dyaw.abs() <= 0.02 + 1e-9, "{last}");
 
@@ -247,7 +251,7 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
         (end["x"].as_f64(), end["y"].as_f64()),
         (Some(20.0), Some(16.0))
     );
-    assert_eq!(from_csv[0], [2.0, 3.0, 1.5708]);
+    assert_eq!(from_csv[0], [2.0, 3.0, TYPED_NORTH]);
     let last = from_csv.last().unwrap();
     assert!(((last[0] - 20.0).powi(2) + (last[1] - 16.0).powi(2)).sqrt() <= 0.1 + 1e-9);
     // Dense: consecutive poses at most one 5 cm map cell apart.

@@ -25,7 +25,7 @@ pub struct PlanSetup {
     pub resolution: Option<f64>,
     /// Split every map cell into K x K cells (for coarse grids such as MovingAI maps).
     #[arg(long, value_name = "K", default_value_t = 1, allow_hyphen_values = true,
-          value_parser = value::int_within(1, 64))]
+          value_parser = value::int_within(1, 1000))]
     pub upsample: usize,
     /// Treat the map's unknown cells as free (default: blocked).
     #[arg(long)]
