@@ -38,6 +38,7 @@ fn map_check_outside_the_map_is_an_error_on_every_side() {
     for pose in ["30.5,5,0", "-0.5,5,0", "5,20.5,0", "5,-0.5,0"] {
         let err = refused(&["map", "check", &map, "--pose", pose]);
         assert!(err.contains("outside the map"), "{pose}: {err}");
+        assert!(err.contains("x 0 to 30 m, y 0 to 20 m"), "{pose}: {err}");
     }
     ok_json(&["map", "check", &map, "--pose", "8.5,1.1,0.3", "--json"]);
 }
@@ -131,6 +132,12 @@ fn a_goal_within_tolerance_says_so_and_a_tighter_tolerance_drives_there() {
     let v = ok_json(&json);
     assert_eq!(v["already_at_goal"], true);
     assert!(v["segments"].as_array().unwrap().is_empty());
+
+    // Nothing to drive is nothing to simulate, said as such.
+    let mut sim = base.to_vec();
+    sim[0] = "simulate";
+    let err = refused(&sim);
+    assert!(err.contains("nothing to simulate"), "{err}");
 
     let mut tight = base.to_vec();
     tight.extend(["--goal-tolerance", "0.01,0.02", "--json"]);

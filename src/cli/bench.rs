@@ -313,7 +313,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     let num = |key: &str, digits: usize| cell(summary[key].as_f64(), digits);
     outln!(
         "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
-         length mean {} m, 2D reference mean {} m, ratio mean {}; cusps mean {}",
+         length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}",
         rows.len(),
         100.0 * ok.len() as f64 / rows.len() as f64,
         num("time_ms_mean", 2),

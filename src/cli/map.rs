@@ -157,10 +157,15 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
             let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
             let map = source.load()?;
             if !map.grid().contains(pose.position()) {
+                let (o, (w, h)) = (map.grid().origin(), map.grid().extent());
                 return Err(format!(
-                    "pose ({}, {}) is outside the map",
+                    "pose ({}, {}) is outside the map (x {} to {} m, y {} to {} m)",
                     short(pose.x),
-                    short(pose.y)
+                    short(pose.y),
+                    short(o.x),
+                    short(o.x + w),
+                    short(o.y),
+                    short(o.y + h)
                 )
                 .into());
             }

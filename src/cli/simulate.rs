@@ -72,6 +72,13 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     let plan = planner.plan(&map, None, &request)?;
+    if plan.segments.is_empty() {
+        return Err(format!(
+            "nothing to simulate: the start is already within {} m of the goal (see --goal-tolerance)",
+            super::short(request.tolerance.position)
+        )
+        .into());
+    }
     let kind: ModelKind = args.setup.model.parse()?;
     let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
     let model = Arc::new(TurningModel::build(kind, &vehicle)?);
