@@ -180,7 +180,8 @@ pub mod value {
         match s.trim().parse::<i128>() {
             Ok(n) if n >= 1 && n <= u64::MAX as i128 => Ok(n as u64),
             Ok(n) if n < 1 => Err(format!("must be at least 1, got {n}")),
-            _ => Err("must be a whole number".into()),
+            Ok(_) => Err(format!("must be at most {}", u64::MAX)),
+            Err(_) => Err("must be a whole number".into()),
         }
     }
 
