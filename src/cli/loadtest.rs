@@ -3,7 +3,7 @@
 //! requests, the transport floor (health calls), an overload phase, deadline overshoot and
 //! resident memory over the run.
 
-use super::{print_json, CliError};
+use super::{emit_json, outln, CliError};
 use clap::Args;
 use serde::Deserialize;
 use serde_json::json;
@@ -416,39 +416,41 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             "rss_mib_quartiles": quartiles,
         });
         if args.json {
-            print_json(&report);
+            emit_json(&report)?;
         } else {
-            print_report(&report);
+            print_report(&report)?;
         }
         Ok(())
     })
 }
 
-fn print_report(r: &serde_json::Value) {
+fn print_report(r: &serde_json::Value) -> Result<(), CliError> {
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    println!(
+    outln!(
         "{} requests, {} workers, queue {}",
-        r["requests"], r["workers"], r["queue"]
-    );
-    println!(
+        r["requests"],
+        r["workers"],
+        r["queue"]
+    )?;
+    outln!(
         "in-process planning p50 {:.2} ms; gRPC round trip minus in-process time p50 {:.3} ms (p99 {:.3})",
         f(&r["in_process_p50_ms"]),
         f(&r["added_p50_ms"]),
         f(&r["added_p99_ms"]),
-    );
-    println!(
+    )?;
+    outln!(
         "round trip minus the server's planning time p50 {:.3} ms (p99 {:.3}); health call p50 {:.3} ms",
         f(&r["overhead_p50_ms"]),
         f(&r["overhead_p99_ms"]),
         f(&r["health_p50_ms"])
-    );
-    println!(
+    )?;
+    outln!(
         "first call on the fresh server {:.2} ms; the same request later p50 {:.2} ms",
         f(&r["first_call_ms"]),
         f(&r["same_request_later_p50_ms"])
-    );
+    )?;
     let m = &r["main"];
-    println!(
+    outln!(
         "main: {} clients, {:.1} s, {} calls, {:.1} plans/s, p50 {:.2} ms, p99 {:.2} ms, codes {}, unexpected errors {}",
         r["main_clients"],
         f(&m["seconds"]),
@@ -458,23 +460,26 @@ fn print_report(r: &serde_json::Value) {
         f(&m["p99_ms"]),
         m["codes"],
         r["main_unexpected_errors"]
-    );
+    )?;
     if !r["overload"].is_null() {
         let o = &r["overload"];
-        println!(
+        outln!(
             "overload: {} clients, {} calls, codes {}, unexpected errors {}",
-            r["overload_clients"], o["calls"], o["codes"], r["overload_unexpected_errors"]
-        );
+            r["overload_clients"],
+            o["calls"],
+            o["codes"],
+            r["overload_unexpected_errors"]
+        )?;
     }
-    println!(
+    outln!(
         "deadline overshoot: p50 {:.2} ms, p99 {:.2} ms ({} of {} answered by the server)",
         f(&r["deadline_overshoot_p50_ms"]),
         f(&r["deadline_overshoot_p99_ms"]),
         r["deadline_answered_by_server"],
         r["deadline_probes"]
-    );
+    )?;
     let q = &r["rss_mib_quartiles"];
-    println!(
+    outln!(
         "resident memory over the main phase: {:.1} MiB at the start, {:.1} / {:.1} / {:.1} MiB at 1/4, 1/2, 3/4, {:.1} MiB at the end, {:.1} MiB max",
         f(&r["rss_mib_start"]),
         f(&q[0]),
@@ -482,5 +487,6 @@ fn print_report(r: &serde_json::Value) {
         f(&q[2]),
         f(&r["rss_mib_end"]),
         f(&r["rss_mib_max"])
-    );
+    )?;
+    Ok(())
 }

@@ -61,12 +61,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     }
 }
 
-/// Prints `value` as one line of JSON on stdout (panics if stdout fails; prefer
-/// [`emit_json`]).
-pub fn print_json(value: &serde_json::Value) {
-    println!("{value}");
-}
-
 /// Prints `value` as one line of JSON on stdout; a write error is an error.
 pub fn emit_json(value: &serde_json::Value) -> Result<(), CliError> {
     out(format_args!("{value}\n"))

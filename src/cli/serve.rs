@@ -1,6 +1,6 @@
 //! `trackplan serve`: the gRPC service on the shipped defaults, or as configured.
 
-use super::CliError;
+use super::{outln, CliError};
 use clap::Args;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -121,7 +121,7 @@ pub fn run(args: ServeArgs) -> Result<(), CliError> {
     runtime.block_on(async move {
         let started = std::time::Instant::now();
         let server = service::start(config).await?;
-        announce(&server, started.elapsed());
+        announce(&server, started.elapsed())?;
         shutdown_signal().await;
         server.begin_shutdown();
         server.wait().await?;
@@ -131,32 +131,32 @@ pub fn run(args: ServeArgs) -> Result<(), CliError> {
 }
 
 /// Prints what is served and a call to paste.
-fn announce(server: &service::RunningServer, took: std::time::Duration) {
+fn announce(server: &service::RunningServer, took: std::time::Duration) -> Result<(), CliError> {
     let state = server.state();
     let addr = server.local_addr();
-    println!(
+    outln!(
         "trackplan {} serving gRPC on {addr} (ready in {:.2} s; {} workers, queue {})",
         env!("CARGO_PKG_VERSION"),
         took.as_secs_f64(),
         state.pool.workers(),
         state.pool.queue_capacity()
-    );
+    )?;
     for m in state.maps() {
         let g = m.handle.grid();
-        println!(
+        outln!(
             "  map {:<12} {} x {} cells at {} m, version {}",
             m.id,
             g.width(),
             g.height(),
             g.resolution(),
             m.version_hex()
-        );
+        )?;
     }
     for v in state.vehicle_records() {
-        println!("  vehicle {:<8} {}", v.id, v.vehicle.name);
+        outln!("  vehicle {:<8} {}", v.id, v.vehicle.name)?;
     }
     if let Some(at) = server.metrics_addr() {
-        println!("  metrics {}", trackplan::service::metrics::describe(at));
+        outln!("  metrics {}", trackplan::service::metrics::describe(at))?;
     }
     // The README's example route is on the shipped warehouse map.
     let example_map = match state.map("warehouse") {
@@ -166,9 +166,10 @@ fn announce(server: &service::RunningServer, took: std::time::Duration) {
             .first()
             .map_or_else(|| "MAP".into(), |m| m.id.clone()),
     };
-    println!("try:");
-    println!(
+    outln!("try:")?;
+    outln!(
         "  grpcurl -plaintext -d '{{\"map_id\": \"{example_map}\", \"start\": {{\"x\": 2, \"y\": 3, \"yaw\": 1.5708}}, \"goal\": {{\"x\": 20, \"y\": 16}}, \"omit_poses\": true}}' {addr} trackplan.v1.Planner/Plan"
-    );
-    println!("stop with Ctrl-C (or SIGTERM)");
+    )?;
+    outln!("stop with Ctrl-C (or SIGTERM)")?;
+    Ok(())
 }
