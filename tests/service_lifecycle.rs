@@ -192,7 +192,11 @@ async fn metrics_count_calls_by_method_and_code() {
     };
     client.plan(bad).await.unwrap_err();
     // The answer can arrive before the worker has finished its own bookkeeping.
-    assert!(wait_until(Duration::from_secs(2), || server.state.pool.busy() == 0));
+    assert!(wait_until(Duration::from_secs(2), || server
+        .state
+        .pool
+        .busy()
+        == 0));
     let mut stream = tokio::net::TcpStream::connect(metrics).await.unwrap();
     stream
         .write_all(b"GET /metrics HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")

@@ -402,8 +402,10 @@ impl SearchProblem for HybridProblem<'_> {
                 progress.store((self.spent + expansions) as u64, Ordering::Relaxed);
             }
         }
+        // The clock is read at every expansion: one costs microseconds (collision checks,
+        // shots) and a read tens of nanoseconds, so the budget overruns by one expansion at most.
         if self.spent + expansions >= self.request.max_expansions
-            || (expansions.is_multiple_of(64) && self.started.elapsed() > self.request.time_budget)
+            || self.started.elapsed() > self.request.time_budget
         {
             return Some(Stop::Budget);
         }
