@@ -43,11 +43,22 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+/// One entry of a pairs file: `{"start": [x, y, yaw], "goal": [x, y, yaw]}` (m, m, rad).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Pair {
-    start: [f64; 3],
-    goal: [f64; 3],
+pub(crate) struct Pair {
+    /// Start pose.
+    pub start: [f64; 3],
+    /// Goal pose.
+    pub goal: [f64; 3],
+}
+
+/// Reads a pairs file (a JSON array of [`Pair`]; unknown keys are refused).
+pub(crate) fn read_pairs(path: &std::path::Path) -> Result<Vec<Pair>, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    Ok(serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a pairs file: {e}", path.display()))?)
 }
 
 /// Per-pair result.
@@ -63,11 +74,8 @@ struct Row {
 
 fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose2)>, CliError> {
     let mut pairs: Vec<(Pose2, Pose2)> = if let Some(path) = &args.pairs {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let raw: Vec<Pair> = serde_json::from_str(&text)
-            .map_err(|e| format!("{}: not a pairs file: {e}", path.display()))?;
-        raw.into_iter()
+        read_pairs(path)?
+            .into_iter()
             .map(|p| {
                 (
                     Pose2::new(p.start[0], p.start[1], p.start[2]),

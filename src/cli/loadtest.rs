@@ -3,9 +3,9 @@
 //! requests, the transport floor (health calls), an overload phase, deadline overshoot and
 //! resident memory over the run.
 
+use super::bench::{read_pairs, Pair};
 use super::{emit_json, outln, CliError};
 use clap::Args;
-use serde::Deserialize;
 use serde_json::json;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -49,13 +49,6 @@ pub struct LoadtestArgs {
     pub json: bool,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Pair {
-    start: [f64; 3],
-    goal: [f64; 3],
-}
-
 fn pose(p: [f64; 3]) -> proto::Pose2D {
     proto::Pose2D {
         x: p[0],
@@ -67,12 +60,7 @@ fn pose(p: [f64; 3]) -> proto::Pose2D {
 /// The request set: the pairs file, or routes across the shipped warehouse.
 fn requests(args: &LoadtestArgs) -> Result<Vec<proto::PlanRequest>, CliError> {
     let pairs: Vec<Pair> = match &args.pairs {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            serde_json::from_str(&text)
-                .map_err(|e| format!("{}: not a pairs file: {e}", path.display()))?
-        }
+        Some(path) => read_pairs(path)?,
         None => {
             use std::f64::consts::{FRAC_PI_2, PI};
             [
