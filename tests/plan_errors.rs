@@ -261,6 +261,10 @@ fn error_codes_are_stable_names() {
         }
         .code(),
         PlanError::Cancelled { expansions: 0 }.code(),
+        PlanError::Internal(trackplan::plan::InternalError::Model(
+            trackplan::model::ModelError::UnknownKind("x".into()),
+        ))
+        .code(),
     ];
     assert_eq!(
         codes,
@@ -272,7 +276,8 @@ fn error_codes_are_stable_names() {
             "goal_occupied",
             "no_valid_path",
             "timeout",
-            "cancelled"
+            "cancelled",
+            "internal"
         ]
     );
 }

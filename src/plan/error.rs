@@ -118,6 +118,20 @@ pub enum PlanError {
         /// Expansions made.
         expansions: usize,
     },
+    /// The planner failed on a valid request: a bug, not the caller's fault.
+    #[error("internal planner failure: {0}")]
+    Internal(#[from] InternalError),
+}
+
+/// What failed inside the planner.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum InternalError {
+    /// The turning model refused a command for a segment the search produced.
+    #[error("the turning model refused a planned segment: {0}")]
+    Model(#[from] crate::model::ModelError),
+    /// The footprint grown by the safety margin was refused.
+    #[error("the footprint grown by the safety margin was refused: {0}")]
+    Footprint(#[from] crate::map::FootprintError),
 }
 
 impl PlanError {
@@ -132,6 +146,7 @@ impl PlanError {
             PlanError::NoValidPath { .. } => "no_valid_path",
             PlanError::Timeout { .. } => "timeout",
             PlanError::Cancelled { .. } => "cancelled",
+            PlanError::Internal(_) => "internal",
         }
     }
 }

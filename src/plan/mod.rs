@@ -28,8 +28,8 @@ pub mod segment;
 pub mod shots;
 pub mod tight;
 
-pub use error::{Approach, NoPathReason, PlanError};
+pub use error::{Approach, InternalError, NoPathReason, PlanError};
 pub use planner::{Planner, PlannerError};
-pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig};
+pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode};
 pub use result::{PlanResult, PlanStats};
 pub use segment::{Segment, SegmentKind};

@@ -70,7 +70,7 @@ pub enum PlannerError {
     Model(#[from] ModelError),
     /// The footprint is unusable.
     #[error("bad footprint: {0}")]
-    Footprint(String),
+    Footprint(#[from] crate::map::FootprintError),
     /// A config value is out of range.
     #[error("invalid planner config: {0}")]
     Config(String),
@@ -102,8 +102,7 @@ impl Planner {
             )));
         }
         let model = TurningModel::build(kind, vehicle)?;
-        let footprint =
-            Footprint::from_vehicle(vehicle).map_err(|e| PlannerError::Footprint(e.to_string()))?;
+        let footprint = Footprint::from_vehicle(vehicle)?;
         let primitives = PlanMode::ALL
             .iter()
             .map(|&m| PrimitiveSet::new(&model, &config, m).map(|p| (m, p)))
@@ -276,7 +275,7 @@ impl Planner {
             self.footprint.length() + 2.0 * margin,
             self.footprint.width() + 2.0 * margin,
         )
-        .map_err(|e| PlanError::InvalidRequest(e.to_string()))
+        .map_err(|e| PlanError::Internal(e.into()))
     }
 
     /// The 2D distance field to the goal, and the shared cached field it was copied from.
@@ -447,8 +446,7 @@ impl Planner {
             // Never return an unchecked path: fall back to the search's own (checked) chain.
             segments = super::segment::merge(&raw);
         }
-        assign_sprockets(&mut segments, &self.model)
-            .map_err(|e| PlanError::InvalidRequest(format!("turning model: {e}")))?;
+        assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
         Ok(segments)
     }
 

@@ -51,13 +51,18 @@ impl fmt::Display for PlanMode {
     }
 }
 
+/// A mode name that is not `tracked`, `forward` or `reverse`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown mode `{0}`; expected tracked, forward or reverse")]
+pub struct UnknownMode(pub String);
+
 impl FromStr for PlanMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownMode;
+    fn from_str(s: &str) -> Result<Self, UnknownMode> {
         PlanMode::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown mode `{s}`; expected tracked, forward or reverse"))
+            .ok_or_else(|| UnknownMode(s.to_string()))
     }
 }
 

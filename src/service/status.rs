@@ -92,6 +92,7 @@ pub fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
         PlanError::Timeout { .. } => Code::DeadlineExceeded,
         PlanError::Cancelled { .. } if by_server => Code::Unavailable,
         PlanError::Cancelled { .. } => Code::Cancelled,
+        PlanError::Internal(_) => Code::Internal,
     };
     let field = match e {
         PlanError::StartOutsideMap { .. } => Some("start"),
