@@ -10,6 +10,9 @@ use std::cmp::Ordering;
 use std::collections::hash_map::Entry;
 use std::collections::{BinaryHeap, HashMap};
 
+/// The most nodes a search stores: indices are `u32`, and `u32::MAX` marks "no parent".
+pub const MAX_NODES: usize = u32::MAX as usize - 1;
+
 /// Why the search stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stop {
@@ -197,6 +200,15 @@ pub fn search<P: SearchProblem>(
                     m
                 }
                 None => {
+                    // Node indices are u32 to keep the open list small; a search that would
+                    // outgrow them stops as if its budget ran out instead of wrapping.
+                    if nodes.len() >= MAX_NODES {
+                        return Outcome::Stopped {
+                            reason: Stop::Budget,
+                            expansions,
+                            closest: Some(nodes[closest.1].state),
+                        };
+                    }
                     nodes.push(Node {
                         state: next,
                         action: Some(action),
