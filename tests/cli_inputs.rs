@@ -3,7 +3,7 @@
 
 mod cli_common;
 
-use cli_common::{run, shipped};
+use cli_common::{example_plan, run, shipped};
 
 /// Runs a command that must fail as bad input; returns its one stderr line.
 fn refused(args: &[&str]) -> String {
@@ -17,15 +17,7 @@ fn refused(args: &[&str]) -> String {
 
 fn plan_with(extra: &[&str]) -> String {
     let map = shipped("warehouse.yaml");
-    let mut args = vec![
-        "plan",
-        "--map",
-        &map,
-        "--start",
-        "2,3,1.5708",
-        "--goal",
-        "20,16,0",
-    ];
+    let mut args = example_plan(&map).to_vec();
     args.extend(extra);
     refused(&args)
 }

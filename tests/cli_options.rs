@@ -3,7 +3,7 @@
 
 mod cli_common;
 
-use cli_common::{run, shipped};
+use cli_common::{example_plan, run, shipped};
 use serde_json::Value;
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
@@ -168,15 +168,7 @@ fn a_goal_within_tolerance_says_so_and_a_tighter_tolerance_drives_there() {
 #[test]
 fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
     let map = shipped("warehouse.yaml");
-    let plan = [
-        "plan",
-        "--map",
-        &map,
-        "--start",
-        "2,3,1.5708",
-        "--goal",
-        "20,16,0",
-    ];
+    let plan = example_plan(&map);
     // A ring of points around the goal, as CSV with a header.
     let csv = temp_path("ring.csv");
     let mut text = String::from("x,y\n");
@@ -215,15 +207,7 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     let map = shipped("warehouse.yaml");
     let csv = temp_path("path.csv");
     let json = temp_path("path.json");
-    let plan = [
-        "plan",
-        "--map",
-        &map,
-        "--start",
-        "2,3,1.5708",
-        "--goal",
-        "20,16,0",
-    ];
+    let plan = example_plan(&map);
     // One run writes the CSV and prints its poses; another writes the JSON file.
     let mut args = plan.to_vec();
     args.extend(["--out", csv.to_str().unwrap(), "--json"]);

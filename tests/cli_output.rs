@@ -2,7 +2,7 @@
 
 mod cli_common;
 
-use cli_common::shipped;
+use cli_common::{example_plan, shipped};
 use std::process::{Command, Stdio};
 
 /// Runs `trackplan args...` with stdout on `/dev/full` (every write fails with ENOSPC).
@@ -28,25 +28,8 @@ fn a_full_stdout_is_one_line_and_status_1_for_every_output_kind() {
     let map = shipped("warehouse.yaml");
     let cases: Vec<Vec<&str>> = vec![
         // text and JSON of plan, map, model
-        vec![
-            "plan",
-            "--map",
-            &map,
-            "--start",
-            "2,3,1.5708",
-            "--goal",
-            "20,16,0",
-        ],
-        vec![
-            "plan",
-            "--map",
-            &map,
-            "--start",
-            "2,3,1.5708",
-            "--goal",
-            "20,16,0",
-            "--json",
-        ],
+        example_plan(&map).to_vec(),
+        [&example_plan(&map)[..], &["--json"]].concat(),
         vec!["map", "info", &map],
         vec!["map", "info", &map, "--json"],
         vec!["map", "check", &map, "--pose", "8.5,1.1,0.3"],

@@ -2,23 +2,14 @@
 
 mod cli_common;
 
-use cli_common::{run, shipped};
+use cli_common::{example_plan, run, shipped};
 
 use std::process::Command;
 
 #[test]
 fn plan_json_has_the_documented_shape() {
     let map = shipped("warehouse.yaml");
-    let (code, out, err) = run(&[
-        "plan",
-        "--map",
-        &map,
-        "--start",
-        "2,3,1.5708",
-        "--goal",
-        "20,16,0",
-        "--json",
-    ]);
+    let (code, out, err) = run(&[&example_plan(&map)[..], &["--json"]].concat());
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "ok");

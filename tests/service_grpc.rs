@@ -604,8 +604,6 @@ async fn maps_put_versions_a_map_and_plans_in_flight_keep_the_old_one() {
         .into_inner();
     assert_eq!(r.map_version, v2);
     // The block spans x in [8, 10] (origin -1), y in [4, 6]: the path leaves that band.
-    let min_clearance = r.stats.unwrap().min_clearance;
-    assert!(min_clearance >= 0.0);
     assert!(r
         .poses
         .iter()

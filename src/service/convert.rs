@@ -169,10 +169,9 @@ pub fn vehicle_from_profile(
     };
     match vehicle.validate() {
         Ok(()) => Ok(vehicle),
-        Err(VehicleError::Invalid { field: key, .. }) => Err(FieldViolation::new(
-            format!("{field}.{key}"),
-            vehicle.validate().unwrap_err().to_string(),
-        )),
+        Err(e @ VehicleError::Invalid { field: key, .. }) => {
+            Err(FieldViolation::new(format!("{field}.{key}"), e.to_string()))
+        }
         Err(e) => Err(FieldViolation::new(field, e.to_string())),
     }
 }

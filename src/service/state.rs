@@ -48,8 +48,8 @@ pub struct VehicleRecord {
     pub vehicle: Vehicle,
     /// Fitted constants of this profile.
     pub coefficients: FitCoefficients,
-    planners: Vec<(ModelKind, Arc<Planner>)>,
-    models: Vec<(ModelKind, Arc<TurningModel>)>,
+    /// One planner per turning model, with its model shared with the profiler.
+    planners: Vec<(ModelKind, Arc<Planner>, Arc<TurningModel>)>,
 }
 
 impl VehicleRecord {
@@ -66,7 +66,8 @@ impl VehicleRecord {
                     scope.spawn(move || -> Result<_, PlannerError> {
                         let planner = Planner::new(vehicle, kind, PlannerConfig::default())?;
                         planner.warm_up();
-                        Ok((kind, Arc::new(planner)))
+                        let model = Arc::new(planner.model().clone());
+                        Ok((kind, Arc::new(planner), model))
                     })
                 })
                 .collect();
@@ -75,42 +76,34 @@ impl VehicleRecord {
                 .map(|h| h.join().expect("planner build does not panic"))
                 .collect::<Result<Vec<_>, _>>()
         })?;
-        let models = planners
-            .iter()
-            .map(|(kind, p)| (*kind, Arc::new(p.model().clone())))
-            .collect();
         Ok(Self {
             id: id.to_string(),
             vehicle,
             coefficients,
             planners,
-            models,
         })
+    }
+
+    fn entry(&self, kind: ModelKind) -> &(ModelKind, Arc<Planner>, Arc<TurningModel>) {
+        self.planners
+            .iter()
+            .find(|(k, _, _)| *k == kind)
+            .expect("every kind is built")
     }
 
     /// The planner for `kind`.
     pub fn planner(&self, kind: ModelKind) -> &Arc<Planner> {
-        &self
-            .planners
-            .iter()
-            .find(|(k, _)| *k == kind)
-            .expect("every kind is built")
-            .1
+        &self.entry(kind).1
     }
 
     /// The turning model of `kind`, shared with the profiler.
     pub fn model(&self, kind: ModelKind) -> &Arc<TurningModel> {
-        &self
-            .models
-            .iter()
-            .find(|(k, _)| *k == kind)
-            .expect("every kind is built")
-            .1
+        &self.entry(kind).2
     }
 
     /// Prepares `map` for every planner of this vehicle.
     pub fn prepare(&self, map: &MapHandle) {
-        for (_, planner) in &self.planners {
+        for (_, planner, _) in &self.planners {
             planner.prepare(map);
         }
     }

@@ -25,3 +25,17 @@ pub fn shipped(name: &str) -> String {
         .display()
         .to_string()
 }
+
+/// The README's example plan across the shipped warehouse, with `map` the warehouse's path
+/// (from [`shipped`]).
+pub fn example_plan(map: &str) -> [&str; 7] {
+    [
+        "plan",
+        "--map",
+        map,
+        "--start",
+        "2,3,1.5708",
+        "--goal",
+        "20,16,0",
+    ]
+}
