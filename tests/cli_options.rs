@@ -218,11 +218,13 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     assert_eq!(code, 0, "{err}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("x,y,yaw"));
+    assert_eq!(lines.next(), Some("x,y,yaw,path_yaw"));
     let from_csv: Vec<[f64; 3]> = lines
         .map(|l| {
             let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
-            assert_eq!(v.len(), 3, "{l}");
+            assert_eq!(v.len(), 4, "{l}");
+            // Body heading and path heading differ by the side slip only.
+            assert!(trackplan::geometry::angle_diff(v[2], v[3]).abs() < 0.2, "{l}");
             [v[0], v[1], v[2]]
         })
         .collect();
@@ -270,7 +272,8 @@ fn a_pivot_shows_its_angle_in_its_own_column_and_curvature_has_units() {
         "2,3,0",
     ]);
     assert_eq!(code, 0, "{err}");
-    let mut lines = out.lines().skip(1);
+    // Two summary lines, then the table.
+    let mut lines = out.lines().skip(2);
     let header: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
     assert!(out.contains("curv 1/m") && out.contains("turn rad") && out.contains("length m"));
     assert_eq!(header[0], "kind");

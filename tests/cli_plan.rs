@@ -19,7 +19,7 @@ fn plan_json_has_the_documented_shape() {
         for key in ["x", "y", "yaw", "length", "curvature", "direction"] {
             assert!(s[key].is_number(), "{key} in {s}");
         }
-        assert!(["line", "arc", "pivot"].contains(&s["kind"].as_str().unwrap()));
+        assert!(["line", "arc", "pivot", "transition"].contains(&s["kind"].as_str().unwrap()));
     }
     let poses = v["poses"].as_array().unwrap();
     assert!(poses.iter().all(|p| p.as_array().unwrap().len() == 3));

@@ -157,13 +157,19 @@ fn malformed_requests_are_invalid() {
         ("cusp", -1.0),
         ("pivot", nan),
         ("range", 0.0),
+        ("decay", -1.0),
+        ("bending", f64::INFINITY),
+        ("weight", -0.5),
     ] {
         let mut r = ok_request();
         match field {
             "reverse" => r.costs.reverse_multiplier = value,
             "cusp" => r.costs.cusp_penalty = value,
             "pivot" => r.costs.pivot_per_radian = value,
-            _ => r.costs.clearance_range = value,
+            "decay" => r.costs.clearance_decay = value,
+            "bending" => r.costs.bending_weight = value,
+            "weight" => r.costs.clearance_weight = value,
+            _ => r.costs.inflation_radius = value,
         }
         cases.push(r);
     }

@@ -38,6 +38,21 @@ fn end_pose(s: &proto::Segment) -> Pose2 {
     }
     let dir = if s.reverse { -1.0 } else { 1.0 };
     let (k, d) = (s.curvature, dir * s.length);
+    if s.curvature_end != s.curvature {
+        // A clothoid: midpoint-rule integration of the linear curvature law.
+        let n = 20_000;
+        let h = s.length / n as f64;
+        let sharp = (s.curvature_end - s.curvature) / s.length;
+        let (mut x, mut y) = (p.x, p.y);
+        for i in 0..n {
+            let u = (i as f64 + 0.5) * h;
+            let yaw = p.yaw + dir * (s.curvature * u + 0.5 * sharp * u * u);
+            x += dir * h * yaw.cos();
+            y += dir * h * yaw.sin();
+        }
+        let yaw = p.yaw + dir * 0.5 * (s.curvature + s.curvature_end) * s.length;
+        return Pose2::new(x, y, yaw);
+    }
     if k == 0.0 {
         Pose2::new(p.x + d * p.yaw.cos(), p.y + d * p.yaw.sin(), p.yaw)
     } else {

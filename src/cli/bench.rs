@@ -9,9 +9,9 @@ use serde::Deserialize;
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
-use trackplan::map::{movingai, MapHandle, OccupancyGrid};
+use trackplan::map::{movingai, CollisionChecker, MapHandle, OccupancyGrid};
 use trackplan::plan::lower_bound::any_angle_length;
-use trackplan::plan::Planner;
+use trackplan::plan::{measures, PlanResult, Planner};
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]
@@ -70,6 +70,57 @@ struct Row {
     length: Option<f64>,
     lower_bound: Option<f64>,
     cusps: usize,
+    shape: Option<ShapeRow>,
+}
+
+/// Shape measures of one plan.
+#[derive(Debug, Clone, Copy)]
+struct ShapeRow {
+    /// Exact footprint clearance over the whole path (m).
+    min_clearance: f64,
+    /// The same away from the first and last metre (m; the whole path when shorter).
+    interior_clearance: f64,
+    total_turning: f64,
+    bending_energy: f64,
+    sign_changes: usize,
+    segments: usize,
+    max_curvature_jump: f64,
+}
+
+impl ShapeRow {
+    fn of(r: &PlanResult, checker: &CollisionChecker) -> Self {
+        let s = r.stats;
+        // Arc length along the dense poses, to leave out the first and last metre.
+        let mut along = Vec::with_capacity(r.poses.len());
+        let mut acc = 0.0;
+        for (k, p) in r.poses.iter().enumerate() {
+            if k > 0 {
+                acc += p.position().distance(r.poses[k - 1].position());
+            }
+            along.push(acc);
+        }
+        let interior: Vec<Pose2> = r
+            .poses
+            .iter()
+            .zip(&along)
+            .filter(|(_, &a)| a >= 1.0 && acc - a >= 1.0)
+            .map(|(p, _)| *p)
+            .collect();
+        let interior_clearance = if interior.is_empty() {
+            s.min_clearance
+        } else {
+            measures::min_clearance(checker, &interior)
+        };
+        Self {
+            min_clearance: s.min_clearance,
+            interior_clearance,
+            total_turning: s.total_turning,
+            bending_energy: s.bending_energy,
+            sign_changes: s.curvature_sign_changes,
+            segments: s.segments,
+            max_curvature_jump: s.max_curvature_jump,
+        }
+    }
 }
 
 fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose2)>, CliError> {
@@ -145,6 +196,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     let planner = setup.planner()?;
     planner.prepare(&map);
+    let checker = CollisionChecker::new(map.clone(), planner.footprint().clone());
 
     let bar = ProgressBar::new(pairs.len() as u64);
     bar.set_style(
@@ -169,6 +221,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 length: Some(r.stats.length),
                 lower_bound,
                 cusps: r.stats.cusps,
+                shape: Some(ShapeRow::of(&r, &checker)),
             },
             Err(e) => Row {
                 start,
@@ -178,6 +231,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 length: None,
                 lower_bound,
                 cusps: 0,
+                shape: None,
             },
         });
         bar.inc(1);
@@ -229,11 +283,26 @@ fn opt(x: Option<f64>) -> String {
 
 fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
     let mut text = String::from(
-        "start_x,start_y,start_yaw,goal_x,goal_y,goal_yaw,status,planning_ms,length,reference,ratio,cusps\n",
+        "start_x,start_y,start_yaw,goal_x,goal_y,goal_yaw,status,planning_ms,length,reference,ratio,cusps,\
+         min_clearance,interior_clearance,total_turning,bending_energy,curvature_sign_changes,segments\n",
     );
     for r in rows {
+        let shape = r.shape.map_or_else(
+            || ",,,,,".to_string(),
+            |h| {
+                format!(
+                    "{},{},{},{},{},{}",
+                    h.min_clearance,
+                    h.interior_clearance,
+                    h.total_turning,
+                    h.bending_energy,
+                    h.sign_changes,
+                    h.segments
+                )
+            },
+        );
         text.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.start.x,
             r.start.y,
             r.start.yaw,
@@ -245,7 +314,8 @@ fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
             opt(r.length),
             opt(r.lower_bound),
             opt(ratio(r)),
-            r.cusps
+            r.cusps,
+            shape
         ));
     }
     std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
@@ -262,6 +332,7 @@ fn lower_bound(map: &MapHandle, planner: &Planner, start: Pose2, goal: Pose2) ->
 
 fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.status == "ok").collect();
+    let shapes: Vec<ShapeRow> = ok.iter().filter_map(|r| r.shape).collect();
     let mut times: Vec<f64> = ok.iter().map(|r| r.planning_ms).collect();
     times.sort_by(f64::total_cmp);
     let summary = json!({
@@ -278,6 +349,13 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         "lower_bound_mean": finite(mean(ok.iter().filter_map(|r| r.lower_bound))),
         "length_ratio_mean": finite(mean(ok.iter().filter_map(|r| ratio(r)))),
         "cusps_mean": finite(mean(ok.iter().map(|r| r.cusps as f64))),
+        "min_clearance_mean": finite(mean(shapes.iter().map(|h| h.min_clearance))),
+        "interior_clearance_mean": finite(mean(shapes.iter().map(|h| h.interior_clearance))),
+        "total_turning_mean": finite(mean(shapes.iter().map(|h| h.total_turning))),
+        "bending_energy_mean": finite(mean(shapes.iter().map(|h| h.bending_energy))),
+        "curvature_sign_changes_mean": finite(mean(shapes.iter().map(|h| h.sign_changes as f64))),
+        "segments_mean": finite(mean(shapes.iter().map(|h| h.segments as f64))),
+        "max_curvature_jump": finite(shapes.iter().map(|h| h.max_curvature_jump).fold(0.0, f64::max)),
     });
     if args.json {
         let rows: Vec<_> = rows
@@ -291,6 +369,12 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
                     "length": r.length,
                     "lower_bound": r.lower_bound,
                     "cusps": r.cusps,
+                    "min_clearance": r.shape.map(|h| h.min_clearance),
+                    "interior_clearance": r.shape.map(|h| h.interior_clearance),
+                    "total_turning": r.shape.map(|h| h.total_turning),
+                    "bending_energy": r.shape.map(|h| h.bending_energy),
+                    "curvature_sign_changes": r.shape.map(|h| h.sign_changes),
+                    "segments": r.shape.map(|h| h.segments),
                 })
             })
             .collect();
@@ -298,30 +382,43 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     }
     let cell = |x: Option<f64>, digits: usize| x.map_or("-".into(), |v| format!("{v:.digits$}"));
     outln!(
-        "{:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5}",
+        "{:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5} {:>5}",
         "pair",
         "status",
         "time ms",
         "length m",
         "ref m",
         "ratio",
-        "cusps"
+        "cusps",
+        "clear m",
+        "turn",
+        "bend",
+        "signs",
+        "segs"
     )?;
     for (i, r) in rows.iter().enumerate() {
+        let h = r.shape;
         outln!(
-            "{i:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5}",
+            "{i:>4}  {:<16} {:>9} {:>9} {:>9} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5} {:>5}",
             r.status,
             cell(r.planning_ms.is_finite().then_some(r.planning_ms), 2),
             cell(r.length, 2),
             cell(r.lower_bound, 2),
             cell(ratio(r), 3),
-            r.cusps
+            r.cusps,
+            cell(h.map(|h| h.interior_clearance), 3),
+            cell(h.map(|h| h.total_turning), 2),
+            cell(h.map(|h| h.bending_energy), 2),
+            h.map_or("-".into(), |h| h.sign_changes.to_string()),
+            h.map_or("-".into(), |h| h.segments.to_string())
         )?;
     }
     let num = |key: &str, digits: usize| cell(summary[key].as_f64(), digits);
     outln!(
         "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
-         length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}",
+         length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}; \
+         clearance m mean {} (away from the ends {}); turning rad mean {}; bending 1/m mean {}; \
+         curvature sign changes mean {}; segments mean {}; largest curvature jump {} 1/m",
         rows.len(),
         100.0 * ok.len() as f64 / rows.len() as f64,
         num("time_ms_mean", 2),
@@ -331,7 +428,14 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         num("length_mean", 2),
         num("lower_bound_mean", 2),
         num("length_ratio_mean", 3),
-        num("cusps_mean", 2)
+        num("cusps_mean", 2),
+        num("min_clearance_mean", 3),
+        num("interior_clearance_mean", 3),
+        num("total_turning_mean", 2),
+        num("bending_energy_mean", 2),
+        num("curvature_sign_changes_mean", 2),
+        num("segments_mean", 1),
+        num("max_curvature_jump", 4)
     )
 }
 

@@ -10,7 +10,9 @@ use std::time::Duration;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::PointObstacles;
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig};
+use trackplan::plan::{
+    Costs, GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig, SegmentKind,
+};
 
 /// What `plan`, `bench` and `simulate` share: the map, the vehicle and model, the mode, the
 /// budget, the goal tolerance and the search tunables.
@@ -68,6 +70,23 @@ pub struct PlanSetup {
     #[arg(long, value_name = "N", default_value_t = PlannerConfig::default().turn_levels,
           allow_hyphen_values = true, value_parser = value::int_within(1, 8))]
     pub turn_levels: usize,
+    /// Extra cost per metre driven touching an obstacle, falling off to 0 at the inflation
+    /// radius (0 turns the clearance cost off).
+    #[arg(long, value_name = "W", default_value_t = Costs::default().clearance_weight,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub clearance_weight: f64,
+    /// Footprint clearance beyond which the clearance cost is 0 (m).
+    #[arg(long, value_name = "M", default_value_t = Costs::default().inflation_radius,
+          allow_hyphen_values = true, value_parser = value::within(0.001, 100.0))]
+    pub inflation_radius: f64,
+    /// How fast the clearance cost falls off with clearance (1/m; 0 is a linear ramp).
+    #[arg(long, value_name = "PER_M", default_value_t = Costs::default().clearance_decay,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub clearance_decay: f64,
+    /// Cost per metre per squared curvature (prefers wide turns and straight lines).
+    #[arg(long, value_name = "W", default_value_t = Costs::default().bending_weight,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub bending_weight: f64,
 }
 
 /// Parses `POS` or `POS,YAW` (both finite and > 0; YAW at most pi).
@@ -130,6 +149,13 @@ impl PlanSetup {
         request.time_budget = Duration::from_millis(self.time_budget_ms);
         request.safety_margin = self.safety_margin;
         request.tolerance = self.goal_tolerance;
+        request.costs = Costs {
+            clearance_weight: self.clearance_weight,
+            inflation_radius: self.inflation_radius,
+            clearance_decay: self.clearance_decay,
+            bending_weight: self.bending_weight,
+            ..Costs::default()
+        };
         if yaw_free {
             request.tolerance.yaw = None;
         }
@@ -152,7 +178,8 @@ pub struct PlanArgs {
     /// Sensor points to avoid: `x y` (m) per line, or CSV with an `x,y` header.
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
-    /// Write the dense poses to FILE: CSV (`x,y,yaw`) or JSON, by the extension.
+    /// Write the dense poses to FILE: CSV (`x,y,yaw,path_yaw`; yaw is the body heading, side
+    /// slip included) or JSON, by the extension.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Print one JSON object instead of text.
@@ -199,19 +226,19 @@ fn pose_format(file: &Path) -> Result<PoseFormat, CliError> {
     }
 }
 
-fn write_poses(file: &Path, format: PoseFormat, poses: &[Pose2]) -> Result<(), CliError> {
+fn write_poses(file: &Path, format: PoseFormat, r: &PlanResult) -> Result<(), CliError> {
+    let rows = r.poses.iter().zip(&r.path_yaw);
     let text = match format {
         PoseFormat::Csv => {
-            let mut t = String::from("x,y,yaw\n");
-            for p in poses {
-                t.push_str(&format!("{},{},{}\n", p.x, p.y, p.yaw));
+            let mut t = String::from("x,y,yaw,path_yaw\n");
+            for (p, a) in rows {
+                t.push_str(&format!("{},{},{},{}\n", p.x, p.y, p.yaw, a));
             }
             t
         }
         PoseFormat::Json => {
-            let v: Vec<Value> = poses
-                .iter()
-                .map(|p| json!({"x": p.x, "y": p.y, "yaw": p.yaw}))
+            let v: Vec<Value> = rows
+                .map(|(p, a)| json!({"x": p.x, "y": p.y, "yaw": p.yaw, "path_yaw": a}))
                 .collect();
             format!("{}\n", Value::from(v))
         }
@@ -288,7 +315,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         _ => None,
     };
     if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
-        write_poses(file, format, &r.poses)?;
+        write_poses(file, format, r)?;
     }
     match (&result, args.json) {
         (Ok(r), true) => {
@@ -320,15 +347,19 @@ pub fn result_json(r: &PlanResult) -> Value {
         "status": "ok",
         "segments": r.segments.iter().map(|g| json!({
             "kind": g.kind, "x": g.start.x, "y": g.start.y, "yaw": g.start.yaw,
-            "length": g.length, "curvature": g.curvature, "direction": g.direction,
-            "sprockets": [g.sprockets.left, g.sprockets.right],
+            "length": g.length, "curvature": g.curvature, "curvature_end": g.curvature_end,
+            "direction": g.direction, "sprockets": [g.sprockets.left, g.sprockets.right],
         })).collect::<Vec<_>>(),
         "poses": r.poses.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>(),
+        "path_yaw": r.path_yaw,
         "stats": {
             "planning_ms": s.planning_ms, "expansions": s.expansions, "shots": s.shots,
             "length": s.length, "safety_margin": s.safety_margin,
             "reverse_length": s.reverse_length, "cusps": s.cusps, "pivot_angle": s.pivot_angle,
             "min_clearance": s.min_clearance, "cost": s.cost,
+            "total_turning": s.total_turning, "bending_energy": s.bending_energy,
+            "curvature_sign_changes": s.curvature_sign_changes,
+            "max_curvature_jump": s.max_curvature_jump, "segments": s.segments,
         },
     })
 }
@@ -349,7 +380,11 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
         s.length, s.reverse_length, s.cusps, s.pivot_angle, s.min_clearance, s.expansions, s.planning_ms
     )?;
     outln!(
-        "  {:<6} {:>8} {:>8} {:>8}  {:>8}  {:>8}  {:>10}  {:>3}  {:>15}",
+        "shape: {} segments, {:.2} rad total turning, bending energy {:.2} 1/m, {} curvature sign changes",
+        s.segments, s.total_turning, s.bending_energy, s.curvature_sign_changes
+    )?;
+    outln!(
+        "  {:<10} {:>8} {:>8} {:>8}  {:>8}  {:>8}  {:>10}  {:>10}  {:>3}  {:>15}",
         "kind",
         "x m",
         "y m",
@@ -357,6 +392,7 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
         "length m",
         "turn rad",
         "curv 1/m",
+        "to 1/m",
         "dir",
         "sprockets rad/s"
     )?;
@@ -369,8 +405,13 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
         } else {
             (format!("{:.3}", g.length), "-".to_string())
         };
+        let to = if g.kind == SegmentKind::Transition {
+            format!("{:+.4}", g.curvature_end)
+        } else {
+            "-".to_string()
+        };
         outln!(
-            "  {:<6} {:8.3} {:8.3} {:8.3}  {:>8}  {:>8}  {:>+10.4}  {:>+3}  {:+7.2} {:+7.2}",
+            "  {:<10} {:8.3} {:8.3} {:8.3}  {:>8}  {:>8}  {:>+10.4}  {:>10}  {:>+3}  {:+7.2} {:+7.2}",
             format!("{:?}", g.kind).to_lowercase(),
             g.start.x,
             g.start.y,
@@ -378,6 +419,7 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
             length,
             turn,
             g.curvature,
+            to,
             g.direction,
             g.sprockets.left,
             g.sprockets.right

@@ -14,7 +14,7 @@
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
 //! exactly and the row's blocked-cell bits answer whether any cell in it is blocked.
 
-use super::{Footprint, MapHandle, PointObstacles};
+use super::{Footprint, MapHandle, PointObstacles, SlipCurve};
 use crate::geometry::{fast_floor, Point2, Pose2};
 use std::sync::Arc;
 
@@ -27,6 +27,7 @@ pub struct CollisionChecker {
     map: MapHandle,
     footprint: Footprint,
     obstacles: Option<Arc<PointObstacles>>,
+    slip: Option<Arc<SlipCurve>>,
 }
 
 impl CollisionChecker {
@@ -38,7 +39,20 @@ impl CollisionChecker {
             map,
             footprint,
             obstacles: None,
+            slip: None,
         }
+    }
+
+    /// The same checker with the footprint turned by `slip` on drives (see
+    /// [`CollisionChecker::footprint_pose`]).
+    pub fn with_slip(mut self, slip: Arc<SlipCurve>) -> Self {
+        self.slip = Some(slip);
+        self
+    }
+
+    /// The side-slip table drives are checked with, if any.
+    pub fn slip(&self) -> Option<&SlipCurve> {
+        self.slip.as_deref()
     }
 
     /// The same checker that also treats `obstacles` as blocked. The static map is shared,

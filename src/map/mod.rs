@@ -11,6 +11,7 @@
 
 pub mod clearance;
 pub mod collision;
+pub mod distance;
 pub mod error;
 pub mod footprint;
 pub mod generate;
@@ -24,6 +25,7 @@ pub mod pgm;
 pub mod registry;
 pub mod ros;
 pub mod rows;
+pub mod slip;
 mod text;
 
 pub use clearance::ClearanceField;
@@ -40,3 +42,4 @@ pub use movingai::{FileCell, Scenario};
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use registry::MapRegistry;
 pub use rows::BlockedRows;
+pub use slip::SlipCurve;

@@ -34,6 +34,17 @@ pub enum Motion {
         /// Signed arc length (m, negative drives in reverse).
         length: f64,
     },
+    /// Drive along a clothoid: curvature changes linearly with the distance travelled.
+    Clothoid {
+        /// Pose at the start.
+        start: Pose2,
+        /// Signed curvature at the start (1/m).
+        curvature: f64,
+        /// Change of signed curvature per metre travelled (1/m²).
+        sharpness: f64,
+        /// Signed length (m, negative drives in reverse).
+        length: f64,
+    },
     /// Turn in place.
     Pivot {
         /// Pose at the start.
@@ -52,6 +63,17 @@ impl Motion {
                 curvature,
                 length,
             } => start.is_finite() && curvature.is_finite() && length.is_finite(),
+            Motion::Clothoid {
+                start,
+                curvature,
+                sharpness,
+                length,
+            } => {
+                start.is_finite()
+                    && curvature.is_finite()
+                    && sharpness.is_finite()
+                    && length.is_finite()
+            }
             Motion::Pivot { pose, delta_yaw } => pose.is_finite() && delta_yaw.is_finite(),
         }
     }
@@ -69,7 +91,43 @@ impl Motion {
                     length.abs()
                 }
             }
+            // A clothoid's heading is not periodic in its length: walk all of it.
+            Motion::Clothoid { length, .. } => length.abs(),
             Motion::Pivot { delta_yaw, .. } => delta_yaw.abs().min(TAU),
+        }
+    }
+
+    /// Signed curvature (1/m) after `u` travelled (0 for a pivot).
+    pub fn curvature_at(&self, u: f64) -> f64 {
+        match *self {
+            Motion::Arc { curvature, .. } => curvature,
+            Motion::Clothoid {
+                curvature,
+                sharpness,
+                ..
+            } => curvature + sharpness * u,
+            Motion::Pivot { .. } => 0.0,
+        }
+    }
+
+    /// Largest |curvature| (1/m) along the motion.
+    fn max_abs_curvature(&self) -> f64 {
+        self.curvature_at(0.0)
+            .abs()
+            .max(self.curvature_at(self.extent()).abs())
+    }
+
+    /// +1 forward, -1 reverse; 0 for a pivot.
+    fn direction(&self) -> i8 {
+        match *self {
+            Motion::Arc { length, .. } | Motion::Clothoid { length, .. } => {
+                if length < 0.0 {
+                    -1
+                } else {
+                    1
+                }
+            }
+            Motion::Pivot { .. } => 0,
         }
     }
 
@@ -98,6 +156,16 @@ impl Motion {
                     start.yaw + 2.0 * half,
                 )
             }
+            Motion::Clothoid {
+                start,
+                curvature,
+                sharpness,
+                length,
+            } => {
+                // Per signed distance q the heading is yaw + k q + dir sharpness q² / 2.
+                let dir = if length < 0.0 { -1.0 } else { 1.0 };
+                start.advance(curvature, dir * sharpness, dir * u)
+            }
             Motion::Pivot { pose, delta_yaw } => {
                 Pose2::new(pose.x, pose.y, pose.yaw + u.copysign(delta_yaw))
             }
@@ -107,18 +175,45 @@ impl Motion {
     /// The pose at the end.
     pub fn end(&self) -> Pose2 {
         match *self {
-            Motion::Arc { length, .. } => self.pose_at(length.abs()),
+            Motion::Arc { length, .. } | Motion::Clothoid { length, .. } => {
+                self.pose_at(length.abs())
+            }
             Motion::Pivot { delta_yaw, .. } => self.pose_at(delta_yaw.abs()),
         }
     }
 }
 
 impl CollisionChecker {
-    /// Fastest footprint point speed per unit of the motion parameter (m/m or m/rad).
-    fn point_speed(&self, m: &Motion) -> f64 {
+    /// Fastest footprint point speed per unit of the motion parameter (m/m or m/rad),
+    /// including the turn of the body relative to the path as the side slip changes.
+    pub(crate) fn point_speed(&self, m: &Motion) -> f64 {
         match *m {
-            Motion::Arc { curvature, .. } => self.footprint().corner_speed_per_metre(curvature),
             Motion::Pivot { .. } => self.footprint().circumscribed_radius(),
+            Motion::Arc { .. } => self
+                .footprint()
+                .corner_speed_per_metre(m.max_abs_curvature()),
+            Motion::Clothoid { sharpness, .. } => {
+                let slip_rate = self
+                    .slip()
+                    .map_or(0.0, |s| s.max_slope() * sharpness.abs());
+                self.footprint()
+                    .corner_speed_per_metre(m.max_abs_curvature())
+                    + slip_rate * self.footprint().circumscribed_radius()
+            }
+        }
+    }
+
+    /// The footprint's pose after `u` along `motion`: the path pose, turned by the side slip
+    /// the checker's [`SlipCurve`] predicts for the curvature there (none on pivots).
+    #[inline]
+    pub fn footprint_pose(&self, motion: &Motion, u: f64) -> Pose2 {
+        let p = motion.pose_at(u);
+        match (self.slip(), motion) {
+            (Some(slip), Motion::Arc { .. } | Motion::Clothoid { .. }) => {
+                let beta = slip.at(motion.curvature_at(u), motion.direction());
+                Pose2::new(p.x, p.y, p.yaw + beta)
+            }
+            _ => p,
         }
     }
 
@@ -133,7 +228,7 @@ impl CollisionChecker {
         let step = (0.5 * self.map().grid().resolution()).min(MAX_SWEEP_STEP);
         let mut u = 0.0;
         loop {
-            let pose = motion.pose_at(u);
+            let pose = self.footprint_pose(motion, u);
             let c = self.quick_clearance(pose);
             let travel = if c >= step {
                 c
@@ -180,7 +275,7 @@ impl CollisionChecker {
         let mut k = 0.0;
         while k <= n {
             let u = if k == n { ext } else { k * step };
-            let pose = motion.pose_at(u);
+            let pose = self.footprint_pose(motion, u);
             if !self.pose_free(pose) {
                 return 0.0;
             }

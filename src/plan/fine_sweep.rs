@@ -62,32 +62,24 @@ pub fn free_radius(
     None
 }
 
-/// Fastest footprint point per unit of the motion parameter (m/m or m/rad).
-fn point_speed(checker: &CollisionChecker, motion: &Motion) -> f64 {
-    match *motion {
-        Motion::Arc { curvature, .. } => checker.footprint().corner_speed_per_metre(curvature),
-        Motion::Pivot { .. } => checker.footprint().circumscribed_radius(),
-    }
-}
-
 fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
     if !motion.is_finite() {
         return false;
     }
     let ext = motion.extent();
-    let speed = point_speed(checker, motion);
+    let speed = checker.point_speed(motion);
     // Most motions the normal check rejects really collide: find that with a few exact
     // pose tests before walking finely.
     let probes = (ext * speed / PROBE_STEP).ceil().max(1.0);
     let mut k = probes;
     while k >= 0.0 {
-        if !checker.pose_free(motion.pose_at(ext * k / probes)) {
+        if !checker.pose_free(checker.footprint_pose(motion, ext * k / probes)) {
             return false;
         }
         k -= 1.0;
     }
     let mut u = 0.0;
-    let Some(mut r) = free_radius(checker, motion.pose_at(0.0), MAX_MARGIN) else {
+    let Some(mut r) = free_radius(checker, checker.footprint_pose(motion, 0.0), MAX_MARGIN) else {
         return false;
     };
     let mut samples = 0usize;
@@ -101,7 +93,7 @@ fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
         loop {
             let next = (u + travel / speed).min(ext);
             let t = (next - u) * speed;
-            match free_radius(checker, motion.pose_at(next), 2.0 * r) {
+            match free_radius(checker, checker.footprint_pose(motion, next), 2.0 * r) {
                 Some(r2) if r + r2 >= t => {
                     u = next;
                     r = r2;
@@ -225,7 +217,7 @@ mod tests {
                 let ext = motion.extent();
                 let step = match motion {
                     Motion::Pivot { .. } => 0.05f64.to_radians(),
-                    Motion::Arc { .. } => 1e-3,
+                    Motion::Arc { .. } | Motion::Clothoid { .. } => 1e-3,
                 };
                 let n = (ext / step).ceil() as usize;
                 for k in 0..=n {

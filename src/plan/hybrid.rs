@@ -10,7 +10,8 @@ use super::primitives::PrimitiveSet;
 use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
 use super::segment::Segment;
-use super::shots::{candidates, cost_of};
+use super::cost::{geometric_cost, CostModel};
+use super::shots::candidates;
 use super::tight::{goal_targets, FineMoves, GoalTarget};
 use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
@@ -45,6 +46,9 @@ pub enum Move {
     /// when (and only if) the search gets to it.
     Refine,
 }
+
+/// How much closer than its ends an analytic shot may pass an obstacle (m).
+const SHOT_FLOOR_SLACK: f64 = 0.05;
 
 /// Cost of [`Move::Refine`] (m): dead ends are refined only when the search has nothing much
 /// cheaper to do (about one primitive's length).
@@ -177,14 +181,13 @@ impl<'a> HybridProblem<'a> {
         }
     }
 
-    /// Cost of driving `seg` after arriving in `direction`, with the clearance cost.
+    /// Cost of driving `seg` after arriving in `direction`, under the one cost model.
     fn step_cost(&self, direction: i8, seg: &Segment) -> f64 {
-        cost_of(std::slice::from_ref(seg), self.costs(), direction)
-            + if seg.is_pivot() {
-                0.0
-            } else {
-                self.clearance_cost(seg.end(), seg.length)
-            }
+        self.cost_model().segment(seg, direction)
+    }
+
+    fn cost_model(&self) -> CostModel<'_> {
+        CostModel::new(&self.request.costs, self.checker)
     }
 
     /// Appends the free primitive moves from `s`; `careful` checks rejected ones finely.
@@ -279,17 +282,23 @@ impl<'a> HybridProblem<'a> {
         curve.min(euclid + pivot * turn)
     }
 
-    fn shot_allowed(&self, segs: &[Segment], careful: bool) -> bool {
-        segs.iter().all(|s| self.free(s, careful))
-    }
-
-    fn clearance_cost(&self, end: Pose2, length: f64) -> f64 {
+    /// The clearance (m) an analytic shot from `from` to `to` must keep (Nav2's
+    /// `analytic_expansion_max_cost`): half the inflation radius, or less where either end
+    /// has less room, so shots do not cut corners the search would have paid to round.
+    fn shot_clearance_floor(&self, from: Pose2, to: Pose2) -> f64 {
         let c = self.costs();
         if c.clearance_weight <= 0.0 {
             return 0.0;
         }
-        let clearance = self.checker.pose_clearance(end);
-        length * c.clearance_weight * (1.0 - clearance / c.clearance_range).max(0.0)
+        let ends = self
+            .checker
+            .clearance_estimate(from)
+            .min(self.checker.clearance_estimate(to));
+        (0.5 * c.inflation_radius).min(ends - SHOT_FLOOR_SLACK)
+    }
+
+    fn shot_allowed(&self, segs: &[Segment], careful: bool) -> bool {
+        segs.iter().all(|s| self.free(s, careful))
     }
 }
 
@@ -372,7 +381,7 @@ impl SearchProblem for HybridProblem<'_> {
             // stand-in targets of a tight goal).
             let mut costed: Vec<(f64, Vec<Segment>)> = cands
                 .into_iter()
-                .map(|(_, segs)| (cost_of(&segs, self.costs(), s.direction), segs))
+                .map(|(_, segs)| (geometric_cost(&segs, self.costs(), s.direction), segs))
                 .collect();
             costed.sort_by(|a, b| a.0.total_cmp(&b.0));
             let tries = match (near, k) {
@@ -380,12 +389,27 @@ impl SearchProblem for HybridProblem<'_> {
                 (false, 0) | (true, _) => 3,
                 (false, _) => 1,
             };
-            for (_, segs) in costed.into_iter().take(tries) {
-                if self.shot_allowed(&segs, careful) {
-                    self.tail = segs;
-                    self.tail.extend(then);
-                    return true;
+            // Of the free ones that keep their distance, the cheapest under the full cost
+            // model (clearance included).
+            let model = self.cost_model();
+            let floor = self.shot_clearance_floor(s.pose, target);
+            let mut best: Option<(f64, Vec<Segment>)> = None;
+            for (lower, segs) in costed.into_iter().take(tries) {
+                // The map-free cost is a lower bound: nothing later can beat the best.
+                if best.as_ref().is_some_and(|b| lower >= b.0) {
+                    break;
                 }
+                let Some(cost) = model.path_above(&segs, s.direction, floor) else {
+                    continue;
+                };
+                if best.as_ref().is_none_or(|b| cost < b.0) && self.shot_allowed(&segs, careful) {
+                    best = Some((cost, segs));
+                }
+            }
+            if let Some((_, segs)) = best {
+                self.tail = segs;
+                self.tail.extend(then);
+                return true;
             }
         }
         false

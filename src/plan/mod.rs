@@ -2,6 +2,7 @@
 //!
 //! - [`planner`]: the entry point, [`Planner::plan`].
 //! - [`request`], [`error`], [`result`], [`segment`]: what goes in and comes out.
+//! - [`cost`]: the one cost model (length, reverse, cusps, pivots, bending, clearance).
 //! - [`search`]: the A* core, generic over the problem.
 //! - [`hybrid`]: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
@@ -10,13 +11,17 @@
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
 //! - [`postprocess`]: shortcutting, sprocket commands, statistics.
+//! - [`smooth`]: curvature-continuous runs (clothoid transitions), tiny pieces removed.
+//! - [`measures`]: turning, bending, curvature sign changes and jumps, exact clearance.
 //! - [`lower_bound`]: the any-angle 2D reference length the benchmark compares against.
 
 pub mod analytic;
+pub mod cost;
 pub mod error;
 pub mod fine_sweep;
 pub mod hybrid;
 pub mod lower_bound;
+pub mod measures;
 pub mod obstacle_heuristic;
 pub mod planner;
 pub mod postprocess;
@@ -26,6 +31,7 @@ pub mod result;
 pub mod search;
 pub mod segment;
 pub mod shots;
+pub mod smooth;
 pub mod tight;
 
 pub use error::{Approach, InternalError, NoPathReason, PlanError};

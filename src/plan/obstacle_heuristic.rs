@@ -6,7 +6,15 @@
 //! heuristic never prunes a reachable state). Distances are computed lazily by a Dijkstra
 //! search from the goal that settles cells only until the one asked for is settled; the
 //! search is cached per (map version, goal cell), so replanning to the same goal reuses it.
+//!
+//! With a clearance cost the Dijkstra prices each step like the search does, per metre
+//! `1 + clearance_penalty(c)`, with `c` an upper bound on the footprint's clearance anywhere
+//! in the cell (the largest centre clearance in it less the footprint's half width, plus the
+//! slack of the clearance estimate). The penalty falls with clearance, so this stays below
+//! what the search pays, and the heuristic sees that the middle of an aisle is cheaper.
 
+use super::cost::clearance_penalty;
+use super::request::Costs;
 use crate::geometry::{fast_floor, Point2};
 use crate::map::{MapHandle, PointObstacles, NEIGHBOURS_8};
 use std::cmp::Reverse;
@@ -21,6 +29,9 @@ pub struct PassableGrid {
     width: usize,
     height: usize,
     passable: Vec<bool>,
+    /// Largest centre-to-obstacle distance of any map cell inside (m, from the clearance
+    /// field, plus half a map cell diagonal): an upper bound on any point's clearance there.
+    clear: Vec<f32>,
 }
 
 impl PassableGrid {
@@ -39,14 +50,22 @@ impl PassableGrid {
         let need = ((radius - 0.5 * std::f64::consts::SQRT_2 * res) as f32).max(f32::MIN_POSITIVE);
         let values = field.values();
         let mut passable = vec![false; width * height];
+        let mut clear = vec![0f32; width * height];
         for j in 0..grid.height() {
             let row = &values[j * grid.width()..(j + 1) * grid.width()];
             let cj = j / factor;
             for (i, &d) in row.iter().enumerate() {
+                let c = cj * width + i / factor;
                 if d >= need {
-                    passable[cj * width + i / factor] = true;
+                    passable[c] = true;
                 }
+                clear[c] = clear[c].max(d);
             }
+        }
+        let half_diagonal = (0.5 * std::f64::consts::SQRT_2 * res) as f32;
+        for c in &mut clear {
+            // The stored distances are rounded down by a relative 1e-6.
+            *c = *c * (1.0 + 2e-6) + half_diagonal;
         }
         Self {
             origin: grid.origin(),
@@ -54,6 +73,7 @@ impl PassableGrid {
             width,
             height,
             passable,
+            clear,
         }
     }
 
@@ -104,10 +124,30 @@ impl PassableGrid {
     }
 }
 
+/// How the 2D search prices clearance: the request's costs and the footprint's half width.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellPenalty {
+    /// The request's costs (only the clearance terms are used).
+    pub costs: Costs,
+    /// What to subtract from a point's clearance for an upper bound on the footprint's
+    /// (m): the footprint's half width less the clearance estimate's sampling slack.
+    pub reach: f64,
+}
+
+impl CellPenalty {
+    /// Extra cost per metre (m/m) of moving through coarse cell `index` of `grid`, at most
+    /// what any footprint pose centred there pays.
+    fn per_metre(&self, grid: &PassableGrid, index: usize) -> f32 {
+        let upper = f64::from(grid.clear[index]) - self.reach;
+        clearance_penalty(&self.costs, upper) as f32
+    }
+}
+
 /// A lazily completed Dijkstra search from one goal cell.
 #[derive(Debug, Clone)]
 pub struct LazyDistance {
     grid: std::sync::Arc<PassableGrid>,
+    penalty: Option<CellPenalty>,
     /// Distance (m) per cell; `INFINITY` until settled or when unreachable.
     dist: Vec<f32>,
     settled: Vec<bool>,
@@ -118,6 +158,17 @@ pub struct LazyDistance {
 impl LazyDistance {
     /// Starts a search from the cell containing `goal` (m); `None` off the grid.
     pub fn new(grid: std::sync::Arc<PassableGrid>, goal: Point2) -> Option<Self> {
+        Self::with_penalty(grid, goal, None)
+    }
+
+    /// [`LazyDistance::new`], pricing steps with the clearance cost when `penalty` is given:
+    /// then "distance" is the cost (m) of the cheapest 8-connected route.
+    pub fn with_penalty(
+        grid: std::sync::Arc<PassableGrid>,
+        goal: Point2,
+        penalty: Option<CellPenalty>,
+    ) -> Option<Self> {
+        let penalty = penalty.filter(|p| p.costs.clearance_weight > 0.0);
         let start = grid.index_of(goal)?;
         let n = grid.width * grid.height;
         let mut dist = vec![f32::INFINITY; n];
@@ -126,6 +177,7 @@ impl LazyDistance {
         heap.push(Reverse((0f32.to_bits(), start as u32)));
         Some(Self {
             grid,
+            penalty,
             dist,
             settled: vec![false; n],
             settled_total: 0,
@@ -163,6 +215,7 @@ impl LazyDistance {
             }
             self.settled[u] = true;
             self.settled_total += 1;
+            let pen_u = self.penalty.map_or(0.0, |p| p.per_metre(&self.grid, u));
             let (ux, uy) = ((u as i64) % w, (u as i64) / w);
             for (dx, dy) in NEIGHBOURS_8 {
                 let (vx, vy) = (ux + dx, uy + dy);
@@ -173,11 +226,16 @@ impl LazyDistance {
                 if !self.grid.passable[v] || self.settled[v] {
                     continue;
                 }
-                let nd = d + if dx != 0 && dy != 0 {
+                let length = if dx != 0 && dy != 0 {
                     SQRT_2 * step
                 } else {
                     step
                 };
+                let pen = match self.penalty {
+                    Some(p) => pen_u.min(p.per_metre(&self.grid, v)),
+                    None => 0.0,
+                };
+                let nd = d + length * (1.0 + pen);
                 if nd < self.dist[v] {
                     self.dist[v] = nd;
                     self.heap.push(Reverse((nd.to_bits(), v as u32)));

@@ -6,18 +6,22 @@ use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
 use super::error::{Approach, NoPathReason, PlanError};
 use super::fine_sweep::fine_motion_free;
 use super::hybrid::HybridProblem;
-use super::obstacle_heuristic::{LazyDistance, PassableGrid};
+use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
 use super::postprocess::{assign_sprockets, cusps, shortcut};
+use super::primitives::arc_command;
+use super::smooth::{smooth, SmoothLimits};
 use super::primitives::PrimitiveSet;
 use super::request::{PlanMode, PlanRequest, PlannerConfig};
 use super::result::{PlanResult, PlanStats};
 use super::search::{search, Outcome, Stop};
-use super::segment::{sample, Segment};
-use super::shots::cost_of;
+use super::measures;
+use super::segment::{sample_along, PathSample, Segment};
+use super::cost::CostModel;
 use super::tight::FineMoves;
 use crate::geometry::{wrap_angle, Pose2};
-use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
-use crate::model::{ModelError, ModelKind, TurningModel, Vehicle};
+use crate::map::distance::ESTIMATE_SPACING;
+use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCurve};
+use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -28,8 +32,8 @@ type SharedField = Arc<Mutex<LazyDistance>>;
 /// (map version, disc radius bits).
 type PassableKey = (u64, u64);
 
-/// (map version, disc radius bits, goal cell).
-type FieldKey = (u64, u64, usize);
+/// (map version, disc radius bits, goal cell, clearance pricing bits).
+type FieldKey = (u64, u64, usize, [u64; 4]);
 
 /// How many goal distance fields to keep per planner.
 const DISTANCE_CACHE: usize = 16;
@@ -44,6 +48,9 @@ pub struct Planner {
     footprint: Footprint,
     config: PlannerConfig,
     primitives: Vec<(PlanMode, PrimitiveSet)>,
+    /// Side slip at the planned speed per curvature, for footprint checks and body headings.
+    slip: Arc<SlipCurve>,
+    smooth_limits: SmoothLimits,
     dubins: OnceLock<Option<CurveDistanceTable>>,
     reeds_shepp: OnceLock<Option<CurveDistanceTable>>,
     /// Keyed by (map version, disc radius bits).
@@ -107,12 +114,16 @@ impl Planner {
             .iter()
             .map(|&m| PrimitiveSet::new(&model, &config, m).map(|p| (m, p)))
             .collect::<Result<Vec<_>, _>>()?;
+        let slip = Arc::new(slip_curve(&model)?);
+        let smooth_limits = smooth_limits(&model, vehicle)?;
         Ok(Self {
             vehicle: vehicle.clone(),
             model,
             footprint,
             config,
             primitives,
+            slip,
+            smooth_limits,
             dubins: OnceLock::new(),
             reeds_shepp: OnceLock::new(),
             passable: Mutex::new(VecDeque::new()),
@@ -196,12 +207,27 @@ impl Planner {
         g
     }
 
-    fn distance_field(&self, map: &MapHandle, radius: f64, goal: Pose2) -> Option<SharedField> {
+    fn distance_field(
+        &self,
+        map: &MapHandle,
+        radius: f64,
+        goal: Pose2,
+        penalty: Option<CellPenalty>,
+    ) -> Option<SharedField> {
         let grid = self.passable_grid(map, radius);
+        let pricing = penalty.map_or([0; 4], |p| {
+            [
+                p.costs.clearance_weight.to_bits(),
+                p.costs.inflation_radius.to_bits(),
+                p.costs.clearance_decay.to_bits(),
+                p.reach.to_bits(),
+            ]
+        });
         let key = (
             map.version(),
             radius.to_bits(),
             grid.index_of(goal.position())?,
+            pricing,
         );
         let mut cache = self.distances.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(pos) = cache.iter().position(|(k, _)| *k == key) {
@@ -210,7 +236,11 @@ impl Planner {
             cache.push_front(entry);
             return Some(field);
         }
-        let field = Arc::new(Mutex::new(LazyDistance::new(grid, goal.position())?));
+        let field = Arc::new(Mutex::new(LazyDistance::with_penalty(
+            grid,
+            goal.position(),
+            penalty,
+        )?));
         cache.push_front((key, field.clone()));
         cache.truncate(DISTANCE_CACHE);
         Some(field)
@@ -230,10 +260,12 @@ impl Planner {
             Some(o) => c.with_obstacles(o.clone()),
             None => c,
         };
-        let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()));
+        let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()))
+            .with_slip(self.slip.clone());
         self.check_ends(&exact, &request)?;
         let margin = usable_margin(&exact, &request);
-        let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?));
+        let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?))
+            .with_slip(self.slip.clone());
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
         let searched = self.search(&checker, &mut distance, &request, started);
@@ -245,6 +277,7 @@ impl Planner {
         Ok(self.assemble(
             map,
             &exact,
+            &checker,
             &request,
             segments,
             searched.expansions,
@@ -290,6 +323,10 @@ impl Planner {
         request: &PlanRequest,
     ) -> Result<(Option<SharedField>, LazyDistance), PlanError> {
         let radius = checker.footprint().inscribed_radius();
+        let penalty = Some(CellPenalty {
+            costs: request.costs,
+            reach: checker.footprint().half_width() - 0.5 * ESTIMATE_SPACING,
+        });
         let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,
             y: request.goal.y,
@@ -297,13 +334,14 @@ impl Planner {
         match obstacles.filter(|o| !o.is_empty()) {
             Some(points) => {
                 let grid = self.passable_grid(map, radius).with_points(points, radius);
-                let field = LazyDistance::new(Arc::new(grid), request.goal.position())
+                let field =
+                    LazyDistance::with_penalty(Arc::new(grid), request.goal.position(), penalty)
                     .ok_or_else(goal_outside)?;
                 Ok((None, field))
             }
             None => {
                 let shared = self
-                    .distance_field(map, radius, request.goal)
+                    .distance_field(map, radius, request.goal, penalty)
                     .ok_or_else(goal_outside)?;
                 let copy = shared.lock().unwrap_or_else(|e| e.into_inner()).clone();
                 Ok((Some(shared), copy))
@@ -424,27 +462,23 @@ impl Planner {
         checker: &CollisionChecker,
         request: &PlanRequest,
     ) -> Result<Vec<Segment>, PlanError> {
-        // Shortcuts are costed without clearance, so with a clearance cost they would undo
-        // the detours the search chose for it.
-        let attempts = if request.costs.clearance_weight > 0.0 {
-            0
-        } else {
-            self.config.shortcut_attempts
-        };
+        let model = CostModel::new(&request.costs, checker);
         let mut segments = shortcut(
             raw.clone(),
             checker,
             self.min_radius(),
             request.mode,
-            &request.costs,
-            attempts,
+            &model,
+            self.config.shortcut_attempts,
         );
-        if !segments
-            .iter()
-            .all(|s| fine_motion_free(checker, &s.motion()))
-        {
+        segments = smooth(&segments, checker, &model, self.smooth_limits);
+        let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
+        if !free(&segments) {
             // Never return an unchecked path: fall back to the search's own (checked) chain.
-            segments = super::segment::merge(&raw);
+            segments = smooth(&super::segment::merge(&raw), checker, &model, self.smooth_limits);
+            if !free(&segments) {
+                segments = super::segment::merge(&raw);
+            }
         }
         assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
         Ok(segments)
@@ -456,6 +490,7 @@ impl Planner {
         &self,
         map: &MapHandle,
         exact: &CollisionChecker,
+        checker: &CollisionChecker,
         request: &PlanRequest,
         segments: Vec<Segment>,
         expansions: usize,
@@ -464,17 +499,29 @@ impl Planner {
         started: Instant,
     ) -> PlanResult {
         let res = map.grid().resolution();
-        let poses = if segments.is_empty() {
-            vec![request.start]
+        let samples = if segments.is_empty() {
+            vec![PathSample {
+                pose: request.start,
+                curvature: 0.0,
+                direction: 0,
+            }]
         } else {
-            sample(&segments, res, res / self.footprint.circumscribed_radius())
+            sample_along(&segments, res, res / self.footprint.circumscribed_radius())
         };
-        let min_clearance = segments
+        let path_yaw: Vec<f64> = samples.iter().map(|p| p.pose.yaw).collect();
+        let poses: Vec<Pose2> = samples
             .iter()
-            .map(|s| exact.motion_min_clearance(&s.motion()))
-            .fold(exact.pose_clearance(request.start), f64::min);
+            .map(|p| match p.direction {
+                0 => p.pose,
+                d => Pose2::new(
+                    p.pose.x,
+                    p.pose.y,
+                    wrap_angle(p.pose.yaw + self.slip.at(p.curvature, d)),
+                ),
+            })
+            .collect();
         let stats = PlanStats {
-            planning_ms: started.elapsed().as_secs_f64() * 1e3,
+            planning_ms: 0.0,
             expansions,
             shots,
             safety_margin: margin,
@@ -493,12 +540,23 @@ impl Planner {
                     .filter(|s| s.is_pivot())
                     .map(|s| s.length)
                     .sum::<f64>(),
-            min_clearance,
-            cost: cost_of(&segments, &request.costs, 0),
+            min_clearance: measures::min_clearance(exact, &poses),
+            total_turning: measures::total_turning(&segments),
+            bending_energy: measures::bending_energy(&segments),
+            curvature_sign_changes: measures::sign_changes(&segments),
+            max_curvature_jump: measures::max_curvature_jump(&segments),
+            segments: segments.len(),
+            cost: CostModel::new(&request.costs, checker).path(&segments, 0),
+        };
+        // Timed last: the measures above are part of the answer.
+        let stats = PlanStats {
+            planning_ms: started.elapsed().as_secs_f64() * 1e3,
+            ..stats
         };
         PlanResult {
             segments,
             poses,
+            path_yaw,
             stats,
         }
     }
@@ -537,6 +595,57 @@ impl Planner {
         }
         Ok(())
     }
+}
+
+/// Side slip (rad, body heading minus path heading) at each curvature, driven with the
+/// faster track at the sprocket limit (the speed the plan's commands ask for).
+fn slip_curve(model: &TurningModel) -> Result<SlipCurve, PlannerError> {
+    let kmax = model.max_curvature();
+    let mut failure = None;
+    let curve = SlipCurve::sample(kmax, 65, |k, dir| {
+        match arc_command(model, k, dir).and_then(|s| model.forward(s)) {
+            Ok(m) => Some(m.side_slip()),
+            Err(e) => {
+                failure = Some(e);
+                None
+            }
+        }
+    });
+    match (curve, failure) {
+        (Some(c), _) => Ok(c),
+        (None, Some(e)) => Err(e.into()),
+        (None, None) => Err(PlannerError::Model(ModelError::NonFinite {
+            what: "side slip",
+            value: f64::NAN,
+        })),
+    }
+}
+
+/// The smoother's limits: the curvature cap, and the window per unit curvature step that
+/// makes a step's ramp drivable at top speed within the sprocket acceleration limit.
+fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits, PlannerError> {
+    let kmax = model.max_curvature();
+    let top = vehicle.sprocket_radius * model.max_sprocket_speed();
+    // Largest |d (w_j / v) / d kappa| over the curvature range (rad/s per m/s per 1/m).
+    let n = 32;
+    let mut slope: f64 = 0.0;
+    // At a tenth of top speed the inverse stays within the sprocket limit; g is per m/s.
+    let probe = 0.1 * top;
+    let per_speed = |s: SprocketSpeeds| SprocketSpeeds::new(s.left / probe, s.right / probe);
+    let mut prev = per_speed(model.inverse(0.0, probe)?);
+    for k in 1..=n {
+        let kappa = kmax * k as f64 / n as f64;
+        let next = per_speed(model.inverse(kappa, probe)?);
+        let dk = kmax / n as f64;
+        slope = slope
+            .max((next.left - prev.left).abs() / dk)
+            .max((next.right - prev.right).abs() / dk);
+        prev = next;
+    }
+    Ok(SmoothLimits {
+        max_curvature: kmax,
+        window_per_curvature: slope * top * top / vehicle.max_sprocket_accel,
+    })
 }
 
 /// What the search hands to post-processing.
@@ -593,11 +702,15 @@ fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
         && c.pivot_per_radian >= 0.0
         && c.clearance_weight.is_finite()
         && c.clearance_weight >= 0.0
-        && c.clearance_range.is_finite()
-        && c.clearance_range > 0.0;
+        && c.inflation_radius.is_finite()
+        && c.inflation_radius > 0.0
+        && c.clearance_decay.is_finite()
+        && c.clearance_decay >= 0.0
+        && c.bending_weight.is_finite()
+        && c.bending_weight >= 0.0;
     if !ok {
         return bad(
-            "costs must be finite, reverse_multiplier >= 1, others >= 0 (clearance_range > 0)",
+            "costs must be finite, reverse_multiplier >= 1, others >= 0 (inflation_radius > 0)",
         );
     }
     if !(r.safety_margin.is_finite() && r.safety_margin >= 0.0 && r.safety_margin <= 10.0) {

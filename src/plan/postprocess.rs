@@ -4,22 +4,26 @@
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
 use super::segment::{merge, Segment};
-use super::shots::{candidates, cost_of, last_direction};
+use super::cost::{geometric_cost, CostModel};
+use super::shots::{candidates, last_direction};
 use crate::map::CollisionChecker;
 use crate::model::{ModelError, TurningModel};
 
 /// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
-/// span) replaces everything in between. At most `attempts` shots are tried.
+/// span) replaces everything in between. Shots and the sub-paths they replace are priced by
+/// the one cost model (clearance included). At most `attempts` shots are tried.
 pub fn shortcut(
     segments: Vec<Segment>,
     checker: &CollisionChecker,
     radius: f64,
     mode: PlanMode,
-    costs: &Costs,
+    model: &CostModel<'_>,
     attempts: usize,
 ) -> Vec<Segment> {
+    let costs = model.costs();
     let mut segs = merge(&segments);
+    let mut clearance: Vec<f64> = segs.iter().map(|s| model.clearance_cost(s)).collect();
     let mut tries = 0usize;
     let mut i = 0usize;
     while i + 1 < segs.len() && tries < attempts {
@@ -30,32 +34,43 @@ pub fn shortcut(
             let j = i + span;
             let old = &segs[i..j];
             let after_dir = last_direction(old, before);
-            let old_cost = cost_of(old, costs, before) + junction(&segs[j..], after_dir, costs);
+            let old_cost = geometric_cost(old, costs, before)
+                + clearance[i..j].iter().sum::<f64>()
+                + junction(&segs[j..], after_dir, costs);
             let from = segs[i].start;
             let to = segs[j - 1].end();
             tries += 1;
+            // Without the map a shot can only cost more, so the map-free cost orders and
+            // prunes; the full cost and the swept check run on what is left, cheapest first.
             let mut cheaper: Vec<(f64, Vec<Segment>)> =
                 candidates(from, to, radius, mode, costs, false)
                     .into_iter()
                     .map(|(_, c)| {
                         let d = last_direction(&c, before);
                         (
-                            cost_of(&c, costs, before) + junction(&segs[j..], d, costs),
+                            geometric_cost(&c, costs, before) + junction(&segs[j..], d, costs),
                             c,
                         )
                     })
                     .filter(|(cost, _)| *cost < old_cost - 1e-6)
                     .collect();
             cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
-            // The cheapest of the cheaper shots that is collision free.
-            let free = cheaper
-                .into_iter()
-                .map(|(_, c)| c)
-                .find(|c| c.iter().all(|s| checker.motion_free(&s.motion())));
-            if let Some(new) = free {
+            let mut best: Option<(f64, Vec<Segment>)> = None;
+            for (lower, c) in cheaper {
+                let bound = best.as_ref().map_or(old_cost - 1e-6, |b| b.0);
+                if lower >= bound {
+                    break;
+                }
+                let full = lower + c.iter().map(|s| model.clearance_cost(s)).sum::<f64>();
+                if full < bound && c.iter().all(|s| checker.motion_free(&s.motion())) {
+                    best = Some((full, c));
+                }
+            }
+            if let Some((_, new)) = best {
                 let n = new.len();
                 segs.splice(i..j, new);
                 segs = merge(&segs);
+                clearance = segs.iter().map(|s| model.clearance_cost(s)).collect();
                 // Continue from the last new joint; merging may have shortened the list.
                 i = (i + n).min(segs.len()).saturating_sub(1);
                 replaced = true;

@@ -84,7 +84,9 @@ impl Default for GoalTolerance {
     }
 }
 
-/// Path costs, in metres of forward driving.
+/// Path costs, in metres of forward driving. One cost model prices every motion the planner
+/// considers (search moves, analytic shots, shortcuts, smoothing): see
+/// [`crate::plan::cost::CostModel`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Costs {
     /// Cost per metre driven in reverse (>= 1: reversing is slower and blind).
@@ -93,11 +95,21 @@ pub struct Costs {
     pub cusp_penalty: f64,
     /// Cost per radian pivoted in place (m/rad).
     pub pivot_per_radian: f64,
-    /// Cost per metre multiplied by `clearance_weight * max(0, 1 - clearance / clearance_range)`:
-    /// 0 disables the clearance cost.
+    /// Extra cost per metre driven with the footprint touching an obstacle (m/m, >= 0; 0, the
+    /// default, disables the clearance cost; 2 keeps paths in the middle of aisles, see the
+    /// README for what it costs in planning time). It falls off like a Nav2 inflation layer: with footprint
+    /// clearance `c` (m), the extra cost per metre is
+    /// `clearance_weight * (exp(-clearance_decay c) - exp(-clearance_decay R)) / (1 - exp(-clearance_decay R))`
+    /// for `c < R = inflation_radius`, and 0 beyond.
     pub clearance_weight: f64,
-    /// Clearance beyond which no clearance cost applies (m).
-    pub clearance_range: f64,
+    /// Footprint clearance beyond which no clearance cost applies (m, > 0).
+    pub inflation_radius: f64,
+    /// How fast the clearance cost falls off with clearance (1/m, >= 0; 0 is a linear ramp),
+    /// Nav2's `cost_scaling_factor`.
+    pub clearance_decay: f64,
+    /// Cost per metre per squared curvature (m per (1/m)² per m, >= 0): `bending_weight *
+    /// integral of kappa² ds` prefers wide turns over tight ones and straight over wiggles.
+    pub bending_weight: f64,
 }
 
 impl Default for Costs {
@@ -107,7 +119,9 @@ impl Default for Costs {
             cusp_penalty: 1.0,
             pivot_per_radian: 0.4,
             clearance_weight: 0.0,
-            clearance_range: 0.5,
+            inflation_radius: 0.6,
+            clearance_decay: 3.0,
+            bending_weight: 0.05,
         }
     }
 }

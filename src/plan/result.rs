@@ -21,9 +21,23 @@ pub struct PlanStats {
     pub cusps: usize,
     /// Total heading change pivoted in place (rad).
     pub pivot_angle: f64,
-    /// Smallest footprint clearance along the path (m): the smallest lower-bound clearance
-    /// of the real footprint over poses sampled every half cell of corner travel.
+    /// Smallest footprint clearance along the path (m): the exact distance from the real
+    /// footprint (at its body heading, side slip included) to the nearest obstacle, over the
+    /// dense poses in [`PlanResult::poses`].
     pub min_clearance: f64,
+    /// Total absolute turning (rad): `integral of |kappa| ds` over drives plus every pivot's
+    /// angle.
+    pub total_turning: f64,
+    /// Bending energy `integral of kappa² ds` over drives (1/m).
+    pub bending_energy: f64,
+    /// How often the drives' curvature changes sign (values within 1e-3 1/m of zero are
+    /// skipped), over the whole path.
+    pub curvature_sign_changes: usize,
+    /// Largest jump of curvature (1/m) between consecutive drives in the same direction with
+    /// no pivot between (0 for a curvature-continuous path).
+    pub max_curvature_jump: f64,
+    /// Number of segments.
+    pub segments: usize,
     /// Safety margin the plan keeps (m): the request's, reduced to the start and goal
     /// clearance when they have less.
     pub safety_margin: f64,
@@ -36,8 +50,13 @@ pub struct PlanStats {
 pub struct PlanResult {
     /// Maximal segments of constant command, in order.
     pub segments: Vec<Segment>,
-    /// Poses along the path, at most one map cell (and a small heading step) apart.
+    /// Poses along the path, at most one map cell (and a small heading step) apart. `yaw` is
+    /// the *body* heading: the path heading plus the side slip the turning model predicts at
+    /// the planned speed (what the footprint is checked at).
     pub poses: Vec<Pose2>,
+    /// The path heading at each of [`PlanResult::poses`] (rad): the body heading the geometry
+    /// has without side slip (the direction of travel forward, its opposite in reverse).
+    pub path_yaw: Vec<f64>,
     /// Statistics.
     pub stats: PlanStats,
 }

@@ -4,8 +4,10 @@
 //! (m, positive), `direction` is +1 forward / -1 reverse, and the signed `curvature` (1/m, left
 //! positive) is that of the circle traced, whatever the direction, so per metre travelled
 //! `x' = dir cos(yaw)`, `y' = dir sin(yaw)`, `yaw' = dir * curvature`. It equals the turning
-//! model's `w_z / v_x`. A pivot turns in place: `length` is the heading change (rad, > 0),
-//! `direction` its sense (+1 CCW, -1 CW), `curvature` is 0 and not used.
+//! model's `w_z / v_x`. A transition (clothoid) has curvature varying linearly with travelled
+//! length from `curvature` at its start to `curvature_end`; lines and arcs have
+//! `curvature_end == curvature`. A pivot turns in place: `length` is the heading change
+//! (rad, > 0), `direction` its sense (+1 CCW, -1 CW), both curvatures are 0 and not used.
 
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::Motion;
@@ -22,7 +24,8 @@ pub enum SegmentKind {
     Arc,
     /// Turn in place with counter-rotating tracks.
     Pivot,
-    /// Curvature varying linearly with arc length (a clothoid); reserved for smoothing.
+    /// Curvature varying linearly with arc length (a clothoid) from `curvature` to
+    /// `curvature_end`.
     Transition,
 }
 
@@ -35,8 +38,10 @@ pub struct Segment {
     pub start: Pose2,
     /// Travelled length (m, > 0); for a pivot the heading change magnitude (rad, > 0).
     pub length: f64,
-    /// Signed curvature (1/m); 0 for lines and pivots.
+    /// Signed curvature (1/m) at the start; 0 for lines and pivots.
     pub curvature: f64,
+    /// Signed curvature (1/m) at the end: equal to `curvature` except on transitions.
+    pub curvature_end: f64,
     /// +1 forward / -1 reverse; for a pivot +1 CCW / -1 CW.
     pub direction: i8,
     /// Sprocket speeds that drive it with the faster track at the vehicle's limit (rad/s):
@@ -58,8 +63,28 @@ impl Segment {
             start,
             length,
             curvature,
+            curvature_end: curvature,
             direction,
             sprockets: SprocketSpeeds::default(),
+        }
+    }
+
+    /// A clothoid from signed `curvature` to `curvature_end` (1/m) over `length` (m) in
+    /// `direction`; a line or arc when the two are equal.
+    pub fn transition(
+        start: Pose2,
+        length: f64,
+        curvature: f64,
+        curvature_end: f64,
+        direction: i8,
+    ) -> Self {
+        if curvature == curvature_end {
+            return Self::drive(start, length, curvature, direction);
+        }
+        Self {
+            kind: SegmentKind::Transition,
+            curvature_end,
+            ..Self::drive(start, length, curvature, direction)
         }
     }
 
@@ -70,6 +95,7 @@ impl Segment {
             start,
             length: delta_yaw.abs(),
             curvature: 0.0,
+            curvature_end: 0.0,
             direction: if delta_yaw >= 0.0 { 1 } else { -1 },
             sprockets: SprocketSpeeds::default(),
         }
@@ -94,8 +120,22 @@ impl Segment {
         if self.is_pivot() {
             f64::from(self.direction) * self.length
         } else {
-            f64::from(self.direction) * self.curvature * self.length
+            f64::from(self.direction) * 0.5 * (self.curvature + self.curvature_end) * self.length
         }
+    }
+
+    /// Change of curvature per metre travelled (1/m²): 0 except on transitions.
+    pub fn sharpness(&self) -> f64 {
+        if self.kind == SegmentKind::Transition {
+            (self.curvature_end - self.curvature) / self.length
+        } else {
+            0.0
+        }
+    }
+
+    /// Signed curvature (1/m) after `s` travelled (0 for a pivot).
+    pub fn curvature_at(&self, s: f64) -> f64 {
+        self.curvature + self.sharpness() * s.clamp(0.0, self.length)
     }
 
     /// Pose after `s` along the segment (m, or rad for a pivot), `0 <= s <= length`.
@@ -105,7 +145,8 @@ impl Segment {
         if self.is_pivot() {
             return Pose2::new(p.x, p.y, wrap_angle(p.yaw + dir * s));
         }
-        advance(p, self.curvature, dir * s)
+        // Per signed distance q the heading is yaw + k q + dir sharpness q² / 2.
+        p.advance(self.curvature, dir * self.sharpness(), dir * s)
     }
 
     /// Pose at the end.
@@ -120,6 +161,13 @@ impl Segment {
                 pose: self.start,
                 delta_yaw: self.heading_change(),
             }
+        } else if self.kind == SegmentKind::Transition {
+            Motion::Clothoid {
+                start: self.start,
+                curvature: self.curvature,
+                sharpness: self.sharpness(),
+                length: f64::from(self.direction) * self.length,
+            }
         } else {
             Motion::Arc {
                 start: self.start,
@@ -131,9 +179,12 @@ impl Segment {
 
     /// True when `next` continues this segment with the same command, so the two merge.
     pub fn same_command(&self, next: &Segment) -> bool {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs());
         self.kind == next.kind
             && self.direction == next.direction
-            && (self.curvature - next.curvature).abs() <= 1e-9 * (1.0 + self.curvature.abs())
+            && close(self.curvature, next.curvature)
+            && close(self.curvature_end, next.curvature_end)
+            && self.kind != SegmentKind::Transition
     }
 }
 
@@ -144,8 +195,7 @@ pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
 }
 
 /// The neutral [`crate::path::Path`] of `segments`: placed from the first segment's start,
-/// each shape advanced from the previous end. A `Transition` (not produced yet) keeps its one
-/// curvature.
+/// each shape advanced from the previous end.
 pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::PathError> {
     use crate::path::{Direction, Path, Shape};
     let shapes: Vec<Shape> = segments
@@ -156,7 +206,12 @@ pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::P
                     angle: s.heading_change(),
                 }
             } else {
-                Shape::arc(s.length, s.curvature, Direction::of(f64::from(s.direction)))
+                Shape::Drive {
+                    length: s.length,
+                    curvature: s.curvature,
+                    curvature_end: s.curvature_end,
+                    direction: Direction::of(f64::from(s.direction)),
+                }
             }
         })
         .collect();
@@ -187,19 +242,43 @@ pub fn merge(segments: &[Segment]) -> Vec<Segment> {
 /// Dense poses along `segments`, including both ends and every joint, with the body origin
 /// moving at most `max_step` (m) and the heading at most `max_yaw_step` (rad) between poses.
 pub fn sample(segments: &[Segment], max_step: f64, max_yaw_step: f64) -> Vec<Pose2> {
+    sample_along(segments, max_step, max_yaw_step)
+        .into_iter()
+        .map(|p| p.pose)
+        .collect()
+}
+
+/// One dense sample of a path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSample {
+    /// Pose of the path geometry (yaw: body heading without side slip).
+    pub pose: Pose2,
+    /// Signed curvature there (1/m); 0 on pivots.
+    pub curvature: f64,
+    /// +1 forward, -1 reverse, 0 turning in place.
+    pub direction: i8,
+}
+
+/// [`sample`] with the curvature and driving direction at each pose.
+pub fn sample_along(segments: &[Segment], max_step: f64, max_yaw_step: f64) -> Vec<PathSample> {
     let mut out = Vec::new();
     for (k, s) in segments.iter().enumerate() {
         let step = if s.is_pivot() {
             max_yaw_step
-        } else if s.curvature != 0.0 {
-            max_step.min(max_yaw_step / s.curvature.abs())
+        } else if s.curvature != 0.0 || s.curvature_end != 0.0 {
+            max_step.min(max_yaw_step / s.curvature.abs().max(s.curvature_end.abs()))
         } else {
             max_step
         };
         let n = (s.length / step).ceil().max(1.0) as usize;
         let first = if k == 0 { 0 } else { 1 };
         for i in first..=n {
-            out.push(s.pose_at(s.length * i as f64 / n as f64));
+            let at = s.length * i as f64 / n as f64;
+            out.push(PathSample {
+                pose: s.pose_at(at),
+                curvature: if s.is_pivot() { 0.0 } else { s.curvature_at(at) },
+                direction: if s.is_pivot() { 0 } else { s.direction },
+            });
         }
     }
     out

@@ -6,6 +6,7 @@
 //! turning model's minimum radius. Callers collision-check and cost them.
 
 use super::analytic::{dubins_all, reeds_shepp_all, AnalyticPath};
+use super::cost::geometric_cost;
 use super::request::{Costs, PlanMode};
 use super::segment::{Segment, NEGLIGIBLE};
 use crate::geometry::{angle_diff, Pose2};
@@ -51,12 +52,12 @@ pub fn candidates(
             .segments_with_start(from)
             .map(|(start, s)| Segment::drive(start, s.length, s.curvature(radius), s.direction))
             .collect();
-        out.push((cost_of(&segs, costs, 0), segs));
+        out.push((geometric_cost(&segs, costs, 0), segs));
     }
     if mode == PlanMode::Tracked {
         for backwards in [false, true] {
             if let Some(segs) = pivot_straight_pivot(from, to, backwards, yaw_free) {
-                out.push((cost_of(&segs, costs, 0), segs));
+                out.push((geometric_cost(&segs, costs, 0), segs));
             }
         }
     }
@@ -100,27 +101,6 @@ fn pivot_straight_pivot(
         }
     }
     Some(segs)
-}
-
-/// Cost of `segs` under `costs`, given the driving direction before them (0 = none yet).
-pub fn cost_of(segs: &[Segment], costs: &Costs, mut direction: i8) -> f64 {
-    let mut total = 0.0;
-    for s in segs {
-        if s.is_pivot() {
-            total += costs.pivot_per_radian * s.length;
-            continue;
-        }
-        total += if s.direction < 0 {
-            costs.reverse_multiplier * s.length
-        } else {
-            s.length
-        };
-        if direction != 0 && s.direction != direction {
-            total += costs.cusp_penalty;
-        }
-        direction = s.direction;
-    }
-    total
 }
 
 /// The driving direction at the end of `segs`, or `before` if they do not drive.
@@ -169,7 +149,7 @@ mod tests {
         assert!((segs[2].heading_change() - PI / 2.0).abs() < 1e-12);
         let costs = Costs::default();
         let want = 3.0 + costs.pivot_per_radian * PI;
-        assert!((cost_of(&segs, &costs, 0) - want).abs() < 1e-12);
+        assert!((geometric_cost(&segs, &costs, 0) - want).abs() < 1e-12);
     }
 
     #[test]

@@ -358,7 +358,7 @@ fn segment_msg(s: &Segment) -> proto::Segment {
         start: Some(pose_msg(s.start)),
         length: s.travel(),
         curvature: s.curvature,
-        curvature_end: s.curvature,
+        curvature_end: s.curvature_end,
         reverse: !pivot && s.direction < 0,
         pivot_angle: if pivot { s.heading_change() } else { 0.0 },
         sprockets: Some(proto::SprocketSpeeds {
@@ -471,9 +471,19 @@ pub fn plan_response(
             safety_margin: s.safety_margin,
             cost: s.cost,
             queue_ms,
+            total_turning: s.total_turning,
+            bending_energy: s.bending_energy,
+            curvature_sign_changes: s.curvature_sign_changes as u32,
+            max_curvature_jump: s.max_curvature_jump,
+            segment_count: s.segments as u32,
         }),
         profile: None,
         reference: None,
+        path_yaw: if input.omit_poses {
+            Vec::new()
+        } else {
+            result.path_yaw.clone()
+        },
     }
 }
 

@@ -1,0 +1,187 @@
+//! Footprint-to-obstacle distances: an exact one for reporting, a cheap estimate for costs.
+//!
+//! [`CollisionChecker::exact_clearance`] is the Euclidean distance from the footprint
+//! rectangle to the nearest blocked cell square (the outside of the map counts as blocked) or
+//! sensor point. Two disjoint convex polygons are nearest at a vertex of one and an edge of
+//! the other, so the distance to one square is the smallest of the rectangle's corners to the
+//! square and the square's corners to the rectangle. Only squares that can be nearer than a
+//! known upper bound are visited: the clearance lower bound plus its documented slack.
+//!
+//! [`CollisionChecker::clearance_estimate`] samples the rectangle's boundary at most
+//! [`ESTIMATE_SPACING`] apart and takes the smallest clearance-field value there: within a
+//! few centimetres of the exact distance, smooth along a motion, and about thirty lookups.
+
+use super::CollisionChecker;
+use crate::geometry::{fast_floor, Point2, Pose2};
+
+/// Largest spacing (m) between the boundary samples of [`CollisionChecker::clearance_estimate`].
+pub const ESTIMATE_SPACING: f64 = 0.1;
+
+/// Distance (m) from `p` to the axis-aligned box `[x0, x1] x [y0, y1]` (0 inside).
+#[inline]
+fn point_box(p: Point2, x0: f64, x1: f64, y0: f64, y1: f64) -> f64 {
+    let dx = (x0 - p.x).max(p.x - x1).max(0.0);
+    let dy = (y0 - p.y).max(p.y - y1).max(0.0);
+    (dx * dx + dy * dy).sqrt()
+}
+
+impl CollisionChecker {
+    /// The exact distance (m) from the footprint at `pose` to the nearest obstacle, or `cap`
+    /// when that is farther (nothing beyond `cap` is searched); 0 when the pose collides or is
+    /// not finite. Costs one visit per cell within the clearance of the footprint, so it is
+    /// meant for reports and tests, not for the search.
+    pub fn exact_clearance(&self, pose: Pose2, cap: f64) -> f64 {
+        if !pose.is_finite() || !self.pose_free(pose) {
+            return 0.0;
+        }
+        let grid = self.map().grid();
+        let res = grid.resolution();
+        // `pose_clearance` is at most half a cell plus a cell diagonal below the truth.
+        let reach = (self.pose_clearance(pose) + 2.0 * res).min(cap.max(0.0));
+        let corners = self.footprint().corners(pose);
+        let (hl, hw) = (self.footprint().half_length(), self.footprint().half_width());
+        let mut best = reach;
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for c in &corners {
+            xmin = xmin.min(c.x);
+            xmax = xmax.max(c.x);
+            ymin = ymin.min(c.y);
+            ymax = ymax.max(c.y);
+        }
+        let o = grid.origin();
+        let i0 = fast_floor((xmin - reach - o.x) / res) as i64;
+        let i1 = fast_floor((xmax + reach - o.x) / res) as i64;
+        let j0 = fast_floor((ymin - reach - o.y) / res) as i64;
+        let j1 = fast_floor((ymax + reach - o.y) / res) as i64;
+        let rows = self.map().blocked_rows();
+        let (w, h) = (grid.width() as i64, grid.height() as i64);
+        for j in j0..=j1 {
+            let inside_row = (0..h).contains(&j);
+            if inside_row && i0 >= 0 && i1 < w && !rows.any_blocked(j, i0, i1) {
+                continue;
+            }
+            let y0 = o.y + j as f64 * res;
+            for i in i0..=i1 {
+                if !grid.is_blocked(i, j) {
+                    continue;
+                }
+                let x0 = o.x + i as f64 * res;
+                let (x1, y1) = (x0 + res, y0 + res);
+                let mut d = corners
+                    .iter()
+                    .map(|&c| point_box(c, x0, x1, y0, y1))
+                    .fold(f64::INFINITY, f64::min);
+                for q in [
+                    Point2::new(x0, y0),
+                    Point2::new(x1, y0),
+                    Point2::new(x0, y1),
+                    Point2::new(x1, y1),
+                ] {
+                    let b = pose.to_body(q);
+                    d = d.min(point_box(b, -hl, hl, -hw, hw));
+                }
+                best = best.min(d);
+            }
+        }
+        if let Some(points) = self.obstacles() {
+            let r_out = hl.hypot(hw);
+            points.any_within(pose.position(), r_out + best, |q| {
+                best = best.min(point_box(pose.to_body(q), -hl, hl, -hw, hw));
+                false
+            });
+        }
+        best
+    }
+
+    /// The smallest clearance-field value (m) at points on the footprint's boundary at
+    /// `pose`, spaced at most [`ESTIMATE_SPACING`] apart: an estimate of the footprint's
+    /// clearance for costs (neither bound: it may miss an obstacle corner between samples by
+    /// a few centimetres, and the field itself reads up to a cell diagonal low). 0 for a
+    /// non-finite pose or one whose boundary touches an obstacle cell.
+    pub fn clearance_estimate(&self, pose: Pose2) -> f64 {
+        self.clearance_estimate_within(pose, f64::INFINITY)
+    }
+
+    /// [`CollisionChecker::clearance_estimate`] capped at `cap` (m): when the cheap lower
+    /// bound already reaches `cap`, `cap` comes back without sampling the boundary.
+    pub fn clearance_estimate_within(&self, pose: Pose2, cap: f64) -> f64 {
+        if !pose.is_finite() {
+            return 0.0;
+        }
+        if self.quick_clearance(pose) >= cap {
+            return cap;
+        }
+        let c = self.footprint().corners(pose);
+        let mut lowest = f64::INFINITY;
+        for k in 0..4 {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            let n = (a.distance(b) / ESTIMATE_SPACING).ceil().max(1.0);
+            let mut t = 0.0;
+            while t < n {
+                let f = t / n;
+                let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
+                lowest = lowest.min(self.clearance_at(q));
+                t += 1.0;
+            }
+        }
+        lowest.min(cap)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, CollisionChecker, Footprint, MapHandle, MapLimits, OccupancyGrid};
+
+    fn one_block() -> CollisionChecker {
+        // 6 m x 6 m at 0.1 m, one blocked cell [3.0, 3.1] x [3.0, 3.1].
+        let mut g =
+            OccupancyGrid::filled(60, 60, 0.1, Pose2::default(), Cell::Free, MapLimits::default())
+                .unwrap();
+        g.set(30, 30, Cell::Occupied);
+        CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap())
+    }
+
+    #[test]
+    fn exact_clearance_matches_closed_forms() {
+        let c = one_block();
+        // Facing +x, front edge at x = 2.7: 0.3 m from the square's left side.
+        let d = c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 10.0);
+        assert!((d - 0.3).abs() < 1e-12, "{d}");
+        // Diagonal: front-left corner at (2.7, 2.8), square corner (3.0, 3.0).
+        let d = c.exact_clearance(Pose2::new(2.3, 2.5, 0.0), 10.0);
+        assert!((d - 0.3f64.hypot(0.2)).abs() < 1e-12, "{d}");
+        // Rotated 45 degrees: the square's corner (3, 3) to the rotated front edge.
+        let p = Pose2::new(2.0, 2.0, std::f64::consts::FRAC_PI_4);
+        let b = p.to_body(crate::geometry::Point2::new(3.0, 3.0));
+        let want = b.x - 0.4; // in front of the front edge, within its width
+        assert!(b.y.abs() < 0.3);
+        assert!((c.exact_clearance(p, 10.0) - want).abs() < 1e-12);
+        // The cap and the map border: 2.3 m to the left border from x = 0.4 + 2.3.
+        assert_eq!(c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 0.1), 0.1);
+        let d = c.exact_clearance(Pose2::new(0.9, 5.0, 0.0), 10.0);
+        assert!((d - 0.5).abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn the_estimate_is_within_a_cell_and_spacing_of_the_truth() {
+        let c = one_block();
+        for k in 0..200 {
+            let yaw = k as f64 * 0.031;
+            let p = Pose2::new(2.2 + 0.004 * k as f64, 2.4 + 0.003 * k as f64, yaw);
+            if !c.pose_free(p) {
+                continue;
+            }
+            let exact = c.exact_clearance(p, 10.0);
+            let est = c.clearance_estimate(p);
+            // Field slack (a cell diagonal) below, sampling slack (half a spacing, squared
+            // in) above.
+            assert!(est <= exact + 0.06 && est >= exact - 0.15, "{p:?} {exact} {est}");
+        }
+    }
+}

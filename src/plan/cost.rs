@@ -1,0 +1,192 @@
+//! The one cost model: every motion the planner weighs (search moves, analytic shots,
+//! shortcuts, smoothing) is priced here, in metres of forward driving.
+//!
+//! A drive of length `L` costs `L` (times `reverse_multiplier` in reverse), plus
+//! `bending_weight * integral of kappa² ds`, plus the clearance cost
+//! `integral of clearance_penalty(c(s)) ds`, where `c(s)` is the footprint's clearance
+//! (estimated by [`CollisionChecker::clearance_estimate`] at the body pose, side slip
+//! included) sampled at the midpoints of pieces at most [`CLEARANCE_STEP`] long. A pivot costs
+//! `pivot_per_radian` per radian, and every switch between forward and reverse
+//! `cusp_penalty`. [`geometric_cost`] is the same without the map (no clearance term), for
+//! ordering candidates before any collision check.
+
+use super::request::Costs;
+use super::segment::Segment;
+use crate::map::CollisionChecker;
+
+/// Longest piece of a drive priced at one clearance sample (m): one sample per search
+/// primitive (0.29 m by default), a few per shot or smoothed segment.
+pub const CLEARANCE_STEP: f64 = 0.3;
+
+/// Prices motions on one map for one request.
+#[derive(Debug, Clone, Copy)]
+pub struct CostModel<'a> {
+    costs: &'a Costs,
+    checker: &'a CollisionChecker,
+}
+
+impl<'a> CostModel<'a> {
+    /// The model for `costs` with clearances from `checker`.
+    pub fn new(costs: &'a Costs, checker: &'a CollisionChecker) -> Self {
+        Self { costs, checker }
+    }
+
+    /// The request's cost weights.
+    pub fn costs(&self) -> &Costs {
+        self.costs
+    }
+
+    /// Extra cost per metre (m/m) of driving with footprint clearance `clearance` (m): the
+    /// inflation shape of [`Costs::clearance_weight`].
+    pub fn clearance_penalty(&self, clearance: f64) -> f64 {
+        clearance_penalty(self.costs, clearance)
+    }
+
+    /// Cost of `seg` (m) after arriving driving in `before` (+1, -1, or 0 for none yet).
+    pub fn segment(&self, seg: &Segment, before: i8) -> f64 {
+        geometric_cost(std::slice::from_ref(seg), self.costs, before) + self.clearance_cost(seg)
+    }
+
+    /// Cost of `segs` (m) after arriving driving in `before`.
+    pub fn path(&self, segs: &[Segment], before: i8) -> f64 {
+        geometric_cost(segs, self.costs, before)
+            + segs.iter().map(|s| self.clearance_cost(s)).sum::<f64>()
+    }
+
+    /// [`CostModel::path`], or `None` as soon as a clearance sample is below `floor` (m).
+    pub fn path_above(&self, segs: &[Segment], before: i8, floor: f64) -> Option<f64> {
+        let mut total = geometric_cost(segs, self.costs, before);
+        for s in segs {
+            total += self.clearance_term(s, floor)?;
+        }
+        Some(total)
+    }
+
+    /// The clearance term of one segment (m); 0 for pivots and when disabled.
+    pub fn clearance_cost(&self, seg: &Segment) -> f64 {
+        self.clearance_term(seg, f64::NEG_INFINITY).unwrap_or(0.0)
+    }
+
+    /// The clearance term, or `None` when a sample's clearance is below `floor` (m).
+    fn clearance_term(&self, seg: &Segment, floor: f64) -> Option<f64> {
+        if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
+            return Some(0.0);
+        }
+        let motion = seg.motion();
+        let n = (seg.length / CLEARANCE_STEP).ceil().max(1.0);
+        let piece = seg.length / n;
+        let cap = self.costs.inflation_radius;
+        let mut total = 0.0;
+        let mut k = 0.0;
+        while k < n {
+            let pose = self.checker.footprint_pose(&motion, (k + 0.5) * piece);
+            let c = self.checker.clearance_estimate_within(pose, cap);
+            if c < floor {
+                return None;
+            }
+            total += self.clearance_penalty(c);
+            k += 1.0;
+        }
+        Some(total * piece)
+    }
+}
+
+/// Extra cost per metre (m/m) at footprint clearance `clearance` (m) under `costs`: zero at
+/// and beyond `inflation_radius`, `clearance_weight` at contact, exponential in between
+/// (linear when `clearance_decay` is 0).
+pub fn clearance_penalty(costs: &Costs, clearance: f64) -> f64 {
+    let r = costs.inflation_radius;
+    if costs.clearance_weight <= 0.0 || clearance >= r {
+        return 0.0;
+    }
+    let c = clearance.max(0.0);
+    let d = costs.clearance_decay;
+    let shape = if d * r < 1e-9 {
+        1.0 - c / r
+    } else {
+        ((-d * c).exp() - (-d * r).exp()) / (1.0 - (-d * r).exp())
+    };
+    costs.clearance_weight * shape
+}
+
+/// `integral of kappa² ds` over a drive whose curvature runs linearly from `k0` to `k1`
+/// (1/m) over `length` (m).
+pub fn bending(k0: f64, k1: f64, length: f64) -> f64 {
+    length * (k0 * k0 + k0 * k1 + k1 * k1) / 3.0
+}
+
+/// Cost of `segs` (m) without the clearance term, after arriving driving in `before`.
+pub fn geometric_cost(segs: &[Segment], costs: &Costs, mut before: i8) -> f64 {
+    let mut total = 0.0;
+    for s in segs {
+        if s.is_pivot() {
+            total += costs.pivot_per_radian * s.length;
+            continue;
+        }
+        total += if s.direction < 0 {
+            costs.reverse_multiplier * s.length
+        } else {
+            s.length
+        };
+        total += costs.bending_weight * bending(s.curvature, s.curvature_end, s.length);
+        if before != 0 && s.direction != before {
+            total += costs.cusp_penalty;
+        }
+        before = s.direction;
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+
+    #[test]
+    fn penalty_has_the_inflation_shape() {
+        let c = Costs::default();
+        assert!((clearance_penalty(&c, 0.0) - c.clearance_weight).abs() < 1e-12);
+        assert_eq!(clearance_penalty(&c, c.inflation_radius), 0.0);
+        assert_eq!(clearance_penalty(&c, 5.0), 0.0);
+        let mut last = f64::INFINITY;
+        for k in 0..60 {
+            let p = clearance_penalty(&c, k as f64 * 0.01);
+            assert!(p <= last);
+            last = p;
+        }
+        let linear = Costs {
+            clearance_decay: 0.0,
+            ..c
+        };
+        let half = 0.5 * c.inflation_radius;
+        assert!((clearance_penalty(&linear, half) - 0.5 * c.clearance_weight).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bending_is_the_integral_of_the_squared_ramp() {
+        // Midpoint rule on a fine grid as the reference.
+        let (k0, k1, l) = (-0.7, 2.1, 1.3);
+        let n = 100_000;
+        let num: f64 = (0..n)
+            .map(|i| {
+                let k = k0 + (k1 - k0) * (i as f64 + 0.5) / n as f64;
+                k * k * l / n as f64
+            })
+            .sum();
+        assert!((bending(k0, k1, l) - num).abs() < 1e-8);
+    }
+
+    #[test]
+    fn geometric_cost_adds_reverse_cusps_pivots_and_bending() {
+        let c = Costs::default();
+        let a = Segment::drive(Pose2::default(), 2.0, 0.5, 1);
+        let b = Segment::pivot(a.end(), 1.0);
+        let d = Segment::drive(b.end(), 1.0, 0.0, -1);
+        let want = 2.0
+            + c.bending_weight * 0.25 * 2.0
+            + c.pivot_per_radian
+            + c.reverse_multiplier
+            + c.cusp_penalty;
+        assert!((geometric_cost(&[a, b, d], &c, 0) - want).abs() < 1e-12);
+    }
+}

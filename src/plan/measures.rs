@@ -1,0 +1,112 @@
+//! Shape measures of a path, from its segments: turning, bending, curvature sign changes and
+//! jumps, and the exact minimum clearance over dense poses.
+
+use super::cost::bending;
+use super::segment::Segment;
+use crate::geometry::Pose2;
+use crate::map::CollisionChecker;
+
+/// Curvatures closer to zero than this (1/m) have no sign for [`sign_changes`].
+pub const SIGN_DEADBAND: f64 = 1e-3;
+
+/// `integral of |kappa| ds` over the drives plus every pivot's angle (rad).
+pub fn total_turning(segments: &[Segment]) -> f64 {
+    segments
+        .iter()
+        .map(|s| {
+            if s.is_pivot() {
+                return s.length;
+            }
+            let (a, b) = (s.curvature, s.curvature_end);
+            if a * b >= 0.0 {
+                0.5 * (a.abs() + b.abs()) * s.length
+            } else {
+                // Crosses zero: two triangles.
+                0.5 * (a * a + b * b) / (b - a).abs() * s.length
+            }
+        })
+        .sum::<f64>()
+        + 0.0
+}
+
+/// `integral of kappa² ds` over the drives (1/m).
+pub fn bending_energy(segments: &[Segment]) -> f64 {
+    segments
+        .iter()
+        .filter(|s| !s.is_pivot())
+        .map(|s| bending(s.curvature, s.curvature_end, s.length))
+        .sum::<f64>()
+        + 0.0
+}
+
+/// Sign changes of the drives' curvature along the path, skipping [`SIGN_DEADBAND`].
+pub fn sign_changes(segments: &[Segment]) -> usize {
+    let mut last = 0.0f64;
+    let mut n = 0;
+    for s in segments.iter().filter(|s| !s.is_pivot()) {
+        for k in [s.curvature, s.curvature_end] {
+            if k.abs() < SIGN_DEADBAND {
+                continue;
+            }
+            if last != 0.0 && k.signum() != last {
+                n += 1;
+            }
+            last = k.signum();
+        }
+    }
+    n
+}
+
+/// Largest curvature jump (1/m) between consecutive drives in one direction with nothing
+/// between them.
+pub fn max_curvature_jump(segments: &[Segment]) -> f64 {
+    segments
+        .windows(2)
+        .filter(|w| !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction == w[1].direction)
+        .map(|w| (w[1].curvature - w[0].curvature_end).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The exact smallest footprint clearance (m) over `poses`: the cheap lower bound orders
+/// them, and exact distances are taken until no lower bound is below the best so far.
+pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
+    let mut bounds: Vec<(f64, Pose2)> = poses
+        .iter()
+        .map(|&p| (checker.pose_clearance(p), p))
+        .collect();
+    bounds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = f64::INFINITY;
+    for (lower, pose) in bounds {
+        if lower >= best {
+            break;
+        }
+        best = best.min(checker.exact_clearance(pose, best));
+    }
+    if best.is_finite() {
+        best
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn measures_of_a_known_path() {
+        let a = Segment::drive(Pose2::default(), 1.0, 0.0, 1);
+        let b = Segment::transition(a.end(), 2.0, 0.0, 1.0, 1);
+        let c = Segment::transition(b.end(), 1.0, 1.0, -1.0, 1);
+        let d = Segment::pivot(c.end(), -0.5);
+        let segs = [a, b, c, d];
+        // |kappa| integrals: 0 + 1 + 0.5 (two triangles of 0.5 x 1), plus the pivot 0.5.
+        assert!((total_turning(&segs) - 2.0).abs() < 1e-12);
+        // kappa²: 2/3 + 1/3.
+        assert!((bending_energy(&segs) - 1.0).abs() < 1e-12);
+        assert_eq!(sign_changes(&segs), 1);
+        assert_eq!(max_curvature_jump(&segs), 0.0);
+        let e = Segment::drive(a.end(), 1.0, 0.5, 1);
+        assert!((max_curvature_jump(&[a, e]) - 0.5).abs() < 1e-12);
+    }
+}
