@@ -224,7 +224,10 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
             let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
             assert_eq!(v.len(), 4, "{l}");
             // Body heading and path heading differ by the side slip only.
-            assert!(trackplan::geometry::angle_diff(v[2], v[3]).abs() < 0.2, "{l}");
+            assert!(
+                trackplan::geometry::angle_diff(v[2], v[3]).abs() < 0.2,
+                "{l}"
+            );
             [v[0], v[1], v[2]]
         })
         .collect();
@@ -240,10 +243,8 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     let from_json = from_json.as_array().unwrap();
     assert!(from_json.len() > 10);
     let end = from_json.last().unwrap();
-    assert_eq!(
-        (end["x"].as_f64(), end["y"].as_f64()),
-        (Some(20.0), Some(16.0))
-    );
+    let (x, y) = (end["x"].as_f64().unwrap(), end["y"].as_f64().unwrap());
+    assert!((x - 20.0).hypot(y - 16.0) < 1e-6, "ends at ({x}, {y})");
     assert_eq!(from_csv[0], [2.0, 3.0, TYPED_NORTH]);
     let last = from_csv.last().unwrap();
     assert!(((last[0] - 20.0).powi(2) + (last[1] - 16.0).powi(2)).sqrt() <= 0.1 + 1e-9);

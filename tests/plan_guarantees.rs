@@ -141,8 +141,9 @@ fn every_turning_model_plans() {
         let bent = path_curvature(&plan.poses);
         let cap = p.model().max_curvature();
         assert!(bent <= cap * (1.0 + 1e-6), "{kind}: {bent} > {cap} 1/m");
-        // The probe sees the turns: this route takes the tightest arc somewhere.
-        assert!(bent > 0.5 * cap, "{kind}: {bent} 1/m");
+        // The probe sees the turns: this route needs tight ones somewhere (the smoother
+        // widens the tightest arcs, so not necessarily the model's tightest).
+        assert!(bent > 0.25 * cap, "{kind}: {bent} 1/m");
     }
 }
 

@@ -29,12 +29,21 @@ fn brute_clearance(map: &MapHandle, pose: Pose2, reach: f64) -> f64 {
         for k in 0..n {
             let t = k as f64 / n as f64;
             let (bx, by) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-            rect.push(Point2::new(pose.x + c * bx - s * by, pose.y + s * bx + c * by));
+            rect.push(Point2::new(
+                pose.x + c * bx - s * by,
+                pose.y + s * bx + c * by,
+            ));
         }
     }
     let o = g.origin();
-    let (i0, i1) = (((pose.x - reach - o.x) / res).floor() as i64, ((pose.x + reach - o.x) / res).ceil() as i64);
-    let (j0, j1) = (((pose.y - reach - o.y) / res).floor() as i64, ((pose.y + reach - o.y) / res).ceil() as i64);
+    let (i0, i1) = (
+        ((pose.x - reach - o.x) / res).floor() as i64,
+        ((pose.x + reach - o.x) / res).ceil() as i64,
+    );
+    let (j0, j1) = (
+        ((pose.y - reach - o.y) / res).floor() as i64,
+        ((pose.y + reach - o.y) / res).ceil() as i64,
+    );
     let mut best = f64::INFINITY;
     for j in j0.max(0)..j1.min(g.height() as i64) {
         for i in i0.max(0)..i1.min(g.width() as i64) {
@@ -81,14 +90,26 @@ fn assert_drivable(plan: &PlanResult) {
     for w in segs.windows(2) {
         if !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction == w[1].direction {
             let jump = (w[1].curvature - w[0].curvature_end).abs();
-            assert!(jump <= 0.01, "curvature jumps by {jump} 1/m at {:?}", w[1].start);
+            assert!(
+                jump <= 0.01,
+                "curvature jumps by {jump} 1/m at {:?}",
+                w[1].start
+            );
         }
     }
     for s in segs {
         if s.is_pivot() {
-            assert!(s.length >= 0.5f64.to_radians() * 0.999 || segs.len() == 1, "pivot of {} rad", s.length);
+            assert!(
+                s.length >= 0.5f64.to_radians() * 0.999 || segs.len() == 1,
+                "pivot of {} rad",
+                s.length
+            );
         } else {
-            assert!(s.length >= 0.045 || travel < 0.05, "drive of {} m", s.length);
+            assert!(
+                s.length >= 0.045 || travel < 0.05,
+                "drive of {} m",
+                s.length
+            );
             let end = integrate(s);
             let got = s.end();
             assert!(end.position().distance(got.position()) < 1e-6, "{s:?}");
@@ -121,12 +142,19 @@ fn assert_drivable(plan: &PlanResult) {
             .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
         let got = angle_diff(plan.poses[k].yaw, plan.path_yaw[k]);
         // The planner's slip table is linear between 65 curvature samples.
-        assert!((got - want).abs() < 2e-3, "slip {got} vs the model's {want}");
+        assert!(
+            (got - want).abs() < 2e-3,
+            "slip {got} vs the model's {want}"
+        );
     }
 }
 
 fn pose(v: &serde_json::Value) -> Pose2 {
-    Pose2::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    Pose2::new(
+        v[0].as_f64().unwrap(),
+        v[1].as_f64().unwrap(),
+        v[2].as_f64().unwrap(),
+    )
 }
 
 #[test]
@@ -164,7 +192,11 @@ fn readme_example_keeps_to_the_aisles_and_turns_little() {
         .iter()
         .map(|&p| brute_clearance(&map, p, 1.5))
         .fold(f64::INFINITY, f64::min);
-    assert!((lowest - s.min_clearance).abs() < 2e-3, "{lowest} vs {}", s.min_clearance);
+    assert!(
+        (lowest - s.min_clearance).abs() < 2e-3,
+        "{lowest} vs {}",
+        s.min_clearance
+    );
 }
 
 #[test]

@@ -39,7 +39,10 @@ impl CollisionChecker {
         // `pose_clearance` is at most half a cell plus a cell diagonal below the truth.
         let reach = (self.pose_clearance(pose) + 2.0 * res).min(cap.max(0.0));
         let corners = self.footprint().corners(pose);
-        let (hl, hw) = (self.footprint().half_length(), self.footprint().half_width());
+        let (hl, hw) = (
+            self.footprint().half_length(),
+            self.footprint().half_width(),
+        );
         let mut best = reach;
         let (mut xmin, mut xmax, mut ymin, mut ymax) = (
             f64::INFINITY,
@@ -140,9 +143,15 @@ mod tests {
 
     fn one_block() -> CollisionChecker {
         // 6 m x 6 m at 0.1 m, one blocked cell [3.0, 3.1] x [3.0, 3.1].
-        let mut g =
-            OccupancyGrid::filled(60, 60, 0.1, Pose2::default(), Cell::Free, MapLimits::default())
-                .unwrap();
+        let mut g = OccupancyGrid::filled(
+            60,
+            60,
+            0.1,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
         g.set(30, 30, Cell::Occupied);
         CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap())
     }
@@ -181,7 +190,10 @@ mod tests {
             let est = c.clearance_estimate(p);
             // Field slack (a cell diagonal) below, sampling slack (half a spacing, squared
             // in) above.
-            assert!(est <= exact + 0.06 && est >= exact - 0.15, "{p:?} {exact} {est}");
+            assert!(
+                est <= exact + 0.06 && est >= exact - 0.15,
+                "{p:?} {exact} {est}"
+            );
         }
     }
 }

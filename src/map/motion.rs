@@ -193,9 +193,7 @@ impl CollisionChecker {
                 .footprint()
                 .corner_speed_per_metre(m.max_abs_curvature()),
             Motion::Clothoid { sharpness, .. } => {
-                let slip_rate = self
-                    .slip()
-                    .map_or(0.0, |s| s.max_slope() * sharpness.abs());
+                let slip_rate = self.slip().map_or(0.0, |s| s.max_slope() * sharpness.abs());
                 self.footprint()
                     .corner_speed_per_metre(m.max_abs_curvature())
                     + slip_rate * self.footprint().circumscribed_radius()
@@ -207,19 +205,58 @@ impl CollisionChecker {
     /// the checker's [`SlipCurve`] predicts for the curvature there (none on pivots).
     #[inline]
     pub fn footprint_pose(&self, motion: &Motion, u: f64) -> Pose2 {
+        self.footprint_pose_scaled(motion, u, 1.0)
+    }
+
+    /// [`CollisionChecker::footprint_pose`] with the side slip scaled by `scale` (0 = the
+    /// path heading, 1 = the planned speed's slip).
+    #[inline]
+    pub fn footprint_pose_scaled(&self, motion: &Motion, u: f64, scale: f64) -> Pose2 {
         let p = motion.pose_at(u);
         match (self.slip(), motion) {
-            (Some(slip), Motion::Arc { .. } | Motion::Clothoid { .. }) => {
+            (Some(slip), Motion::Arc { .. } | Motion::Clothoid { .. }) if scale != 0.0 => {
                 let beta = slip.at(motion.curvature_at(u), motion.direction());
-                Pose2::new(p.x, p.y, p.yaw + beta)
+                Pose2::new(p.x, p.y, p.yaw + scale * beta)
             }
             _ => p,
         }
     }
 
-    /// True when the swept footprint along `motion` is free (see the module docs). Non-finite
-    /// input is never free.
+    /// The slip scales a swept check must pass: the vehicle drives a curve with its planned
+    /// side slip, and starts and stops it with none (slip grows with speed), so a drive with
+    /// slip is checked at both; anything else once.
+    pub fn slip_scales(&self, motion: &Motion) -> &'static [f64] {
+        let Some(slip) = self.slip() else {
+            return &[0.0];
+        };
+        let dir = motion.direction();
+        let slips = match *motion {
+            Motion::Pivot { .. } => false,
+            _ => {
+                let ends = [
+                    motion.curvature_at(0.0),
+                    motion.curvature_at(motion.extent()),
+                ];
+                ends.iter().any(|&k| slip.at(k, dir).abs() > 1e-6)
+            }
+        };
+        if slips {
+            &[1.0, 0.0]
+        } else {
+            &[0.0]
+        }
+    }
+
+    /// True when the swept footprint along `motion` is free (see the module docs), at every
+    /// slip scale of [`CollisionChecker::slip_scales`]. Non-finite input is never free.
     pub fn motion_free(&self, motion: &Motion) -> bool {
+        self.slip_scales(motion)
+            .iter()
+            .all(|&scale| self.sweep_free(motion, scale))
+    }
+
+    /// The swept check at one slip scale.
+    fn sweep_free(&self, motion: &Motion, scale: f64) -> bool {
         if !motion.is_finite() {
             return false;
         }
@@ -228,7 +265,7 @@ impl CollisionChecker {
         let step = (0.5 * self.map().grid().resolution()).min(MAX_SWEEP_STEP);
         let mut u = 0.0;
         loop {
-            let pose = self.footprint_pose(motion, u);
+            let pose = self.footprint_pose_scaled(motion, u, scale);
             let c = self.quick_clearance(pose);
             let travel = if c >= step {
                 c
@@ -275,11 +312,13 @@ impl CollisionChecker {
         let mut k = 0.0;
         while k <= n {
             let u = if k == n { ext } else { k * step };
-            let pose = self.footprint_pose(motion, u);
-            if !self.pose_free(pose) {
-                return 0.0;
+            for &scale in self.slip_scales(motion) {
+                let pose = self.footprint_pose_scaled(motion, u, scale);
+                if !self.pose_free(pose) {
+                    return 0.0;
+                }
+                lowest = lowest.min(self.pose_clearance(pose));
             }
-            lowest = lowest.min(self.pose_clearance(pose));
             k += 1.0;
         }
         lowest

@@ -63,6 +63,14 @@ pub fn free_radius(
 }
 
 fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
+    checker
+        .slip_scales(motion)
+        .iter()
+        .all(|&scale| adaptive_free_at(checker, motion, scale))
+}
+
+/// The adaptive check at one slip scale (see [`CollisionChecker::slip_scales`]).
+fn adaptive_free_at(checker: &CollisionChecker, motion: &Motion, scale: f64) -> bool {
     if !motion.is_finite() {
         return false;
     }
@@ -73,13 +81,17 @@ fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
     let probes = (ext * speed / PROBE_STEP).ceil().max(1.0);
     let mut k = probes;
     while k >= 0.0 {
-        if !checker.pose_free(checker.footprint_pose(motion, ext * k / probes)) {
+        if !checker.pose_free(checker.footprint_pose_scaled(motion, ext * k / probes, scale)) {
             return false;
         }
         k -= 1.0;
     }
     let mut u = 0.0;
-    let Some(mut r) = free_radius(checker, checker.footprint_pose(motion, 0.0), MAX_MARGIN) else {
+    let Some(mut r) = free_radius(
+        checker,
+        checker.footprint_pose_scaled(motion, 0.0, scale),
+        MAX_MARGIN,
+    ) else {
         return false;
     };
     let mut samples = 0usize;
@@ -93,7 +105,11 @@ fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
         loop {
             let next = (u + travel / speed).min(ext);
             let t = (next - u) * speed;
-            match free_radius(checker, checker.footprint_pose(motion, next), 2.0 * r) {
+            match free_radius(
+                checker,
+                checker.footprint_pose_scaled(motion, next, scale),
+                2.0 * r,
+            ) {
                 Some(r2) if r + r2 >= t => {
                     u = next;
                     r = r2;

@@ -4,13 +4,13 @@
 //! the refining pass (`refine`) checks every move the normal sweep rejects finely.
 
 use super::analytic::CurveDistanceTable;
+use super::cost::{geometric_cost, CostModel};
 use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
 use super::primitives::PrimitiveSet;
 use super::request::{Costs, PlanMode, PlanRequest};
 use super::search::{SearchProblem, Stop};
 use super::segment::Segment;
-use super::cost::{geometric_cost, CostModel};
 use super::shots::candidates;
 use super::tight::{goal_targets, FineMoves, GoalTarget};
 use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
@@ -47,8 +47,12 @@ pub enum Move {
     Refine,
 }
 
-/// How much closer than its ends an analytic shot may pass an obstacle (m).
+/// How much closer than its ends a shot may pass an obstacle without the cost bound (m).
 const SHOT_FLOOR_SLACK: f64 = 0.05;
+
+/// What an analytic shot may cost beyond `heuristic_weight` times the heuristic (m): the
+/// curve table's lookup is coarse near the goal.
+const SHOT_COST_SLACK: f64 = 0.5;
 
 /// Cost of [`Move::Refine`] (m): dead ends are refined only when the search has nothing much
 /// cheaper to do (about one primitive's length).
@@ -67,6 +71,7 @@ pub struct HybridProblem<'a> {
     pub(crate) yaw_bins: usize,
     pub(crate) analytic_interval: usize,
     pub(crate) analytic_near: f64,
+    pub(crate) heuristic_weight: f64,
     pub(crate) started: Instant,
     /// The finishing segments found by `try_finish`.
     pub(crate) tail: Vec<Segment>,
@@ -117,6 +122,7 @@ impl<'a> HybridProblem<'a> {
             yaw_bins: config.yaw_bins,
             analytic_interval: config.analytic_interval,
             analytic_near: config.analytic_near,
+            heuristic_weight: config.heuristic_weight,
             started,
             tail: Vec::new(),
             shots: 0,
@@ -282,9 +288,8 @@ impl<'a> HybridProblem<'a> {
         curve.min(euclid + pivot * turn)
     }
 
-    /// The clearance (m) an analytic shot from `from` to `to` must keep (Nav2's
-    /// `analytic_expansion_max_cost`): half the inflation radius, or less where either end
-    /// has less room, so shots do not cut corners the search would have paid to round.
+    /// The clearance (m) a shot from `from` to `to` keeps when it needs no cost bound:
+    /// half the inflation radius, or less where either end has less room.
     fn shot_clearance_floor(&self, from: Pose2, to: Pose2) -> f64 {
         let c = self.costs();
         if c.clearance_weight <= 0.0 {
@@ -389,19 +394,29 @@ impl SearchProblem for HybridProblem<'_> {
                 (false, 0) | (true, _) => 3,
                 (false, _) => 1,
             };
-            // Of the free ones that keep their distance, the cheapest under the full cost
-            // model (clearance included).
+            // Of the free ones, the cheapest under the full cost model (clearance included)
+            // that either keeps its distance (half the inflation radius, or what its ends
+            // have; Nav2's `analytic_expansion_max_cost`) or costs no more than the search's
+            // own suboptimality bound on the heuristic. The first keeps shots from cutting
+            // corners the search would pay to round; the second lets through a shot that
+            // must pass a tight door the 2D route passes too.
             let model = self.cost_model();
             let floor = self.shot_clearance_floor(s.pose, target);
+            let bound = self.heuristic_weight * h + SHOT_COST_SLACK;
             let mut best: Option<(f64, Vec<Segment>)> = None;
             for (lower, segs) in costed.into_iter().take(tries) {
                 // The map-free cost is a lower bound: nothing later can beat the best.
                 if best.as_ref().is_some_and(|b| lower >= b.0) {
                     break;
                 }
-                let Some(cost) = model.path_above(&segs, s.direction, floor) else {
-                    continue;
+                let (cost, clear_enough) = match model.path_above(&segs, s.direction, floor) {
+                    Some(cost) => (cost, true),
+                    None if lower <= bound => (model.path(&segs, s.direction), false),
+                    None => continue,
                 };
+                if !clear_enough && cost > bound {
+                    continue;
+                }
                 if best.as_ref().is_none_or(|b| cost < b.0) && self.shot_allowed(&segs, careful) {
                     best = Some((cost, segs));
                 }

@@ -8,10 +8,12 @@
 //! search is cached per (map version, goal cell), so replanning to the same goal reuses it.
 //!
 //! With a clearance cost the Dijkstra prices each step like the search does, per metre
-//! `1 + clearance_penalty(c)`, with `c` an upper bound on the footprint's clearance anywhere
-//! in the cell (the largest centre clearance in it less the footprint's half width, plus the
-//! slack of the clearance estimate). The penalty falls with clearance, so this stays below
-//! what the search pays, and the heuristic sees that the middle of an aisle is cheaper.
+//! `1 + clearance_penalty(c)`, with `c` the largest centre clearance in the cell less a
+//! `reach`: the planner passes the footprint's half length, its clearance where the nearest
+//! obstacle is ahead or behind. (The half width would make the heuristic a lower bound of the
+//! clearance cost, but so weak that searches expanded several times as many states; the
+//! search is weighted anyway.) The heuristic then sees that the middle of an aisle is
+//! cheaper. Each cell's penalty is computed once per field, when first needed.
 
 use super::cost::clearance_penalty;
 use super::request::Costs;
@@ -129,14 +131,12 @@ impl PassableGrid {
 pub struct CellPenalty {
     /// The request's costs (only the clearance terms are used).
     pub costs: Costs,
-    /// What to subtract from a point's clearance for an upper bound on the footprint's
-    /// (m): the footprint's half width less the clearance estimate's sampling slack.
+    /// What to subtract from a centre clearance to estimate the footprint's (m).
     pub reach: f64,
 }
 
 impl CellPenalty {
-    /// Extra cost per metre (m/m) of moving through coarse cell `index` of `grid`, at most
-    /// what any footprint pose centred there pays.
+    /// Extra cost per metre (m/m) of moving through coarse cell `index` of `grid`.
     fn per_metre(&self, grid: &PassableGrid, index: usize) -> f32 {
         let upper = f64::from(grid.clear[index]) - self.reach;
         clearance_penalty(&self.costs, upper) as f32
@@ -148,6 +148,8 @@ impl CellPenalty {
 pub struct LazyDistance {
     grid: std::sync::Arc<PassableGrid>,
     penalty: Option<CellPenalty>,
+    /// Per-cell penalty (m/m), NaN until computed; empty without a penalty.
+    cell_penalty: Vec<f32>,
     /// Distance (m) per cell; `INFINITY` until settled or when unreachable.
     dist: Vec<f32>,
     settled: Vec<bool>,
@@ -175,9 +177,15 @@ impl LazyDistance {
         dist[start] = 0.0;
         let mut heap = BinaryHeap::new();
         heap.push(Reverse((0f32.to_bits(), start as u32)));
+        let cell_penalty = if penalty.is_some() {
+            vec![f32::NAN; n]
+        } else {
+            Vec::new()
+        };
         Some(Self {
             grid,
             penalty,
+            cell_penalty,
             dist,
             settled: vec![false; n],
             settled_total: 0,
@@ -199,6 +207,21 @@ impl LazyDistance {
         }
     }
 
+    /// The clearance penalty (m/m) of cell `index`, 0 without one.
+    #[inline]
+    fn penalty_of(&mut self, index: usize) -> f32 {
+        let Some(p) = self.penalty else {
+            return 0.0;
+        };
+        let cached = self.cell_penalty[index];
+        if !cached.is_nan() {
+            return cached;
+        }
+        let value = p.per_metre(&self.grid, index);
+        self.cell_penalty[index] = value;
+        value
+    }
+
     fn settle(&mut self, target: usize) -> f32 {
         if self.settled[target] || !self.grid.is_passable(target) {
             return self.dist[target];
@@ -215,7 +238,7 @@ impl LazyDistance {
             }
             self.settled[u] = true;
             self.settled_total += 1;
-            let pen_u = self.penalty.map_or(0.0, |p| p.per_metre(&self.grid, u));
+            let pen_u = self.penalty_of(u);
             let (ux, uy) = ((u as i64) % w, (u as i64) / w);
             for (dx, dy) in NEIGHBOURS_8 {
                 let (vx, vy) = (ux + dx, uy + dy);
@@ -231,10 +254,7 @@ impl LazyDistance {
                 } else {
                     step
                 };
-                let pen = match self.penalty {
-                    Some(p) => pen_u.min(p.per_metre(&self.grid, v)),
-                    None => 0.0,
-                };
+                let pen = pen_u.min(self.penalty_of(v));
                 let nd = d + length * (1.0 + pen);
                 if nd < self.dist[v] {
                     self.dist[v] = nd;

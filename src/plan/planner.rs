@@ -3,23 +3,22 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
+use super::cost::CostModel;
 use super::error::{Approach, NoPathReason, PlanError};
 use super::fine_sweep::fine_motion_free;
 use super::hybrid::HybridProblem;
+use super::measures;
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
 use super::postprocess::{assign_sprockets, cusps, shortcut};
 use super::primitives::arc_command;
-use super::smooth::{smooth, SmoothLimits};
 use super::primitives::PrimitiveSet;
 use super::request::{PlanMode, PlanRequest, PlannerConfig};
 use super::result::{PlanResult, PlanStats};
 use super::search::{search, Outcome, Stop};
-use super::measures;
 use super::segment::{sample_along, PathSample, Segment};
-use super::cost::CostModel;
+use super::smooth::{smooth, SmoothLimits};
 use super::tight::FineMoves;
 use crate::geometry::{wrap_angle, Pose2};
-use crate::map::distance::ESTIMATE_SPACING;
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCurve};
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
@@ -325,7 +324,10 @@ impl Planner {
         let radius = checker.footprint().inscribed_radius();
         let penalty = Some(CellPenalty {
             costs: request.costs,
-            reach: checker.footprint().half_width() - 0.5 * ESTIMATE_SPACING,
+            // The footprint's half length: its clearance where an obstacle is ahead or
+            // behind (the half width would make the 2D cost a bound, and a weak one: on the
+            // README example's neighbour goal (6, 16) the search expanded 2.5x as much).
+            reach: checker.footprint().half_length(),
         });
         let goal_outside = || PlanError::GoalOutsideMap {
             x: request.goal.x,
@@ -336,7 +338,7 @@ impl Planner {
                 let grid = self.passable_grid(map, radius).with_points(points, radius);
                 let field =
                     LazyDistance::with_penalty(Arc::new(grid), request.goal.position(), penalty)
-                    .ok_or_else(goal_outside)?;
+                        .ok_or_else(goal_outside)?;
                 Ok((None, field))
             }
             None => {
@@ -475,7 +477,12 @@ impl Planner {
         let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
         if !free(&segments) {
             // Never return an unchecked path: fall back to the search's own (checked) chain.
-            segments = smooth(&super::segment::merge(&raw), checker, &model, self.smooth_limits);
+            segments = smooth(
+                &super::segment::merge(&raw),
+                checker,
+                &model,
+                self.smooth_limits,
+            );
             if !free(&segments) {
                 segments = super::segment::merge(&raw);
             }

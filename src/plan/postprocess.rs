@@ -1,10 +1,10 @@
 //! Turning a search result into the final path: shortcutting, merging, sprocket commands,
 //! validation and statistics.
 
+use super::cost::{geometric_cost, CostModel};
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
 use super::segment::{merge, Segment};
-use super::cost::{geometric_cost, CostModel};
 use super::shots::{candidates, last_direction};
 use crate::map::CollisionChecker;
 use crate::model::{ModelError, TurningModel};

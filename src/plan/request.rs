@@ -118,7 +118,7 @@ impl Default for Costs {
             reverse_multiplier: 1.5,
             cusp_penalty: 1.0,
             pivot_per_radian: 0.4,
-            clearance_weight: 0.0,
+            clearance_weight: 2.0,
             inflation_radius: 0.6,
             clearance_decay: 3.0,
             bending_weight: 0.05,

@@ -276,7 +276,11 @@ pub fn sample_along(segments: &[Segment], max_step: f64, max_yaw_step: f64) -> V
             let at = s.length * i as f64 / n as f64;
             out.push(PathSample {
                 pose: s.pose_at(at),
-                curvature: if s.is_pivot() { 0.0 } else { s.curvature_at(at) },
+                curvature: if s.is_pivot() {
+                    0.0
+                } else {
+                    s.curvature_at(at)
+                },
                 direction: if s.is_pivot() { 0 } else { s.direction },
             });
         }

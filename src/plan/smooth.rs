@@ -70,12 +70,22 @@ pub fn smooth(
         match item {
             Item::Pivot(p) => out.push(p),
             Item::Run(run) => {
-                for section in sections(&run, limits) {
+                let top = widest_window(&run, limits);
+                for section in sections(&run, top) {
                     // Continue exactly from what is already out (equal to round-off).
                     let start = out.last().map_or(section.start, |s| s.end());
-                    match smooth_run(&section, start, checker, model, limits) {
-                        Some(mut segs) => out.append(&mut segs),
-                        None => out.extend(section.original.iter().copied()),
+                    if let Some(mut segs) = smooth_run(&section, start, checker, model, limits) {
+                        out.append(&mut segs);
+                        continue;
+                    }
+                    // Too close to obstacles to reshape the whole section: smooth each joint
+                    // on its own, cutting in every piece with room for the narrowest window.
+                    for part in sections(&section, LAST_WINDOW) {
+                        let start = out.last().map_or(part.start, |s| s.end());
+                        match smooth_run(&part, start, checker, model, limits) {
+                            Some(mut segs) => out.append(&mut segs),
+                            None => out.extend(part.original.iter().copied()),
+                        }
                     }
                 }
             }
@@ -137,7 +147,10 @@ fn fold_tiny_pivots(segments: &[Segment]) -> Vec<Item> {
             _ if s.is_pivot() => {
                 let start = pending.first().map_or(s.start, |p| p.start);
                 let turn: f64 = pending.drain(..).map(|p| p.heading_change()).sum();
-                items.push(Item::Pivot(Segment::pivot(start, turn + s.heading_change())));
+                items.push(Item::Pivot(Segment::pivot(
+                    start,
+                    turn + s.heading_change(),
+                )));
             }
             Some(Item::Run(run)) if run.direction == s.direction => run.push(s),
             _ => {
@@ -160,17 +173,22 @@ fn fold_tiny_pivots(segments: &[Segment]) -> Vec<Item> {
     items
 }
 
-/// Cuts `run` into sections smoothed on their own, in the middle of every drive of
-/// constant curvature long enough that the widest window leaves its middle untouched: the
-/// averaged curvature there is the drive's own on both sides, so the joint stays continuous
-/// and a section that cannot be smoothed does not hold back the others.
-fn sections(run: &Run, limits: SmoothLimits) -> Vec<Run> {
+/// The widest window tried on `run` (m): the one that makes its largest curvature step
+/// drivable at top speed.
+fn widest_window(run: &Run, limits: SmoothLimits) -> f64 {
     let largest_step = run
         .pieces
         .windows(2)
         .map(|w| (w[1].1 - w[0].1).abs())
         .fold(0.0, f64::max);
-    let top = (largest_step * limits.window_per_curvature).max(LAST_WINDOW);
+    (largest_step * limits.window_per_curvature).max(LAST_WINDOW)
+}
+
+/// Cuts `run` into sections smoothed on their own, in the middle of every drive of
+/// constant curvature long enough that a window of `top` (m) leaves its middle untouched: the
+/// averaged curvature there is the drive's own on both sides, so the joint stays continuous
+/// and a section that cannot be smoothed does not hold back the others.
+fn sections(run: &Run, top: f64) -> Vec<Run> {
     let mut out: Vec<Run> = Vec::new();
     let mut current: Option<Run> = None;
     let last = run.original.len().saturating_sub(1);
@@ -179,7 +197,10 @@ fn sections(run: &Run, limits: SmoothLimits) -> Vec<Run> {
         let pieces: Vec<Segment> = if splits {
             let half = 0.5 * s.length;
             let a = Segment::drive(s.start, half, s.curvature, s.direction);
-            vec![a, Segment::drive(a.end(), s.length - half, s.curvature, s.direction)]
+            vec![
+                a,
+                Segment::drive(a.end(), s.length - half, s.curvature, s.direction),
+            ]
         } else {
             vec![*s]
         };
@@ -216,7 +237,7 @@ fn smooth_run(
     }
     let before = 0; // runs start from rest: no cusp inside a run
     let old_cost = model.path(&run.original, before);
-    let top = (largest_step * limits.window_per_curvature).max(LAST_WINDOW);
+    let top = widest_window(run, limits);
     let ladder = [top, 0.5 * top, 0.25 * top, 0.125 * top, LAST_WINDOW];
     let mut tried = f64::INFINITY;
     for (k, &w) in ladder.iter().enumerate() {
@@ -287,7 +308,9 @@ fn tidy_knots(knots: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
                 kept.pop();
             }
             kept.push((s, kappa));
-        } else if kept.last().is_none_or(|p| s - p.0 >= MIN_PIECE && total - s >= MIN_PIECE)
+        } else if kept
+            .last()
+            .is_none_or(|p| s - p.0 >= MIN_PIECE && total - s >= MIN_PIECE)
             || kept.is_empty()
         {
             kept.push((s, kappa));
@@ -370,7 +393,11 @@ fn build(
 /// End pose error (x, y, yaw) of `segs` against `target`.
 fn residual(segs: &[Segment], target: Pose2) -> [f64; 3] {
     let end = segs.last().map_or(target, |s| s.end());
-    [end.x - target.x, end.y - target.y, angle_diff(end.yaw, target.yaw)]
+    [
+        end.x - target.x,
+        end.y - target.y,
+        angle_diff(end.yaw, target.yaw),
+    ]
 }
 
 /// The run averaged over `w` and corrected to end at the run's end pose, by each correction
@@ -432,9 +459,9 @@ fn corrected(
         r = residual(&segs, run.end);
     }
     let converged = r[0].abs() < 1e-7 && r[1].abs() < 1e-7 && r[2].abs() < 1e-8;
-    let within = segs.iter().all(|s| {
-        s.curvature.abs().max(s.curvature_end.abs()) <= max_curvature * (1.0 + 1e-9)
-    });
+    let within = segs
+        .iter()
+        .all(|s| s.curvature.abs().max(s.curvature_end.abs()) <= max_curvature * (1.0 + 1e-9));
     let long_enough = segs.iter().all(|s| s.length >= MIN_PIECE * 0.9);
     (converged && within && long_enough).then(|| merge_equal(segs))
 }
@@ -444,8 +471,8 @@ fn merge_equal(segs: Vec<Segment>) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::with_capacity(segs.len());
     for s in segs {
         if let Some(last) = out.last_mut() {
-            let same_slope = (last.sharpness() - s.sharpness()).abs()
-                <= 1e-9 * (1.0 + last.sharpness().abs());
+            let same_slope =
+                (last.sharpness() - s.sharpness()).abs() <= 1e-9 * (1.0 + last.sharpness().abs());
             if same_slope && (last.curvature_end - s.curvature).abs() <= 1e-12 {
                 let joined = Segment::transition(
                     last.start,

@@ -234,6 +234,26 @@ impl RunCurvature {
         *self.bounds.last().unwrap_or(&0.0)
     }
 
+    /// True when consecutive shapes join with equal curvature (to 1e-9 1/m).
+    fn is_continuous(&self) -> bool {
+        self.ends
+            .windows(2)
+            .all(|w| (w[1].0 - w[0].1).abs() <= 1e-9)
+    }
+
+    /// The planned curvature at `s` (1/m), clamped to the run.
+    fn planned(&self, s: f64) -> f64 {
+        let s = s.clamp(0.0, self.length());
+        let i = self
+            .bounds
+            .partition_point(|&b| b <= s)
+            .clamp(1, self.ends.len())
+            - 1;
+        let (k0, k1) = self.ends[i];
+        let len = self.bounds[i + 1] - self.bounds[i];
+        k0 + (k1 - k0) * ((s - self.bounds[i]) / len).clamp(0.0, 1.0)
+    }
+
     /// `psi(s)`, extended beyond the run by odd reflection about its end values
     /// (`psi(-x) = 2 psi(0) - psi(x)`), i.e. with the curvature mirrored evenly.
     fn heading(&self, s: f64) -> f64 {
@@ -260,6 +280,9 @@ impl RunCurvature {
     /// equals `psi` at both run ends, so the followed curve turns by exactly the planned
     /// heading change.
     fn followed(&self, s: f64, width: f64) -> f64 {
+        if width <= 0.0 {
+            return self.planned(s);
+        }
         let h = 0.5 * width.min(self.length());
         (self.heading(s + h) - self.heading(s - h)) / (2.0 * h)
     }
@@ -306,7 +329,13 @@ fn time_run(
     let dir = direction.sign();
     let curve = RunCurvature::new(path, segs);
     let offsets = curve.bounds[..curve.bounds.len() - 1].to_vec();
-    let width = limits.curvature_window;
+    // A curvature-continuous run is followed as planned: averaging it would only bend the
+    // followed curvature between grid points.
+    let width = if curve.is_continuous() {
+        0.0
+    } else {
+        limits.curvature_window
+    };
     let s = curve.grid(width, limits.grid_step);
     let kappa: Vec<f64> = s.iter().map(|&x| curve.followed(x, width)).collect();
     let probe = 0.1;
