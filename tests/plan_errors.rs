@@ -9,7 +9,7 @@ use std::time::Duration;
 use trackplan::geometry::Pose2;
 use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanError, PlanRequest, Planner, PlannerConfig, PlannerError};
+use trackplan::plan::{PlanError, PlanRequest, Planner, PlannerConfig, PlannerError, RequestError};
 
 fn map() -> MapHandle {
     let mut g = open_map(20.0, 20.0);
@@ -122,57 +122,158 @@ fn budgets_give_timeout_and_a_flag_gives_cancelled() {
     ));
 }
 
+/// The request error of `r`, checked to be what `plan` returns and to read like a good
+/// compiler message: the field, the value and what is allowed.
+fn refused(r: &PlanRequest, field: &str, value: &str, allowed: &str) -> RequestError {
+    let e = match plan(r) {
+        Err(PlanError::InvalidRequest(e)) => e,
+        other => panic!("{r:?} gave {other:?}"),
+    };
+    // Debug, not ==: NaN values are not equal to themselves.
+    assert_eq!(
+        format!("{:?}", r.validate()),
+        format!("{:?}", Err::<(), _>(e))
+    );
+    let msg = PlanError::InvalidRequest(e).to_string();
+    for part in [field, value, allowed] {
+        assert!(msg.contains(part), "`{msg}` does not say `{part}`");
+    }
+    assert!(msg.starts_with("invalid request: "), "{msg}");
+    e
+}
+
 #[test]
-fn malformed_requests_are_invalid() {
+fn non_finite_ends_are_invalid() {
     let nan = f64::NAN;
-    let mut cases: Vec<PlanRequest> = Vec::new();
-    for bad in [
-        Pose2::new(nan, 2.0, 0.0),
-        Pose2::new(2.0, f64::INFINITY, 0.0),
-        Pose2::new(2.0, 2.0, nan),
+    for (bad, value) in [
+        (Pose2::new(nan, 2.0, 0.0), "NaN"),
+        (Pose2::new(2.0, f64::INFINITY, 0.0), "inf"),
+        (Pose2::new(2.0, 2.0, nan), "NaN"),
     ] {
         let mut r = ok_request();
         r.start = bad;
-        cases.push(r);
+        let e = refused(&r, "start", value, "must all be finite");
+        assert!(matches!(e, RequestError::NonFiniteStart { .. }), "{e:?}");
+        assert_eq!(e.field().as_deref(), Some("start"));
         let mut r = ok_request();
         r.goal = bad;
-        cases.push(r);
+        let e = refused(&r, "goal", value, "must all be finite");
+        assert!(matches!(e, RequestError::NonFiniteGoal { .. }), "{e:?}");
+        assert_eq!(e.field().as_deref(), Some("goal"));
     }
-    for t in [0.0, -0.1, nan, f64::INFINITY] {
+}
+
+#[test]
+fn non_positive_tolerances_are_invalid() {
+    for (t, shown) in [
+        (0.0, "= 0 "),
+        (-0.1, "-0.1"),
+        (f64::NAN, "NaN"),
+        (f64::INFINITY, "inf"),
+    ] {
         let mut r = ok_request();
         r.tolerance.position = t;
-        cases.push(r);
+        let e = refused(&r, "tolerance.position", shown, "must be finite and > 0 m");
+        assert!(matches!(e, RequestError::PositionTolerance { .. }), "{e:?}");
         let mut r = ok_request();
         r.tolerance.yaw = Some(t);
-        cases.push(r);
+        let e = refused(&r, "tolerance.yaw", shown, "must be finite and > 0 rad");
+        assert!(matches!(e, RequestError::YawTolerance { .. }), "{e:?}");
+    }
+}
+
+#[test]
+fn out_of_range_costs_are_invalid_and_named() {
+    type Set = fn(&mut PlanRequest, f64);
+    let cases: [(&str, f64, &str, &str, Set); 6] = [
+        ("reverse_multiplier", 0.5, "0.5", ">= 1", |r, v| {
+            r.costs.reverse_multiplier = v
+        }),
+        ("cusp_penalty", -1.0, "-1", ">= 0", |r, v| {
+            r.costs.cusp_penalty = v
+        }),
+        ("pivot_per_radian", f64::NAN, "NaN", ">= 0", |r, v| {
+            r.costs.pivot_per_radian = v
+        }),
+        ("clearance_weight", f64::INFINITY, "inf", ">= 0", |r, v| {
+            r.costs.clearance_weight = v
+        }),
+        ("clearance_range", 0.0, "= 0 ", "> 0", |r, v| {
+            r.costs.clearance_range = v
+        }),
+        ("clearance_range", -2.0, "-2", "> 0", |r, v| {
+            r.costs.clearance_range = v
+        }),
+    ];
+    for (name, value, shown, allowed, set) in cases {
+        let mut r = ok_request();
+        set(&mut r, value);
+        let e = refused(&r, &format!("costs.{name}"), shown, allowed);
+        match e {
+            RequestError::Cost { field, .. } => assert_eq!(field, name),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            format!("{:?}", r.costs.validate()),
+            format!("{:?}", Err::<(), _>(e))
+        );
+    }
+}
+
+#[test]
+fn bad_margins_and_budgets_are_invalid() {
+    for (m, shown) in [(-0.1, "-0.1"), (f64::NAN, "NaN"), (20.0, "20")] {
+        let mut r = ok_request();
+        r.safety_margin = m;
+        let e = refused(&r, "safety_margin", shown, "0 to 10 m");
+        assert!(matches!(e, RequestError::SafetyMargin { .. }), "{e:?}");
     }
     let mut r = ok_request();
     r.time_budget = Duration::ZERO;
-    cases.push(r);
+    let e = refused(&r, "time_budget", "0 s", "must be positive");
+    assert_eq!(e, RequestError::ZeroTimeBudget);
     let mut r = ok_request();
     r.max_expansions = 0;
-    cases.push(r);
-    for (field, value) in [
-        ("reverse", 0.5),
-        ("cusp", -1.0),
-        ("pivot", nan),
-        ("range", 0.0),
-    ] {
-        let mut r = ok_request();
-        match field {
-            "reverse" => r.costs.reverse_multiplier = value,
-            "cusp" => r.costs.cusp_penalty = value,
-            "pivot" => r.costs.pivot_per_radian = value,
-            _ => r.costs.clearance_range = value,
+    let e = refused(&r, "max_expansions", "0", "at least 1");
+    assert_eq!(e, RequestError::ZeroExpansions);
+}
+
+#[test]
+fn a_map_too_large_for_the_lattice_is_invalid() {
+    // 2^21 cells of 0.2 m: 419 430.4 m, so a 1000 m map at a 0.0004 m lattice... is refused by
+    // the config; a 500 km extent is simply checked against the default cell.
+    let config = PlannerConfig::default();
+    config.check_map_extent(400_000.0, 1.0).unwrap();
+    let e = config.check_map_extent(1.0, 500_000.0).unwrap_err();
+    match e {
+        RequestError::MapTooLarge {
+            width,
+            height,
+            cell,
+            max_side,
+        } => {
+            assert_eq!((width, height, cell), (1.0, 500_000.0, 0.2));
+            assert!((max_side - 419_430.4).abs() < 1e-6);
         }
-        cases.push(r);
+        other => panic!("{other:?}"),
     }
-    for r in &cases {
-        match plan(r) {
-            Err(PlanError::InvalidRequest(msg)) => assert!(!msg.is_empty()),
-            other => panic!("{r:?} gave {other:?}"),
-        }
+    assert_eq!(e.field(), None);
+    let msg = e.to_string();
+    for part in ["500000 m", "0.2 m", "2097152 cells", "419430.4"] {
+        assert!(msg.contains(part), "`{msg}` does not say `{part}`");
     }
+}
+
+#[test]
+fn the_first_bad_field_is_named_and_a_good_request_validates() {
+    ok_request().validate().unwrap();
+    let mut r = ok_request();
+    r.tolerance.position = -1.0;
+    r.costs.cusp_penalty = -1.0;
+    assert!(matches!(
+        r.validate(),
+        Err(RequestError::PositionTolerance { value }) if value == -1.0
+    ));
 }
 
 #[test]
@@ -184,57 +285,139 @@ fn yaws_are_wrapped_not_rejected() {
 }
 
 #[test]
-fn bad_planner_configs_are_rejected() {
+fn bad_planner_configs_are_rejected_by_field() {
     let v = Vehicle::default();
-    for c in [
-        PlannerConfig {
-            cell: 0.0,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            cell: f64::NAN,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            yaw_bins: 4,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            heuristic_weight: 0.5,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            cell: 1e9,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            turn_levels: 0,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            pivot_bins: [0, 6],
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            analytic_near: f64::NAN,
-            ..PlannerConfig::default()
-        },
-        PlannerConfig {
-            analytic_interval: 0,
-            ..PlannerConfig::default()
-        },
-    ] {
-        assert!(matches!(
-            Planner::new(&v, ModelKind::Fitted, c),
-            Err(PlannerError::Config(_))
-        ));
+    let d = PlannerConfig::default;
+    let cases: Vec<(PlannerConfig, &str, &str, &str)> = vec![
+        (
+            PlannerConfig { cell: 0.0, ..d() },
+            "cell",
+            "= 0 ",
+            "0.01 to 10 m",
+        ),
+        (
+            PlannerConfig {
+                cell: f64::NAN,
+                ..d()
+            },
+            "cell",
+            "NaN",
+            "0.01 to 10 m",
+        ),
+        (
+            PlannerConfig { cell: 1e9, ..d() },
+            "cell",
+            "1000000000",
+            "0.01 to 10 m",
+        ),
+        (
+            PlannerConfig { yaw_bins: 4, ..d() },
+            "yaw_bins",
+            "= 4 ",
+            "8 to 720",
+        ),
+        (
+            PlannerConfig {
+                yaw_bins: 1000,
+                ..d()
+            },
+            "yaw_bins",
+            "1000",
+            "8 to 720",
+        ),
+        (
+            PlannerConfig {
+                heuristic_weight: 0.5,
+                ..d()
+            },
+            "heuristic_weight",
+            "0.5",
+            "1 to 10",
+        ),
+        (
+            PlannerConfig {
+                turn_levels: 0,
+                ..d()
+            },
+            "turn_levels",
+            "= 0 ",
+            "1 to 8",
+        ),
+        (
+            PlannerConfig {
+                turn_levels: 9,
+                ..d()
+            },
+            "turn_levels",
+            "= 9 ",
+            "1 to 8",
+        ),
+        (
+            PlannerConfig {
+                pivot_bins: [0, 6],
+                ..d()
+            },
+            "pivot_bins",
+            "[0, 6]",
+            "1 to yaw_bins / 2 = 36",
+        ),
+        (
+            PlannerConfig { yaw_bins: 8, ..d() },
+            "pivot_bins",
+            "[2, 6]",
+            "1 to yaw_bins / 2 = 4",
+        ),
+        (
+            PlannerConfig {
+                analytic_near: f64::NAN,
+                ..d()
+            },
+            "analytic_near",
+            "NaN",
+            "> 0",
+        ),
+        (
+            PlannerConfig {
+                analytic_near: -3.0,
+                ..d()
+            },
+            "analytic_near",
+            "-3",
+            "> 0",
+        ),
+        (
+            PlannerConfig {
+                analytic_interval: 0,
+                ..d()
+            },
+            "analytic_interval",
+            "= 0 ",
+            "at least 1",
+        ),
+    ];
+    for (c, field, shown, allowed) in cases {
+        let e = match Planner::new(&v, ModelKind::Fitted, c) {
+            Err(PlannerError::Config(e)) => e,
+            other => panic!("{c:?} gave {other:?}"),
+        };
+        assert_eq!(
+            format!("{:?}", c.validate()),
+            format!("{:?}", Err::<(), _>(e))
+        );
+        assert_eq!(e.field(), field);
+        let msg = PlannerError::Config(e).to_string();
+        assert!(msg.starts_with("invalid planner config: "), "{msg}");
+        for part in [&format!("`{field}`"), shown, allowed] {
+            assert!(msg.contains(part), "`{msg}` does not say `{part}`");
+        }
     }
+    PlannerConfig::default().validate().unwrap();
 }
 
 #[test]
 fn error_codes_are_stable_names() {
     let codes = [
-        PlanError::InvalidRequest(String::new()).code(),
+        PlanError::InvalidRequest(RequestError::ZeroExpansions).code(),
         PlanError::StartOutsideMap { x: 0.0, y: 0.0 }.code(),
         PlanError::GoalOutsideMap { x: 0.0, y: 0.0 }.code(),
         PlanError::StartOccupied {

@@ -390,7 +390,9 @@ fn a_safety_margin_is_kept_along_the_whole_path() {
         bad.safety_margin = v;
         assert!(matches!(
             planner().plan(&map, None, &bad),
-            Err(trackplan::plan::PlanError::InvalidRequest(_))
+            Err(trackplan::plan::PlanError::InvalidRequest(
+                trackplan::plan::RequestError::SafetyMargin { .. }
+            ))
         ));
     }
 }

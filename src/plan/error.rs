@@ -52,9 +52,10 @@ fn closest_text(closest: &Option<Approach>) -> String {
 /// A planning failure.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
-    /// The request itself is malformed (NaN, non-positive tolerance, ...).
+    /// The request itself is malformed (NaN, non-positive tolerance, ...): which field, its
+    /// value and what is allowed.
     #[error("invalid request: {0}")]
-    InvalidRequest(String),
+    InvalidRequest(#[from] RequestError),
     /// The start position is not on the map.
     #[error("start ({x:.3}, {y:.3}) is outside the map")]
     StartOutsideMap {
@@ -121,6 +122,165 @@ pub enum PlanError {
     /// The planner failed on a valid request: a bug, not the caller's fault.
     #[error("internal planner failure: {0}")]
     Internal(#[from] InternalError),
+}
+
+/// Largest [`crate::plan::PlanRequest::safety_margin`] (m).
+pub const MAX_SAFETY_MARGIN: f64 = 10.0;
+
+/// Lattice cells per map side the search keys can address: a map side must be shorter than
+/// this many [`crate::plan::PlannerConfig::cell`]s.
+pub const MAX_LATTICE_CELLS: u32 = 1 << 21;
+
+/// A plan request (or the map it is planned on) the planner refuses: which field, its value
+/// and what is allowed. See [`crate::plan::PlanRequest::validate`].
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum RequestError {
+    /// A start coordinate is NaN or infinite.
+    #[error(
+        "`start` = ({x}, {y}, {yaw}) is not a finite pose: x, y (m) and yaw (rad) must all \
+         be finite"
+    )]
+    NonFiniteStart {
+        /// Start x (m).
+        x: f64,
+        /// Start y (m).
+        y: f64,
+        /// Start yaw (rad).
+        yaw: f64,
+    },
+    /// A goal coordinate is NaN or infinite.
+    #[error(
+        "`goal` = ({x}, {y}, {yaw}) is not a finite pose: x, y (m) and yaw (rad) must all \
+         be finite"
+    )]
+    NonFiniteGoal {
+        /// Goal x (m).
+        x: f64,
+        /// Goal y (m).
+        y: f64,
+        /// Goal yaw (rad).
+        yaw: f64,
+    },
+    /// The position tolerance is not a positive number of metres.
+    #[error("`tolerance.position` = {value} m is out of range: must be finite and > 0 m")]
+    PositionTolerance {
+        /// The refused tolerance (m).
+        value: f64,
+    },
+    /// The yaw tolerance is not a positive number of radians.
+    #[error(
+        "`tolerance.yaw` = {value} rad is out of range: must be finite and > 0 rad \
+         (None accepts any heading)"
+    )]
+    YawTolerance {
+        /// The refused tolerance (rad).
+        value: f64,
+    },
+    /// A cost is out of its range.
+    #[error("`costs.{field}` = {value} is out of range: must be {allowed}")]
+    Cost {
+        /// The [`crate::plan::Costs`] field.
+        field: &'static str,
+        /// The refused value (in the field's unit).
+        value: f64,
+        /// What the field allows.
+        allowed: &'static str,
+    },
+    /// The safety margin is negative, too large or not a number.
+    #[error(
+        "`safety_margin` = {value} m is out of range: must be finite, 0 to {MAX_SAFETY_MARGIN} m"
+    )]
+    SafetyMargin {
+        /// The refused margin (m).
+        value: f64,
+    },
+    /// The time budget is zero.
+    #[error("`time_budget` = 0 s is out of range: must be positive")]
+    ZeroTimeBudget,
+    /// The expansion budget is zero.
+    #[error("`max_expansions` = 0 is out of range: must be at least 1")]
+    ZeroExpansions,
+    /// The map has more lattice cells per side than the search keys address.
+    #[error(
+        "the map ({width} m x {height} m) is too large for lattice cells of {cell} m: each side \
+         must be shorter than {MAX_LATTICE_CELLS} cells = {max_side} m"
+    )]
+    MapTooLarge {
+        /// Map width (m).
+        width: f64,
+        /// Map height (m).
+        height: f64,
+        /// The planner's lattice cell (m).
+        cell: f64,
+        /// The longest side allowed with this cell (m).
+        max_side: f64,
+    },
+}
+
+impl RequestError {
+    /// The [`crate::plan::PlanRequest`] field at fault (`tolerance.yaw`, `costs.cusp_penalty`,
+    /// ...), or `None` for the map.
+    pub fn field(&self) -> Option<String> {
+        Some(match self {
+            RequestError::NonFiniteStart { .. } => "start".into(),
+            RequestError::NonFiniteGoal { .. } => "goal".into(),
+            RequestError::PositionTolerance { .. } => "tolerance.position".into(),
+            RequestError::YawTolerance { .. } => "tolerance.yaw".into(),
+            RequestError::Cost { field, .. } => format!("costs.{field}"),
+            RequestError::SafetyMargin { .. } => "safety_margin".into(),
+            RequestError::ZeroTimeBudget => "time_budget".into(),
+            RequestError::ZeroExpansions => "max_expansions".into(),
+            RequestError::MapTooLarge { .. } => return None,
+        })
+    }
+}
+
+/// A [`crate::plan::PlannerConfig`] field out of range: which field, its value and what is
+/// allowed. See [`crate::plan::PlannerConfig::validate`].
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum ConfigError {
+    /// A real-valued field out of range.
+    #[error("`{field}` = {value} is out of range: must be {allowed}")]
+    Number {
+        /// The field.
+        field: &'static str,
+        /// The refused value (in the field's unit).
+        value: f64,
+        /// What the field allows.
+        allowed: &'static str,
+    },
+    /// A count out of range.
+    #[error("`{field}` = {value} is out of range: must be {allowed}")]
+    Count {
+        /// The field.
+        field: &'static str,
+        /// The refused value.
+        value: usize,
+        /// What the field allows.
+        allowed: &'static str,
+    },
+    /// A pivot step outside 1 to half a turn of yaw bins.
+    #[error(
+        "`pivot_bins` = {bins:?} is out of range: each must be 1 to yaw_bins / 2 = {} \
+         (yaw_bins = {yaw_bins})",
+        yaw_bins / 2
+    )]
+    PivotBins {
+        /// The refused pivot steps (yaw bins).
+        bins: [usize; 2],
+        /// The config's heading bins.
+        yaw_bins: usize,
+    },
+}
+
+impl ConfigError {
+    /// The [`crate::plan::PlannerConfig`] field at fault.
+    pub fn field(&self) -> &'static str {
+        match self {
+            ConfigError::Number { field, .. } | ConfigError::Count { field, .. } => field,
+            ConfigError::PivotBins { .. } => "pivot_bins",
+        }
+    }
 }
 
 /// What failed inside the planner.

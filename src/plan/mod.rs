@@ -28,7 +28,7 @@ pub mod segment;
 pub mod shots;
 pub mod tight;
 
-pub use error::{Approach, InternalError, NoPathReason, PlanError};
+pub use error::{Approach, ConfigError, InternalError, NoPathReason, PlanError, RequestError};
 pub use planner::{Planner, PlannerError};
 pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode};
 pub use result::{PlanResult, PlanStats};

@@ -3,7 +3,7 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
-use super::error::{Approach, NoPathReason, PlanError};
+use super::error::{Approach, ConfigError, NoPathReason, PlanError};
 use super::fine_sweep::fine_motion_free;
 use super::hybrid::HybridProblem;
 use super::obstacle_heuristic::{LazyDistance, PassableGrid};
@@ -71,9 +71,9 @@ pub enum PlannerError {
     /// The footprint is unusable.
     #[error("bad footprint: {0}")]
     Footprint(#[from] crate::map::FootprintError),
-    /// A config value is out of range.
+    /// A config field is out of range.
     #[error("invalid planner config: {0}")]
-    Config(String),
+    Config(#[from] ConfigError),
 }
 
 impl Planner {
@@ -83,24 +83,7 @@ impl Planner {
         kind: ModelKind,
         config: PlannerConfig,
     ) -> Result<Self, PlannerError> {
-        let c = &config;
-        let ok = c.cell.is_finite()
-            && (0.01..=10.0).contains(&c.cell)
-            && (8..=720).contains(&c.yaw_bins)
-            && c.heuristic_weight.is_finite()
-            && (1.0..=10.0).contains(&c.heuristic_weight)
-            && c.analytic_interval >= 1
-            && c.analytic_near.is_finite()
-            && c.analytic_near > 0.0
-            && (1..=8).contains(&c.turn_levels)
-            && c.pivot_bins.iter().all(|&b| b >= 1 && b <= c.yaw_bins / 2);
-        if !ok {
-            return Err(PlannerError::Config(format!(
-                "need 0.01 <= cell <= 10 m, 8 <= yaw_bins <= 720, 1 <= heuristic_weight <= 10, \
-                 analytic_interval >= 1, analytic_near > 0, 1 <= turn_levels <= 8 and pivot bins \
-                 in 1..=yaw_bins/2; got {config:?}"
-            )));
-        }
+        config.validate()?;
         let model = TurningModel::build(kind, vehicle)?;
         let footprint = Footprint::from_vehicle(vehicle)?;
         let primitives = PlanMode::ALL
@@ -257,13 +240,7 @@ impl Planner {
     /// Refuses maps too large for the lattice keys.
     fn check_map_size(&self, map: &MapHandle) -> Result<(), PlanError> {
         let (w, h) = map.grid().extent();
-        if w.max(h) / self.config.cell >= f64::from(1u32 << 21) {
-            return Err(PlanError::InvalidRequest(format!(
-                "the map ({w:.0} m x {h:.0} m) has more than 2^21 lattice cells of {} m per side",
-                self.config.cell
-            )));
-        }
-        Ok(())
+        Ok(self.config.check_map_extent(w, h)?)
     }
 
     /// The footprint grown by `margin` (m) on every side.
@@ -568,47 +545,7 @@ fn give_back(shared: &Mutex<LazyDistance>, distance: LazyDistance) {
 
 /// Checks the request's numbers and wraps its headings.
 fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
-    let bad = |what: &str| Err(PlanError::InvalidRequest(what.to_string()));
-    if !r.start.is_finite() {
-        return bad("start pose must be finite");
-    }
-    if !r.goal.is_finite() {
-        return bad("goal pose must be finite");
-    }
-    let t = r.tolerance;
-    if !(t.position.is_finite() && t.position > 0.0) {
-        return bad("position tolerance must be a positive number of metres");
-    }
-    if let Some(y) = t.yaw {
-        if !(y.is_finite() && y > 0.0) {
-            return bad("yaw tolerance must be a positive number of radians (or any)");
-        }
-    }
-    let c = r.costs;
-    let ok = c.reverse_multiplier.is_finite()
-        && c.reverse_multiplier >= 1.0
-        && c.cusp_penalty.is_finite()
-        && c.cusp_penalty >= 0.0
-        && c.pivot_per_radian.is_finite()
-        && c.pivot_per_radian >= 0.0
-        && c.clearance_weight.is_finite()
-        && c.clearance_weight >= 0.0
-        && c.clearance_range.is_finite()
-        && c.clearance_range > 0.0;
-    if !ok {
-        return bad(
-            "costs must be finite, reverse_multiplier >= 1, others >= 0 (clearance_range > 0)",
-        );
-    }
-    if !(r.safety_margin.is_finite() && r.safety_margin >= 0.0 && r.safety_margin <= 10.0) {
-        return bad("safety margin must be between 0 and 10 m");
-    }
-    if r.time_budget.is_zero() {
-        return bad("time budget must be positive");
-    }
-    if r.max_expansions == 0 {
-        return bad("expansion budget must be positive");
-    }
+    r.validate()?;
     let mut out = r.clone();
     out.start.yaw = wrap_angle(r.start.yaw);
     out.goal.yaw = wrap_angle(r.goal.yaw);

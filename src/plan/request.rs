@@ -1,5 +1,6 @@
 //! What a plan request asks for, and the planner's tunables.
 
+use super::error::{ConfigError, RequestError, MAX_LATTICE_CELLS, MAX_SAFETY_MARGIN};
 use crate::geometry::Pose2;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -112,6 +113,67 @@ impl Default for Costs {
     }
 }
 
+/// What a cost or tunable may be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Rule {
+    /// Finite and >= 1.
+    AtLeastOne,
+    /// Finite and >= 0.
+    NonNegative,
+    /// Finite and > 0.
+    Positive,
+    /// Finite and within the bounds (inclusive), with the text that says so.
+    Within(f64, f64, &'static str),
+}
+
+impl Rule {
+    fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Rule::AtLeastOne => v >= 1.0,
+                Rule::NonNegative => v >= 0.0,
+                Rule::Positive => v > 0.0,
+                Rule::Within(lo, hi, _) => (lo..=hi).contains(&v),
+            }
+    }
+
+    fn allowed(self) -> &'static str {
+        match self {
+            Rule::AtLeastOne => "finite and >= 1",
+            Rule::NonNegative => "finite and >= 0",
+            Rule::Positive => "finite and > 0",
+            Rule::Within(_, _, text) => text,
+        }
+    }
+}
+
+impl Costs {
+    /// Checks every cost, naming the first one out of range.
+    pub fn validate(&self) -> Result<(), RequestError> {
+        // One line per field: (name, value, rule).
+        for (field, value, rule) in [
+            (
+                "reverse_multiplier",
+                self.reverse_multiplier,
+                Rule::AtLeastOne,
+            ),
+            ("cusp_penalty", self.cusp_penalty, Rule::NonNegative),
+            ("pivot_per_radian", self.pivot_per_radian, Rule::NonNegative),
+            ("clearance_weight", self.clearance_weight, Rule::NonNegative),
+            ("clearance_range", self.clearance_range, Rule::Positive),
+        ] {
+            if !rule.admits(value) {
+                return Err(RequestError::Cost {
+                    field,
+                    value,
+                    allowed: rule.allowed(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One planning problem.
 #[derive(Debug, Clone)]
 pub struct PlanRequest {
@@ -163,6 +225,45 @@ impl PlanRequest {
         self.mode = mode;
         self
     }
+
+    /// Checks every number, naming the first field out of range. Yaws may be any finite
+    /// angle (the planner wraps them).
+    pub fn validate(&self) -> Result<(), RequestError> {
+        let (s, g) = (self.start, self.goal);
+        if !s.is_finite() {
+            return Err(RequestError::NonFiniteStart {
+                x: s.x,
+                y: s.y,
+                yaw: s.yaw,
+            });
+        }
+        if !g.is_finite() {
+            return Err(RequestError::NonFiniteGoal {
+                x: g.x,
+                y: g.y,
+                yaw: g.yaw,
+            });
+        }
+        let t = self.tolerance;
+        if !Rule::Positive.admits(t.position) {
+            return Err(RequestError::PositionTolerance { value: t.position });
+        }
+        if let Some(value) = t.yaw.filter(|&y| !Rule::Positive.admits(y)) {
+            return Err(RequestError::YawTolerance { value });
+        }
+        self.costs.validate()?;
+        let m = self.safety_margin;
+        if !(m.is_finite() && (0.0..=MAX_SAFETY_MARGIN).contains(&m)) {
+            return Err(RequestError::SafetyMargin { value: m });
+        }
+        if self.time_budget.is_zero() {
+            return Err(RequestError::ZeroTimeBudget);
+        }
+        if self.max_expansions == 0 {
+            return Err(RequestError::ZeroExpansions);
+        }
+        Ok(())
+    }
 }
 
 /// Search tunables, fixed per planner.
@@ -187,6 +288,74 @@ pub struct PlannerConfig {
     pub pivot_bins: [usize; 2],
     /// Shortcut attempts in post-processing.
     pub shortcut_attempts: usize,
+}
+
+impl PlannerConfig {
+    /// Checks every field, naming the first one out of range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        // One line per field: (name, value, rule).
+        for (field, value, rule) in [
+            (
+                "cell",
+                self.cell,
+                Rule::Within(0.01, 10.0, "finite, 0.01 to 10 m"),
+            ),
+            (
+                "heuristic_weight",
+                self.heuristic_weight,
+                Rule::Within(1.0, 10.0, "finite, 1 to 10"),
+            ),
+            ("analytic_near", self.analytic_near, Rule::Positive),
+        ] {
+            if !rule.admits(value) {
+                return Err(ConfigError::Number {
+                    field,
+                    value,
+                    allowed: rule.allowed(),
+                });
+            }
+        }
+        for (field, value, (lo, hi), allowed) in [
+            ("yaw_bins", self.yaw_bins, (8, 720), "8 to 720"),
+            (
+                "analytic_interval",
+                self.analytic_interval,
+                (1, usize::MAX),
+                "at least 1",
+            ),
+            ("turn_levels", self.turn_levels, (1, 8), "1 to 8"),
+        ] {
+            if !(lo..=hi).contains(&value) {
+                return Err(ConfigError::Count {
+                    field,
+                    value,
+                    allowed,
+                });
+            }
+        }
+        let half = self.yaw_bins / 2;
+        if !self.pivot_bins.iter().all(|b| (1..=half).contains(b)) {
+            return Err(ConfigError::PivotBins {
+                bins: self.pivot_bins,
+                yaw_bins: self.yaw_bins,
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks that a map of `width` x `height` (m) fits the lattice keys at this cell size.
+    pub fn check_map_extent(&self, width: f64, height: f64) -> Result<(), RequestError> {
+        let max_side = f64::from(MAX_LATTICE_CELLS) * self.cell;
+        if width.max(height) >= max_side {
+            return Err(RequestError::MapTooLarge {
+                width,
+                height,
+                cell: self.cell,
+                max_side,
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for PlannerConfig {

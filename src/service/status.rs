@@ -4,7 +4,7 @@
 //! clients that do not decode details. INVALID_ARGUMENT also carries a `google.rpc.BadRequest`
 //! with one violation per offending field.
 
-use crate::plan::PlanError;
+use crate::plan::{PlanError, RequestError};
 use std::collections::HashMap;
 use tonic::metadata::MetadataValue;
 use tonic::{Code, Status};
@@ -94,19 +94,30 @@ pub fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
         PlanError::Cancelled { .. } => Code::Cancelled,
         PlanError::Internal(_) => Code::Internal,
     };
-    let field = match e {
-        PlanError::StartOutsideMap { .. } => Some("start"),
-        PlanError::GoalOutsideMap { .. } => Some("goal"),
+    let violation = match e {
+        PlanError::StartOutsideMap { .. } => Some(FieldViolation::new("start", e.to_string())),
+        PlanError::GoalOutsideMap { .. } => Some(FieldViolation::new("goal", e.to_string())),
+        PlanError::InvalidRequest(r) => Some(FieldViolation::new(request_field(r), r.to_string())),
         _ => None,
     };
-    match field {
-        Some(field) => with_details(
-            code,
-            e.code(),
-            e.to_string(),
-            &[FieldViolation::new(field, e.to_string())],
-        ),
+    match violation {
+        Some(v) => with_details(code, e.code(), e.to_string(), &[v]),
         None => status(code, e.code(), e.to_string()),
+    }
+}
+
+/// The `PlanRequest` message field a request error is about. Costs and the expansion budget
+/// have no message field (the service uses their defaults), so they keep the library's name.
+fn request_field(e: &RequestError) -> String {
+    match e {
+        RequestError::NonFiniteStart { .. } => "start".into(),
+        RequestError::NonFiniteGoal { .. } => "goal".into(),
+        RequestError::PositionTolerance { .. } => "goal_tolerance.position".into(),
+        RequestError::YawTolerance { .. } => "goal_tolerance.yaw".into(),
+        RequestError::SafetyMargin { .. } => "safety_margin".into(),
+        RequestError::ZeroTimeBudget => "time_budget".into(),
+        RequestError::MapTooLarge { .. } => "map_id".into(),
+        RequestError::Cost { .. } | RequestError::ZeroExpansions => e.field().unwrap_or_default(),
     }
 }
 
@@ -117,4 +128,66 @@ pub fn reason_of(status: &Status) -> Option<String> {
         .get(REASON_KEY)
         .and_then(|v| v.to_str().ok())
         .map(str::to_string)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn violations(s: &Status) -> Vec<(String, String)> {
+        s.get_details_bad_request()
+            .map(|b| {
+                b.field_violations
+                    .into_iter()
+                    .map(|v| (v.field, v.description))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn request_errors_name_the_message_field() {
+        for (e, field) in [
+            (
+                RequestError::YawTolerance { value: -1.0 },
+                "goal_tolerance.yaw",
+            ),
+            (
+                RequestError::PositionTolerance { value: 0.0 },
+                "goal_tolerance.position",
+            ),
+            (
+                RequestError::NonFiniteStart {
+                    x: f64::NAN,
+                    y: 0.0,
+                    yaw: 0.0,
+                },
+                "start",
+            ),
+            (RequestError::SafetyMargin { value: 11.0 }, "safety_margin"),
+            (RequestError::ZeroTimeBudget, "time_budget"),
+            (
+                RequestError::Cost {
+                    field: "cusp_penalty",
+                    value: -1.0,
+                    allowed: "finite and >= 0",
+                },
+                "costs.cusp_penalty",
+            ),
+            (
+                RequestError::MapTooLarge {
+                    width: 1e6,
+                    height: 1.0,
+                    cell: 0.2,
+                    max_side: 419430.4,
+                },
+                "map_id",
+            ),
+        ] {
+            let s = from_plan_error(&PlanError::InvalidRequest(e), false);
+            assert_eq!(s.code(), Code::InvalidArgument);
+            assert_eq!(reason_of(&s).as_deref(), Some("invalid_request"));
+            assert_eq!(violations(&s), vec![(field.to_string(), e.to_string())]);
+        }
+    }
 }
