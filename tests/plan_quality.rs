@@ -6,6 +6,7 @@ mod data_common;
 mod plan_common;
 
 use plan_common::{assert_valid, planner, shipped};
+use std::f64::consts::{FRAC_PI_2, PI};
 use trackplan::geometry::{angle_diff, Point2, Pose2};
 use trackplan::map::{load_map, LoadOptions, MapHandle};
 use trackplan::plan::primitives::arc_command;
@@ -177,7 +178,7 @@ fn clothoid_poses_follow_the_fresnel_closed_form() {
 #[test]
 fn readme_example_keeps_to_the_aisles_and_turns_little() {
     let map = shipped("warehouse");
-    let mut req = PlanRequest::new(Pose2::new(2.0, 3.0, 1.5708), Pose2::new(20.0, 16.0, 0.0));
+    let mut req = PlanRequest::new(Pose2::new(2.0, 3.0, FRAC_PI_2), Pose2::new(20.0, 16.0, 0.0));
     req.costs.clearance_weight = 2.0;
     let plan = planner().plan(&map, None, &req).unwrap();
     assert_valid(&map, &req, &plan);
@@ -202,8 +203,8 @@ fn readme_example_keeps_to_the_aisles_and_turns_little() {
 #[test]
 fn plans_on_the_shipped_maps_are_drivable() {
     let cases = [
-        ("warehouse", (2.0, 3.0, 1.5708), (27.5, 18.5, 3.1416)),
-        ("warehouse", (29.0, 2.0, 3.1416), (2.0, 17.5, -1.5708)),
+        ("warehouse", (2.0, 3.0, FRAC_PI_2), (27.5, 18.5, PI)),
+        ("warehouse", (29.0, 2.0, PI), (2.0, 17.5, -FRAC_PI_2)),
         ("yard", (3.0, 3.0, 0.0), (26.0, 26.0, 1.0)),
         ("yard", (27.0, 3.0, 2.0), (4.0, 25.0, -1.0)),
         ("corridor", (1.0, 1.0, 0.0), (18.0, 1.0, 0.0)),
