@@ -5,7 +5,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::sync::Arc;
-use trackplan::geometry::Pose2;
+use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{load_map, LoadOptions, MapHandle};
 use trackplan::model::{ModelKind, Vehicle};
 use trackplan::plan::obstacle_heuristic::{LazyDistance, PassableGrid};
@@ -67,17 +67,34 @@ fn nav2(c: &mut Criterion) {
     let map =
         MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
     map.clearance();
-    c.bench_function("passable_grid_nav2_2000x2000", |b| {
-        b.iter(|| PassableGrid::new(black_box(&map), 0.2, 0.3))
+    // Tiles (32 x 32 cells of 0.2 m: 6.4 m) are pooled on first use: touch one cell of each
+    // to pool the whole grid.
+    c.bench_function("passable_grid_nav2_2000x2000_every_tile", |b| {
+        b.iter(|| {
+            let grid = PassableGrid::new(black_box(&map), 0.2, 0.3);
+            for ty in 0..16 {
+                for tx in 0..16 {
+                    let p = Point2::new(0.1 + 6.4 * tx as f64, 0.1 + 6.4 * ty as f64);
+                    black_box(grid.index_of(p).map(|i| grid.is_passable(i)));
+                }
+            }
+            grid
+        })
     });
     let grid = Arc::new(PassableGrid::new(&map, 0.2, 0.3));
+    let (goal, corner) = (Point2::new(50.0, 50.0), Point2::new(99.0, 99.0));
     c.bench_function("distance_field_nav2_full_settle", |b| {
         b.iter(|| {
-            let mut d =
-                LazyDistance::new(grid.clone(), trackplan::geometry::Point2::new(50.0, 50.0))
-                    .unwrap();
-            // A far corner settles about the whole map.
-            d.distance(trackplan::geometry::Point2::new(99.0, 99.0))
+            let mut d = LazyDistance::new(grid.clone(), goal).unwrap();
+            // Not aimed: a plain Dijkstra, and a far corner settles about the whole map.
+            d.distance(corner)
+        })
+    });
+    c.bench_function("distance_field_nav2_aimed_at_a_corner", |b| {
+        b.iter(|| {
+            let mut d = LazyDistance::new(grid.clone(), goal).unwrap();
+            d.begin(corner, None);
+            d.distance(corner)
         })
     });
     let planner = planner();

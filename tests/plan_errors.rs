@@ -5,7 +5,7 @@ mod plan_common;
 use plan_common::{block, open_map, planner};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use trackplan::geometry::Pose2;
 use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, Vehicle};
@@ -120,6 +120,36 @@ fn budgets_give_timeout_and_a_flag_gives_cancelled() {
         planner().plan(&walled, None, &r3),
         Err(PlanError::Cancelled { .. })
     ));
+}
+
+#[test]
+fn a_tiny_budget_on_a_big_map_stops_promptly() {
+    // 250 m x 250 m at 5 cm (25 million cells) with a wall across it, open only at the far
+    // end: before the first expansion the 2D field must settle most of the map to know the
+    // start's distance (the goal is 20 m away, the path about 480 m). The budget covers that
+    // set-up. The bounds are generous for noisy machines: unchecked, the set-up alone takes
+    // about 100 ms here.
+    let mut g = open_map(250.0, 250.0);
+    block(&mut g, 120.0, 0.0, 121.0, 245.0);
+    let map = MapHandle::new(g);
+    planner().prepare(&map);
+    for (k, budget_ms) in [1u64, 5].into_iter().enumerate() {
+        // A new goal cell each time, so no cached field helps.
+        let goal = Pose2::new(130.0, 5.0 + k as f64, 0.0);
+        let mut r = PlanRequest::new(Pose2::new(110.0, 5.0, 0.0), goal);
+        r.time_budget = Duration::from_millis(budget_ms);
+        let clock = Instant::now();
+        let result = planner().plan(&map, None, &r);
+        let wall = clock.elapsed().as_secs_f64() * 1e3;
+        match result {
+            Err(PlanError::Timeout { elapsed_ms, .. }) => {
+                assert!(elapsed_ms >= budget_ms as f64, "{elapsed_ms} ms");
+                assert!(elapsed_ms < budget_ms as f64 + 25.0, "{elapsed_ms} ms");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(wall < budget_ms as f64 + 50.0, "{wall} ms");
+    }
 }
 
 /// The request error of `r`, checked to be what `plan` returns and to read like a good

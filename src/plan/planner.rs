@@ -145,8 +145,10 @@ impl Planner {
     }
 
     /// Prepares `map` now instead of inside a plan's budget: its distance transform and row
-    /// counts, and the 2D heuristic's passable grid for the footprint without a safety
-    /// margin. Per-goal distance fields are still computed lazily during each search.
+    /// counts (whole-map work that the first plan on an unprepared map does before its budget
+    /// is checked), and the 2D heuristic's passable grid for the footprint without a safety
+    /// margin. The grid's tiles and the per-goal distance fields are made lazily inside each
+    /// search's budget, in proportion to the area it reaches.
     pub fn prepare(&self, map: &MapHandle) {
         map.clearance();
         map.blocked_rows();
@@ -219,6 +221,10 @@ impl Planner {
         let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?));
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
+        distance.begin(
+            request.start.position(),
+            started.checked_add(request.time_budget),
+        );
         let searched = self.search(&checker, &mut distance, &request, started);
         if let Some(shared) = cached {
             give_back(&shared, distance);
