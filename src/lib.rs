@@ -19,6 +19,70 @@
 //!
 //! Units are SI everywhere (m, s, rad, N). World frame: x right, y up, yaw CCW from +x.
 //! Body frame: x forward, y left.
+//!
+//! # The main API
+//!
+//! The crate root re-exports what a planning application needs, so one `use trackplan::...`
+//! line reaches it:
+//!
+//! - maps: [`load_map`] with [`LoadOptions`] (ROS YAML, PGM, MovingAI), or an
+//!   [`OccupancyGrid`] built in code; [`MapHandle`] shares one with its derived fields;
+//!   [`PointObstacles`] for sensor points. Errors: [`MapError`].
+//! - the vehicle and its turning model: [`Vehicle`], [`ModelKind`], [`TurningModel`],
+//!   [`SprocketSpeeds`]. Errors: [`VehicleError`], [`ModelError`].
+//! - planning: [`Planner`] (built once per vehicle, [`PlannerConfig`]), [`PlanRequest`] with
+//!   [`PlanMode`], [`GoalTolerance`] and [`Costs`]; it returns a [`PlanResult`] of
+//!   [`Segment`]s ([`SegmentKind`]) and [`PlanStats`], or a [`PlanError`] (a
+//!   [`RequestError`] when the request itself is out of range). [`Planner::new`] fails with a
+//!   [`PlannerError`] (a [`ConfigError`] for an out-of-range config).
+//! - timing the path: [`to_path`] turns segments into a [`Path`]; a [`Profiler`] with
+//!   [`ProfileConfig`] gives its time-optimal [`Trajectory`] (tracking [`Reference`]s at any
+//!   time) and [`SprocketProfile`]. Errors: [`ProfileError`].
+//! - [`Pose2`] and [`Point2`] everywhere (m, rad).
+//!
+//! The modules hold the rest; modules marked **advanced API** in their docs are public for
+//! the binary, tests and benchmarks and may change.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use trackplan::{
+//!     to_path, Cell, MapHandle, MapLimits, ModelKind, OccupancyGrid, PlanRequest, Planner,
+//!     PlannerConfig, Pose2, ProfileConfig, Profiler, Vehicle,
+//! };
+//!
+//! // A 20 m x 10 m room at 5 cm per cell with a wall from the floor to y = 7 m at x = 10 m.
+//! let mut grid = OccupancyGrid::filled(
+//!     400, 200, 0.05, Pose2::default(), Cell::Free, MapLimits::default(),
+//! )?;
+//! for j in 0..140 {
+//!     for i in 198..202 {
+//!         grid.set(i, j, Cell::Occupied);
+//!     }
+//! }
+//! let map = MapHandle::new(grid);
+//!
+//! let vehicle = Vehicle::default();
+//! let planner = Planner::new(&vehicle, ModelKind::Fitted, PlannerConfig::default())?;
+//! planner.prepare(&map); // per-map work, outside any plan's budget
+//!
+//! let request = PlanRequest::new(Pose2::new(5.0, 2.0, 0.0), Pose2::new(15.0, 2.0, 0.0));
+//! let plan = planner.plan(&map, None, &request)?;
+//! let end = plan.poses.last().expect("a path has poses");
+//! assert!(end.position().distance(request.goal.position()) <= request.tolerance.position);
+//! assert!(plan.stats.length > 10.0); // around the wall, not through it
+//!
+//! // How long the vehicle takes to drive it.
+//! let profiler = Profiler::new(
+//!     Arc::new(planner.model().clone()),
+//!     &vehicle,
+//!     ProfileConfig::default(),
+//! )?;
+//! let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
+//! assert!(trajectory.duration() > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod control;
 pub mod geometry;
@@ -30,3 +94,16 @@ pub mod profile;
 #[cfg(feature = "service")]
 pub mod service;
 pub mod sim;
+
+pub use geometry::{Point2, Pose2};
+pub use map::{
+    load_map, Cell, LoadOptions, MapError, MapHandle, MapLimits, OccupancyGrid, PointObstacles,
+};
+pub use model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle, VehicleError};
+pub use path::Path;
+pub use plan::segment::to_path;
+pub use plan::{
+    ConfigError, Costs, GoalTolerance, PlanError, PlanMode, PlanRequest, PlanResult, PlanStats,
+    Planner, PlannerConfig, PlannerError, RequestError, Segment, SegmentKind,
+};
+pub use profile::{ProfileConfig, ProfileError, Profiler, Reference, SprocketProfile, Trajectory};

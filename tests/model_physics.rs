@@ -3,8 +3,9 @@
 //! and the Coulomb law per wheel.
 
 use proptest::prelude::*;
-use trackplan::model::physics::SolverOptions;
-use trackplan::model::{ddv, MwdSolver, PhysicsError, SprocketSpeeds, SteadyTurn, Vehicle};
+use trackplan::model::{
+    ddv, MwdSolver, PhysicsError, SolverOptions, SprocketSpeeds, SteadyTurn, Vehicle,
+};
 
 fn table1() -> Vehicle {
     Vehicle::default()

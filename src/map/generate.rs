@@ -1,5 +1,7 @@
 //! The maps the project ships in `maps/`, built deterministically (fixed seed, no
 //! transcendental functions) so `make_maps` regenerates them byte for byte.
+//!
+//! **Advanced API**: for the `make_maps` binary and the tests that rebuild the shipped maps.
 
 use super::{Cell, MapLimits, OccupancyGrid};
 use crate::geometry::Pose2;

@@ -6,7 +6,7 @@ use super::{MapError, MapLimits, OccupancyGrid};
 use std::path::Path;
 
 /// The default resolution for a PGM given without YAML (m/cell), as in the Nav2 maps.
-pub const DEFAULT_PGM_RESOLUTION: f64 = 0.05;
+pub(crate) const DEFAULT_PGM_RESOLUTION: f64 = 0.05;
 
 /// How to load a map. The default: format-specific resolutions, unknown is blocked,
 /// [`MapLimits::default`].

@@ -1,29 +1,33 @@
 //! Occupancy grids, map formats, clearance and footprint collision checks.
 //!
-//! - [`grid`]: the grid itself, its limits and its version hash.
-//! - [`ros`] / [`pgm`], [`movingai`], [`load`]: file formats and the one entry point.
-//! - [`registry`]: every map under a directory, by id and version.
-//! - [`clearance`], [`rows`]: per-map derived fields, cached in a [`MapHandle`].
-//! - [`footprint`], [`obstacles`], [`collision`], [`motion`]: pose and swept checks.
+//! - `grid.rs`: the grid itself ([`OccupancyGrid`], [`Cell`]), its limits ([`MapLimits`]) and
+//!   its version hash.
+//! - `load.rs`: the one entry point, [`load_map`] with [`LoadOptions`], over the formats in
+//!   [`ros`] / [`pgm`] and [`movingai`].
+//! - `registry.rs`: every map under a directory, by id and version ([`MapRegistry`]).
+//! - `clearance.rs`, `rows.rs`: per-map derived fields ([`ClearanceField`], [`BlockedRows`]),
+//!   cached in a [`MapHandle`].
+//! - `footprint.rs`, `obstacles.rs`, `collision.rs`, `motion.rs`: pose and swept checks
+//!   ([`Footprint`], [`PointObstacles`], [`CollisionChecker`], [`Motion`]).
 //! - [`generate`]: the maps the project ships in `maps/`.
 //!
 //! Imports `geometry` and `model`, never `plan`.
 
-pub mod clearance;
-pub mod collision;
-pub mod error;
-pub mod footprint;
+pub(crate) mod clearance;
+pub(crate) mod collision;
+pub(crate) mod error;
+pub(crate) mod footprint;
 pub mod generate;
-pub mod grid;
-pub mod handle;
-pub mod load;
-pub mod motion;
+pub(crate) mod grid;
+pub(crate) mod handle;
+pub(crate) mod load;
+pub(crate) mod motion;
 pub mod movingai;
-pub mod obstacles;
+pub(crate) mod obstacles;
 pub mod pgm;
-pub mod registry;
+pub(crate) mod registry;
 pub mod ros;
-pub mod rows;
+pub(crate) mod rows;
 mod text;
 
 pub use clearance::ClearanceField;
@@ -38,5 +42,5 @@ pub use load::{load_map, LoadOptions};
 pub use motion::Motion;
 pub use movingai::{FileCell, Scenario};
 pub use obstacles::{ObstacleError, PointObstacles};
-pub use registry::MapRegistry;
+pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;

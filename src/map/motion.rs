@@ -20,7 +20,7 @@ use crate::geometry::Pose2;
 use std::f64::consts::TAU;
 
 /// Largest corner travel between exact checks along a motion (m).
-pub const MAX_SWEEP_STEP: f64 = 0.025;
+pub(crate) const MAX_SWEEP_STEP: f64 = 0.025;
 
 /// A motion of the body origin.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,6 +5,9 @@
 //! occupied (a tracked robot does not ford it). Anything else is an error. The files carry no
 //! resolution; the caller picks one. Row 0 of the file is the top line; cell (col, row) has
 //! its centre at `origin + ((col + 0.5) * res, (height - 1 - row + 0.5) * res)`.
+//!
+//! **Advanced API**: the format's parts (grids, scenario lists) for the benchmark tools; load a map
+//! with [`crate::load_map`].
 
 use super::text::{quote, require_text};
 use super::{Cell, MapError, MapLimits, OccupancyGrid};

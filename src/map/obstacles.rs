@@ -7,7 +7,7 @@ use thiserror::Error;
 
 /// Coordinates beyond this magnitude (m) are rejected: no map is that large and the tree
 /// reserves the largest float values.
-pub const MAX_OBSTACLE_COORDINATE: f64 = 1e9;
+pub(crate) const MAX_OBSTACLE_COORDINATE: f64 = 1e9;
 
 /// Why a point cloud was rejected.
 #[derive(Debug, Clone, PartialEq, Error)]

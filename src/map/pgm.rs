@@ -1,4 +1,6 @@
 //! Netpbm greyscale images (PGM): P5 (binary, 8 or 16 bit) and P2 (ASCII), read and write.
+//!
+//! **Advanced API**: the format's parts for tests and tools; load a map with [`crate::load_map`].
 
 use super::{MapError, MapLimits};
 
@@ -97,7 +99,7 @@ pub(crate) enum Pixels<'a> {
 impl PgmRaster<'_> {
     /// Calls `f` with each row's cells (top row first), classifying pixel values through a
     /// lookup table built once from `classify`, so the cost per pixel is one table read.
-    pub fn for_each_row<C: Copy>(
+    pub(crate) fn for_each_row<C: Copy>(
         &self,
         classify: impl Fn(u16) -> C,
         mut f: impl FnMut(&mut dyn Iterator<Item = C>),

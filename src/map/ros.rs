@@ -9,6 +9,9 @@
 //!
 //! Only axis-aligned maps are supported: an `origin` yaw other than 0 is a line-numbered
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
+//!
+//! **Advanced API**: the format's parts (YAML, image decoding, writing) for tools and tests; load a
+//! map with [`crate::load_map`].
 
 use super::pgm::{parse_pgm_raster, write_pgm_p5, GreyImage, PgmRaster, Pixels};
 use super::text::{quote, require_text};

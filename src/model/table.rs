@@ -14,9 +14,9 @@ use super::vehicle::Vehicle;
 use std::f64::consts::PI;
 
 /// Heading nodes over the full circle (a multiple of 8 so the special rays are nodes).
-pub const THETA_NODES: usize = 720;
+pub(crate) const THETA_NODES: usize = 720;
 /// Magnitude nodes from 0 to `sqrt(2) * max_sprocket_speed`.
-pub const RHO_NODES: usize = 17;
+pub(crate) const RHO_NODES: usize = 17;
 
 /// The interpolated MWD model.
 #[derive(Debug, Clone)]

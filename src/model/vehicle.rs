@@ -8,10 +8,10 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Standard gravity (m/s²), used to turn weight into mass.
-pub const GRAVITY: f64 = 9.80665;
+pub(crate) const GRAVITY: f64 = 9.80665;
 
 /// The largest axle count accepted; more would only slow the solver without changing answers.
-pub const MAX_AXLES: u32 = 4096;
+pub(crate) const MAX_AXLES: u32 = 4096;
 
 /// The embedded default profile (Table 1 of the paper), as TOML text.
 pub const DEFAULT_VEHICLE_TOML: &str = include_str!("default_vehicle.toml");

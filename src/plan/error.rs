@@ -125,11 +125,11 @@ pub enum PlanError {
 }
 
 /// Largest [`crate::plan::PlanRequest::safety_margin`] (m).
-pub const MAX_SAFETY_MARGIN: f64 = 10.0;
+pub(crate) const MAX_SAFETY_MARGIN: f64 = 10.0;
 
 /// Lattice cells per map side the search keys can address: a map side must be shorter than
 /// this many [`crate::plan::PlannerConfig::cell`]s.
-pub const MAX_LATTICE_CELLS: u32 = 1 << 21;
+pub(crate) const MAX_LATTICE_CELLS: u32 = 1 << 21;
 
 /// A plan request (or the map it is planned on) the planner refuses: which field, its value
 /// and what is allowed. See [`crate::plan::PlanRequest::validate`].

@@ -22,18 +22,18 @@ use crate::map::{CollisionChecker, Motion};
 /// Smallest free radius the fine check works with (m): motions passing closer are rejected.
 /// MovingAI starts at cell centres can be 0.04 mm from a wall (a 0.8 m x 0.6 m body at a
 /// diagonal heading spans 0.49996 m from its centre); leaving them needs gaps that small.
-pub const MIN_GAP: f64 = 1e-5;
+pub(crate) const MIN_GAP: f64 = 1e-5;
 
 /// Most samples one fine check takes; a motion needing more (grazing an obstacle by
 /// micrometres over a long way) is rejected.
-pub const MAX_SAMPLES: usize = 4096;
+pub(crate) const MAX_SAMPLES: usize = 4096;
 
 /// Largest margin asked of the exact test (m): beyond it the normal check already decides.
 const MAX_MARGIN: f64 = 0.5 * MAX_SWEEP_STEP;
 
 /// True when the swept footprint of `motion` is free (see the module docs): the normal check
 /// first, then the adaptive one where it was too conservative.
-pub fn fine_motion_free(checker: &CollisionChecker, motion: &Motion) -> bool {
+pub(crate) fn fine_motion_free(checker: &CollisionChecker, motion: &Motion) -> bool {
     checker.motion_free(motion) || adaptive_free(checker, motion)
 }
 
@@ -43,7 +43,7 @@ const PROBE_STEP: f64 = 0.05;
 /// A radius (m, >= `MIN_GAP`) by which the footprint at `pose` is free, or `None` when it is
 /// not free by `MIN_GAP`. The margin ladder halves from `hint` (the previous sample's radius
 /// doubled, since neighbouring samples have similar radii).
-pub fn free_radius(
+pub(crate) fn free_radius(
     checker: &CollisionChecker,
     pose: crate::geometry::Pose2,
     hint: f64,

@@ -20,7 +20,7 @@ use std::time::Instant;
 
 /// A search state: the pose and the last driving direction (0 before any driving).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct State {
+pub(crate) struct State {
     /// Continuous pose.
     pub pose: Pose2,
     /// Last driving direction, +1, -1 or 0.
@@ -32,11 +32,11 @@ pub struct State {
 
 /// Most fine motions in a row: enough to pivot and back out of a pocket, few enough that the
 /// fine lattice around a tight spot stays small (each fine state takes about 30 fine checks).
-pub const MAX_FINE_DEPTH: u8 = 4;
+pub(crate) const MAX_FINE_DEPTH: u8 = 4;
 
 /// How a state was reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Move {
+pub(crate) enum Move {
     /// The lattice primitive with this index.
     Primitive(u16),
     /// The fine motion with this index in the problem's list of generated fine motions.
@@ -51,7 +51,7 @@ pub enum Move {
 const REFINE_COST: f64 = 0.3;
 
 /// Everything one search needs; borrowed from the planner for one request.
-pub struct HybridProblem<'a> {
+pub(crate) struct HybridProblem<'a> {
     pub(crate) checker: &'a CollisionChecker,
     pub(crate) primitives: &'a PrimitiveSet,
     pub(crate) curve_table: Option<&'a CurveDistanceTable>,

@@ -1,32 +1,36 @@
 //! Hybrid A* over turning-model arcs.
 //!
-//! - [`planner`]: the entry point, [`Planner::plan`].
-//! - [`request`], [`error`], [`result`], [`segment`]: what goes in and comes out.
-//! - [`search`]: the A* core, generic over the problem.
-//! - [`hybrid`]: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
+//! - `planner.rs`: the entry point, [`Planner::plan`].
+//! - `request.rs`, `error.rs`, `result.rs`, [`segment`]: what goes in ([`PlanRequest`],
+//!   [`PlannerConfig`]) and comes out ([`PlanResult`], [`PlanError`], [`Segment`]).
+//! - `search.rs`: the A* core, generic over the problem.
+//! - `hybrid.rs`: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
-//! - [`tight`], [`fine_sweep`]: the fallback at tight spots (fine lattice, fine motions,
+//! - `tight.rs`, `fine_sweep.rs`: the fallback at tight spots (fine lattice, fine motions,
 //!   stand-in goal targets) and its exact fine swept check.
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
-//! - [`postprocess`]: shortcutting, sprocket commands, statistics.
+//! - `postprocess.rs`: shortcutting, sprocket commands, statistics.
 //! - [`lower_bound`]: the any-angle 2D reference length the benchmark compares against.
+//!
+//! The modules linked above are public; those named by file are internal. Of the public
+//! ones, all but [`segment`] are advanced API (see each module).
 
 pub mod analytic;
-pub mod error;
-pub mod fine_sweep;
-pub mod hybrid;
+pub(crate) mod error;
+pub(crate) mod fine_sweep;
+pub(crate) mod hybrid;
 pub mod lower_bound;
 pub mod obstacle_heuristic;
-pub mod planner;
-pub mod postprocess;
+pub(crate) mod planner;
+pub(crate) mod postprocess;
 pub mod primitives;
-pub mod request;
-pub mod result;
-pub mod search;
+pub(crate) mod request;
+pub(crate) mod result;
+pub(crate) mod search;
 pub mod segment;
 pub mod shots;
-pub mod tight;
+pub(crate) mod tight;
 
 pub use error::{Approach, ConfigError, InternalError, NoPathReason, PlanError, RequestError};
 pub use planner::{Planner, PlannerError};

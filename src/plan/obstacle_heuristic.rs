@@ -17,6 +17,9 @@
 //! serves later requests from other starts after a re-aim. A deadline stops the settling
 //! promptly; a query then answers the octile lower bound and the caller's budget check ends
 //! the search.
+//!
+//! **Advanced API**: public for its benchmarks and tests; [`crate::Planner`] builds, aims and
+//! caches these itself.
 
 use crate::geometry::{fast_floor, Point2};
 use crate::map::{MapHandle, PointObstacles, NEIGHBOURS_8};

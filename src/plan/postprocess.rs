@@ -11,7 +11,7 @@ use crate::model::{ModelError, TurningModel};
 /// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between. At most `attempts` shots are tried.
-pub fn shortcut(
+pub(crate) fn shortcut(
     segments: Vec<Segment>,
     checker: &CollisionChecker,
     radius: f64,
@@ -79,7 +79,10 @@ fn junction(rest: &[Segment], direction: i8, costs: &Costs) -> f64 {
 }
 
 /// Fills each segment's sprocket command from the turning model.
-pub fn assign_sprockets(segments: &mut [Segment], model: &TurningModel) -> Result<(), ModelError> {
+pub(crate) fn assign_sprockets(
+    segments: &mut [Segment],
+    model: &TurningModel,
+) -> Result<(), ModelError> {
     for s in segments {
         s.sprockets = if s.is_pivot() {
             pivot_command(model, s.direction)?
@@ -92,7 +95,7 @@ pub fn assign_sprockets(segments: &mut [Segment], model: &TurningModel) -> Resul
 
 /// Direction switches between forward and reverse driving (pivots in between do not count
 /// as driving).
-pub fn cusps(segments: &[Segment]) -> usize {
+pub(crate) fn cusps(segments: &[Segment]) -> usize {
     let mut dir = 0i8;
     let mut n = 0;
     for s in segments.iter().filter(|s| !s.is_pivot()) {

@@ -6,6 +6,9 @@
 //! relations), not the ideal differential drive's. Curvatures are chosen so one primitive of
 //! length `L` (just over a lattice cell diagonal, so every primitive leaves its cell) turns
 //! a whole number of heading bins, which keeps headings on the lattice.
+//!
+//! **Advanced API**: reached through [`crate::Planner::primitives`], public for the tests that
+//! check every primitive against the turning model.
 
 use crate::model::{ModelError, SprocketSpeeds, TurningModel};
 use crate::plan::request::{PlanMode, PlannerConfig};
@@ -45,7 +48,7 @@ pub struct PrimitiveSet {
 }
 
 /// Scales `s` so its faster track runs at `limit` (rad/s), keeping the ratio.
-pub fn at_limit(s: SprocketSpeeds, limit: f64) -> SprocketSpeeds {
+pub(crate) fn at_limit(s: SprocketSpeeds, limit: f64) -> SprocketSpeeds {
     let m = s.max_abs();
     if m == 0.0 {
         s
@@ -57,7 +60,7 @@ pub fn at_limit(s: SprocketSpeeds, limit: f64) -> SprocketSpeeds {
 /// The sprocket command for an arc of `curvature` (1/m) in `direction`, at a slow speed
 /// (0.1 m/s, halved while it needs more than the sprocket limit) so any vehicle can drive it.
 /// For the `Physics` model the ratio changes slightly with speed; this is the slow one.
-pub fn slow_arc_command(
+pub(crate) fn slow_arc_command(
     model: &TurningModel,
     curvature: f64,
     direction: i8,
@@ -73,7 +76,7 @@ pub fn slow_arc_command(
 }
 
 /// [`slow_arc_command`] scaled so the faster track runs at the limit: the ratio the arc needs.
-pub fn arc_command(
+pub(crate) fn arc_command(
     model: &TurningModel,
     curvature: f64,
     direction: i8,
@@ -82,7 +85,10 @@ pub fn arc_command(
 }
 
 /// The counter-rotating command for a pivot with sense `direction` (+1 CCW), at the limit.
-pub fn pivot_command(model: &TurningModel, direction: i8) -> Result<SprocketSpeeds, ModelError> {
+pub(crate) fn pivot_command(
+    model: &TurningModel,
+    direction: i8,
+) -> Result<SprocketSpeeds, ModelError> {
     let s = model.pivot(f64::from(direction) * 1e-3)?;
     Ok(at_limit(s, model.max_sprocket_speed()))
 }

@@ -11,11 +11,11 @@ use std::collections::hash_map::Entry;
 use std::collections::{BinaryHeap, HashMap};
 
 /// The most nodes a search stores: indices are `u32`, and `u32::MAX` marks "no parent".
-pub const MAX_NODES: usize = u32::MAX as usize - 1;
+pub(crate) const MAX_NODES: usize = u32::MAX as usize - 1;
 
 /// Why the search stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stop {
+pub(crate) enum Stop {
     /// Time or expansion budget spent.
     Budget,
     /// The caller cancelled.
@@ -23,7 +23,7 @@ pub enum Stop {
 }
 
 /// What the problem must provide.
-pub trait SearchProblem {
+pub(crate) trait SearchProblem {
     /// A continuous search state.
     type State: Copy;
     /// How a state was reached from its parent.
@@ -46,7 +46,7 @@ pub trait SearchProblem {
 
 /// The result of a search.
 #[derive(Debug, Clone)]
-pub enum Outcome<S, A> {
+pub(crate) enum Outcome<S, A> {
     /// A path from the start: each state with the action that reached it (`None` for the
     /// start). `finished` is true when the last state was finished by `try_finish`.
     Found {
@@ -110,7 +110,7 @@ impl PartialOrd for Open {
 }
 
 /// Runs weighted A* (`f = g + weight * h`) from `start`.
-pub fn search<P: SearchProblem>(
+pub(crate) fn search<P: SearchProblem>(
     problem: &mut P,
     start: P::State,
     weight: f64,

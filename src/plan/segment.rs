@@ -1,6 +1,6 @@
 //! The planner's output geometry: maximal segments of constant command.
 //!
-//! Conventions match [`crate::plan::analytic::path`]: `length` is travelled arc length
+//! Conventions match [`crate::plan::analytic::AnalyticPath`]: `length` is travelled arc length
 //! (m, positive), `direction` is +1 forward / -1 reverse, and the signed `curvature` (1/m, left
 //! positive) is that of the circle traced, whatever the direction, so per metre travelled
 //! `x' = dir cos(yaw)`, `y' = dir sin(yaw)`, `yaw' = dir * curvature`. It equals the turning
@@ -166,11 +166,11 @@ pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::P
 
 /// Segments shorter than this (m, or rad for pivots) are round-off, not motion: dropping one
 /// moves the rest of the path by at most this much.
-pub const NEGLIGIBLE: f64 = 1e-7;
+pub(crate) const NEGLIGIBLE: f64 = 1e-7;
 
 /// Merges consecutive segments with the same command into maximal segments, dropping
 /// negligible ones.
-pub fn merge(segments: &[Segment]) -> Vec<Segment> {
+pub(crate) fn merge(segments: &[Segment]) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
     for s in segments {
         if s.length <= NEGLIGIBLE {

@@ -4,6 +4,8 @@
 //! pivot–straight–pivot paths (turn in place to face the target, drive, turn in place to the
 //! final heading; also backing up), the natural shortcut of a tracked vehicle. All use the
 //! turning model's minimum radius. Callers collision-check and cost them.
+//!
+//! **Advanced API**: public for the benchmarks; [`crate::Planner`] tries these shots itself.
 
 use super::analytic::{dubins_all, reeds_shepp_all, AnalyticPath};
 use super::request::{Costs, PlanMode};
@@ -103,7 +105,7 @@ fn pivot_straight_pivot(
 }
 
 /// Cost of `segs` under `costs`, given the driving direction before them (0 = none yet).
-pub fn cost_of(segs: &[Segment], costs: &Costs, mut direction: i8) -> f64 {
+pub(crate) fn cost_of(segs: &[Segment], costs: &Costs, mut direction: i8) -> f64 {
     let mut total = 0.0;
     for s in segs {
         if s.is_pivot() {
@@ -124,7 +126,7 @@ pub fn cost_of(segs: &[Segment], costs: &Costs, mut direction: i8) -> f64 {
 }
 
 /// The driving direction at the end of `segs`, or `before` if they do not drive.
-pub fn last_direction(segs: &[Segment], before: i8) -> i8 {
+pub(crate) fn last_direction(segs: &[Segment], before: i8) -> i8 {
     segs.iter()
         .rev()
         .find(|s| !s.is_pivot())

@@ -30,14 +30,14 @@ use crate::map::CollisionChecker;
 use std::f64::consts::{PI, TAU};
 
 /// A pose is tight when the footprint grown by this much (m) on every side collides.
-pub const TIGHT_MARGIN: f64 = crate::map::motion::MAX_SWEEP_STEP;
+pub(crate) const TIGHT_MARGIN: f64 = crate::map::motion::MAX_SWEEP_STEP;
 
 /// Fine lattice cells per lattice cell side, and fine heading bins per lattice bin.
 const REFINE: f64 = 4.0;
 
 /// The fine lattice and the fine motions of one request.
 #[derive(Debug, Clone)]
-pub struct FineMoves {
+pub(crate) struct FineMoves {
     origin: Point2,
     cell: f64,
     yaw_bins: usize,
@@ -52,7 +52,7 @@ pub struct FineMoves {
 impl FineMoves {
     /// Fine motions for `primitives` in `mode`, on a lattice `REFINE` times finer than
     /// `cell` (m) x `yaw_bins`, anchored at `origin`, over a map `extent` (m) across.
-    pub fn new(
+    pub(crate) fn new(
         primitives: &PrimitiveSet,
         mode: PlanMode,
         origin: Point2,
@@ -94,13 +94,13 @@ impl FineMoves {
     }
 
     /// True when `pose` is tight (see the module docs).
-    pub fn is_tight(checker: &CollisionChecker, pose: Pose2) -> bool {
+    pub(crate) fn is_tight(checker: &CollisionChecker, pose: Pose2) -> bool {
         !checker.pose_free_with_margin(pose, TIGHT_MARGIN)
     }
 
     /// The fine-lattice key of `pose`: its own namespace (top bit set), so fine states never
     /// merge with lattice states.
-    pub fn key(&self, pose: Pose2) -> u64 {
+    pub(crate) fn key(&self, pose: Pose2) -> u64 {
         let ix = fast_floor((pose.x - self.origin.x) / self.cell) as i64;
         let iy = fast_floor((pose.y - self.origin.y) / self.cell) as i64;
         let bins = self.yaw_bins as i64;
@@ -113,7 +113,7 @@ impl FineMoves {
 
     /// Appends every fine motion from `from` that stays on the map and sweeps free by the
     /// exact fine check.
-    pub fn moves(&self, checker: &CollisionChecker, from: Pose2, out: &mut Vec<Segment>) {
+    pub(crate) fn moves(&self, checker: &CollisionChecker, from: Pose2, out: &mut Vec<Segment>) {
         for &(curvature, length) in &self.drives {
             let seg = Segment::drive(from, length.abs(), curvature, length.signum() as i8);
             if checker.in_bounds(seg.end().position()) && fine_motion_free(checker, &seg.motion()) {
@@ -162,7 +162,7 @@ impl FineMoves {
 
 /// Where shots may end for a goal, and what follows.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GoalTarget {
+pub(crate) struct GoalTarget {
     /// The pose a shot aims at.
     pub pose: Pose2,
     /// The checked segment from `pose` to the goal, for targets that are not inside the
@@ -178,7 +178,7 @@ const MAX_SLIDE: f64 = 2.0;
 /// 5 mm from two walls must arrive exactly aligned; one a few centimetres out need not), and
 /// the nearest pose with room straight ahead of and behind the goal from which a checked
 /// straight slides into it (a pocket along a wall is entered that way).
-pub fn goal_targets(
+pub(crate) fn goal_targets(
     checker: &CollisionChecker,
     goal: Pose2,
     tolerance: super::request::GoalTolerance,

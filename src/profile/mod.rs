@@ -1,19 +1,22 @@
 //! Timing a path for a tracked vehicle: time-optimal speed, sprocket-speed profiles with
 //! torques and energy, and tracking references evaluable at any time.
 //!
+//! - [`Profiler`] with [`ProfileConfig`]: the entry point, a [`Trajectory`] or a
+//!   [`SprocketProfile`] for a [`Path`]; failures are [`ProfileError`].
 //! - [`topp`]: the reachability-based time-optimal parameterisation (TOPP-RA).
-//! - [`timing`]: runs between stops, curvature steps, the sprocket constraints, pivots.
-//! - [`trajectory`]: the timed path; [`Trajectory::reference`] at any `t`.
+//! - `timing.rs`: runs between stops, curvature steps, the sprocket constraints, pivots.
+//! - `trajectory.rs`: the timed path; [`Trajectory::reference`] at any `t`.
 //! - [`sprocket`]: sampled sprocket speeds, torques, power and energy.
-//! - [`command`]: body `(v, w)` to sprocket speeds through the inverse turning model.
+//! - `command.rs`: body `(v, w)` to sprocket speeds through the inverse turning model
+//!   ([`body_to_sprockets`]).
 //!
 //! Depends on `model` and `path`, never on `plan`.
 
-pub mod command;
+pub(crate) mod command;
 pub mod sprocket;
-pub mod timing;
+pub(crate) mod timing;
 pub mod topp;
-pub mod trajectory;
+pub(crate) mod trajectory;
 
 pub use command::{body_to_sprockets, saturate};
 pub use sprocket::{SprocketProfile, SprocketSample};
@@ -37,7 +40,7 @@ pub struct ProfileConfig {
     /// Largest TOPP grid spacing (m, > 0).
     pub grid_step: f64,
     /// Window over which the planned curvature is averaged into what the tracks follow (m,
-    /// > 0): a step becomes a ramp of this length; see [`timing`].
+    /// > 0): a step becomes a ramp of this length (see `timing.rs`).
     pub curvature_window: f64,
     /// Sample period of [`SprocketProfile`] and sampled references (s, > 0).
     pub sample_period: f64,

@@ -10,6 +10,9 @@
 //! deliver (positive power per sprocket, no regeneration), by the trapezoidal rule.
 //! In steady motion the sprocket power equals the friction dissipation `sum mu N_i |s_i|`
 //! (tested), which is the physics' energy balance.
+//!
+//! **Advanced API**: a [`SprocketProfile`] comes from [`crate::Profiler::sprocket_profile`]; the
+//! module is public for the force helper its tests check.
 
 use super::trajectory::{sample_times, Trajectory};
 use crate::model::physics::Side;

@@ -75,7 +75,7 @@ pub(crate) struct PivotRun {
 
 impl PivotRun {
     /// `(angle turned, rate, rate derivative)` at time `tau` into the pivot, unsigned.
-    pub fn state(&self, tau: f64) -> (f64, f64, f64) {
+    pub(crate) fn state(&self, tau: f64) -> (f64, f64, f64) {
         let theta = self.angle.abs();
         let t_acc = self.peak_rate / self.accel;
         let tau = tau.clamp(0.0, self.duration);
@@ -107,7 +107,7 @@ pub(crate) enum Piece {
 }
 
 impl Piece {
-    pub fn duration(&self) -> f64 {
+    pub(crate) fn duration(&self) -> f64 {
         match self {
             Piece::Drive(r) => *r.t.last().unwrap_or(&0.0),
             Piece::Pivot(p) => p.duration,

@@ -5,7 +5,7 @@
 //! points the path acceleration `a_i = (u_{i+1} - u_i) / (2 Δs_i)` is constant, so `u` is
 //! linear in `s` and `Δt_i = 2 Δs_i / (v_i + v_{i+1})`. Every constraint of an interval is a
 //! half-plane `p u_i + q u_{i+1} <= c` (sprocket accelerations are linear in `(u, a)`, see
-//! [`super::timing`]), and every point has a box `0 <= u_i <= u_max_i` (speed limits).
+//! `timing.rs`), and every point has a box `0 <= u_i <= u_max_i` (speed limits).
 //!
 //! 1. Backward pass: the controllable sets `K_i`, the `u_i` from which rest at the end is
 //!    reachable, are intervals; `K_N = {0}` and `K_i` is the projection onto `u_i` of the
@@ -16,6 +16,9 @@
 //! The greedy forward pass over controllable sets is time-optimal for the discretised problem
 //! (tested against a brute-force dynamic programme in `tests/profile_topp.rs`). `u = 0` is
 //! always controllable, so a feasible answer always exists.
+//!
+//! **Advanced API**: the solver [`crate::Profiler`] runs, public for the tests that check it
+//! against closed forms.
 
 /// One half-plane `p u_i + q u_{i+1} <= c` of an interval (units of `u`: m²/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,5 +1,7 @@
 //! Conversions between the `trackplan.v1` messages and the library's types, with the
 //! validation that turns a malformed message into field violations (INVALID_ARGUMENT).
+//!
+//! **Advanced API**: public for the `trackplan` binary and the service tests.
 
 use super::config::ServiceConfig;
 use super::proto;
@@ -94,7 +96,7 @@ fn pose(p: Option<&proto::Pose2D>, field: &str, out: &mut Vec<FieldViolation>) -
 }
 
 /// A map id or vehicle id: 1 to 64 characters of `[A-Za-z0-9_.-]`.
-pub fn check_id(id: &str, field: &str) -> Result<(), FieldViolation> {
+pub(crate) fn check_id(id: &str, field: &str) -> Result<(), FieldViolation> {
     let ok = !id.is_empty()
         && id.len() <= 64
         && id
@@ -111,7 +113,7 @@ pub fn check_id(id: &str, field: &str) -> Result<(), FieldViolation> {
 }
 
 /// A 16-hex-digit version.
-pub fn parse_version(s: &str, field: &str) -> Result<u64, FieldViolation> {
+pub(crate) fn parse_version(s: &str, field: &str) -> Result<u64, FieldViolation> {
     if s.len() == 16 {
         if let Ok(v) = u64::from_str_radix(s, 16) {
             return Ok(v);
@@ -150,7 +152,7 @@ fn model(value: i32) -> Result<ModelKind, FieldViolation> {
 }
 
 /// A vehicle profile message as a validated vehicle; violations name `field.<key>`.
-pub fn vehicle_from_profile(
+pub(crate) fn vehicle_from_profile(
     p: &proto::VehicleProfile,
     field: &str,
 ) -> Result<Vehicle, FieldViolation> {
@@ -177,7 +179,7 @@ pub fn vehicle_from_profile(
 }
 
 /// The vehicle a selector names (unset: the default vehicle).
-pub fn vehicle_choice(
+pub(crate) fn vehicle_choice(
     selector: Option<&proto::VehicleSelector>,
     field: &str,
 ) -> Result<VehicleChoice, FieldViolation> {
@@ -369,7 +371,7 @@ fn segment_msg(s: &Segment) -> proto::Segment {
 }
 
 /// The fitted constants as a message.
-pub fn coefficients_msg(c: &FitCoefficients) -> proto::FitCoefficients {
+pub(crate) fn coefficients_msg(c: &FitCoefficients) -> proto::FitCoefficients {
     proto::FitCoefficients {
         c1: c.c1,
         c2: c.c2,
@@ -387,7 +389,7 @@ fn model_kind_msg(kind: ModelKind) -> proto::ModelKind {
 }
 
 /// A sprocket profile as a message.
-pub fn sprocket_profile_msg(p: &SprocketProfile, period: f64) -> proto::SprocketProfile {
+pub(crate) fn sprocket_profile_msg(p: &SprocketProfile, period: f64) -> proto::SprocketProfile {
     proto::SprocketProfile {
         sample_period: period,
         duration: p.duration,
@@ -411,7 +413,7 @@ pub fn sprocket_profile_msg(p: &SprocketProfile, period: f64) -> proto::Sprocket
 }
 
 /// Tracking references as a message.
-pub fn reference_msg(samples: &[Reference]) -> proto::TrackingReference {
+pub(crate) fn reference_msg(samples: &[Reference]) -> proto::TrackingReference {
     proto::TrackingReference {
         samples: samples
             .iter()
@@ -433,7 +435,7 @@ pub fn reference_msg(samples: &[Reference]) -> proto::TrackingReference {
 }
 
 /// The answer to a successful plan.
-pub fn plan_response(
+pub(crate) fn plan_response(
     input: &PlanInput,
     map: &MapEntry,
     vehicle: &VehicleRecord,
@@ -478,7 +480,7 @@ pub fn plan_response(
 }
 
 /// A map's description.
-pub fn map_info(m: &MapEntry) -> proto::MapInfo {
+pub(crate) fn map_info(m: &MapEntry) -> proto::MapInfo {
     let g = m.handle.grid();
     proto::MapInfo {
         id: m.id.clone(),
@@ -497,7 +499,7 @@ pub fn map_info(m: &MapEntry) -> proto::MapInfo {
 }
 
 /// A grid as a message.
-pub fn grid_msg(g: &OccupancyGrid) -> proto::OccupancyGrid {
+pub(crate) fn grid_msg(g: &OccupancyGrid) -> proto::OccupancyGrid {
     proto::OccupancyGrid {
         width: g.width() as u32,
         height: g.height() as u32,
@@ -512,7 +514,7 @@ pub fn grid_msg(g: &OccupancyGrid) -> proto::OccupancyGrid {
 }
 
 /// A grid message as a validated grid; violations name `field.<key>`.
-pub fn grid_from_msg(
+pub(crate) fn grid_from_msg(
     g: &proto::OccupancyGrid,
     field: &str,
 ) -> Result<OccupancyGrid, FieldViolation> {
@@ -578,7 +580,7 @@ pub fn profile_msg(v: &Vehicle) -> proto::VehicleProfile {
 }
 
 /// A registered vehicle as a message.
-pub fn vehicle_entry(r: &VehicleRecord) -> proto::VehicleEntry {
+pub(crate) fn vehicle_entry(r: &VehicleRecord) -> proto::VehicleEntry {
     proto::VehicleEntry {
         id: r.id.clone(),
         profile: Some(profile_msg(&r.vehicle)),
@@ -592,7 +594,7 @@ fn finite_or_none(v: f64) -> Option<f64> {
 }
 
 /// A physics solve as a message.
-pub fn solve_msg(t: &SteadyTurn) -> proto::TurningModelSolveResponse {
+pub(crate) fn solve_msg(t: &SteadyTurn) -> proto::TurningModelSolveResponse {
     let m = &t.motion;
     let standstill = m.forward_speed == 0.0 && m.lateral_speed == 0.0 && m.yaw_rate == 0.0;
     proto::TurningModelSolveResponse {
@@ -627,7 +629,7 @@ pub fn solve_msg(t: &SteadyTurn) -> proto::TurningModelSolveResponse {
 }
 
 /// A fit as a message.
-pub fn fit_msg(r: &FitReport) -> proto::TurningModelFitResponse {
+pub(crate) fn fit_msg(r: &FitReport) -> proto::TurningModelFitResponse {
     proto::TurningModelFitResponse {
         coefficients: Some(coefficients_msg(&r.coefficients)),
         points: r.points as u32,

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 /// The `grpc-timeout` value (`1` to `8` digits and a unit `H M S m u n`), per the gRPC HTTP/2
 /// protocol; `None` when malformed.
-pub fn parse_grpc_timeout(value: &str) -> Option<Duration> {
+pub(crate) fn parse_grpc_timeout(value: &str) -> Option<Duration> {
     let value = value.trim();
     if value.len() < 2 || value.len() > 9 || !value.is_ascii() {
         return None;
@@ -32,7 +32,7 @@ pub fn parse_grpc_timeout(value: &str) -> Option<Duration> {
 
 /// When a call must be answered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Deadline {
+pub(crate) struct Deadline {
     /// The instant the client gives up.
     pub at: Instant,
     /// Kept back for the answer to travel.
@@ -41,7 +41,7 @@ pub struct Deadline {
 
 impl Deadline {
     /// A deadline `timeout` after `received`, keeping back `margin`.
-    pub fn new(received: Instant, timeout: Duration, margin: Duration) -> Self {
+    pub(crate) fn new(received: Instant, timeout: Duration, margin: Duration) -> Self {
         Self {
             at: received.checked_add(timeout).unwrap_or_else(far_future),
             margin,
@@ -51,7 +51,7 @@ impl Deadline {
     /// The search budget left at `now`, at most `requested`: what remains minus the margin
     /// and 5 % of what remains (post-processing after the search takes a little time too);
     /// `None` when nothing is left.
-    pub fn budget(&self, now: Instant, requested: Duration) -> Option<Duration> {
+    pub(crate) fn budget(&self, now: Instant, requested: Duration) -> Option<Duration> {
         let left = self.at.checked_duration_since(now)?;
         let usable = left.checked_sub(self.margin + left / 20)?;
         (!usable.is_zero()).then(|| usable.min(requested))
@@ -59,7 +59,7 @@ impl Deadline {
 
     /// When the server stops waiting for the worker and answers DEADLINE_EXCEEDED itself:
     /// half the margin before the deadline.
-    pub fn backstop(&self) -> Instant {
+    pub(crate) fn backstop(&self) -> Instant {
         self.at.checked_sub(self.margin / 2).unwrap_or(self.at)
     }
 }

@@ -11,13 +11,13 @@ use tonic::{Code, Request, Response, Status};
 
 /// The Maps service.
 #[derive(Debug, Clone)]
-pub struct MapsService {
+pub(crate) struct MapsService {
     state: Arc<ServiceState>,
 }
 
 impl MapsService {
     /// The service over `state`.
-    pub fn new(state: Arc<ServiceState>) -> Self {
+    pub(crate) fn new(state: Arc<ServiceState>) -> Self {
         Self { state }
     }
 }

@@ -1,5 +1,7 @@
 //! Prometheus metrics: request counts by method and status code, latency and planning-time
 //! histograms, and the worker pool's load, served as text on `/metrics`.
+//!
+//! **Advanced API**: public for the `trackplan` binary and the service tests.
 
 use prometheus_client::encoding::EncodeLabelSet;
 use prometheus_client::metrics::counter::Counter;
@@ -125,7 +127,7 @@ impl Metrics {
 }
 
 /// Serves `/metrics` on `addr` until `shutdown` resolves.
-pub async fn serve_metrics(
+pub(crate) async fn serve_metrics(
     listener: tokio::net::TcpListener,
     state: Arc<super::state::ServiceState>,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,

@@ -2,27 +2,31 @@
 //! the standard health and reflection services.
 //!
 //! - [`proto`]: the generated messages, clients and servers.
-//! - [`planner`], [`turning_model`], [`maps`], [`vehicles`]: one file per gRPC service.
+//! - `planner.rs`, `turning_model.rs`, `maps.rs`, `vehicles.rs`: one file per gRPC service.
 //! - [`convert`]: proto <-> library types, with field-by-field validation.
 //! - [`status`]: errors as gRPC statuses with machine-readable reasons.
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
-//! - [`pool`], [`deadline`]: the bounded planning pool and the deadline arithmetic.
+//! - [`pool`], `deadline.rs`: the bounded planning pool and the deadline arithmetic.
 //! - [`metrics`]: Prometheus counters and histograms.
-//! - [`config`], [`server`]: the settings, and the wiring that starts and stops it all.
+//! - `config.rs` ([`ServiceConfig`]), `server.rs` ([`start`], [`RunningServer`]): the
+//!   settings, and the wiring that starts and stops it all.
+//!
+//! A server needs [`ServiceConfig`] and [`start`]; a Rust client needs [`proto`]. The other
+//! public modules are advanced API for the `trackplan` binary and the service tests.
 
-pub mod config;
+pub(crate) mod config;
 pub mod convert;
-pub mod deadline;
-pub mod maps;
+pub(crate) mod deadline;
+pub(crate) mod maps;
 pub mod metrics;
-pub mod planner;
+pub(crate) mod planner;
 pub mod pool;
 pub mod proto;
-pub mod server;
+pub(crate) mod server;
 pub mod state;
 pub mod status;
-pub mod turning_model;
-pub mod vehicles;
+pub(crate) mod turning_model;
+pub(crate) mod vehicles;
 
 pub use config::{ConfigError, ServiceConfig};
 pub use server::{start, start_with_state, RunningServer, ServiceError};

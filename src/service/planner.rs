@@ -32,13 +32,13 @@ const DEFAULT_PROGRESS_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The Planner service.
 #[derive(Debug, Clone)]
-pub struct PlannerService {
+pub(crate) struct PlannerService {
     state: Arc<ServiceState>,
 }
 
 impl PlannerService {
     /// The service over `state`.
-    pub fn new(state: Arc<ServiceState>) -> Self {
+    pub(crate) fn new(state: Arc<ServiceState>) -> Self {
         Self { state }
     }
 }

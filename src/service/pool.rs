@@ -4,6 +4,9 @@
 //! runtime. tokio's blocking pool grows to hundreds of threads and queues without limit;
 //! here a full queue is refused at once so the caller can answer RESOURCE_EXHAUSTED instead
 //! of adding latency without bound.
+//!
+//! **Advanced API**: reached through [`crate::service::ServiceState`], public for the service
+//! tests.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};

@@ -51,7 +51,7 @@ pub enum ServiceError {
 }
 
 /// The gRPC names of the trackplan services.
-pub fn service_names() -> [&'static str; 4] {
+pub(crate) fn service_names() -> [&'static str; 4] {
     [
         <proto::planner_server::PlannerServer<PlannerService> as NamedService>::NAME,
         <proto::turning_model_server::TurningModelServer<TurningModelService> as NamedService>::NAME,

@@ -4,6 +4,9 @@
 //! Maps are prepared for every registered planner when they arrive, and planners are built
 //! with their tables when a vehicle arrives, so a plan's budget is spent on searching only.
 //! Entries are immutable `Arc`s swapped in whole: a plan holds the entry it started with.
+//!
+//! **Advanced API**: for embedding the service ([`crate::service::start_with_state`]) and for its
+//! tests.
 
 use super::config::ServiceConfig;
 use super::metrics::Metrics;

@@ -3,6 +3,9 @@
 //! the metadata key `trackplan-reason` (lower snake case, the planner's error code) for
 //! clients that do not decode details. INVALID_ARGUMENT also carries a `google.rpc.BadRequest`
 //! with one violation per offending field.
+//!
+//! **Advanced API**: public for the `trackplan` binary and the service tests; clients read the
+//! reason from the `trackplan-reason` metadata.
 
 use crate::plan::{PlanError, RequestError};
 use std::collections::HashMap;
@@ -36,12 +39,12 @@ impl FieldViolation {
 }
 
 /// A status with `code`, `reason` (lower snake case) and `message`.
-pub fn status(code: Code, reason: &str, message: impl Into<String>) -> Status {
+pub(crate) fn status(code: Code, reason: &str, message: impl Into<String>) -> Status {
     with_details(code, reason, message.into(), &[])
 }
 
 /// INVALID_ARGUMENT for these fields (at least one).
-pub fn invalid(violations: &[FieldViolation]) -> Status {
+pub(crate) fn invalid(violations: &[FieldViolation]) -> Status {
     let message = violations
         .iter()
         .map(|v| format!("{}: {}", v.field, v.description))
@@ -79,7 +82,7 @@ fn with_details(
 
 /// The status for a planner error. `by_server` says a cancellation came from the server
 /// shutting down rather than from the client.
-pub fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
+pub(crate) fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
     let code = match e {
         PlanError::InvalidRequest(_) => Code::InvalidArgument,
         PlanError::StartOutsideMap { .. } | PlanError::GoalOutsideMap { .. } => {

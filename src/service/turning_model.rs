@@ -9,17 +9,17 @@ use std::sync::Arc;
 use tonic::{Code, Request, Response, Status};
 
 /// Largest number of sweep points a Fit call may ask for (about a second of solving).
-pub const MAX_FIT_POINTS: usize = 200_000;
+pub(crate) const MAX_FIT_POINTS: usize = 200_000;
 
 /// The TurningModel service.
 #[derive(Debug, Clone)]
-pub struct TurningModelService {
+pub(crate) struct TurningModelService {
     state: Arc<ServiceState>,
 }
 
 impl TurningModelService {
     /// The service over `state`.
-    pub fn new(state: Arc<ServiceState>) -> Self {
+    pub(crate) fn new(state: Arc<ServiceState>) -> Self {
         Self { state }
     }
 

@@ -9,13 +9,13 @@ use tonic::{Code, Request, Response, Status};
 
 /// The Vehicles service.
 #[derive(Debug, Clone)]
-pub struct VehiclesService {
+pub(crate) struct VehiclesService {
     state: Arc<ServiceState>,
 }
 
 impl VehiclesService {
     /// The service over `state`.
-    pub fn new(state: Arc<ServiceState>) -> Self {
+    pub(crate) fn new(state: Arc<ServiceState>) -> Self {
         Self { state }
     }
 }

@@ -98,7 +98,7 @@ pub(crate) struct Recorder<'a> {
 }
 
 impl<'a> Recorder<'a> {
-    pub fn new(
+    pub(crate) fn new(
         trajectory: &Trajectory,
         collision: Option<&'a CollisionChecker>,
         record: bool,
@@ -136,7 +136,7 @@ impl<'a> Recorder<'a> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    pub fn record(
+    pub(crate) fn record(
         &mut self,
         t: f64,
         r: &Reference,
@@ -180,7 +180,7 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    pub fn finish(self, physics_failures: usize) -> SimReport {
+    pub(crate) fn finish(self, physics_failures: usize) -> SimReport {
         let n = self.steps.max(1) as f64;
         let (t, s) = self.last;
         SimReport {

@@ -1,18 +1,20 @@
 //! Closed-loop (and open-loop) simulation of a timed path on the MWD physics.
 //!
-//! - [`plant`]: the vehicle: steady MWD twist for the current sprocket speeds (with uneven
-//!   axle loads), first-order sprocket lag under the acceleration limit, RK4.
-//! - [`perturb`]: centre of mass, friction, sprocket radius, start offset, measurement noise.
-//! - [`metrics`]: cross-track and heading errors, final pose error, saturation, collisions.
+//! - `plant.rs` ([`Plant`]): the vehicle: steady MWD twist for the current sprocket speeds
+//!   (with uneven axle loads), first-order sprocket lag under the acceleration limit, RK4.
+//! - `perturb.rs` ([`Perturbations`]): centre of mass, friction, sprocket radius, start
+//!   offset, measurement noise.
+//! - `metrics.rs` ([`SimReport`]): cross-track and heading errors, final pose error,
+//!   saturation, collisions.
 //!
 //! The controller runs at the simulation rate (default 100 Hz, one RK4 step per period).
 //! After the trajectory ends the final reference is held for `settle` seconds (default 2 s),
 //! so the final pose error is where the vehicle comes to rest. Depends on `model`, `path`,
 //! `profile`, `control` and `map`, never on `plan`.
 
-pub mod metrics;
-pub mod perturb;
-pub mod plant;
+pub(crate) mod metrics;
+pub(crate) mod perturb;
+pub(crate) mod plant;
 
 pub use metrics::{SimReport, SimSample};
 pub use perturb::{Noise, PerturbError, Perturbations};
