@@ -283,3 +283,13 @@ fn a_pivot_shows_its_angle_in_its_own_column_and_curvature_has_units() {
     }
     assert!((turned + FRAC_PI_2).abs() < 0.1, "{turned}: {out}");
 }
+
+#[test]
+fn a_margin_the_planner_refuses_names_the_option_the_value_and_the_range() {
+    let map = shipped("warehouse.yaml");
+    let args = [&example_plan(&map)[..], &["--safety-margin", "20"]].concat();
+    let err = refused(&args);
+    for part in ["--safety-margin", "`safety_margin` = 20 m", "0 to 10 m"] {
+        assert!(err.contains(part), "`{err}` does not say `{part}`");
+    }
+}

@@ -59,6 +59,38 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bench(args) => bench::run(args),
         Command::Simulate(args) => simulate::run(args),
     }
+    .map_err(name_the_option)
+}
+
+/// A planner error about a request or config field, with the option that set the field
+/// named (the library names the field, which the user did not type).
+fn name_the_option(e: CliError) -> CliError {
+    use trackplan::{PlanError, PlannerError, RequestError};
+    let option = match (e.downcast_ref(), e.downcast_ref()) {
+        (Some(PlanError::InvalidRequest(r)), _) => match r {
+            RequestError::NonFiniteStart { .. } => Some("--start"),
+            RequestError::NonFiniteGoal { .. } => Some("--goal"),
+            RequestError::PositionTolerance { .. } | RequestError::YawTolerance { .. } => {
+                Some("--goal-tolerance")
+            }
+            RequestError::SafetyMargin { .. } => Some("--safety-margin"),
+            RequestError::ZeroTimeBudget => Some("--time-budget-ms"),
+            RequestError::MapTooLarge { .. } => Some("--map with --lattice-cell"),
+            RequestError::Cost { .. } | RequestError::ZeroExpansions => None,
+        },
+        (_, Some(PlannerError::Config(c))) => match c.field() {
+            "cell" => Some("--lattice-cell"),
+            "heuristic_weight" => Some("--heuristic-weight"),
+            "yaw_bins" | "pivot_bins" => Some("--yaw-bins"),
+            "turn_levels" => Some("--turn-levels"),
+            _ => None,
+        },
+        _ => None,
+    };
+    match option {
+        Some(option) => format!("{option}: {e}").into(),
+        None => e,
+    }
 }
 
 /// Prints `value` as one line of JSON on stdout; a write error is an error.
