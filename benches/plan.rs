@@ -93,7 +93,7 @@ fn nav2(c: &mut Criterion) {
     c.bench_function("distance_field_nav2_aimed_at_a_corner", |b| {
         b.iter(|| {
             let mut d = LazyDistance::new(grid.clone(), goal).unwrap();
-            d.begin(corner, None);
+            d.begin(&map, corner, None);
             d.distance(corner)
         })
     });

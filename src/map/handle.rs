@@ -14,7 +14,7 @@
 //! beside the grid; the distance transform needs no per-cell scratch beyond its output.
 
 use super::{BlockedRows, ClearanceField, OccupancyGrid};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, OnceLock, Weak};
 
 #[derive(Debug)]
 struct MapData {
@@ -78,5 +78,21 @@ impl MapHandle {
     /// True when both handles share one allocation.
     pub fn ptr_eq(&self, other: &MapHandle) -> bool {
         Arc::ptr_eq(&self.0, &other.0)
+    }
+
+    /// A handle that does not keep the map alive, for caches that outlive a map's use.
+    pub(crate) fn downgrade(&self) -> WeakMapHandle {
+        WeakMapHandle(Arc::downgrade(&self.0))
+    }
+}
+
+/// A [`MapHandle`] that does not keep the map alive.
+#[derive(Debug, Clone)]
+pub(crate) struct WeakMapHandle(Weak<MapData>);
+
+impl WeakMapHandle {
+    /// The map, if some [`MapHandle`] still holds it.
+    pub(crate) fn upgrade(&self) -> Option<MapHandle> {
+        self.0.upgrade().map(MapHandle)
     }
 }

@@ -38,6 +38,7 @@ pub use grid::{
     Cell, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION, NEIGHBOURS_8,
 };
 pub use handle::MapHandle;
+pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
 pub use motion::Motion;
 pub use movingai::{FileCell, Scenario};

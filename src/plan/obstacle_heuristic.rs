@@ -22,7 +22,7 @@
 //! caches these itself.
 
 use crate::geometry::{fast_floor, Point2};
-use crate::map::{MapHandle, PointObstacles, NEIGHBOURS_8};
+use crate::map::{MapHandle, PointObstacles, WeakMapHandle, NEIGHBOURS_8};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 use std::sync::{Arc, OnceLock};
@@ -84,9 +84,13 @@ impl Tiling {
 /// Where a grid's passable bits come from.
 #[derive(Clone)]
 enum Source {
-    /// Pooled from the map's clearance field tile by tile, on first use, then kept.
+    /// Pooled from the map's clearance field tile by tile, on first use, then kept. The map
+    /// is held weakly, so a grid cached past its map's use does not keep the map alive; a
+    /// search passes the map it runs on (of the same version), which it holds.
     Map {
-        map: MapHandle,
+        map: WeakMapHandle,
+        /// The map's version: any map of this version pools the same tiles.
+        version: u64,
         /// Map cells per coarse cell side.
         factor: usize,
         /// The clearance (m) a map cell needs.
@@ -144,7 +148,8 @@ impl PassableGrid {
             height,
             tiling,
             source: Source::Map {
-                map: map.clone(),
+                map: map.downgrade(),
+                version: map.version(),
                 factor,
                 need,
                 tiles: (0..tiling.count()).map(|_| OnceLock::new()).collect(),
@@ -177,11 +182,15 @@ impl PassableGrid {
             }
         }
         Self {
+            origin: self.origin,
+            cell: self.cell,
+            width: self.width,
+            height: self.height,
+            tiling: self.tiling,
             source: Source::Points {
                 base: self.clone(),
                 blocked,
             },
-            ..(**self).clone()
         }
     }
 
@@ -201,13 +210,14 @@ impl PassableGrid {
         }
     }
 
-    /// True when coarse cell `index` is passable.
+    /// True when coarse cell `index` is passable (pooled from the map the grid was made
+    /// from; false for a tile not pooled yet once that map is no longer held).
     pub fn is_passable(&self, index: usize) -> bool {
         if index >= self.width * self.height {
             return false;
         }
         let (t, k) = self.tiling.locate(index % self.width, index / self.width);
-        bit(&self.tile(t), k)
+        bit(&self.tile(t, None), k)
     }
 
     /// Tiles pooled from the map so far, of all there are.
@@ -221,17 +231,31 @@ impl PassableGrid {
         }
     }
 
-    /// The passable bits of tile `t`.
-    fn tile(&self, t: usize) -> TileBits {
+    /// The passable bits of tile `t`, pooled (once) from `map`, a map of this grid's version,
+    /// or else from the map the grid was made from. When neither is held the tile reads as
+    /// blocked and is not kept.
+    fn tile(&self, t: usize, map: Option<&MapHandle>) -> TileBits {
         match &self.source {
             Source::Map {
-                map,
+                map: own,
+                version,
                 factor,
                 need,
                 tiles,
-            } => *tiles[t].get_or_init(|| self.pool(map, *factor, *need, t)),
+            } => {
+                if let Some(bits) = tiles[t].get() {
+                    return *bits;
+                }
+                match map.cloned().or_else(|| own.upgrade()) {
+                    Some(map) => {
+                        debug_assert_eq!(map.version(), *version, "a map of another version");
+                        *tiles[t].get_or_init(|| self.pool(&map, *factor, *need, t))
+                    }
+                    None => [0; TILE_CELLS / 64],
+                }
+            }
             Source::Points { base, blocked } => {
-                let mut bits = base.tile(t);
+                let mut bits = base.tile(t, map);
                 for &k in blocked.get(&t).into_iter().flatten() {
                     clear_bit(&mut bits, usize::from(k));
                 }
@@ -243,6 +267,7 @@ impl PassableGrid {
     /// Pools tile `t` from the map: a coarse cell is passable when any of its map cells has
     /// the clearance `need` (m).
     fn pool(&self, map: &MapHandle, factor: usize, need: f32, t: usize) -> TileBits {
+        let mut bits = [0; TILE_CELLS / 64];
         let grid = map.grid();
         let (w, h) = (grid.width(), grid.height());
         let values = map.clearance().values();
@@ -251,7 +276,6 @@ impl PassableGrid {
             (t / self.tiling.across) * TILE,
         );
         let cols = TILE.min(self.width - x0);
-        let mut bits = [0; TILE_CELLS / 64];
         for j in y0 * factor..((y0 + TILE) * factor).min(h) {
             let row = &values[j * w..(j + 1) * w];
             let cy = j / factor - y0;
@@ -282,6 +306,7 @@ const TIE_BITS: u32 = 16;
 fn key(d: u64, b: u64) -> u64 {
     ((d + b) << TIE_BITS) | (b >> 10).min((1 << TIE_BITS) - 1)
 }
+
 /// A cell not reached yet.
 const UNREACHED: u32 = u32::MAX;
 /// The largest distance kept (units): 4.4 million straight steps, which only a maze-like
@@ -318,6 +343,8 @@ pub struct LazyDistance {
     goal: (usize, usize),
     /// Per tile, made when the search first reaches it.
     tiles: Vec<Option<Box<FieldTile>>>,
+    /// The map of the current search (held by its caller), to pool new tiles from.
+    map: Option<WeakMapHandle>,
     /// Open cells as ([`key`], cell index), least first.
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     /// The cell the search is aimed at (`None`: plain Dijkstra).
@@ -348,6 +375,7 @@ impl LazyDistance {
         let goal = (start % grid.width, start / grid.width);
         let mut field = Self {
             tiles: vec![None; grid.tiling.count()],
+            map: None,
             grid,
             goal,
             heap: BinaryHeap::new(),
@@ -357,17 +385,19 @@ impl LazyDistance {
             deadline: None,
             expired: false,
         };
-        let (t, k) = field.grid.tiling.locate(goal.0, goal.1);
-        field.tile_mut(t).dist[k] = 0;
+        // The goal's tile is made (with the goal at 0) when the search first pops it, so it is
+        // pooled from the map `begin` names.
         field.heap.push(Reverse((0, start as u32)));
         Some(field)
     }
 
-    /// Prepares the field for one search: aims further settling at the cell containing
-    /// `from` (m; where the search starts, so the cells settled first lie between it and the
-    /// goal) and stops settling at `deadline`, after which unsettled cells answer their
-    /// octile lower bound. Settled distances are kept whatever the aim.
-    pub fn begin(&mut self, from: Point2, deadline: Option<Instant>) {
+    /// Prepares the field for one search on `map` (of the grid's version; new tiles are
+    /// pooled from it): aims further settling at the cell containing `from` (m; where the
+    /// search starts, so the cells settled first lie between it and the goal) and stops
+    /// settling at `deadline`, after which unsettled cells answer their octile lower bound.
+    /// Settled distances are kept whatever the aim.
+    pub fn begin(&mut self, map: &MapHandle, from: Point2, deadline: Option<Instant>) {
+        self.map = Some(map.downgrade());
         self.deadline = deadline;
         self.expired = false;
         let toward = self
@@ -386,9 +416,13 @@ impl LazyDistance {
             .filter_map(|Reverse((k0, idx))| {
                 let (x, y) = self.xy(idx);
                 let (t, k) = self.grid.tiling.locate(x, y);
-                let tile = self.tiles[t].as_ref()?;
-                let d = u64::from(tile.dist[k]);
-                if bit(&tile.settled, k) || key(d, bound(old, x, y)) != k0 {
+                let d = match &self.tiles[t] {
+                    Some(tile) if bit(&tile.settled, k) => return None,
+                    Some(tile) => u64::from(tile.dist[k]),
+                    // Only the goal is queued before its tile is made.
+                    None => 0,
+                };
+                if key(d, bound(old, x, y)) != k0 {
                     return None;
                 }
                 Some(Reverse((key(d, bound(toward, x, y)), idx)))
@@ -442,14 +476,20 @@ impl LazyDistance {
     }
 
     fn tile_mut(&mut self, t: usize) -> &mut FieldTile {
-        let (grid, work) = (&self.grid, &mut self.work);
+        let (grid, map, work, goal) = (&self.grid, &self.map, &mut self.work, self.goal);
         self.tiles[t].get_or_insert_with(|| {
             *work += TILE_WORK;
-            Box::new(FieldTile {
-                passable: grid.tile(t),
+            let map = map.as_ref().and_then(WeakMapHandle::upgrade);
+            let mut tile = Box::new(FieldTile {
+                passable: grid.tile(t, map.as_ref()),
                 settled: [0; TILE_CELLS / 64],
                 dist: [UNREACHED; TILE_CELLS],
-            })
+            });
+            let (goal_tile, k) = grid.tiling.locate(goal.0, goal.1);
+            if goal_tile == t {
+                tile.dist[k] = 0;
+            }
+            tile
         })
     }
 
@@ -468,9 +508,7 @@ impl LazyDistance {
         while let Some(Reverse((_, idx))) = self.heap.pop() {
             let (ux, uy) = self.xy(idx);
             let (tu, ku) = tiling.locate(ux, uy);
-            let Some(tile) = self.tiles[tu].as_mut() else {
-                continue;
-            };
+            let tile = self.tile_mut(tu);
             if bit(&tile.settled, ku) {
                 continue;
             }
@@ -620,7 +658,7 @@ mod tests {
                 for i in 0..w {
                     // Re-aim after the first aim has settled some cells.
                     if let Some(&aim) = aims.get(usize::from(j >= h / 2)) {
-                        lazy.begin(aim, None);
+                        lazy.begin(&map, aim, None);
                     }
                     let got = lazy.distance(centre(i, j));
                     let idx = j * w + i;
@@ -648,7 +686,7 @@ mod tests {
         let (goal, start) = (Point2::new(1.0, 1.0), Point2::new(99.0, 97.0));
         let mut plain = LazyDistance::new(grid.clone(), goal).unwrap();
         let mut aimed = LazyDistance::new(grid.clone(), goal).unwrap();
-        aimed.begin(start, None);
+        aimed.begin(&map, start, None);
         assert_eq!(plain.distance(start), aimed.distance(start));
         let cells = 500 * 500;
         assert!(
@@ -668,7 +706,7 @@ mod tests {
         );
         let fresh = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
         let mut d = LazyDistance::new(fresh.clone(), goal).unwrap();
-        d.begin(start, None);
+        d.begin(&map, start, None);
         d.distance(start);
         assert!(fresh.pooled_tiles().0 < 60, "{:?}", fresh.pooled_tiles());
     }
@@ -684,7 +722,7 @@ mod tests {
         let grid = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
         let (goal, start) = (Point2::new(15.0, 1.0), Point2::new(25.0, 1.0));
         let mut field = LazyDistance::new(grid.clone(), goal).unwrap();
-        field.begin(start, Some(Instant::now()));
+        field.begin(&map, start, Some(Instant::now()));
         let bound = field.distance(start);
         assert!(field.expired());
         // The octile distance between the two cells: 50 cells straight.
@@ -695,12 +733,32 @@ mod tests {
             field.settled_count()
         );
         // A new search without a deadline completes what the first left.
-        field.begin(start, None);
+        field.begin(&map, start, None);
         assert!(!field.expired());
         let exact = field.distance(start);
         let mut oracle = LazyDistance::new(grid, goal).unwrap();
         assert_eq!(exact, oracle.distance(start));
         assert!(exact > 2.0 * 38.0, "{exact}");
+    }
+
+    #[test]
+    fn a_cached_grid_does_not_keep_its_map_alive() {
+        let map = MapHandle::new(open_map(100, 100));
+        let grid = PassableGrid::new(&map, 0.2, 0.3);
+        let at = grid.index_of(Point2::new(5.0, 5.0)).unwrap();
+        assert!(grid.is_passable(at));
+        let weak = map.downgrade();
+        drop(map);
+        assert!(weak.upgrade().is_none());
+        // A tile not pooled yet has nothing to pool from, and is not kept blocked: a search
+        // on an equal map (same version) pools it from that one.
+        let far = grid.index_of(Point2::new(9.0, 9.0)).unwrap();
+        assert!(!grid.is_passable(far));
+        let again = MapHandle::new(open_map(100, 100));
+        let mut d = LazyDistance::new(std::sync::Arc::new(grid), Point2::new(5.0, 5.0)).unwrap();
+        d.begin(&again, Point2::new(9.0, 9.0), None);
+        let got = d.distance(Point2::new(9.0, 9.0));
+        assert!((got - 0.2 * 20.0 * 2f64.sqrt()).abs() < 1e-4, "{got}");
     }
 
     #[test]

@@ -222,6 +222,7 @@ impl Planner {
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
         distance.begin(
+            map,
             request.start.position(),
             started.checked_add(request.time_budget),
         );
