@@ -8,7 +8,7 @@
 //! known upper bound are visited: the clearance lower bound plus its documented slack.
 //!
 //! [`CollisionChecker::clearance_estimate`] samples the rectangle's boundary at most
-//! [`ESTIMATE_SPACING`] apart and takes the smallest clearance-field value there: within a
+//! `ESTIMATE_SPACING` (10 cm) apart and takes the smallest clearance-field value there: within a
 //! few centimetres of the exact distance, smooth along a motion, and about thirty lookups.
 
 use super::CollisionChecker;
@@ -102,7 +102,7 @@ impl CollisionChecker {
     }
 
     /// The smallest clearance-field value (m) at points on the footprint's boundary at
-    /// `pose`, spaced at most [`ESTIMATE_SPACING`] apart: an estimate of the footprint's
+    /// `pose`, spaced at most `ESTIMATE_SPACING` (10 cm) apart: an estimate of the footprint's
     /// clearance for costs (neither bound: it may miss an obstacle corner between samples by
     /// a few centimetres, and the field itself reads up to a cell diagonal low). 0 for a
     /// non-finite pose or one whose boundary touches an obstacle cell.

@@ -20,7 +20,7 @@ use crate::geometry::Pose2;
 use std::f64::consts::TAU;
 
 /// Largest corner travel between exact checks along a motion (m).
-pub const MAX_SWEEP_STEP: f64 = 0.025;
+pub(crate) const MAX_SWEEP_STEP: f64 = 0.025;
 
 /// A motion of the body origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,7 +202,7 @@ impl CollisionChecker {
     }
 
     /// The footprint's pose after `u` along `motion`: the path pose, turned by the side slip
-    /// the checker's [`SlipCurve`] predicts for the curvature there (none on pivots).
+    /// the checker's [`crate::map::SlipCurve`] predicts for the curvature there (none on pivots).
     #[inline]
     pub fn footprint_pose(&self, motion: &Motion, u: f64) -> Pose2 {
         self.footprint_pose_scaled(motion, u, 1.0)

@@ -13,7 +13,7 @@ use crate::model::{ModelError, TurningModel};
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between. Shots and the sub-paths they replace are priced by
 /// the one cost model (clearance included). At most `attempts` shots are tried.
-pub fn shortcut(
+pub(crate) fn shortcut(
     segments: Vec<Segment>,
     checker: &CollisionChecker,
     radius: f64,
@@ -94,7 +94,10 @@ fn junction(rest: &[Segment], direction: i8, costs: &Costs) -> f64 {
 }
 
 /// Fills each segment's sprocket command from the turning model.
-pub fn assign_sprockets(segments: &mut [Segment], model: &TurningModel) -> Result<(), ModelError> {
+pub(crate) fn assign_sprockets(
+    segments: &mut [Segment],
+    model: &TurningModel,
+) -> Result<(), ModelError> {
     for s in segments {
         s.sprockets = if s.is_pivot() {
             pivot_command(model, s.direction)?
@@ -107,7 +110,7 @@ pub fn assign_sprockets(segments: &mut [Segment], model: &TurningModel) -> Resul
 
 /// Direction switches between forward and reverse driving (pivots in between do not count
 /// as driving).
-pub fn cusps(segments: &[Segment]) -> usize {
+pub(crate) fn cusps(segments: &[Segment]) -> usize {
     let mut dir = 0i8;
     let mut n = 0;
     for s in segments.iter().filter(|s| !s.is_pivot()) {

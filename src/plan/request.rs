@@ -87,7 +87,7 @@ impl Default for GoalTolerance {
 
 /// Path costs, in metres of forward driving. One cost model prices every motion the planner
 /// considers (search moves, analytic shots, shortcuts, smoothing): see
-/// [`crate::plan::cost::CostModel`].
+/// the planner's cost model (`plan::cost`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Costs {
     /// Cost per metre driven in reverse (>= 1: reversing is slower and blind).
