@@ -16,12 +16,15 @@
 //! At speed `v` the tracks must change speed at `|dw_j/dt| = |dg_j/dkappa| sharpness v²`, so
 //! the sprocket acceleration limit `A` allows sharpness up to `A / (|dg/dkappa| v²)`. The
 //! first window tried is the one whose steepest ramp is drivable at the vehicle's top speed
-//! (`min_window`, from the turning model); then half, a quarter and an eighth of it, then
+//! (from [`SmoothLimits::window_per_curvature`]); then half, a quarter and an eighth of it, then
 //! [`LAST_WINDOW`]: the profile slows where a narrow window makes a ramp steep. A window is
 //! accepted when its run is collision free (the fine swept check, side slip included), within
 //! the curvature limit, has every piece at least [`MIN_PIECE`] long (knots closer than that are
-//! dropped), and costs at most [`COST_SLACK`] more than the run it replaces under the one cost model (the last
-//! window is accepted on the first three alone). A run no window fits stays as it was.
+//! dropped), and costs at most [`COST_SLACK`] more than the run it replaces under the one
+//! cost model (the last window is accepted on the first three alone). Runs are cut into sections in the middle of
+//! long constant-curvature pieces; a section no window fits is smoothed joint by joint, and a
+//! joint that still fits no window (a path hugging an obstacle to the millimetre) keeps its
+//! curvature step, which the profile then drives by slowing down.
 //!
 //! Pivots shorter than [`MIN_PIVOT`] are folded into the run they touch: the Newton solve
 //! absorbs their heading change.
