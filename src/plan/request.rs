@@ -86,8 +86,8 @@ impl Default for GoalTolerance {
 }
 
 /// Path costs, in metres of forward driving. One cost model prices every motion the planner
-/// considers (search moves, analytic shots, shortcuts, smoothing): see
-/// the planner's cost model (`plan::cost`).
+/// considers (search moves, analytic shots, shortcuts, smoothing); the defaults keep paths
+/// off obstacles like a Nav2 inflation layer and prefer wide turns.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Costs {
     /// Cost per metre driven in reverse (>= 1: reversing is slower and blind).
@@ -96,12 +96,12 @@ pub struct Costs {
     pub cusp_penalty: f64,
     /// Cost per radian pivoted in place (m/rad).
     pub pivot_per_radian: f64,
-    /// Extra cost per metre driven with the footprint touching an obstacle (m/m, >= 0; 0, the
-    /// default, disables the clearance cost; 2 keeps paths in the middle of aisles, see the
-    /// README for what it costs in planning time). It falls off like a Nav2 inflation layer: with footprint
-    /// clearance `c` (m), the extra cost per metre is
-    /// `clearance_weight * (exp(-clearance_decay c) - exp(-clearance_decay R)) / (1 - exp(-clearance_decay R))`
-    /// for `c < R = inflation_radius`, and 0 beyond.
+    /// Extra cost per metre driven with the footprint touching an obstacle (m/m, >= 0; 2 by
+    /// default, which keeps paths in the middle of aisles; 0 disables the clearance cost; the
+    /// README says what it costs in planning time). It falls off like a Nav2 inflation
+    /// layer: with footprint clearance `c` (m), `R = inflation_radius` and `k =
+    /// clearance_decay`, the extra cost per metre is `clearance_weight * (exp(-k c) -
+    /// exp(-k R)) / (1 - exp(-k R))` for `c < R`, and 0 beyond.
     pub clearance_weight: f64,
     /// Footprint clearance beyond which no clearance cost applies (m, > 0).
     pub inflation_radius: f64,
