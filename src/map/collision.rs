@@ -145,14 +145,20 @@ impl CollisionChecker {
         if quick <= 0.0 && !self.pose_free(pose) {
             return 0.0;
         }
-        let res = self.map.grid().resolution();
+        let (lowest, spacing) = self.boundary_clearance(pose, self.map.grid().resolution());
+        quick.max(lowest - 0.5 * spacing).max(0.0)
+    }
+
+    /// The smallest [`CollisionChecker::clearance_at`] (m) over points on the footprint's
+    /// boundary at `pose` spaced at most `max_spacing` (m) apart, and the spacing used (m).
+    pub(crate) fn boundary_clearance(&self, pose: Pose2, max_spacing: f64) -> (f64, f64) {
         let c = self.footprint.corners(pose);
         let mut lowest = f64::INFINITY;
         let mut spacing: f64 = 0.0;
         for k in 0..4 {
             let (a, b) = (c[k], c[(k + 1) % 4]);
             let len = a.distance(b);
-            let n = (len / res).ceil().max(1.0);
+            let n = (len / max_spacing).ceil().max(1.0);
             spacing = spacing.max(len / n);
             let mut t = 0.0;
             while t < n {
@@ -162,7 +168,7 @@ impl CollisionChecker {
                 t += 1.0;
             }
         }
-        quick.max(lowest - 0.5 * spacing).max(0.0)
+        (lowest, spacing)
     }
 
     /// A cheap lower bound (m) on the footprint's clearance, without the exact check: the

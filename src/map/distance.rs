@@ -119,19 +119,7 @@ impl CollisionChecker {
         if self.quick_clearance(pose) >= cap {
             return cap;
         }
-        let c = self.footprint().corners(pose);
-        let mut lowest = f64::INFINITY;
-        for k in 0..4 {
-            let (a, b) = (c[k], c[(k + 1) % 4]);
-            let n = (a.distance(b) / ESTIMATE_SPACING).ceil().max(1.0);
-            let mut t = 0.0;
-            while t < n {
-                let f = t / n;
-                let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
-                lowest = lowest.min(self.clearance_at(q));
-                t += 1.0;
-            }
-        }
+        let (lowest, _) = self.boundary_clearance(pose, ESTIMATE_SPACING);
         lowest.min(cap)
     }
 }

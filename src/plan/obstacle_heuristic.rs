@@ -18,6 +18,13 @@
 //! promptly; a query then answers the octile lower bound and the caller's budget check ends
 //! the search.
 //!
+//! With a clearance cost ([`CellPenalty`]) each step is priced like the search prices it, per
+//! metre `1 + clearance_penalty(c)` with `c` the cell's best centre clearance less a `reach`
+//! (the planner passes the footprint's half length; the half width would make this a bound
+//! of the clearance cost, but so weak that searches expanded up to 4.6 times as many states).
+//! A tile's penalties are pooled with its passable bits. Priced steps are never shorter than
+//! their length, so the octile aim stays a lower bound.
+//!
 //! **Advanced API**: public for its benchmarks and tests; [`crate::Planner`] builds, aims and
 //! caches these itself.
 
@@ -241,7 +248,7 @@ impl PassableGrid {
             Source::Map {
                 map: own,
                 version,
-                factor,
+                factor: _,
                 need,
                 tiles,
             } => {
@@ -251,7 +258,7 @@ impl PassableGrid {
                 match map.cloned().or_else(|| own.upgrade()) {
                     Some(map) => {
                         debug_assert_eq!(map.version(), *version, "a map of another version");
-                        *tiles[t].get_or_init(|| self.pool(&map, *factor, *need, t))
+                        *tiles[t].get_or_init(|| self.pool(&map, *need, t))
                     }
                     None => [0; TILE_CELLS / 64],
                 }
@@ -274,11 +281,10 @@ impl PassableGrid {
         }
     }
 
-    /// The largest centre-to-obstacle distance (m) of any map cell in each coarse cell of tile
-    /// `t`, plus half a map cell diagonal: an upper bound on any point's clearance there.
-    fn pool_clearance(&self, map: &MapHandle, t: usize) -> Vec<f32> {
+    /// Calls `f(k, cells)` for each coarse cell `k` of tile `t` and each map row it covers,
+    /// with that row's clearance-field values (m) inside the cell.
+    fn for_each_pooled(&self, map: &MapHandle, t: usize, mut f: impl FnMut(usize, &[f32])) {
         let factor = self.factor();
-        let mut clear = vec![0f32; TILE_CELLS];
         let grid = map.grid();
         let (w, h) = (grid.width(), grid.height());
         let values = map.clearance().values();
@@ -292,14 +298,19 @@ impl PassableGrid {
             let cy = j / factor - y0;
             for cx in 0..cols {
                 let i0 = (x0 + cx) * factor;
-                let k = (cy << TILE_SHIFT) | cx;
-                let most = row[i0..(i0 + factor).min(w)]
-                    .iter()
-                    .fold(0f32, |m, &d| m.max(d));
-                clear[k] = clear[k].max(most);
+                f((cy << TILE_SHIFT) | cx, &row[i0..(i0 + factor).min(w)]);
             }
         }
-        let half_diagonal = (0.5 * std::f64::consts::SQRT_2 * grid.resolution()) as f32;
+    }
+
+    /// The largest centre-to-obstacle distance (m) of any map cell in each coarse cell of tile
+    /// `t`, plus half a map cell diagonal: an upper bound on any point's clearance there.
+    fn pool_clearance(&self, map: &MapHandle, t: usize) -> Vec<f32> {
+        let mut clear = vec![0f32; TILE_CELLS];
+        self.for_each_pooled(map, t, |k, cells| {
+            clear[k] = cells.iter().fold(clear[k], |m, &d| m.max(d));
+        });
+        let half_diagonal = (0.5 * std::f64::consts::SQRT_2 * map.grid().resolution()) as f32;
         for c in &mut clear {
             // The stored distances are rounded down by a relative 1e-6.
             *c = *c * (1.0 + 2e-6) + half_diagonal;
@@ -309,27 +320,13 @@ impl PassableGrid {
 
     /// Pools tile `t` from the map: a coarse cell is passable when any of its map cells has
     /// the clearance `need` (m).
-    fn pool(&self, map: &MapHandle, factor: usize, need: f32, t: usize) -> TileBits {
+    fn pool(&self, map: &MapHandle, need: f32, t: usize) -> TileBits {
         let mut bits = [0; TILE_CELLS / 64];
-        let grid = map.grid();
-        let (w, h) = (grid.width(), grid.height());
-        let values = map.clearance().values();
-        let (x0, y0) = (
-            (t % self.tiling.across) * TILE,
-            (t / self.tiling.across) * TILE,
-        );
-        let cols = TILE.min(self.width - x0);
-        for j in y0 * factor..((y0 + TILE) * factor).min(h) {
-            let row = &values[j * w..(j + 1) * w];
-            let cy = j / factor - y0;
-            for cx in 0..cols {
-                let i0 = (x0 + cx) * factor;
-                let k = (cy << TILE_SHIFT) | cx;
-                if !bit(&bits, k) && row[i0..(i0 + factor).min(w)].iter().any(|&d| d >= need) {
-                    set_bit(&mut bits, k);
-                }
+        self.for_each_pooled(map, t, |k, cells| {
+            if !bit(&bits, k) && cells.iter().any(|&d| d >= need) {
+                set_bit(&mut bits, k);
             }
-        }
+        });
         bits
     }
 }

@@ -309,8 +309,10 @@ impl Planner {
         let penalty = Some(CellPenalty {
             costs: request.costs,
             // The footprint's half length: its clearance where an obstacle is ahead or
-            // behind (the half width would make the 2D cost a bound, and a weak one: on the
-            // README example's neighbour goal (6, 16) the search expanded 2.5x as much).
+            // behind. The half width (less the estimate's slack) would make the 2D cost a
+            // bound, but a weak one: the yard plan (2, 2, 0) -> (27, 27, 3) expanded 3954
+            // states with it, 852 with the mean of the two half sides; the goal (6, 16) from
+            // the README example's start 10235 with the mean, 6561 with the half length.
             reach: checker.footprint().half_length(),
         });
         let goal_outside = || PlanError::GoalOutsideMap {

@@ -241,14 +241,18 @@ impl RunCurvature {
             .all(|w| (w[1].0 - w[0].1).abs() <= 1e-9)
     }
 
+    /// The shape `s` (m, within the run) falls in.
+    fn shape_at(&self, s: f64) -> usize {
+        self.bounds
+            .partition_point(|&b| b <= s)
+            .clamp(1, self.ends.len())
+            - 1
+    }
+
     /// The planned curvature at `s` (1/m), clamped to the run.
     fn planned(&self, s: f64) -> f64 {
         let s = s.clamp(0.0, self.length());
-        let i = self
-            .bounds
-            .partition_point(|&b| b <= s)
-            .clamp(1, self.ends.len())
-            - 1;
+        let i = self.shape_at(s);
         let (k0, k1) = self.ends[i];
         let len = self.bounds[i + 1] - self.bounds[i];
         k0 + (k1 - k0) * ((s - self.bounds[i]) / len).clamp(0.0, 1.0)
@@ -264,11 +268,7 @@ impl RunCurvature {
         if s > len {
             return 2.0 * self.heading(len) - self.heading(2.0 * len - s);
         }
-        let i = self
-            .bounds
-            .partition_point(|&b| b <= s)
-            .clamp(1, self.ends.len())
-            - 1;
+        let i = self.shape_at(s);
         let (k0, k1) = self.ends[i];
         let len = self.bounds[i + 1] - self.bounds[i];
         let x = s - self.bounds[i];
