@@ -207,13 +207,14 @@ fn plans_on_the_shipped_maps_are_drivable() {
         ("warehouse", (29.0, 2.0, PI), (2.0, 17.5, -FRAC_PI_2)),
         ("yard", (3.0, 3.0, 0.0), (26.0, 26.0, 1.0)),
         ("yard", (27.0, 3.0, 2.0), (4.0, 25.0, -1.0)),
-        ("corridor", (1.0, 1.0, 0.0), (18.0, 1.0, 0.0)),
+        ("corridor", (2.5, 2.5, 0.0), (17.5, 9.5, 0.0)),
     ];
     for (name, a, b) in cases {
         let map = shipped(name);
         let req = PlanRequest::new(Pose2::new(a.0, a.1, a.2), Pose2::new(b.0, b.1, b.2));
-        let Ok(plan) = planner().plan(&map, None, &req) else {
-            continue; // a case whose end is occupied on this map
+        let plan = match planner().plan(&map, None, &req) {
+            Ok(plan) => plan,
+            Err(e) => panic!("{name} {a:?} -> {b:?}: {e}"),
         };
         assert_valid(&map, &req, &plan);
         assert_drivable(&plan);
