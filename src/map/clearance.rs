@@ -136,6 +136,14 @@ impl ClearanceField {
         (d - off - self.half_diagonal).max(0.0)
     }
 
+    /// How far (m) [`ClearanceField::clearance_at`] can fall below 1-Lipschitz: for any
+    /// points `p`, `q`, `clearance_at(q) >= clearance_at(p) - |p - q| - slack`. The centre
+    /// distances are exact (1-Lipschitz over centres) and each read subtracts at most a half
+    /// diagonal, so the slack is one cell diagonal (plus `f32` rounding).
+    pub(crate) fn lipschitz_slack(&self) -> f64 {
+        2.0 * self.half_diagonal + 1e-6
+    }
+
     /// An upper bound (m) on the distance from world point `p` to the nearest blocked cell
     /// centre; `None` outside the grid. Used to prove collisions cheaply.
     #[inline]

@@ -153,19 +153,29 @@ impl CollisionChecker {
     /// boundary at `pose` spaced at most `max_spacing` (m) apart, and the spacing used (m).
     pub(crate) fn boundary_clearance(&self, pose: Pose2, max_spacing: f64) -> (f64, f64) {
         let c = self.footprint.corners(pose);
-        let mut lowest = f64::INFINITY;
+        let slack = self.map.clearance().lipschitz_slack();
+        let mut lowest = c
+            .iter()
+            .fold(f64::INFINITY, |m, &q| m.min(self.clearance_at(q)));
         let mut spacing: f64 = 0.0;
-        for k in 0..4 {
+        // Corners run front-left, rear-left, rear-right, front-right.
+        let (long, wide) = (self.footprint.length(), self.footprint.width());
+        for (k, len) in [long, wide, long, wide].into_iter().enumerate() {
             let (a, b) = (c[k], c[(k + 1) % 4]);
-            let len = a.distance(b);
-            let n = (len / max_spacing).ceil().max(1.0);
-            spacing = spacing.max(len / n);
-            let mut t = 0.0;
-            while t < n {
+            // The tolerance keeps 0.8 / 0.1 at 8 pieces, not 9.
+            let n = (len / max_spacing - 1e-9).ceil().max(1.0);
+            let step = len / n;
+            spacing = spacing.max(step);
+            let mut t = 1.0;
+            while t < n && lowest > 0.0 {
                 let f = t / n;
                 let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
-                lowest = lowest.min(self.clearance_at(q));
-                t += 1.0;
+                let d = self.clearance_at(q);
+                lowest = lowest.min(d);
+                // Samples closer to q than `d - lowest - slack` cannot read below `lowest`
+                // (the field is 1-Lipschitz up to `slack`), so the result is the same as
+                // reading every sample.
+                t += 1.0 + ((d - lowest - slack) / step).floor().max(0.0);
             }
         }
         (lowest, spacing)
@@ -181,10 +191,14 @@ impl CollisionChecker {
             return f64::NEG_INFINITY;
         }
         let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
+        let (s, c) = pose.yaw.sin_cos();
         let mut cover = f64::INFINITY;
         for d in self.footprint.cover() {
-            let c = pose.transform_point(d.offset_x, d.offset_y);
-            cover = cover.min(self.clearance_at(c) - d.radius);
+            let p = Point2::new(
+                pose.x + c * d.offset_x - s * d.offset_y,
+                pose.y + s * d.offset_x + c * d.offset_y,
+            );
+            cover = cover.min(self.clearance_at(p) - d.radius);
         }
         cover.max(centre)
     }

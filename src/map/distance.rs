@@ -184,4 +184,58 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn skipping_along_the_boundary_reads_the_same_minimum_as_every_sample() {
+        // A cluttered map: the skip must never pass over a sample that reads lower.
+        let mut g = OccupancyGrid::filled(
+            80,
+            80,
+            0.05,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as f64 / (1u64 << 31) as f64
+        };
+        for _ in 0..60 {
+            g.set(
+                (next() * 80.0) as usize,
+                (next() * 80.0) as usize,
+                Cell::Occupied,
+            );
+        }
+        let c = CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap());
+        for _ in 0..2000 {
+            let p = Pose2::new(0.5 + 3.0 * next(), 0.5 + 3.0 * next(), 7.0 * next());
+            for spacing in [0.05, 0.1, 0.23] {
+                let (got, _) = c.boundary_clearance(p, spacing);
+                // Every sample: n pieces per side, corners included.
+                let corners = c.footprint().corners(p);
+                let mut want = f64::INFINITY;
+                for k in 0..4 {
+                    let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                    let n = (a.distance(b) / spacing - 1e-9).ceil().max(1.0) as usize;
+                    for i in 0..n {
+                        let f = i as f64 / n as f64;
+                        let q = crate::geometry::Point2::new(
+                            a.x + f * (b.x - a.x),
+                            a.y + f * (b.y - a.y),
+                        );
+                        want = want.min(c.clearance_at(q));
+                    }
+                }
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "{p:?} {spacing}: {got} vs {want}"
+                );
+            }
+        }
+    }
 }

@@ -99,13 +99,10 @@ impl Footprint {
 
     /// World corners at `pose`, counter-clockwise from front-left.
     pub fn corners(&self, pose: Pose2) -> [Point2; 4] {
+        let (s, c) = pose.yaw.sin_cos();
         let (l, w) = (self.half_length, self.half_width);
-        [
-            pose.transform_point(l, w),
-            pose.transform_point(-l, w),
-            pose.transform_point(-l, -w),
-            pose.transform_point(l, -w),
-        ]
+        let at = |x: f64, y: f64| Point2::new(pose.x + c * x - s * y, pose.y + s * x + c * y);
+        [at(l, w), at(-l, w), at(-l, -w), at(l, -w)]
     }
 
     /// True when world point `p` lies in the rectangle at `pose` grown by `margin` (m) on

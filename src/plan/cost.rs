@@ -53,42 +53,67 @@ impl<'a> CostModel<'a> {
             + segs.iter().map(|s| self.clearance_cost(s)).sum::<f64>()
     }
 
-    /// [`CostModel::path`], or `None` as soon as a clearance sample is below `floor` (m).
-    pub fn path_above(&self, segs: &[Segment], before: i8, floor: f64) -> Option<f64> {
+    /// [`CostModel::path`] if no clearance sample is below `floor` (m) and the cost stays
+    /// within `cap` (m); pricing stops at the first sample that decides otherwise.
+    pub fn path_within(&self, segs: &[Segment], before: i8, floor: f64, cap: f64) -> Priced {
         let mut total = geometric_cost(segs, self.costs, before);
-        for s in segs {
-            total += self.clearance_term(s, floor)?;
+        if total > cap {
+            return Priced::OverCap;
         }
-        Some(total)
+        for s in segs {
+            match self.clearance_term(s, floor, cap - total) {
+                Priced::Cost(c) => total += c,
+                other => return other,
+            }
+        }
+        Priced::Cost(total)
     }
 
     /// The clearance term of one segment (m); 0 for pivots and when disabled.
     pub fn clearance_cost(&self, seg: &Segment) -> f64 {
-        self.clearance_term(seg, f64::NEG_INFINITY).unwrap_or(0.0)
+        match self.clearance_term(seg, f64::NEG_INFINITY, f64::INFINITY) {
+            Priced::Cost(c) => c,
+            _ => 0.0,
+        }
     }
 
-    /// The clearance term, or `None` when a sample's clearance is below `floor` (m).
-    fn clearance_term(&self, seg: &Segment, floor: f64) -> Option<f64> {
+    /// The clearance term, unless a sample's clearance is below `floor` (m) or the term
+    /// passes `cap` (m).
+    fn clearance_term(&self, seg: &Segment, floor: f64, cap: f64) -> Priced {
         if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
-            return Some(0.0);
+            return Priced::Cost(0.0);
         }
         let motion = seg.motion();
         let n = (seg.length / CLEARANCE_STEP).ceil().max(1.0);
         let piece = seg.length / n;
-        let cap = self.costs.inflation_radius;
+        let radius = self.costs.inflation_radius;
         let mut total = 0.0;
         let mut k = 0.0;
         while k < n {
             let pose = self.checker.footprint_pose(&motion, (k + 0.5) * piece);
-            let c = self.checker.clearance_estimate_within(pose, cap);
+            let c = self.checker.clearance_estimate_within(pose, radius);
             if c < floor {
-                return None;
+                return Priced::BelowFloor;
             }
-            total += self.clearance_penalty(c);
+            total += self.clearance_penalty(c) * piece;
+            if total > cap {
+                return Priced::OverCap;
+            }
             k += 1.0;
         }
-        Some(total * piece)
+        Priced::Cost(total)
     }
+}
+
+/// What [`CostModel::path_within`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Priced {
+    /// The full cost (m).
+    Cost(f64),
+    /// A clearance sample is below the floor.
+    BelowFloor,
+    /// The cost passes the cap.
+    OverCap,
 }
 
 /// Extra cost per metre (m/m) at footprint clearance `clearance` (m) under `costs`: zero at

@@ -4,7 +4,7 @@
 //! the refining pass (`refine`) checks every move the normal sweep rejects finely.
 
 use super::analytic::CurveDistanceTable;
-use super::cost::{geometric_cost, CostModel};
+use super::cost::{geometric_cost, CostModel, Priced};
 use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
 use super::primitives::PrimitiveSet;
@@ -406,18 +406,31 @@ impl SearchProblem for HybridProblem<'_> {
             let mut best: Option<(f64, Vec<Segment>)> = None;
             for (lower, segs) in costed.into_iter().take(tries) {
                 // The map-free cost is a lower bound: nothing later can beat the best.
-                if best.as_ref().is_some_and(|b| lower >= b.0) {
+                let cap = best.as_ref().map_or(f64::INFINITY, |b| b.0);
+                if lower >= cap {
                     break;
                 }
-                let (cost, clear_enough) = match model.path_above(&segs, s.direction, floor) {
-                    Some(cost) => (cost, true),
-                    None if lower <= bound => (model.path(&segs, s.direction), false),
-                    None => continue,
-                };
-                if !clear_enough && cost > bound {
+                // Collision first: it stops at the first hit, and most shots far from the
+                // goal hit something; pricing stops once a shot cannot win.
+                if !self.shot_allowed(&segs, careful) {
                     continue;
                 }
-                if best.as_ref().is_none_or(|b| cost < b.0) && self.shot_allowed(&segs, careful) {
+                let cost = match model.path_within(&segs, s.direction, floor, cap) {
+                    Priced::Cost(cost) => cost,
+                    Priced::BelowFloor if lower <= bound => {
+                        match model.path_within(
+                            &segs,
+                            s.direction,
+                            f64::NEG_INFINITY,
+                            cap.min(bound),
+                        ) {
+                            Priced::Cost(cost) => cost,
+                            _ => continue,
+                        }
+                    }
+                    _ => continue,
+                };
+                if cost < cap {
                     best = Some((cost, segs));
                 }
             }
