@@ -20,7 +20,7 @@
 //! [`LAST_WINDOW`]: the profile slows where a narrow window makes a ramp steep. A window is
 //! accepted when its run is collision free (the fine swept check, side slip included), within
 //! the curvature limit, has every piece at least [`MIN_PIECE`] long (knots closer than that are
-//! dropped), and costs at most [`COST_SLACK`] more than the run it replaces under the one
+//! merged into one that keeps the heading change), and costs at most [`COST_SLACK`] more than the run it replaces under the one
 //! cost model (the last window is accepted on the first three alone). Runs are cut into sections in the middle of
 //! long constant-curvature pieces; a section no window fits is smoothed joint by joint, and a
 //! joint that still fits no window (a path hugging an obstacle to the millimetre) keeps its
@@ -299,35 +299,58 @@ fn average_knots(pieces: &[(f64, f64)], w: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Drops knots so every piece is at least [`MIN_PIECE`] (keeping both ends) and merges
-/// pieces of equal slope; adds knots so the corrections have room to act.
-fn tidy_knots(knots: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    let total = knots.last().map_or(0.0, |k| k.0);
-    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(knots.len());
-    for (k, &(s, kappa)) in knots.iter().enumerate() {
-        let is_last = k + 1 == knots.len();
-        if is_last {
-            while kept.len() > 1 && s - kept[kept.len() - 1].0 < MIN_PIECE {
-                kept.pop();
-            }
-            kept.push((s, kappa));
-        } else if kept
-            .last()
-            .is_none_or(|p| s - p.0 >= MIN_PIECE && total - s >= MIN_PIECE)
-            || kept.is_empty()
-        {
-            kept.push((s, kappa));
+/// Merges knots so every piece is at least [`MIN_PIECE`] (keeping both ends and their
+/// curvatures), preserving the integral of curvature (the heading change), so the
+/// correction only has second-order position errors to remove; adds knots so the
+/// corrections have room to act.
+fn tidy_knots(mut kept: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let total = kept.last().map_or(0.0, |k| k.0);
+    // The tolerance: a knot moved to `total - MIN_PIECE` may sit a rounding error closer.
+    let short = |a: f64, b: f64| b - a < MIN_PIECE - 1e-9;
+    while let Some(j) = (0..kept.len().saturating_sub(1))
+        .find(|&j| short(kept[j].0, kept[j + 1].0) && kept.len() > 2)
+    {
+        let last = kept.len() - 1;
+        if total < 2.0 * MIN_PIECE {
+            // No room for an interior knot: the run is one piece.
+            kept = vec![kept[0], kept[last]];
+            break;
         }
+        // The knots replaced, and where their one replacement goes. A short piece at an end
+        // moves its inner knot out to MIN_PIECE when that leaves room behind it; otherwise
+        // two interior knots become one (each of those passes removes a knot).
+        let (first, end, at) = if j == 0 && (last == 2 || kept[2].0 >= 2.0 * MIN_PIECE) {
+            (1, 1, MIN_PIECE)
+        } else if j + 1 == last && (last == 2 || total - kept[last - 2].0 >= 2.0 * MIN_PIECE) {
+            (last - 1, last - 1, total - MIN_PIECE)
+        } else {
+            let j = j.max(1).min(last.saturating_sub(2).max(1));
+            (j, j + 1, 0.5 * (kept[j].0 + kept[j + 1].0))
+        };
+        // The replacement's curvature keeps the area (heading change) between its neighbours.
+        let (a, b) = (kept[first - 1], kept[end + 1]);
+        let area: f64 = kept[first - 1..=end + 1]
+            .windows(2)
+            .map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1))
+            .sum();
+        let kappa = if b.0 - a.0 > 0.0 {
+            (2.0 * area - (at - a.0) * a.1 - (b.0 - at) * b.1) / (b.0 - a.0)
+        } else {
+            0.5 * (a.1 + b.1)
+        };
+        kept.splice(first..=end, [(at, kappa)]);
     }
     // Corrections need interior knots: at least four pieces when the run is long enough.
-    let want = ((total / MIN_PIECE).floor() as usize).min(4);
-    while kept.len() < want + 1 {
-        // Split the longest piece in two.
-        let (i, _) = kept
+    while kept.len() < 5 {
+        // Split the longest piece in two, while that leaves no piece short.
+        let (i, longest) = kept
             .windows(2)
             .enumerate()
             .map(|(i, w)| (i, w[1].0 - w[0].0))
             .fold((0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
+        if longest < 2.0 * MIN_PIECE {
+            break;
+        }
         let (a, b) = (kept[i], kept[i + 1]);
         kept.insert(i + 1, (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1)));
     }
@@ -337,9 +360,10 @@ fn tidy_knots(knots: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 /// How the three correction parameters reshape a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Correction {
-    /// Scale the lengths of the straight pieces in the first half, those in the second half
-    /// (which moves the turns along the run), and the curvatures (by `1 + a room` at each
-    /// knot): lines stay lines and no new turn appears.
+    /// Scale the lengths of the constant-curvature pieces in the first half (every piece of
+    /// that half when it has none), those in the second half (which moves the turns along
+    /// the run), and the curvatures (by `1 + a room` at each knot): lines stay lines and no
+    /// new turn appears.
     Pieces,
     /// Scale every length, and add `room (a1 sin(pi t) + a2 sin(2 pi t))` to the curvature.
     Bumps,
@@ -369,15 +393,30 @@ fn build(
             }
         }
     };
+    // Pieces scales the constant-curvature pieces of each half (all of that half's pieces
+    // when it has none), by the half's parameter.
+    let first_half = |w: &[(f64, f64)]| w[0].0 + w[1].0 < total;
+    let constant = |w: &[(f64, f64)]| w[0].1 == w[1].1;
+    let has_constant = |first: bool| {
+        knots
+            .windows(2)
+            .any(|w| constant(w) && first_half(w) == first)
+    };
+    let scaled = [has_constant(true), has_constant(false)];
     let mut out = Vec::with_capacity(knots.len());
     let mut pose = start;
     for w in knots.windows(2) {
         let (s0, k0) = w[0];
         let (s1, k1) = w[1];
         let scale = match how {
-            Correction::Pieces if k0 == 0.0 && k1 == 0.0 && s0 + s1 < total => params[0],
-            Correction::Pieces if k0 == 0.0 && k1 == 0.0 => params[1],
-            Correction::Pieces => 1.0,
+            Correction::Pieces => {
+                let half = usize::from(!first_half(w));
+                if constant(w) || !scaled[half] {
+                    params[half]
+                } else {
+                    1.0
+                }
+            }
             Correction::Bumps => params[0],
         };
         let seg = Segment::transition(
@@ -494,4 +533,59 @@ fn merge_equal(segs: Vec<Segment>) -> Vec<Segment> {
         .filter(|s| s.kind == SegmentKind::Transition && s.curvature == s.curvature_end)
         .for_each(|s| *s = Segment::drive(s.start, s.length, s.curvature, s.direction));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn area(knots: &[(f64, f64)]) -> f64 {
+        knots
+            .windows(2)
+            .map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1))
+            .sum()
+    }
+
+    #[test]
+    fn tidy_knots_keeps_ends_and_heading_and_leaves_no_short_piece() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as f64 / (1u64 << 31) as f64
+        };
+        for case in 0..3000 {
+            // Knots with gaps from 1 mm to 0.3 m, some clustered below MIN_PIECE.
+            let n = 2 + case % 9;
+            let mut s = 0.0;
+            let mut knots = Vec::new();
+            for i in 0..n {
+                if i > 0 {
+                    s += if next() < 0.5 {
+                        0.001 + 0.04 * next()
+                    } else {
+                        0.3 * next() + 0.001
+                    };
+                }
+                knots.push((s, 4.0 * next() - 2.0));
+            }
+            let total = s;
+            let tidy = tidy_knots(knots.clone());
+            assert_eq!(tidy[0], knots[0]);
+            assert_eq!(tidy[tidy.len() - 1], knots[n - 1]);
+            for w in tidy.windows(2) {
+                assert!(w[1].0 > w[0].0, "{knots:?} -> {tidy:?}");
+                if total >= 2.0 * MIN_PIECE {
+                    assert!(w[1].0 - w[0].0 >= MIN_PIECE - 1e-9, "{knots:?} -> {tidy:?}");
+                }
+            }
+            if total >= 2.0 * MIN_PIECE {
+                assert!(
+                    (area(&tidy) - area(&knots)).abs() < 1e-9,
+                    "{knots:?} -> {tidy:?}"
+                );
+            }
+        }
+    }
 }
