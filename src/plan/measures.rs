@@ -67,18 +67,22 @@ pub fn max_curvature_jump(segments: &[Segment]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The exact smallest footprint clearance (m) over `poses`: the cheap lower bound orders
-/// them, and exact distances are taken until no lower bound is below the best so far.
+/// The exact smallest footprint clearance (m) over `poses`: cheap lower bounds order them
+/// (the cover discs' first, the boundary samples' where that is not enough), and exact
+/// distances are taken until no lower bound is below the best so far.
 pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
     let mut bounds: Vec<(f64, Pose2)> = poses
         .iter()
-        .map(|&p| (checker.pose_clearance(p), p))
+        .map(|&p| (checker.quick_clearance(p), p))
         .collect();
     bounds.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best = f64::INFINITY;
-    for (lower, pose) in bounds {
-        if lower >= best {
+    for (quick, pose) in bounds {
+        if quick >= best {
             break;
+        }
+        if checker.pose_clearance(pose) >= best {
+            continue;
         }
         best = best.min(checker.exact_clearance(pose, best));
     }

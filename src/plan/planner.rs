@@ -262,7 +262,8 @@ impl Planner {
             give_back(&shared, distance);
         }
         let searched = searched?;
-        let segments = self.post_process(searched.raw, &checker, &request)?;
+        let deadline = started.checked_add(request.time_budget);
+        let segments = self.post_process(searched.raw, &checker, &request, deadline)?;
         Ok(self.assemble(
             map,
             &exact,
@@ -449,6 +450,7 @@ impl Planner {
         raw: Vec<Segment>,
         checker: &CollisionChecker,
         request: &PlanRequest,
+        deadline: Option<Instant>,
     ) -> Result<Vec<Segment>, PlanError> {
         let model = CostModel::new(&request.costs, checker);
         let mut segments = shortcut(
@@ -458,6 +460,7 @@ impl Planner {
             request.mode,
             &model,
             self.config.shortcut_attempts,
+            deadline,
         );
         segments = smooth(&segments, checker, &model, self.smooth_limits);
         let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
@@ -502,9 +505,14 @@ impl Planner {
             sample_along(&segments, res, res / self.footprint.circumscribed_radius())
         };
         let path_yaw: Vec<f64> = samples.iter().map(|p| p.pose.yaw).collect();
+        let last = samples.len().saturating_sub(1);
+        // The first and last poses are at rest, where there is no side slip: they are the
+        // request's start and goal.
         let poses: Vec<Pose2> = samples
             .iter()
-            .map(|p| match p.direction {
+            .enumerate()
+            .map(|(k, p)| match p.direction {
+                _ if k == 0 || k == last => p.pose,
                 0 => p.pose,
                 d => Pose2::new(
                     p.pose.x,

@@ -1,18 +1,21 @@
 //! Turning a search result into the final path: shortcutting, merging, sprocket commands,
 //! validation and statistics.
 
-use super::cost::{geometric_cost, CostModel};
+use super::cost::{geometric_cost, CostModel, Priced};
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
 use super::segment::{merge, Segment};
 use super::shots::{candidates, last_direction};
 use crate::map::CollisionChecker;
 use crate::model::{ModelError, TurningModel};
+use std::collections::HashMap;
+use std::time::Instant;
 
 /// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between. Shots and the sub-paths they replace are priced by
-/// the one cost model (clearance included). At most `attempts` shots are tried.
+/// the one cost model (clearance included). At most `attempts` shots are tried, and none
+/// after `deadline` (the plan's time budget: shortcutting only improves a valid path).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
     checker: &CollisionChecker,
@@ -20,10 +23,16 @@ pub(crate) fn shortcut(
     mode: PlanMode,
     model: &CostModel<'_>,
     attempts: usize,
+    deadline: Option<Instant>,
 ) -> Vec<Segment> {
+    let late = || deadline.is_some_and(|d| Instant::now() >= d);
     let costs = model.costs();
     let mut segs = merge(&segments);
-    let mut clearance: Vec<f64> = segs.iter().map(|s| model.clearance_cost(s)).collect();
+    let mut prices = Prices {
+        model,
+        known: HashMap::new(),
+    };
+    let mut clearance: Vec<f64> = segs.iter().map(|s| prices.of(s)).collect();
     let mut tries = 0usize;
     let mut i = 0usize;
     while i + 1 < segs.len() && tries < attempts {
@@ -31,6 +40,9 @@ pub(crate) fn shortcut(
         let mut span = segs.len() - i;
         let mut replaced = false;
         while span >= 2 && tries < attempts {
+            if late() {
+                return segs;
+            }
             let j = i + span;
             let old = &segs[i..j];
             let after_dir = last_direction(old, before);
@@ -61,16 +73,25 @@ pub(crate) fn shortcut(
                 if lower >= bound {
                     break;
                 }
-                let full = lower + c.iter().map(|s| model.clearance_cost(s)).sum::<f64>();
-                if full < bound && c.iter().all(|s| checker.motion_free(&s.motion())) {
-                    best = Some((full, c));
+                // Collision first (it stops at the first hit), then the clearance term,
+                // which stops once the shot cannot win.
+                if !c.iter().all(|s| checker.motion_free(&s.motion())) {
+                    continue;
+                }
+                let junction = lower - geometric_cost(&c, costs, before);
+                if let Priced::Cost(cost) =
+                    model.path_within(&c, before, f64::NEG_INFINITY, bound - junction)
+                {
+                    if cost + junction < bound {
+                        best = Some((cost + junction, c));
+                    }
                 }
             }
             if let Some((_, new)) = best {
                 let n = new.len();
                 segs.splice(i..j, new);
                 segs = merge(&segs);
-                clearance = segs.iter().map(|s| model.clearance_cost(s)).collect();
+                clearance = segs.iter().map(|s| prices.of(s)).collect();
                 // Continue from the last new joint; merging may have shortened the list.
                 i = (i + n).min(segs.len()).saturating_sub(1);
                 replaced = true;
@@ -83,6 +104,31 @@ pub(crate) fn shortcut(
         }
     }
     segs
+}
+
+/// Clearance terms of segments already priced: a replacement leaves most of the path as it
+/// was, and pricing a segment samples its whole length.
+struct Prices<'a> {
+    model: &'a CostModel<'a>,
+    known: HashMap<[u64; 7], f64>,
+}
+
+impl Prices<'_> {
+    fn of(&mut self, s: &Segment) -> f64 {
+        let key = [
+            s.start.x.to_bits(),
+            s.start.y.to_bits(),
+            s.start.yaw.to_bits(),
+            s.length.to_bits(),
+            s.curvature.to_bits(),
+            s.curvature_end.to_bits(),
+            (s.direction as u64) << 8 | s.is_pivot() as u64,
+        ];
+        *self
+            .known
+            .entry(key)
+            .or_insert_with(|| self.model.clearance_cost(s))
+    }
 }
 
 /// The cusp penalty owed where the rest of the path starts after arriving in `direction`.

@@ -52,7 +52,8 @@ pub struct PlanResult {
     pub segments: Vec<Segment>,
     /// Poses along the path, at most one map cell (and a small heading step) apart. `yaw` is
     /// the *body* heading: the path heading plus the side slip the turning model predicts at
-    /// the planned speed (what the footprint is checked at).
+    /// the planned speed (what the footprint is checked at); the first and last poses, at
+    /// rest, have none.
     pub poses: Vec<Pose2>,
     /// The path heading at each of [`PlanResult::poses`] (rad): the body heading the geometry
     /// has without side slip (the direction of travel forward, its opposite in reverse).
