@@ -31,6 +31,7 @@
 
 use super::cost::CostModel;
 use super::fine_sweep::fine_motion_free;
+use super::measures::sign_changes;
 use super::segment::{Segment, SegmentKind};
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
@@ -242,6 +243,10 @@ fn smooth_run(
     let old_cost = model.path(&run.original, before);
     let top = widest_window(run, limits);
     let ladder = [top, 0.5 * top, 0.25 * top, 0.125 * top, LAST_WINDOW];
+    // A candidate that adds curvature sign changes (an S-bend from the correction) is kept
+    // only if no narrower window gives one that does not.
+    let signs = sign_changes(&run.original);
+    let mut fallback: Option<Vec<Segment>> = None;
     let mut tried = f64::INFINITY;
     for (k, &w) in ladder.iter().enumerate() {
         let last = k + 1 == ladder.len();
@@ -250,15 +255,21 @@ fn smooth_run(
         }
         tried = w;
         for segs in averaged(run, start, w, limits.max_curvature) {
+            if fallback.is_some() && sign_changes(&segs) > signs {
+                continue;
+            }
             if !segs.iter().all(|s| fine_motion_free(checker, &s.motion())) {
                 continue;
             }
             if last || model.path(&segs, before) <= old_cost * (1.0 + COST_SLACK) {
-                return Some(segs);
+                if sign_changes(&segs) <= signs {
+                    return Some(segs);
+                }
+                fallback.get_or_insert(segs);
             }
         }
     }
-    None
+    fallback
 }
 
 /// Knots `(s, kappa)` of the run's curvature averaged over window `w` (m).
