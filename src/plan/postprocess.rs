@@ -13,7 +13,7 @@ use std::time::Instant;
 
 /// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
-/// span) replaces everything in between. Shots and the sub-paths they replace are priced by
+/// span) replaces everything in between; passes repeat while they replace something. Shots and the sub-paths they replace are priced by
 /// the one cost model (clearance included). At most `attempts` shots are tried, and none
 /// after `deadline` (the plan's time budget: shortcutting only improves a valid path).
 pub(crate) fn shortcut(
@@ -34,73 +34,81 @@ pub(crate) fn shortcut(
     };
     let mut clearance: Vec<f64> = segs.iter().map(|s| prices.of(s)).collect();
     let mut tries = 0usize;
-    let mut i = 0usize;
-    while i + 1 < segs.len() && tries < attempts {
-        let before = last_direction(&segs[..i], 0);
-        let mut span = segs.len() - i;
-        let mut replaced = false;
-        while span >= 2 && tries < attempts {
-            if late() {
-                return segs;
-            }
-            let j = i + span;
-            let old = &segs[i..j];
-            let after_dir = last_direction(old, before);
-            let old_cost = geometric_cost(old, costs, before)
-                + clearance[i..j].iter().sum::<f64>()
-                + junction(&segs[j..], after_dir, costs);
-            let from = segs[i].start;
-            let to = segs[j - 1].end();
-            tries += 1;
-            // Without the map a shot can only cost more, so the map-free cost orders and
-            // prunes; the full cost and the swept check run on what is left, cheapest first.
-            let mut cheaper: Vec<(f64, Vec<Segment>)> =
-                candidates(from, to, radius, mode, costs, false)
-                    .into_iter()
-                    .map(|(_, c)| {
-                        let d = last_direction(&c, before);
-                        (
-                            geometric_cost(&c, costs, before) + junction(&segs[j..], d, costs),
-                            c,
-                        )
-                    })
-                    .filter(|(cost, _)| *cost < old_cost - 1e-6)
-                    .collect();
-            cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut best: Option<(f64, Vec<Segment>)> = None;
-            for (lower, c) in cheaper {
-                let bound = best.as_ref().map_or(old_cost - 1e-6, |b| b.0);
-                if lower >= bound {
-                    break;
+    // Passes until one replaces nothing: a replacement's new joints open longer spans.
+    loop {
+        let mut changed = false;
+        let mut i = 0usize;
+        while i + 1 < segs.len() && tries < attempts {
+            let before = last_direction(&segs[..i], 0);
+            let mut span = segs.len() - i;
+            let mut replaced = false;
+            while span >= 2 && tries < attempts {
+                if late() {
+                    return segs;
                 }
-                // Collision first (it stops at the first hit), then the clearance term,
-                // which stops once the shot cannot win.
-                if !c.iter().all(|s| checker.motion_free(&s.motion())) {
-                    continue;
-                }
-                let junction = lower - geometric_cost(&c, costs, before);
-                if let Priced::Cost(cost) =
-                    model.path_within(&c, before, f64::NEG_INFINITY, bound - junction)
-                {
-                    if cost + junction < bound {
-                        best = Some((cost + junction, c));
+                let j = i + span;
+                let old = &segs[i..j];
+                let after_dir = last_direction(old, before);
+                let old_cost = geometric_cost(old, costs, before)
+                    + clearance[i..j].iter().sum::<f64>()
+                    + junction(&segs[j..], after_dir, costs);
+                let from = segs[i].start;
+                let to = segs[j - 1].end();
+                tries += 1;
+                // Without the map a shot can only cost more, so the map-free cost orders and
+                // prunes; the full cost and the swept check run on what is left, cheapest first.
+                let mut cheaper: Vec<(f64, Vec<Segment>)> =
+                    candidates(from, to, radius, mode, costs, false)
+                        .into_iter()
+                        .map(|(_, c)| {
+                            let d = last_direction(&c, before);
+                            (
+                                geometric_cost(&c, costs, before) + junction(&segs[j..], d, costs),
+                                c,
+                            )
+                        })
+                        .filter(|(cost, _)| *cost < old_cost - 1e-6)
+                        .collect();
+                cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let mut best: Option<(f64, Vec<Segment>)> = None;
+                for (lower, c) in cheaper {
+                    let bound = best.as_ref().map_or(old_cost - 1e-6, |b| b.0);
+                    if lower >= bound {
+                        break;
+                    }
+                    // Collision first (it stops at the first hit), then the clearance term,
+                    // which stops once the shot cannot win.
+                    if !c.iter().all(|s| checker.motion_free(&s.motion())) {
+                        continue;
+                    }
+                    let junction = lower - geometric_cost(&c, costs, before);
+                    if let Priced::Cost(cost) =
+                        model.path_within(&c, before, f64::NEG_INFINITY, bound - junction)
+                    {
+                        if cost + junction < bound {
+                            best = Some((cost + junction, c));
+                        }
                     }
                 }
+                if let Some((_, new)) = best {
+                    let n = new.len();
+                    segs.splice(i..j, new);
+                    segs = merge(&segs);
+                    clearance = segs.iter().map(|s| prices.of(s)).collect();
+                    // Continue from the last new joint; merging may have shortened the list.
+                    i = (i + n).min(segs.len()).saturating_sub(1);
+                    replaced = true;
+                    changed = true;
+                    break;
+                }
+                span /= 2;
             }
-            if let Some((_, new)) = best {
-                let n = new.len();
-                segs.splice(i..j, new);
-                segs = merge(&segs);
-                clearance = segs.iter().map(|s| prices.of(s)).collect();
-                // Continue from the last new joint; merging may have shortened the list.
-                i = (i + n).min(segs.len()).saturating_sub(1);
-                replaced = true;
-                break;
+            if !replaced {
+                i += 1;
             }
-            span /= 2;
         }
-        if !replaced {
-            i += 1;
+        if !changed || tries >= attempts {
+            break;
         }
     }
     segs
