@@ -127,6 +127,7 @@ fn bench_json_summarises_every_pair() {
         "time_ms_max",
         "length_mean",
         "lower_bound_mean",
+        "reference_sign_changes_mean",
         "cusps_mean",
     ] {
         assert!(s[key].is_number(), "summary.{key}: {s}");

@@ -8,7 +8,8 @@ use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::generate::SplitMix64;
 use trackplan::map::{load_map, Cell, LoadOptions, MapHandle, MapLimits, OccupancyGrid};
 use trackplan::model::Vehicle;
-use trackplan::plan::lower_bound::any_angle_length;
+use trackplan::plan::lower_bound::{any_angle_length, any_angle_route};
+use trackplan::plan::measures::polyline_sign_changes;
 
 const BUDGET: usize = 10_000_000;
 
@@ -359,4 +360,39 @@ fn nav2_benchmark_pairs_have_a_reference_length() {
             .unwrap_or_else(|| panic!("no reference length for {s:?} -> {g:?}"));
         assert!(len >= s.distance(g) - 1e-9, "{len} < {}", s.distance(g));
     }
+}
+
+#[test]
+fn the_reference_route_bends_one_way_around_a_corner_and_both_ways_through_a_chicane() {
+    // A 5 m x 5 m room at 0.1 m. One block: the route bends around it one way only.
+    let mut g = open_grid(50, 50, 0.1);
+    block(&mut g, 20..=29, 0..=29);
+    let map = MapHandle::new(g);
+    let (s, goal) = (Point2::new(1.0, 1.0), Point2::new(4.0, 1.0));
+    let route = any_angle_route(&map, 0.3, s, goal, BUDGET).unwrap();
+    assert_eq!(
+        route.length,
+        any_angle_length(&map, 0.3, s, goal, BUDGET).unwrap()
+    );
+    let path = route.taut;
+    assert_eq!((path[0], path[path.len() - 1]), (s, goal));
+    let len: f64 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
+    // Taut: no longer than the reference length, no shorter than the straight line.
+    assert!(len <= route.length + 1e-9);
+    assert!(len > s.distance(goal));
+    // Every vertex is above the block's top (y = 3.0) plus most of the disc.
+    assert!(
+        path[1..path.len() - 1].iter().all(|p| p.y > 3.0 + 0.2),
+        "{path:?}"
+    );
+    assert_eq!(polyline_sign_changes(&path), 0);
+    // A chicane: a wall from below, then one from above; the route bends right around the
+    // first wall's end, then left around the second's: one change.
+    let mut g = open_grid(50, 50, 0.1);
+    block(&mut g, 15..=16, 0..=34);
+    block(&mut g, 33..=34, 15..=49);
+    let map = MapHandle::new(g);
+    let (s, goal) = (Point2::new(0.5, 0.5), Point2::new(4.5, 4.5));
+    let path = any_angle_route(&map, 0.3, s, goal, BUDGET).unwrap().taut;
+    assert_eq!(polyline_sign_changes(&path), 1, "{path:?}");
 }

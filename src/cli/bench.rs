@@ -10,7 +10,8 @@ use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
 use trackplan::map::{movingai, CollisionChecker, MapHandle, OccupancyGrid};
-use trackplan::plan::lower_bound::any_angle_length;
+use trackplan::plan::lower_bound::any_angle_route;
+use trackplan::plan::measures::polyline_sign_changes;
 use trackplan::plan::{measures, PlanResult, Planner};
 
 /// Arguments of `trackplan bench`.
@@ -69,6 +70,8 @@ struct Row {
     planning_ms: f64,
     length: Option<f64>,
     lower_bound: Option<f64>,
+    /// Turn-direction alternations of the 2D reference route.
+    reference_sign_changes: Option<usize>,
     cusps: usize,
     shape: Option<ShapeRow>,
 }
@@ -207,11 +210,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     for &(start, goal) in &pairs {
         let request = setup.request(start, goal, false)?;
         let result = planner.plan(&map, None, &request);
-        let lower_bound = if args.no_reference {
+        let reference = if args.no_reference {
             None
         } else {
-            lower_bound(&map, &planner, start, goal)
+            reference(&map, &planner, start, goal)
         };
+        let lower_bound = reference.map(|r| r.0);
+        let reference_sign_changes = reference.map(|r| r.1);
         rows.push(match result {
             Ok(r) => Row {
                 start,
@@ -220,6 +225,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 planning_ms: r.stats.planning_ms,
                 length: Some(r.stats.length),
                 lower_bound,
+                reference_sign_changes,
                 cusps: r.stats.cusps,
                 shape: Some(ShapeRow::of(&r, &checker)),
             },
@@ -230,6 +236,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 planning_ms: f64::NAN,
                 length: None,
                 lower_bound,
+                reference_sign_changes,
                 cusps: 0,
                 shape: None,
             },
@@ -321,13 +328,19 @@ fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
     std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
 }
 
-/// The 2D reference length: the any-angle shortest path of the inscribed disc, over cells
-/// where the disc may fit (threshold lowered by half a cell diagonal so every truly feasible
-/// position counts as free).
-fn lower_bound(map: &MapHandle, planner: &Planner, start: Pose2, goal: Pose2) -> Option<f64> {
+/// The 2D reference: the any-angle shortest path of the inscribed disc, over cells where the
+/// disc may fit (threshold lowered by half a cell diagonal so every truly feasible position
+/// counts as free); its length (m) and how often its taut route's turn direction alternates.
+fn reference(
+    map: &MapHandle,
+    planner: &Planner,
+    start: Pose2,
+    goal: Pose2,
+) -> Option<(f64, usize)> {
     let half_diagonal = 0.5 * std::f64::consts::SQRT_2 * map.grid().resolution();
     let radius = (planner.footprint().inscribed_radius() - half_diagonal).max(0.0);
-    any_angle_length(map, radius, start.position(), goal.position(), 20_000_000)
+    let route = any_angle_route(map, radius, start.position(), goal.position(), 20_000_000)?;
+    Some((route.length, polyline_sign_changes(&route.taut)))
 }
 
 fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
@@ -354,6 +367,9 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         "total_turning_mean": finite(mean(shapes.iter().map(|h| h.total_turning))),
         "bending_energy_mean": finite(mean(shapes.iter().map(|h| h.bending_energy))),
         "curvature_sign_changes_mean": finite(mean(shapes.iter().map(|h| h.sign_changes as f64))),
+        "reference_sign_changes_mean": finite(mean(
+            ok.iter().filter_map(|r| r.reference_sign_changes.map(|n| n as f64))
+        )),
         "segments_mean": finite(mean(shapes.iter().map(|h| h.segments as f64))),
         "max_curvature_jump": finite(shapes.iter().map(|h| h.max_curvature_jump).fold(0.0, f64::max)),
     });
@@ -374,6 +390,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
                     "total_turning": r.shape.map(|h| h.total_turning),
                     "bending_energy": r.shape.map(|h| h.bending_energy),
                     "curvature_sign_changes": r.shape.map(|h| h.sign_changes),
+                    "reference_sign_changes": r.reference_sign_changes,
                     "segments": r.shape.map(|h| h.segments),
                 })
             })
@@ -418,7 +435,8 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
          length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}; \
          clearance m mean {} (away from the ends {}); turning rad mean {}; bending 1/m mean {}; \
-         curvature sign changes mean {}; segments mean {}; largest curvature jump {} 1/m",
+         curvature sign changes mean {} (2D reference route {}); segments mean {}; \
+         largest curvature jump {} 1/m",
         rows.len(),
         100.0 * ok.len() as f64 / rows.len() as f64,
         num("time_ms_mean", 2),
@@ -434,6 +452,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         num("total_turning_mean", 2),
         num("bending_energy_mean", 2),
         num("curvature_sign_changes_mean", 2),
+        num("reference_sign_changes_mean", 2),
         num("segments_mean", 1),
         num("max_curvature_jump", 4)
     )

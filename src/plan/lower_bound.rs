@@ -80,12 +80,7 @@ pub fn any_angle_length(
         return None;
     }
     let grid = map.grid();
-    let free = FreeCells {
-        values: map.clearance().values(),
-        width: grid.width() as i64,
-        height: grid.height() as i64,
-        radius,
-    };
+    let free = FreeCells::new(map, radius);
     let s = Endpoint::snap(grid, &free, start)?;
     let g = Endpoint::snap(grid, &free, goal)?;
     let extra = s.extra + g.extra;
@@ -94,6 +89,66 @@ pub fn any_angle_length(
     }
     let mut search = Search::new(grid, &free, &s, &g);
     search.run(max_expansions).map(|len| extra + len)
+}
+
+/// The 2D reference route: its [`any_angle_length`] and the route pulled taut.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    /// What [`any_angle_length`] returns (m).
+    pub length: f64,
+    /// Vertices (world frame, m) from the start to the goal point, keeping from each vertex
+    /// only the farthest later one it sees, so no vertex is left that a visible shortcut
+    /// could skip (Lazy Theta* bends at cell centres and leaves small kinks); at most
+    /// `length` long.
+    pub taut: Vec<Point2>,
+}
+
+/// [`any_angle_length`] with the route behind it; `None` where that is.
+pub fn any_angle_route(
+    map: &MapHandle,
+    radius: f64,
+    start: Point2,
+    goal: Point2,
+    max_expansions: usize,
+) -> Option<Route> {
+    if !(radius.is_finite() && radius >= 0.0) {
+        return None;
+    }
+    let grid = map.grid();
+    let free = FreeCells::new(map, radius);
+    let s = Endpoint::snap(grid, &free, start)?;
+    let g = Endpoint::snap(grid, &free, goal)?;
+    // Vertices in cell units (for visibility) and in the world frame.
+    let mut route = vec![(s.local, s.world)];
+    let mut length = s.extra + g.extra;
+    if s.cell == g.cell || free.visible(s.local, g.local) {
+        length += s.world.distance(g.world);
+    } else {
+        let mut search = Search::new(grid, &free, &s, &g);
+        length += search.run(max_expansions)?;
+        route.extend(search.interior_vertices());
+    }
+    route.push((g.local, g.world));
+    let mut path = vec![start];
+    if s.extra > 0.0 {
+        path.push(s.world);
+    }
+    let mut i = 0;
+    while i + 1 < route.len() {
+        // Consecutive vertices see each other, so this stops at i + 1 at the latest.
+        let j = (i + 1..route.len())
+            .rev()
+            .find(|&j| j == i + 1 || free.visible(route[i].0, route[j].0))
+            .unwrap_or(i + 1);
+        path.push(route[j].1);
+        i = j;
+    }
+    if g.extra > 0.0 {
+        path.push(goal);
+    } else if let Some(last) = path.last_mut() {
+        *last = goal;
+    }
+    Some(Route { length, taut: path })
 }
 
 /// The disc-free cells of one map for one radius.
@@ -106,7 +161,17 @@ struct FreeCells<'a> {
     radius: f64,
 }
 
-impl FreeCells<'_> {
+impl<'a> FreeCells<'a> {
+    fn new(map: &'a MapHandle, radius: f64) -> Self {
+        let grid = map.grid();
+        FreeCells {
+            values: map.clearance().values(),
+            width: grid.width() as i64,
+            height: grid.height() as i64,
+            radius,
+        }
+    }
+
     /// True when cell (i, j) lies in the grid and has room for the disc at its centre.
     #[inline]
     fn at(&self, i: i64, j: i64) -> bool {
@@ -400,5 +465,18 @@ impl<'a> Search<'a> {
             c = p;
         }
         len
+    }
+
+    /// The polyline's vertices between the start and goal cells, in order: cell units and
+    /// world frame (m).
+    fn interior_vertices(&self) -> Vec<((f64, f64), Point2)> {
+        let mut out = Vec::new();
+        let mut c = self.parent[self.goal.cell as usize];
+        while c != self.start.cell {
+            out.push((self.pos(c), self.world(c)));
+            c = self.parent[c as usize];
+        }
+        out.reverse();
+        out
     }
 }

@@ -3,7 +3,7 @@
 
 use super::cost::bending;
 use super::segment::Segment;
-use crate::geometry::Pose2;
+use crate::geometry::{Point2, Pose2};
 use crate::map::CollisionChecker;
 
 /// Curvatures closer to zero than this (1/m) have no sign for [`sign_changes`].
@@ -53,6 +53,31 @@ pub fn sign_changes(segments: &[Segment]) -> usize {
             }
             last = k.signum();
         }
+    }
+    n
+}
+
+/// Vertices of a polyline turning less than this (rad) have no turn direction for
+/// [`polyline_sign_changes`].
+pub const VERTEX_DEADBAND: f64 = 0.01;
+
+/// How often a polyline's turn direction alternates along it (left at one vertex, right at a
+/// later one), skipping vertices that turn less than [`VERTEX_DEADBAND`]: the curvature sign
+/// changes of a route through its corners, such as the 2D reference.
+pub fn polyline_sign_changes(points: &[Point2]) -> usize {
+    let mut last = 0.0f64;
+    let mut n = 0;
+    for w in points.windows(3) {
+        let (ax, ay) = (w[1].x - w[0].x, w[1].y - w[0].y);
+        let (bx, by) = (w[2].x - w[1].x, w[2].y - w[1].y);
+        let turn = (ax * by - ay * bx).atan2(ax * bx + ay * by);
+        if turn.abs() < VERTEX_DEADBAND {
+            continue;
+        }
+        if last != 0.0 && turn.signum() != last {
+            n += 1;
+        }
+        last = turn.signum();
     }
     n
 }
@@ -110,6 +135,18 @@ mod tests {
         assert!((bending_energy(&segs) - 1.0).abs() < 1e-12);
         assert_eq!(sign_changes(&segs), 1);
         assert_eq!(max_curvature_jump(&segs), 0.0);
+        // A zigzag: left, right, left; a collinear vertex has no direction.
+        let p = |x: f64, y: f64| Point2::new(x, y);
+        let zigzag = [
+            p(0.0, 0.0),
+            p(1.0, 0.0),
+            p(2.0, 1.0),
+            p(3.0, 1.0),
+            p(4.0, 1.0),
+            p(5.0, 2.0),
+        ];
+        assert_eq!(polyline_sign_changes(&zigzag), 2);
+        assert_eq!(polyline_sign_changes(&zigzag[..3]), 0);
         let e = Segment::drive(a.end(), 1.0, 0.5, 1);
         assert!((max_curvature_jump(&[a, e]) - 0.5).abs() < 1e-12);
     }

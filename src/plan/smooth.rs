@@ -20,9 +20,12 @@
 //! [`LAST_WINDOW`]: the profile slows where a narrow window makes a ramp steep. A window is
 //! accepted when its run is collision free (the fine swept check, side slip included), within
 //! the curvature limit, has every piece at least [`MIN_PIECE`] long (knots closer than that are
-//! merged into one that keeps the heading change), and costs at most [`COST_SLACK`] more than the run it replaces under the one
-//! cost model (the last window is accepted on the first three alone). Runs are cut into sections in the middle of
-//! long constant-curvature pieces; a section no window fits is smoothed joint by joint, and a
+//! merged into one that keeps the heading change), and costs at most [`COST_SLACK`] more than
+//! the run it replaces under the one cost model (the last window is accepted on the first
+//! three alone). A result with more curvature sign changes than the run had (the bump
+//! correction can add an S-bend) is kept only if no narrower window gives one without. Runs
+//! are cut into sections in the middle of long constant-curvature pieces; a section no window
+//! fits is smoothed joint by joint, and a
 //! joint that still fits no window (a path hugging an obstacle to the millimetre) keeps its
 //! curvature step, which the profile then drives by slowing down.
 //!
