@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     run("same plan again (cached field)", &request, None);
     let mut other = PlanRequest::new(Pose2::new(10.0, 480.0, 0.0), Pose2::new(480.0, 20.0, 0.0));
     run("another goal, default budget", &other, None);
-    for budget_ms in [1, 5, 20] {
+    for budget_ms in [1, 5, 10, 15, 20] {
         let mut tiny = PlanRequest::new(Pose2::new(20.0, 10.0, 0.0), Pose2::new(470.0, 490.0, 1.0));
         tiny.time_budget = Duration::from_millis(budget_ms);
         run(&format!("new goal, {budget_ms} ms budget"), &tiny, None);

@@ -143,7 +143,8 @@ fn a_tiny_budget_on_a_big_map_stops_promptly() {
         let wall = clock.elapsed().as_secs_f64() * 1e3;
         match result {
             Err(PlanError::Timeout { elapsed_ms, .. }) => {
-                assert!(elapsed_ms >= budget_ms as f64, "{elapsed_ms} ms");
+                // The search leaves up to half of a tiny budget to post-processing.
+                assert!(elapsed_ms >= 0.5 * budget_ms as f64, "{elapsed_ms} ms");
                 assert!(elapsed_ms < budget_ms as f64 + 25.0, "{elapsed_ms} ms");
             }
             other => panic!("{other:?}"),

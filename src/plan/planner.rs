@@ -23,7 +23,7 @@ use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCur
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// A shared, lazily completed goal distance field.
 type SharedField = Arc<Mutex<LazyDistance>>;
@@ -252,17 +252,23 @@ impl Planner {
             .with_slip(self.slip.clone());
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
+        // The search stops early enough to leave post-processing its share of the budget.
+        let searching = PlanRequest {
+            time_budget: request.time_budget.saturating_sub(post_reserve(&request)),
+            ..request.clone()
+        };
         distance.begin(
             map,
             request.start.position(),
-            started.checked_add(request.time_budget),
+            started.checked_add(searching.time_budget),
         );
-        let searched = self.search(&checker, &mut distance, &request, started);
+        let searched = self.search(&checker, &mut distance, &searching, started);
         if let Some(shared) = cached {
             give_back(&shared, distance);
         }
         let searched = searched?;
-        let deadline = started.checked_add(request.time_budget);
+        // Shortcutting only improves a valid path: it gets what the search left of its time.
+        let deadline = started.checked_add(searching.time_budget);
         let segments = self.post_process(searched.raw, &checker, &request, deadline)?;
         Ok(self.assemble(
             map,
@@ -659,6 +665,15 @@ struct Searched {
 /// The request's safety margin, reduced to what the ends allow less room for the swept
 /// checks' own half step (pose clearance is a lower bound, so the grown footprint is free at
 /// both ends and can move).
+/// The part of the budget kept for smoothing and the result's measures: the search and
+/// shortcutting stop before it. 3 ms plus 15 µs per metre from start to goal (measured: about
+/// 5 ms after a 46 m plan through clutter, 10 ms after a 661 m one in the open), at most half
+/// the budget.
+fn post_reserve(request: &PlanRequest) -> Duration {
+    let metres = request.start.position().distance(request.goal.position());
+    Duration::from_secs_f64(3e-3 + 15e-6 * metres).min(request.time_budget / 2)
+}
+
 fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
     let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
     request

@@ -13,9 +13,10 @@ use std::time::Instant;
 
 /// Replaces sub-paths by cheaper collision-free analytic shots, greedily from the start:
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
-/// span) replaces everything in between; passes repeat while they replace something. Shots and the sub-paths they replace are priced by
-/// the one cost model (clearance included). At most `attempts` shots are tried, and none
-/// after `deadline` (the plan's time budget: shortcutting only improves a valid path).
+/// span) replaces everything in between; passes repeat while they replace something. Shots
+/// and the sub-paths they replace are priced by the one cost model (clearance included). At
+/// most `attempts` shots are tried, and none after `deadline` (what the search left of its
+/// share of the budget).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
     checker: &CollisionChecker,
