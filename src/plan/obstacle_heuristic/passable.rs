@@ -1,0 +1,248 @@
+//! Which coarse cells the inscribed disc may occupy, pooled from the map tile by tile.
+
+use super::*;
+use crate::geometry::{fast_floor, Point2};
+use crate::map::{MapHandle, PointObstacles, WeakMapHandle};
+use std::collections::HashMap;
+use std::sync::{Arc, OnceLock};
+
+/// Where a grid's passable bits come from.
+#[derive(Clone)]
+enum Source {
+    /// Pooled from the map's clearance field tile by tile, on first use, then kept. The map
+    /// is held weakly, so a grid cached past its map's use does not keep the map alive; a
+    /// search passes the map it runs on (of the same version), which it holds.
+    Map {
+        map: WeakMapHandle,
+        /// The map's version: any map of this version pools the same tiles.
+        version: u64,
+        /// Map cells per coarse cell side.
+        factor: usize,
+        /// The clearance (m) a map cell needs.
+        need: f32,
+        tiles: Vec<OnceLock<TileBits>>,
+    },
+    /// A grid less the cells sensor points block (per tile: the cells within it).
+    Points {
+        base: Arc<PassableGrid>,
+        blocked: HashMap<usize, Vec<u16>>,
+    },
+}
+
+/// Which coarse cells the inscribed disc may occupy. Making one costs nothing per cell: each
+/// 32 x 32-cell tile is pooled from the map when first asked for.
+#[derive(Clone)]
+pub struct PassableGrid {
+    origin: Point2,
+    pub(super) cell: f64,
+    pub(super) width: usize,
+    pub(super) height: usize,
+    pub(super) tiling: Tiling,
+    source: Source,
+}
+
+impl std::fmt::Debug for PassableGrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PassableGrid")
+            .field("origin", &self.origin)
+            .field("cell", &self.cell)
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PassableGrid {
+    /// Pools `map` into cells of `cell` metres; passable when some free map cell inside has
+    /// clearance of at least `radius` minus half a map cell diagonal (m). Tiles are pooled
+    /// on first use (the map's clearance field is computed then, if it is not yet).
+    pub fn new(map: &MapHandle, cell: f64, radius: f64) -> Self {
+        let grid = map.grid();
+        let res = grid.resolution();
+        let factor = (cell / res).round().max(1.0) as usize;
+        let width = grid.width().div_ceil(factor);
+        let height = grid.height().div_ceil(factor);
+        // Never a blocked cell, however coarse the map (on a 1.5 m grid the slack exceeds the
+        // radius).
+        let need = ((radius - 0.5 * std::f64::consts::SQRT_2 * res) as f32).max(f32::MIN_POSITIVE);
+        let tiling = Tiling::new(width, height);
+        Self {
+            origin: grid.origin(),
+            cell: factor as f64 * res,
+            width,
+            height,
+            tiling,
+            source: Source::Map {
+                map: map.downgrade(),
+                version: map.version(),
+                factor,
+                need,
+                tiles: (0..tiling.count()).map(|_| OnceLock::new()).collect(),
+            },
+        }
+    }
+
+    /// This grid with the cells that sensor `points` make impassable removed: a cell goes
+    /// when all of it lies within `radius` (m) of one point, so no disc of that radius
+    /// centred in the cell can avoid the point (the relaxation stays a relaxation). Costs
+    /// a few cells per point; the tiles themselves stay shared with this grid.
+    pub fn with_points(self: &Arc<Self>, points: &PointObstacles, radius: f64) -> Self {
+        let mut blocked: HashMap<usize, Vec<u16>> = HashMap::new();
+        let reach = (radius / self.cell).ceil() as i64 + 1;
+        for q in points.points() {
+            let ci = fast_floor((q.x - self.origin.x) / self.cell) as i64;
+            let cj = fast_floor((q.y - self.origin.y) / self.cell) as i64;
+            for j in (cj - reach).max(0)..=(cj + reach).min(self.height as i64 - 1) {
+                for i in (ci - reach).max(0)..=(ci + reach).min(self.width as i64 - 1) {
+                    let x0 = self.origin.x + i as f64 * self.cell;
+                    let y0 = self.origin.y + j as f64 * self.cell;
+                    // Farthest corner of the cell from the point.
+                    let dx = (q.x - x0).abs().max((q.x - x0 - self.cell).abs());
+                    let dy = (q.y - y0).abs().max((q.y - y0 - self.cell).abs());
+                    if dx * dx + dy * dy < radius * radius {
+                        let (t, k) = self.tiling.locate(i as usize, j as usize);
+                        blocked.entry(t).or_default().push(k as u16);
+                    }
+                }
+            }
+        }
+        Self {
+            origin: self.origin,
+            cell: self.cell,
+            width: self.width,
+            height: self.height,
+            tiling: self.tiling,
+            source: Source::Points {
+                base: self.clone(),
+                blocked,
+            },
+        }
+    }
+
+    /// Coarse cell side (m): the requested size rounded to whole map cells.
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    /// The coarse cell index containing `p`, if on the grid.
+    pub fn index_of(&self, p: Point2) -> Option<usize> {
+        let fx = ((p.x - self.origin.x) / self.cell).floor();
+        let fy = ((p.y - self.origin.y) / self.cell).floor();
+        if fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64 {
+            Some(fy as usize * self.width + fx as usize)
+        } else {
+            None
+        }
+    }
+
+    /// True when coarse cell `index` is passable (pooled from the map the grid was made
+    /// from; false for a tile not pooled yet once that map is no longer held).
+    pub fn is_passable(&self, index: usize) -> bool {
+        if index >= self.width * self.height {
+            return false;
+        }
+        let (t, k) = self.tiling.locate(index % self.width, index / self.width);
+        bit(&self.tile(t, None), k)
+    }
+
+    /// Tiles pooled from the map so far, of all there are.
+    pub fn pooled_tiles(&self) -> (usize, usize) {
+        match &self.source {
+            Source::Map { tiles, .. } => (
+                tiles.iter().filter(|t| t.get().is_some()).count(),
+                tiles.len(),
+            ),
+            Source::Points { base, .. } => base.pooled_tiles(),
+        }
+    }
+
+    /// The passable bits of tile `t`, pooled (once) from `map`, a map of this grid's version,
+    /// or else from the map the grid was made from. When neither is held the tile reads as
+    /// blocked and is not kept.
+    pub(super) fn tile(&self, t: usize, map: Option<&MapHandle>) -> TileBits {
+        match &self.source {
+            Source::Map {
+                map: own,
+                version,
+                factor: _,
+                need,
+                tiles,
+            } => {
+                if let Some(bits) = tiles[t].get() {
+                    return *bits;
+                }
+                match map.cloned().or_else(|| own.upgrade()) {
+                    Some(map) => {
+                        debug_assert_eq!(map.version(), *version, "a map of another version");
+                        *tiles[t].get_or_init(|| self.pool(&map, *need, t))
+                    }
+                    None => [0; TILE_CELLS / 64],
+                }
+            }
+            Source::Points { base, blocked } => {
+                let mut bits = base.tile(t, map);
+                for &k in blocked.get(&t).into_iter().flatten() {
+                    clear_bit(&mut bits, usize::from(k));
+                }
+                bits
+            }
+        }
+    }
+
+    /// Map cells per coarse cell side.
+    fn factor(&self) -> usize {
+        match &self.source {
+            Source::Map { factor, .. } => *factor,
+            Source::Points { base, .. } => base.factor(),
+        }
+    }
+
+    /// Calls `f(k, cells)` for each coarse cell `k` of tile `t` and each map row it covers,
+    /// with that row's clearance-field values (m) inside the cell.
+    fn for_each_pooled(&self, map: &MapHandle, t: usize, mut f: impl FnMut(usize, &[f32])) {
+        let factor = self.factor();
+        let grid = map.grid();
+        let (w, h) = (grid.width(), grid.height());
+        let values = map.clearance().values();
+        let (x0, y0) = (
+            (t % self.tiling.across) * TILE,
+            (t / self.tiling.across) * TILE,
+        );
+        let cols = TILE.min(self.width - x0);
+        for j in y0 * factor..((y0 + TILE) * factor).min(h) {
+            let row = &values[j * w..(j + 1) * w];
+            let cy = j / factor - y0;
+            for cx in 0..cols {
+                let i0 = (x0 + cx) * factor;
+                f((cy << TILE_SHIFT) | cx, &row[i0..(i0 + factor).min(w)]);
+            }
+        }
+    }
+
+    /// The largest centre-to-obstacle distance (m) of any map cell in each coarse cell of tile
+    /// `t`, plus half a map cell diagonal: an upper bound on any point's clearance there.
+    pub(super) fn pool_clearance(&self, map: &MapHandle, t: usize) -> Vec<f32> {
+        let mut clear = vec![0f32; TILE_CELLS];
+        self.for_each_pooled(map, t, |k, cells| {
+            clear[k] = cells.iter().fold(clear[k], |m, &d| m.max(d));
+        });
+        let half_diagonal = (0.5 * std::f64::consts::SQRT_2 * map.grid().resolution()) as f32;
+        for c in &mut clear {
+            // The stored distances are rounded down by a relative 1e-6.
+            *c = *c * (1.0 + 2e-6) + half_diagonal;
+        }
+        clear
+    }
+
+    /// Pools tile `t` from the map: a coarse cell is passable when any of its map cells has
+    /// the clearance `need` (m).
+    fn pool(&self, map: &MapHandle, need: f32, t: usize) -> TileBits {
+        let mut bits = [0; TILE_CELLS / 64];
+        self.for_each_pooled(map, t, |k, cells| {
+            if !bit(&bits, k) && cells.iter().any(|&d| d >= need) {
+                set_bit(&mut bits, k);
+            }
+        });
+        bits
+    }
+}
