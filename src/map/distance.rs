@@ -197,13 +197,8 @@ mod tests {
             MapLimits::default(),
         )
         .unwrap();
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as f64 / (1u64 << 31) as f64
-        };
+        let mut rng = crate::map::generate::SplitMix64::new(7);
+        let mut next = || rng.uniform(0.0, 1.0);
         for _ in 0..60 {
             g.set(
                 (next() * 80.0) as usize,

@@ -76,19 +76,7 @@ pub fn any_angle_length(
     goal: Point2,
     max_expansions: usize,
 ) -> Option<f64> {
-    if !(radius.is_finite() && radius >= 0.0) {
-        return None;
-    }
-    let grid = map.grid();
-    let free = FreeCells::new(map, radius);
-    let s = Endpoint::snap(grid, &free, start)?;
-    let g = Endpoint::snap(grid, &free, goal)?;
-    let extra = s.extra + g.extra;
-    if s.cell == g.cell || free.visible(s.local, g.local) {
-        return Some(extra + s.world.distance(g.world));
-    }
-    let mut search = Search::new(grid, &free, &s, &g);
-    search.run(max_expansions).map(|len| extra + len)
+    any_angle_route(map, radius, start, goal, max_expansions).map(|r| r.length)
 }
 
 /// The 2D reference route: its [`any_angle_length`] and the route pulled taut.
@@ -103,7 +91,8 @@ pub struct Route {
     pub taut: Vec<Point2>,
 }
 
-/// [`any_angle_length`] with the route behind it; `None` where that is.
+/// [`any_angle_length`] with the route behind it (pulling it taut costs a few visibility
+/// checks per vertex); `None` where that is.
 pub fn any_angle_route(
     map: &MapHandle,
     radius: f64,

@@ -562,13 +562,8 @@ mod tests {
 
     #[test]
     fn tidy_knots_keeps_ends_and_heading_and_leaves_no_short_piece() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as f64 / (1u64 << 31) as f64
-        };
+        let mut rng = crate::map::generate::SplitMix64::new(11);
+        let mut next = || rng.uniform(0.0, 1.0);
         for case in 0..3000 {
             // Knots with gaps from 1 mm to 0.3 m, some clustered below MIN_PIECE.
             let n = 2 + case % 9;
