@@ -662,9 +662,6 @@ struct Searched {
     shots: usize,
 }
 
-/// The request's safety margin, reduced to what the ends allow less room for the swept
-/// checks' own half step (pose clearance is a lower bound, so the grown footprint is free at
-/// both ends and can move).
 /// The part of the budget kept for smoothing and the result's measures: the search and
 /// shortcutting stop before it. 3 ms plus 15 µs per metre from start to goal (measured: about
 /// 5 ms after a 46 m plan through clutter, 10 ms after a 661 m one in the open), at most half
@@ -674,6 +671,9 @@ fn post_reserve(request: &PlanRequest) -> Duration {
     Duration::from_secs_f64(3e-3 + 15e-6 * metres).min(request.time_budget / 2)
 }
 
+/// The request's safety margin, reduced to what the ends allow less room for the swept
+/// checks' own half step (pose clearance is a lower bound, so the grown footprint is free at
+/// both ends and can move).
 fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
     let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
     request
