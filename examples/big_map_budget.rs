@@ -17,16 +17,21 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let t = Instant::now();
-    let grid = OccupancyGrid::filled(
+/// 500 m x 500 m of free space at 5 cm.
+fn empty_map() -> Result<OccupancyGrid, trackplan::map::MapError> {
+    OccupancyGrid::filled(
         10_000,
         10_000,
         0.05,
         Pose2::default(),
         Cell::Free,
         MapLimits::default(),
-    )?;
+    )
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let t = Instant::now();
+    let grid = empty_map()?;
     let map = MapHandle::new(grid);
     println!("map built in {:.0} ms", ms(t.elapsed()));
     let planner = Planner::new(
@@ -80,14 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     drop(map);
-    let mut grid = OccupancyGrid::filled(
-        10_000,
-        10_000,
-        0.05,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )?;
+    let mut grid = empty_map()?;
     for j in 0..9_800 {
         for i in 5_000..5_020 {
             grid.set(i, j, Cell::Occupied);

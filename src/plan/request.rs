@@ -159,13 +159,23 @@ impl Rule {
             Rule::Within(_, _, text) => text,
         }
     }
+
+    /// The first `(field, value, allowed)` whose value its rule refuses.
+    fn first_refused<const N: usize>(
+        checks: [(&'static str, f64, Rule); N],
+    ) -> Option<(&'static str, f64, &'static str)> {
+        checks
+            .into_iter()
+            .find(|&(_, value, rule)| !rule.admits(value))
+            .map(|(field, value, rule)| (field, value, rule.allowed()))
+    }
 }
 
 impl Costs {
     /// Checks every cost, naming the first one out of range.
     pub fn validate(&self) -> Result<(), RequestError> {
         // One line per field: (name, value, rule).
-        for (field, value, rule) in [
+        let refused = Rule::first_refused([
             (
                 "reverse_multiplier",
                 self.reverse_multiplier,
@@ -177,16 +187,15 @@ impl Costs {
             ("inflation_radius", self.inflation_radius, Rule::Positive),
             ("clearance_decay", self.clearance_decay, Rule::NonNegative),
             ("bending_weight", self.bending_weight, Rule::NonNegative),
-        ] {
-            if !rule.admits(value) {
-                return Err(RequestError::Cost {
-                    field,
-                    value,
-                    allowed: rule.allowed(),
-                });
-            }
+        ]);
+        match refused {
+            Some((field, value, allowed)) => Err(RequestError::Cost {
+                field,
+                value,
+                allowed,
+            }),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -310,7 +319,7 @@ impl PlannerConfig {
     /// Checks every field, naming the first one out of range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         // One line per field: (name, value, rule).
-        for (field, value, rule) in [
+        if let Some((field, value, allowed)) = Rule::first_refused([
             (
                 "cell",
                 self.cell,
@@ -322,14 +331,12 @@ impl PlannerConfig {
                 Rule::Within(1.0, 10.0, "finite, 1 to 10"),
             ),
             ("analytic_near", self.analytic_near, Rule::Positive),
-        ] {
-            if !rule.admits(value) {
-                return Err(ConfigError::Number {
-                    field,
-                    value,
-                    allowed: rule.allowed(),
-                });
-            }
+        ]) {
+            return Err(ConfigError::Number {
+                field,
+                value,
+                allowed,
+            });
         }
         for (field, value, (lo, hi), allowed) in [
             ("yaw_bins", self.yaw_bins, (8, 720), "8 to 720"),

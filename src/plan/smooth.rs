@@ -258,17 +258,18 @@ fn smooth_run(
         }
         tried = w;
         for segs in averaged(run, start, w, limits.max_curvature) {
-            if fallback.is_some() && sign_changes(&segs) > signs {
+            let adds_signs = sign_changes(&segs) > signs;
+            if adds_signs && fallback.is_some() {
                 continue;
             }
             if !segs.iter().all(|s| fine_motion_free(checker, &s.motion())) {
                 continue;
             }
             if last || model.path(&segs, before) <= old_cost * (1.0 + COST_SLACK) {
-                if sign_changes(&segs) <= signs {
+                if !adds_signs {
                     return Some(segs);
                 }
-                fallback.get_or_insert(segs);
+                fallback = Some(segs);
             }
         }
     }
