@@ -663,9 +663,9 @@ struct Searched {
 }
 
 /// The part of the budget kept for smoothing and the result's measures: the search and
-/// shortcutting stop before it. 3 ms plus 15 µs per metre from start to goal (measured: about
-/// 5 ms after a 46 m plan through clutter, 10 ms after a 661 m one in the open), at most half
-/// the budget.
+/// shortcutting stop before it. 3 ms plus 15 µs per metre from start to goal (sized from
+/// timing the steps once on Nav2 plans of about 46 m and on the big-map example's 661 m plan),
+/// at most half the budget.
 fn post_reserve(request: &PlanRequest) -> Duration {
     let metres = request.start.position().distance(request.goal.position());
     Duration::from_secs_f64(3e-3 + 15e-6 * metres).min(request.time_budget / 2)
