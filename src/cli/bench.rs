@@ -84,6 +84,8 @@ struct ShapeRow {
     /// The same away from the first and last metre (m; the whole path when shorter).
     interior_clearance: f64,
     total_turning: f64,
+    /// Heading change pivoted in place (rad): a stop each time.
+    pivot_angle: f64,
     bending_energy: f64,
     sign_changes: usize,
     segments: usize,
@@ -118,6 +120,7 @@ impl ShapeRow {
             min_clearance: s.min_clearance,
             interior_clearance,
             total_turning: s.total_turning,
+            pivot_angle: s.pivot_angle,
             bending_energy: s.bending_energy,
             sign_changes: s.curvature_sign_changes,
             segments: s.segments,
@@ -291,17 +294,18 @@ fn opt(x: Option<f64>) -> String {
 fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
     let mut text = String::from(
         "start_x,start_y,start_yaw,goal_x,goal_y,goal_yaw,status,planning_ms,length,reference,ratio,cusps,\
-         min_clearance,interior_clearance,total_turning,bending_energy,curvature_sign_changes,segments\n",
+         min_clearance,interior_clearance,total_turning,pivot_angle,bending_energy,curvature_sign_changes,segments\n",
     );
     for r in rows {
         let shape = r.shape.map_or_else(
-            || ",,,,,".to_string(),
+            || ",,,,,,".to_string(),
             |h| {
                 format!(
-                    "{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{}",
                     h.min_clearance,
                     h.interior_clearance,
                     h.total_turning,
+                    h.pivot_angle,
                     h.bending_energy,
                     h.sign_changes,
                     h.segments
@@ -365,6 +369,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         "min_clearance_mean": finite(mean(shapes.iter().map(|h| h.min_clearance))),
         "interior_clearance_mean": finite(mean(shapes.iter().map(|h| h.interior_clearance))),
         "total_turning_mean": finite(mean(shapes.iter().map(|h| h.total_turning))),
+        "pivot_angle_mean": finite(mean(shapes.iter().map(|h| h.pivot_angle))),
         "bending_energy_mean": finite(mean(shapes.iter().map(|h| h.bending_energy))),
         "curvature_sign_changes_mean": finite(mean(shapes.iter().map(|h| h.sign_changes as f64))),
         "reference_sign_changes_mean": finite(mean(
@@ -388,10 +393,12 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
                     "min_clearance": r.shape.map(|h| h.min_clearance),
                     "interior_clearance": r.shape.map(|h| h.interior_clearance),
                     "total_turning": r.shape.map(|h| h.total_turning),
+                    "pivot_angle": r.shape.map(|h| h.pivot_angle),
                     "bending_energy": r.shape.map(|h| h.bending_energy),
                     "curvature_sign_changes": r.shape.map(|h| h.sign_changes),
                     "reference_sign_changes": r.reference_sign_changes,
                     "segments": r.shape.map(|h| h.segments),
+                    "max_curvature_jump": r.shape.map(|h| h.max_curvature_jump),
                 })
             })
             .collect();
@@ -434,7 +441,8 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     outln!(
         "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
          length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}; \
-         clearance m mean {} (away from the ends {}); turning rad mean {}; bending 1/m mean {}; \
+         clearance m mean {} (away from the ends {}); turning rad mean {} (pivoted {}); \
+         bending 1/m mean {}; \
          curvature sign changes mean {} (2D reference route {}); segments mean {}; \
          largest curvature jump {} 1/m",
         rows.len(),
@@ -450,6 +458,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         num("min_clearance_mean", 3),
         num("interior_clearance_mean", 3),
         num("total_turning_mean", 2),
+        num("pivot_angle_mean", 2),
         num("bending_energy_mean", 2),
         num("curvature_sign_changes_mean", 2),
         num("reference_sign_changes_mean", 2),
