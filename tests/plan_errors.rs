@@ -216,7 +216,7 @@ fn non_positive_tolerances_are_invalid() {
 #[test]
 fn out_of_range_costs_are_invalid_and_named() {
     type Set = fn(&mut PlanRequest, f64);
-    let cases: [(&str, f64, &str, &str, Set); 8] = [
+    let cases: [(&str, f64, &str, &str, Set); 10] = [
         ("reverse_multiplier", 0.5, "0.5", ">= 1", |r, v| {
             r.costs.reverse_multiplier = v
         }),
@@ -241,6 +241,16 @@ fn out_of_range_costs_are_invalid_and_named() {
         ("bending_weight", f64::NAN, "NaN", ">= 0", |r, v| {
             r.costs.bending_weight = v
         }),
+        ("turn_change_penalty", -0.5, "-0.5", ">= 0", |r, v| {
+            r.costs.turn_change_penalty = v
+        }),
+        (
+            "turn_change_penalty",
+            f64::INFINITY,
+            "inf",
+            ">= 0",
+            |r, v| r.costs.turn_change_penalty = v,
+        ),
     ];
     for (name, value, shown, allowed, set) in cases {
         let mut r = ok_request();

@@ -87,6 +87,10 @@ pub struct PlanSetup {
     #[arg(long, value_name = "W", default_value_t = Costs::default().bending_weight,
           allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
     pub bending_weight: f64,
+    /// Cost per change of turn direction, left to right or back (m).
+    #[arg(long, value_name = "M", default_value_t = Costs::default().turn_change_penalty,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub turn_change_penalty: f64,
 }
 
 /// Parses `POS` or `POS,YAW` (both finite and > 0; YAW at most pi).
@@ -154,6 +158,7 @@ impl PlanSetup {
             inflation_radius: self.inflation_radius,
             clearance_decay: self.clearance_decay,
             bending_weight: self.bending_weight,
+            turn_change_penalty: self.turn_change_penalty,
             ..Costs::default()
         };
         if yaw_free {

@@ -6,10 +6,13 @@
 //! `integral of clearance_penalty(c(s)) ds`, where `c(s)` is the footprint's clearance
 //! (estimated by [`CollisionChecker::clearance_estimate`] at the body pose, side slip
 //! included) sampled at the midpoints of pieces at most [`CLEARANCE_STEP`] long. A pivot costs
-//! `pivot_per_radian` per radian, and every switch between forward and reverse
-//! `cusp_penalty`. [`geometric_cost`] is the same without the map (no clearance term), for
+//! `pivot_per_radian` per radian, every switch between forward and reverse
+//! `cusp_penalty`, and every change of turn direction (the sign of the drives' curvature as
+//! [`crate::plan::measures::sign_changes`] reads it, and of pivots, which would otherwise
+//! dodge the penalty) `turn_change_penalty`. [`geometric_cost`] is the same without the map (no clearance term), for
 //! ordering candidates before any collision check.
 
+use super::measures::turn_changes;
 use super::request::Costs;
 use super::segment::Segment;
 use crate::map::CollisionChecker;
@@ -17,6 +20,38 @@ use crate::map::CollisionChecker;
 /// Longest piece of a drive priced at one clearance sample (m): one sample per search
 /// primitive (0.29 m by default), a few per shot or smoothed segment.
 pub const CLEARANCE_STEP: f64 = 0.3;
+
+/// How a path arrives at the motion being priced: what the costs of direction and turn
+/// changes depend on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Arrival {
+    /// Last driving direction: +1 forward, -1 reverse, 0 before any driving.
+    pub direction: i8,
+    /// Last turn direction (a drive's curvature beyond
+    /// [`crate::plan::measures::SIGN_DEADBAND`], or a pivot): +1 left, -1 right, 0 none yet.
+    pub turn: i8,
+}
+
+impl Arrival {
+    /// At rest, before any driving or turning.
+    pub const REST: Arrival = Arrival {
+        direction: 0,
+        turn: 0,
+    };
+
+    /// How the path arrives after driving `segs` from here.
+    pub fn after(self, segs: &[Segment]) -> Arrival {
+        let direction = segs
+            .iter()
+            .rev()
+            .find(|s| !s.is_pivot())
+            .map_or(self.direction, |s| s.direction);
+        Arrival {
+            direction,
+            turn: turn_changes(segs, self.turn, true).1,
+        }
+    }
+}
 
 /// Prices motions on one map for one request.
 #[derive(Debug, Clone, Copy)]
@@ -42,20 +77,20 @@ impl<'a> CostModel<'a> {
         clearance_penalty(self.costs, clearance)
     }
 
-    /// Cost of `seg` (m) after arriving driving in `before` (+1, -1, or 0 for none yet).
-    pub fn segment(&self, seg: &Segment, before: i8) -> f64 {
+    /// Cost of `seg` (m) after arriving as `before`.
+    pub fn segment(&self, seg: &Segment, before: Arrival) -> f64 {
         geometric_cost(std::slice::from_ref(seg), self.costs, before) + self.clearance_cost(seg)
     }
 
-    /// Cost of `segs` (m) after arriving driving in `before`.
-    pub fn path(&self, segs: &[Segment], before: i8) -> f64 {
+    /// Cost of `segs` (m) after arriving as `before`.
+    pub fn path(&self, segs: &[Segment], before: Arrival) -> f64 {
         geometric_cost(segs, self.costs, before)
             + segs.iter().map(|s| self.clearance_cost(s)).sum::<f64>()
     }
 
     /// [`CostModel::path`] if no clearance sample is below `floor` (m) and the cost stays
     /// within `cap` (m); pricing stops at the first sample that decides otherwise.
-    pub fn path_within(&self, segs: &[Segment], before: i8, floor: f64, cap: f64) -> Priced {
+    pub fn path_within(&self, segs: &[Segment], before: Arrival, floor: f64, cap: f64) -> Priced {
         let mut total = geometric_cost(segs, self.costs, before);
         if total > cap {
             return Priced::OverCap;
@@ -140,9 +175,10 @@ pub fn bending(k0: f64, k1: f64, length: f64) -> f64 {
     length * (k0 * k0 + k0 * k1 + k1 * k1) / 3.0
 }
 
-/// Cost of `segs` (m) without the clearance term, after arriving driving in `before`.
-pub fn geometric_cost(segs: &[Segment], costs: &Costs, mut before: i8) -> f64 {
-    let mut total = 0.0;
+/// Cost of `segs` (m) without the clearance term, after arriving as `before`.
+pub fn geometric_cost(segs: &[Segment], costs: &Costs, before: Arrival) -> f64 {
+    let mut total = costs.turn_change_penalty * turn_changes(segs, before.turn, true).0 as f64;
+    let mut direction = before.direction;
     for s in segs {
         if s.is_pivot() {
             total += costs.pivot_per_radian * s.length;
@@ -154,10 +190,10 @@ pub fn geometric_cost(segs: &[Segment], costs: &Costs, mut before: i8) -> f64 {
             s.length
         };
         total += costs.bending_weight * bending(s.curvature, s.curvature_end, s.length);
-        if before != 0 && s.direction != before {
+        if direction != 0 && s.direction != direction {
             total += costs.cusp_penalty;
         }
-        before = s.direction;
+        direction = s.direction;
     }
     total
 }
@@ -212,6 +248,39 @@ mod tests {
             + c.pivot_per_radian
             + c.reverse_multiplier
             + c.cusp_penalty;
-        assert!((geometric_cost(&[a, b, d], &c, 0) - want).abs() < 1e-12);
+        assert!((geometric_cost(&[a, b, d], &c, Arrival::REST) - want).abs() < 1e-12);
+        // Arriving in reverse owes a cusp at the start.
+        let reversing = Arrival {
+            direction: -1,
+            turn: 0,
+        };
+        let cost = geometric_cost(&[a, b, d], &c, reversing);
+        assert!((cost - want - c.cusp_penalty).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turn_changes_are_counted_across_straights_and_from_the_arrival() {
+        let c = Costs::default();
+        let left = Segment::drive(Pose2::default(), 1.0, 0.5, 1);
+        let straight = Segment::drive(left.end(), 1.0, 0.0, 1);
+        let right = Segment::drive(straight.end(), 1.0, -0.5, 1);
+        let s_bend = [left, straight, right];
+        let plain: f64 = 3.0 + 2.0 * c.bending_weight * 0.25;
+        let cost = geometric_cost(&s_bend, &c, Arrival::REST);
+        assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
+        // Arriving from a right turn adds one more change; from a left turn none.
+        let from = |turn| Arrival { direction: 1, turn };
+        let cost = geometric_cost(&s_bend, &c, from(-1));
+        assert!((cost - plain - 2.0 * c.turn_change_penalty).abs() < 1e-12);
+        let cost = geometric_cost(&s_bend, &c, from(1));
+        assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
+        assert_eq!(Arrival::REST.after(&s_bend), from(-1));
+        // Straights leave the arrival's turn as it was; a pivot turns like an arc.
+        assert_eq!(from(1).after(&[straight]), from(1));
+        let pivot = Segment::pivot(right.end(), -1.0);
+        assert_eq!(from(1).after(&[straight, pivot]), from(-1));
+        let cost = geometric_cost(&[left, pivot], &c, Arrival::REST);
+        let plain = 1.0 + c.bending_weight * 0.25 + c.pivot_per_radian;
+        assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
     }
 }

@@ -4,7 +4,7 @@
 //! the refining pass (`refine`) checks every move the normal sweep rejects finely.
 
 use super::analytic::CurveDistanceTable;
-use super::cost::{geometric_cost, CostModel, Priced};
+use super::cost::{geometric_cost, Arrival, CostModel, Priced};
 use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
 use super::primitives::PrimitiveSet;
@@ -19,13 +19,14 @@ use std::f64::consts::TAU;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-/// A search state: the pose and the last driving direction (0 before any driving).
+/// A search state: the pose and how the path arrives there (direction and turn, which the
+/// next move's cusp and turn-change costs depend on; not part of the lattice key).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct State {
     /// Continuous pose.
     pub pose: Pose2,
-    /// Last driving direction, +1, -1 or 0.
-    pub direction: i8,
+    /// Last driving direction and turn sign.
+    pub arrival: Arrival,
     /// 0 on the lattice; otherwise on the fine lattice, 1 plus the number of fine motions
     /// that led here (a tight start is 1). Fine motions stop at [`MAX_FINE_DEPTH`].
     pub fine: u8,
@@ -140,7 +141,7 @@ impl<'a> HybridProblem<'a> {
     pub(crate) fn start(&self) -> State {
         State {
             pose: self.request.start,
-            direction: 0,
+            arrival: Arrival::REST,
             fine: u8::from(FineMoves::is_tight(self.checker, self.request.start)),
         }
     }
@@ -187,9 +188,14 @@ impl<'a> HybridProblem<'a> {
         }
     }
 
-    /// Cost of driving `seg` after arriving in `direction`, under the one cost model.
-    fn step_cost(&self, direction: i8, seg: &Segment) -> f64 {
-        self.cost_model().segment(seg, direction)
+    /// Cost of driving `seg` after arriving as `arrival`, under the one cost model, except
+    /// that a lattice move owes no turn change: the lattice's own alternations are what
+    /// shortcutting replaces, and charging them leaves the 2D heuristic (blind to turn
+    /// changes) far below the cost (a turn-change penalty of 1 m made the 20 % Nav2 map's
+    /// plans 5x slower). The state still carries its turn for the analytic shots.
+    fn step_cost(&self, arrival: Arrival, seg: &Segment) -> f64 {
+        let lattice = Arrival { turn: 0, ..arrival };
+        self.cost_model().segment(seg, lattice)
     }
 
     fn cost_model(&self) -> CostModel<'_> {
@@ -207,22 +213,17 @@ impl<'a> HybridProblem<'a> {
             if !self.free(&seg, careful) {
                 continue;
             }
-            let direction = if seg.is_pivot() {
-                s.direction
-            } else {
-                seg.direction
-            };
             // Primitives lead back to the lattice (keeping tight poses on the fine lattice, a
             // search hugging a wall would crawl along it).
             let next = State {
                 pose: end,
-                direction,
+                arrival: s.arrival.after(std::slice::from_ref(&seg)),
                 fine: 0,
             };
             out.push((
                 next,
                 Move::Primitive(i as u16),
-                self.step_cost(s.direction, &seg),
+                self.step_cost(s.arrival, &seg),
             ));
         }
     }
@@ -233,17 +234,12 @@ impl<'a> HybridProblem<'a> {
         moves.clear();
         self.fine.moves(self.checker, s.pose, &mut moves);
         for seg in &moves {
-            let direction = if seg.is_pivot() {
-                s.direction
-            } else {
-                seg.direction
-            };
             let next = State {
                 pose: seg.end(),
-                direction,
+                arrival: s.arrival.after(std::slice::from_ref(seg)),
                 fine: s.fine + 1,
             };
-            let cost = self.step_cost(s.direction, seg);
+            let cost = self.step_cost(s.arrival, seg);
             out.push((next, Move::Fine(self.fine_moves.len() as u32), cost));
             self.fine_moves.push(*seg);
         }
@@ -386,7 +382,7 @@ impl SearchProblem for HybridProblem<'_> {
             // stand-in targets of a tight goal).
             let mut costed: Vec<(f64, Vec<Segment>)> = cands
                 .into_iter()
-                .map(|(_, segs)| (geometric_cost(&segs, self.costs(), s.direction), segs))
+                .map(|(_, segs)| (geometric_cost(&segs, self.costs(), s.arrival), segs))
                 .collect();
             costed.sort_by(|a, b| a.0.total_cmp(&b.0));
             let tries = match (near, k) {
@@ -415,15 +411,11 @@ impl SearchProblem for HybridProblem<'_> {
                 if !self.shot_allowed(&segs, careful) {
                     continue;
                 }
-                let cost = match model.path_within(&segs, s.direction, floor, cap) {
+                let cost = match model.path_within(&segs, s.arrival, floor, cap) {
                     Priced::Cost(cost) => cost,
                     Priced::BelowFloor if lower <= bound => {
-                        match model.path_within(
-                            &segs,
-                            s.direction,
-                            f64::NEG_INFINITY,
-                            cap.min(bound),
-                        ) {
+                        match model.path_within(&segs, s.arrival, f64::NEG_INFINITY, cap.min(bound))
+                        {
                             Priced::Cost(cost) => cost,
                             _ => continue,
                         }

@@ -3,13 +3,13 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
-use super::cost::CostModel;
+use super::cost::{Arrival, CostModel};
 use super::error::{Approach, ConfigError, NoPathReason, PlanError};
 use super::fine_sweep::fine_motion_free;
 use super::hybrid::HybridProblem;
 use super::measures;
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
-use super::postprocess::{assign_sprockets, cusps, shortcut};
+use super::postprocess::{assign_sprockets, cusps, shortcut, ShotContext};
 use super::primitives::arc_command;
 use super::primitives::PrimitiveSet;
 use super::request::{PlanMode, PlanRequest, PlannerConfig};
@@ -459,27 +459,25 @@ impl Planner {
         deadline: Option<Instant>,
     ) -> Result<Vec<Segment>, PlanError> {
         let model = CostModel::new(&request.costs, checker);
-        let mut segments = shortcut(
-            raw.clone(),
+        let shot = ShotContext {
             checker,
-            self.min_radius(),
-            request.mode,
-            &model,
-            self.config.shortcut_attempts,
-            deadline,
-        );
+            radius: self.min_radius(),
+            mode: request.mode,
+            model: &model,
+        };
+        let mut segments = shortcut(raw.clone(), &shot, self.config.shortcut_attempts, deadline);
         segments = smooth(&segments, checker, &model, self.smooth_limits);
         let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
-        if !free(&segments) {
-            // Never return an unchecked path: fall back to the search's own (checked) chain.
-            segments = smooth(
-                &super::segment::merge(&raw),
-                checker,
-                &model,
-                self.smooth_limits,
-            );
-            if !free(&segments) {
-                segments = super::segment::merge(&raw);
+        let continuous = |segs: &[Segment]| measures::max_curvature_jump(segs) <= STEP_TOLERANCE;
+        if !free(&segments) || !continuous(&segments) {
+            // Never return an unchecked path, and avoid a curvature step the smoother could
+            // not remove (a shot hugging an obstacle): the search's own (checked) chain,
+            // smoothed, may do better; otherwise it is the fallback for an unchecked path.
+            let raw = super::segment::merge(&raw);
+            let alternative = smooth(&raw, checker, &model, self.smooth_limits);
+            let alternative_free = free(&alternative);
+            if !free(&segments) || (alternative_free && continuous(&alternative)) {
+                segments = if alternative_free { alternative } else { raw };
             }
         }
         assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
@@ -553,7 +551,7 @@ impl Planner {
             curvature_sign_changes: measures::sign_changes(&segments),
             max_curvature_jump: measures::max_curvature_jump(&segments),
             segments: segments.len(),
-            cost: CostModel::new(&request.costs, checker).path(&segments, 0),
+            cost: CostModel::new(&request.costs, checker).path(&segments, Arrival::REST),
         };
         // Timed last: the measures above are part of the answer.
         let stats = PlanStats {
@@ -627,6 +625,9 @@ fn slip_curve(model: &TurningModel) -> Result<SlipCurve, PlannerError> {
         })),
     }
 }
+
+/// Largest curvature step (1/m) between drives in one direction that counts as continuous.
+const STEP_TOLERANCE: f64 = 0.01;
 
 /// The smoother's limits: the curvature cap, and the window per unit curvature step that
 /// makes a step's ramp drivable at top speed within the sprocket acceleration limit.

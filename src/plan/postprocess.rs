@@ -1,11 +1,13 @@
 //! Turning a search result into the final path: shortcutting, merging, sprocket commands,
 //! validation and statistics.
 
-use super::cost::{geometric_cost, CostModel, Priced};
+use super::cost::{geometric_cost, Arrival, CostModel, Priced};
+use super::measures::first_turn;
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
 use super::segment::{merge, Segment};
-use super::shots::{candidates, last_direction};
+use super::shots::candidates;
+use crate::geometry::Pose2;
 use crate::map::CollisionChecker;
 use crate::model::{ModelError, TurningModel};
 use std::collections::HashMap;
@@ -19,14 +21,12 @@ use std::time::Instant;
 /// share of the budget).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
-    checker: &CollisionChecker,
-    radius: f64,
-    mode: PlanMode,
-    model: &CostModel<'_>,
+    shot: &ShotContext<'_>,
     attempts: usize,
     deadline: Option<Instant>,
 ) -> Vec<Segment> {
     let late = || deadline.is_some_and(|d| Instant::now() >= d);
+    let model = shot.model;
     let costs = model.costs();
     let mut segs = merge(&segments);
     let mut prices = Prices {
@@ -40,7 +40,7 @@ pub(crate) fn shortcut(
         let mut changed = false;
         let mut i = 0usize;
         while i + 1 < segs.len() && tries < attempts {
-            let before = last_direction(&segs[..i], 0);
+            let before = Arrival::REST.after(&segs[..i]);
             let mut span = segs.len() - i;
             let mut replaced = false;
             while span >= 2 && tries < attempts {
@@ -49,48 +49,21 @@ pub(crate) fn shortcut(
                 }
                 let j = i + span;
                 let old = &segs[i..j];
-                let after_dir = last_direction(old, before);
                 let old_cost = geometric_cost(old, costs, before)
                     + clearance[i..j].iter().sum::<f64>()
-                    + junction(&segs[j..], after_dir, costs);
+                    + junction(&segs[j..], before.after(old), costs);
                 let from = segs[i].start;
                 let to = segs[j - 1].end();
                 tries += 1;
-                // Without the map a shot can only cost more, so the map-free cost orders and
-                // prunes; the full cost and the swept check run on what is left, cheapest first.
-                let mut cheaper: Vec<(f64, Vec<Segment>)> =
-                    candidates(from, to, radius, mode, costs, false)
-                        .into_iter()
-                        .map(|(_, c)| {
-                            let d = last_direction(&c, before);
-                            (
-                                geometric_cost(&c, costs, before) + junction(&segs[j..], d, costs),
-                                c,
-                            )
-                        })
-                        .filter(|(cost, _)| *cost < old_cost - 1e-6)
-                        .collect();
-                cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let mut best: Option<(f64, Vec<Segment>)> = None;
-                for (lower, c) in cheaper {
-                    let bound = best.as_ref().map_or(old_cost - 1e-6, |b| b.0);
-                    if lower >= bound {
-                        break;
-                    }
-                    // Collision first (it stops at the first hit), then the clearance term,
-                    // which stops once the shot cannot win.
-                    if !c.iter().all(|s| checker.motion_free(&s.motion())) {
-                        continue;
-                    }
-                    let junction = lower - geometric_cost(&c, costs, before);
-                    if let Priced::Cost(cost) =
-                        model.path_within(&c, before, f64::NEG_INFINITY, bound - junction)
-                    {
-                        if cost + junction < bound {
-                            best = Some((cost + junction, c));
-                        }
-                    }
-                }
+                let rest = &segs[j..];
+                let best = best_shot(
+                    from,
+                    to,
+                    before,
+                    |d| junction(rest, d, costs),
+                    old_cost - 1e-6,
+                    shot,
+                );
                 if let Some((_, new)) = best {
                     let n = new.len();
                     segs.splice(i..j, new);
@@ -113,6 +86,61 @@ pub(crate) fn shortcut(
         }
     }
     segs
+}
+
+/// What picking a shot needs: the map, the turning radius (m), the mode and the prices.
+pub(crate) struct ShotContext<'a> {
+    pub checker: &'a CollisionChecker,
+    pub radius: f64,
+    pub mode: PlanMode,
+    pub model: &'a CostModel<'a>,
+}
+
+/// The cheapest collision-free shot from `from` to `to` after arriving in `before`, with its
+/// cost (m) including `after(direction it ends in)`, if one costs less than `bound` (m).
+pub(crate) fn best_shot(
+    from: Pose2,
+    to: Pose2,
+    before: Arrival,
+    after: impl Fn(Arrival) -> f64,
+    bound: f64,
+    ctx: &ShotContext<'_>,
+) -> Option<(f64, Vec<Segment>)> {
+    let costs = ctx.model.costs();
+    // Without the map a shot can only cost more, so the map-free cost orders and prunes; the
+    // full cost and the swept check run on what is left, cheapest first.
+    let mut cheaper: Vec<(f64, Vec<Segment>)> =
+        candidates(from, to, ctx.radius, ctx.mode, costs, false)
+            .into_iter()
+            .map(|(_, c)| {
+                let extra = after(before.after(&c));
+                (geometric_cost(&c, costs, before) + extra, c)
+            })
+            .filter(|(cost, _)| *cost < bound)
+            .collect();
+    cheaper.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best: Option<(f64, Vec<Segment>)> = None;
+    for (lower, c) in cheaper {
+        let bound = best.as_ref().map_or(bound, |b| b.0);
+        if lower >= bound {
+            break;
+        }
+        // Collision first (it stops at the first hit), then the clearance term, which stops
+        // once the shot cannot win.
+        if !c.iter().all(|s| ctx.checker.motion_free(&s.motion())) {
+            continue;
+        }
+        let extra = lower - geometric_cost(&c, costs, before);
+        if let Priced::Cost(cost) =
+            ctx.model
+                .path_within(&c, before, f64::NEG_INFINITY, bound - extra)
+        {
+            if cost + extra < bound {
+                best = Some((cost + extra, c));
+            }
+        }
+    }
+    best
 }
 
 /// Clearance terms of segments already priced: a replacement leaves most of the path as it
@@ -140,12 +168,20 @@ impl Prices<'_> {
     }
 }
 
-/// The cusp penalty owed where the rest of the path starts after arriving in `direction`.
-fn junction(rest: &[Segment], direction: i8, costs: &Costs) -> f64 {
-    match rest.iter().find(|s| !s.is_pivot()) {
-        Some(s) if direction != 0 && s.direction != direction => costs.cusp_penalty,
-        _ => 0.0,
+/// The cusp and turn-change penalties owed where the rest of the path starts after
+/// arriving as `arrival` (the rest's own changes are the same whatever came before).
+pub(crate) fn junction(rest: &[Segment], arrival: Arrival, costs: &Costs) -> f64 {
+    let mut owed = 0.0;
+    if let Some(s) = rest.iter().find(|s| !s.is_pivot()) {
+        if arrival.direction != 0 && s.direction != arrival.direction {
+            owed += costs.cusp_penalty;
+        }
     }
+    let turn = first_turn(rest, true);
+    if arrival.turn != 0 && turn != 0 && turn != arrival.turn {
+        owed += costs.turn_change_penalty;
+    }
+    owed
 }
 
 /// Fills each segment's sprocket command from the turning model.

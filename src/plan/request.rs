@@ -111,6 +111,11 @@ pub struct Costs {
     /// Cost per metre per squared curvature (m per (1/m)² per m, >= 0): `bending_weight *
     /// integral of kappa² ds` prefers wide turns over tight ones and straight over wiggles.
     pub bending_weight: f64,
+    /// Cost per change of turn direction (m, >= 0): each time the drives' curvature changes
+    /// sign (left to right or back, straights in between ignored), like Nav2 Smac's
+    /// `change_penalty`. It keeps the shots between the search's poses from bending into
+    /// S-shapes where the route bends one way.
+    pub turn_change_penalty: f64,
 }
 
 impl Default for Costs {
@@ -123,6 +128,7 @@ impl Default for Costs {
             inflation_radius: 0.6,
             clearance_decay: 3.0,
             bending_weight: 0.05,
+            turn_change_penalty: 0.5,
         }
     }
 }
@@ -187,6 +193,11 @@ impl Costs {
             ("inflation_radius", self.inflation_radius, Rule::Positive),
             ("clearance_decay", self.clearance_decay, Rule::NonNegative),
             ("bending_weight", self.bending_weight, Rule::NonNegative),
+            (
+                "turn_change_penalty",
+                self.turn_change_penalty,
+                Rule::NonNegative,
+            ),
         ]);
         match refused {
             Some((field, value, allowed)) => Err(RequestError::Cost {

@@ -8,7 +8,7 @@
 //! **Advanced API**: public for the benchmarks; [`crate::Planner`] tries these shots itself.
 
 use super::analytic::{dubins_all, reeds_shepp_all, AnalyticPath};
-use super::cost::geometric_cost;
+use super::cost::{geometric_cost, Arrival};
 use super::request::{Costs, PlanMode};
 use super::segment::{Segment, NEGLIGIBLE};
 use crate::geometry::{angle_diff, Pose2};
@@ -54,12 +54,12 @@ pub fn candidates(
             .segments_with_start(from)
             .map(|(start, s)| Segment::drive(start, s.length, s.curvature(radius), s.direction))
             .collect();
-        out.push((geometric_cost(&segs, costs, 0), segs));
+        out.push((geometric_cost(&segs, costs, Arrival::REST), segs));
     }
     if mode == PlanMode::Tracked {
         for backwards in [false, true] {
             if let Some(segs) = pivot_straight_pivot(from, to, backwards, yaw_free) {
-                out.push((geometric_cost(&segs, costs, 0), segs));
+                out.push((geometric_cost(&segs, costs, Arrival::REST), segs));
             }
         }
     }
@@ -105,14 +105,6 @@ fn pivot_straight_pivot(
     Some(segs)
 }
 
-/// The driving direction at the end of `segs`, or `before` if they do not drive.
-pub(crate) fn last_direction(segs: &[Segment], before: i8) -> i8 {
-    segs.iter()
-        .rev()
-        .find(|s| !s.is_pivot())
-        .map_or(before, |s| s.direction)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,7 +143,7 @@ mod tests {
         assert!((segs[2].heading_change() - PI / 2.0).abs() < 1e-12);
         let costs = Costs::default();
         let want = 3.0 + costs.pivot_per_radian * PI;
-        assert!((geometric_cost(&segs, &costs, 0) - want).abs() < 1e-12);
+        assert!((geometric_cost(&segs, &costs, Arrival::REST) - want).abs() < 1e-12);
     }
 
     #[test]

@@ -32,7 +32,7 @@
 //! Pivots shorter than [`MIN_PIVOT`] are folded into the run they touch: the Newton solve
 //! absorbs their heading change.
 
-use super::cost::CostModel;
+use super::cost::{Arrival, CostModel};
 use super::fine_sweep::fine_motion_free;
 use super::measures::sign_changes;
 use super::segment::{Segment, SegmentKind};
@@ -242,7 +242,8 @@ fn smooth_run(
     if largest_step == 0.0 && run.original.iter().all(|s| !s.is_pivot()) {
         return None; // one curvature: nothing to smooth
     }
-    let before = 0; // runs start from rest: no cusp inside a run
+    // Runs start from rest: no cusp inside a run, and the turn before does not change.
+    let before = Arrival::REST;
     let old_cost = model.path(&run.original, before);
     let top = widest_window(run, limits);
     let ladder = [top, 0.5 * top, 0.25 * top, 0.125 * top, LAST_WINDOW];
@@ -396,18 +397,7 @@ fn build(
     how: Correction,
 ) -> Vec<Segment> {
     let total = knots.last().map_or(0.0, |k| k.0);
-    let kappa = |s: f64, k: f64| {
-        let room = (1.0 - k.abs() / max_curvature).max(0.0);
-        match how {
-            Correction::Pieces => k * (1.0 + params[2] * room),
-            Correction::Bumps => {
-                let t = s / total;
-                let bump = params[1] * (std::f64::consts::PI * t).sin()
-                    + params[2] * (std::f64::consts::TAU * t).sin();
-                k + room * bump
-            }
-        }
-    };
+    let kappa = |s: f64, k: f64| corrected_curvature(s / total, k, params, max_curvature, how);
     // Pieces scales the constant-curvature pieces of each half (all of that half's pieces
     // when it has none), by the half's parameter.
     let first_half = |w: &[(f64, f64)]| w[0].0 + w[1].0 < total;
@@ -445,6 +435,25 @@ fn build(
         out.push(seg);
     }
     out
+}
+
+/// A knot's curvature `k` (1/m) at `t` (0..1 along the run) after the correction `params`.
+fn corrected_curvature(
+    t: f64,
+    k: f64,
+    params: [f64; 3],
+    max_curvature: f64,
+    how: Correction,
+) -> f64 {
+    let room = (1.0 - k.abs() / max_curvature).max(0.0);
+    match how {
+        Correction::Pieces => k * (1.0 + params[2] * room),
+        Correction::Bumps => {
+            let bump = params[1] * (std::f64::consts::PI * t).sin()
+                + params[2] * (std::f64::consts::TAU * t).sin();
+            k + room * bump
+        }
+    }
 }
 
 /// End pose error (x, y, yaw) of `segs` against `target`.
@@ -509,7 +518,13 @@ fn corrected(
             Correction::Pieces => p[0] > 0.5 && p[0] < 2.0 && p[1] > 0.5 && p[1] < 2.0,
             Correction::Bumps => p[0] > 0.5 && p[0] < 2.0,
         };
-        if !scales_ok || !p.iter().all(|v| v.is_finite()) {
+        // An iterate far past the curvature cap is not coming back, and its clothoids would
+        // take the integrator up to a million pieces each (a 38 s plan on a Nav2 pair).
+        let total = knots.last().map_or(0.0, |k| k.0);
+        let wild = knots.iter().any(|&(s, k)| {
+            corrected_curvature(s / total, k, p, max_curvature, how).abs() > 2.0 * max_curvature
+        });
+        if !scales_ok || wild || !p.iter().all(|v| v.is_finite()) {
             return None;
         }
         segs = make(p);
