@@ -92,6 +92,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let walled = MapHandle::new(grid);
+    // Not prepared yet: the first plan pays for the distance transform inside its budget.
+    for budget_ms in [100, 1000] {
+        let mut near = PlanRequest::new(Pose2::new(240.0, 10.0, 0.0), Pose2::new(245.0, 12.0, 0.0));
+        near.time_budget = Duration::from_millis(budget_ms);
+        let t = Instant::now();
+        let result = planner.plan(&walled, None, &near);
+        let wall = ms(t.elapsed());
+        match result {
+            Ok(r) => println!(
+                "unprepared walled map, {budget_ms} ms budget: ok in {wall:.1} ms wall, {:.1} m",
+                r.stats.length
+            ),
+            Err(e) => println!(
+                "unprepared walled map, {budget_ms} ms budget: {} after {wall:.2} ms wall",
+                e.code()
+            ),
+        }
+    }
     planner.prepare(&walled);
     for budget_ms in [1, 10, 100, 1000] {
         let goal = Pose2::new(260.0, 10.0 + budget_ms as f64 / 100.0, 0.0);

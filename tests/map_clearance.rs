@@ -77,6 +77,32 @@ fn single_obstacle_gives_euclidean_distances() {
 }
 
 #[test]
+fn a_deadline_abandons_the_transform_and_none_completes_it() {
+    let g = grid_with(301, 301, 0.1, &[(50, 50), (200, 120)]);
+    let past = std::time::Instant::now();
+    assert!(ClearanceField::compute_until(&g, Some(past)).is_none());
+    let far = past + std::time::Duration::from_secs(3600);
+    assert_eq!(
+        ClearanceField::compute_until(&g, Some(far)),
+        Some(ClearanceField::compute(&g))
+    );
+    // The shared map keeps nothing from an abandoned attempt.
+    let map = MapHandle::new(g);
+    let bare = map.heap_bytes();
+    assert!(!map.prepare_until(Some(past)));
+    assert_eq!(map.heap_bytes(), bare);
+    assert!(map.prepare_until(None));
+    assert_eq!(
+        map.clearance().distance(53, 54),
+        Some(
+            ClearanceField::compute(map.grid())
+                .distance(53, 54)
+                .unwrap()
+        )
+    );
+}
+
+#[test]
 fn unknown_policy_changes_the_field_and_the_version() {
     let mut g = grid_with(20, 20, 0.1, &[]);
     g.set(10, 10, Cell::Unknown);

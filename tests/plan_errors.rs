@@ -153,6 +153,31 @@ fn a_tiny_budget_on_a_big_map_stops_promptly() {
     }
 }
 
+#[test]
+fn an_unprepared_map_counts_its_distance_transform_against_the_budget() {
+    // The same 25 million cells, not prepared: the distance transform and the row bits take
+    // about 150 ms here, checked every 64 rows.
+    let mut g = open_map(250.0, 250.0);
+    block(&mut g, 120.0, 0.0, 121.0, 245.0);
+    let map = MapHandle::new(g);
+    let bare = map.heap_bytes();
+    let mut r = PlanRequest::new(Pose2::new(110.0, 5.0, 0.0), Pose2::new(115.0, 5.0, 0.0));
+    r.time_budget = Duration::from_millis(5);
+    let planner = planner(); // its tables are built on first use
+    let clock = Instant::now();
+    match planner.plan(&map, None, &r) {
+        Err(PlanError::Timeout { expansions: 0, .. }) => {}
+        other => panic!("{other:?}"),
+    }
+    let wall = clock.elapsed().as_secs_f64() * 1e3;
+    assert!(wall < 5.0 + 50.0, "{wall} ms");
+    // Nothing half-done is kept; with time enough the plan succeeds and the fields stay.
+    assert_eq!(map.heap_bytes(), bare);
+    r.time_budget = Duration::from_secs(10);
+    planner.plan(&map, None, &r).unwrap();
+    assert!(map.heap_bytes() >= bare + 4 * 25_000_000);
+}
+
 /// The request error of `r`, checked to be what `plan` returns and to read like a good
 /// compiler message: the field, the value and what is allowed.
 fn refused(r: &PlanRequest, field: &str, value: &str, allowed: &str) -> RequestError {

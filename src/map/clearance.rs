@@ -8,6 +8,8 @@
 
 use super::{Cell, OccupancyGrid};
 use crate::geometry::{fast_floor, Point2};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// Per-cell distance to the nearest blocked cell centre (m), computed once per map version.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +34,16 @@ impl ClearanceField {
     /// below any NaN pattern) and the row pass reads each row's counts into a row-sized
     /// scratch before overwriting it with distances.
     pub fn compute(grid: &OccupancyGrid) -> Self {
+        match Self::compute_until(grid, None) {
+            Some(field) => field,
+            None => unreachable!("without a deadline the transform always completes"),
+        }
+    }
+
+    /// [`ClearanceField::compute`], abandoned (`None`) once `deadline` passes; checked every
+    /// [`CHECK_ROWS`] rows of each pass, so it stops within about that many rows' work.
+    pub fn compute_until(grid: &OccupancyGrid, deadline: Option<Instant>) -> Option<Self> {
+        let late = || deadline.is_some_and(|d| Instant::now() >= d);
         let (w, h) = (grid.width(), grid.height());
         // Column pass: vertical distance (cells) to the nearest blocked cell or the border,
         // a row at a time against the row before (then after), branch-free so it vectorises.
@@ -42,6 +54,9 @@ impl ClearanceField {
             *out = f32::from_bits(open(*row));
         }
         for j in 1..h {
+            if j % CHECK_ROWS == 0 && late() {
+                return abandon(dist);
+            }
             let (before, current) = dist[(j - 1) * w..(j + 1) * w].split_at_mut(w);
             let row = &cells[j * w..(j + 1) * w];
             for ((out, below), &c) in current.iter_mut().zip(before.iter()).zip(row) {
@@ -52,6 +67,9 @@ impl ClearanceField {
             *out = f32::from_bits(out.to_bits().min(1));
         }
         for j in (0..h - 1).rev() {
+            if j % CHECK_ROWS == 0 && late() {
+                return abandon(dist);
+            }
             let (current, after) = dist[j * w..(j + 2) * w].split_at_mut(w);
             for (out, above) in current.iter_mut().zip(after.iter()) {
                 *out = f32::from_bits(out.to_bits().min(above.to_bits() + 1));
@@ -63,19 +81,28 @@ impl ClearanceField {
             .map_or(1, |n| n.get())
             .clamp(1, h.div_ceil(ROWS_PER_THREAD_MIN));
         let rows_per_thread = h.div_ceil(threads);
+        let stopped = AtomicBool::new(false);
         std::thread::scope(|scope| {
             for block in dist.chunks_mut(rows_per_thread * w) {
-                scope.spawn(move || row_pass(block, w, res));
+                let stopped = &stopped;
+                scope.spawn(move || {
+                    if !row_pass(block, w, res, &late) {
+                        stopped.store(true, Ordering::Relaxed);
+                    }
+                });
             }
         });
-        Self {
+        if stopped.load(Ordering::Relaxed) {
+            return abandon(dist);
+        }
+        Some(Self {
             width: w,
             height: h,
             resolution: res,
             origin: grid.origin(),
             half_diagonal: res * std::f64::consts::FRAC_1_SQRT_2,
             dist,
-        }
+        })
     }
 
     /// Heap bytes held: 4 per cell.
@@ -161,18 +188,37 @@ impl ClearanceField {
     }
 }
 
+/// Rows between two deadline checks of [`ClearanceField::compute_until`] (well under 1 ms
+/// of work on a 10000-cell-wide map; a check costs about 25 ns).
+pub const CHECK_ROWS: usize = 16;
+
+/// Gives up a partial transform: freeing a large buffer of touched pages takes milliseconds
+/// (about 8 ms for 400 MB), which a caller out of time should not wait for.
+fn abandon(dist: Vec<f32>) -> Option<ClearanceField> {
+    if dist.len() >= 1 << 22 {
+        // If no thread can be made, the closure (and the buffer) is dropped here instead.
+        let _ = std::thread::Builder::new()
+            .name("trackplan-free".into())
+            .spawn(move || drop(dist));
+    }
+    None
+}
+
 /// Fewer rows than this per thread are not worth a thread.
 const ROWS_PER_THREAD_MIN: usize = 256;
 
 /// The row pass over whole rows of `block` (width `w`): each slot holds the column distance
 /// (cells, as `u32` bits) on entry and the centre-to-centre distance (m) on exit. Sites run
-/// over x = -1..=w; the two border columns are blocked (f = 0).
-fn row_pass(block: &mut [f32], w: usize, res: f64) {
+/// over x = -1..=w; the two border columns are blocked (f = 0). False when `late` stopped it.
+fn row_pass(block: &mut [f32], w: usize, res: f64, late: &(dyn Fn() -> bool + Sync)) -> bool {
     let n = w + 2;
     let mut f = vec![0i64; n];
     let mut v = vec![0usize; n];
     let mut z = vec![Break { num: 0, den: 1 }; n];
-    for out in block.chunks_exact_mut(w) {
+    for (j, out) in block.chunks_exact_mut(w).enumerate() {
+        if j % CHECK_ROWS == CHECK_ROWS - 1 && late() {
+            return false;
+        }
         f[0] = 0;
         f[n - 1] = 0;
         for (fi, gi) in f[1..n - 1].iter_mut().zip(out.iter()) {
@@ -191,6 +237,7 @@ fn row_pass(block: &mut [f32], w: usize, res: f64) {
             *o = (d2.sqrt() * res * (1.0 - 1e-6)) as f32;
         }
     }
+    true
 }
 
 /// Where two parabolas of the envelope cross: `x = num / den` with `den > 0`, kept as a

@@ -15,6 +15,7 @@
 
 use super::{BlockedRows, ClearanceField, OccupancyGrid};
 use std::sync::{Arc, OnceLock, Weak};
+use std::time::Instant;
 
 #[derive(Debug)]
 struct MapData {
@@ -57,6 +58,29 @@ impl MapHandle {
         self.0
             .clearance
             .get_or_init(|| ClearanceField::compute(&self.0.grid))
+    }
+
+    /// Computes the distance transform and the blocked-cell bits now unless `deadline`
+    /// passes first: true when both are ready. Abandoned work is not kept (a later call
+    /// starts over); what a concurrent call finished first is used as it is.
+    pub fn prepare_until(&self, deadline: Option<Instant>) -> bool {
+        if self.0.clearance.get().is_none() {
+            match ClearanceField::compute_until(&self.0.grid, deadline) {
+                Some(field) => {
+                    let _ = self.0.clearance.set(field);
+                }
+                None => return false,
+            }
+        }
+        if self.0.rows.get().is_none() {
+            match BlockedRows::compute_until(&self.0.grid, deadline) {
+                Some(rows) => {
+                    let _ = self.0.rows.set(rows);
+                }
+                None => return false,
+            }
+        }
+        true
     }
 
     /// Blocked-cell bits (one per cell, row by row), computed on first call.

@@ -5,7 +5,9 @@
 //! Memory: `ceil(width / 64) * 8` bytes per row, 0.125 bytes per cell (12.5 MB for a
 //! 10000 x 10000 map; per-row prefix counts, which this replaced, took 4 bytes per cell).
 
+use super::clearance::CHECK_ROWS;
 use super::OccupancyGrid;
+use std::time::Instant;
 
 /// Blocked cells as bits: bit `i % 64` of word `j * words_per_row + i / 64` is set when cell
 /// `(i, j)` blocks (under the grid's unknown policy).
@@ -20,14 +22,27 @@ pub struct BlockedRows {
 impl BlockedRows {
     /// Packs the grid once per map version (O(cells)).
     pub fn compute(grid: &OccupancyGrid) -> Self {
+        match Self::compute_until(grid, None) {
+            Some(rows) => rows,
+            None => unreachable!("without a deadline the packing always completes"),
+        }
+    }
+
+    /// [`BlockedRows::compute`], abandoned (`None`) once `deadline` passes (checked every
+    /// [`CHECK_ROWS`] rows).
+    pub fn compute_until(grid: &OccupancyGrid, deadline: Option<Instant>) -> Option<Self> {
         let (w, h) = (grid.width(), grid.height());
         let words_per_row = w.div_ceil(64);
         let mut bits = vec![0u64; words_per_row * h];
-        for (row, out) in grid
+        for (j, (row, out)) in grid
             .cells()
             .chunks_exact(w)
             .zip(bits.chunks_exact_mut(words_per_row))
+            .enumerate()
         {
+            if j % CHECK_ROWS == CHECK_ROWS - 1 && deadline.is_some_and(|d| Instant::now() >= d) {
+                return None;
+            }
             for (cells, word) in row.chunks(64).zip(out.iter_mut()) {
                 *word = cells
                     .iter()
@@ -35,12 +50,12 @@ impl BlockedRows {
                     .fold(0u64, |acc, (k, &c)| acc | ((grid.blocks(c) as u64) << k));
             }
         }
-        Self {
+        Some(Self {
             width: w,
             height: h,
             words_per_row,
             bits,
-        }
+        })
     }
 
     /// Heap bytes held (the bit words), for memory accounting.

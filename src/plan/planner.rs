@@ -155,9 +155,9 @@ impl Planner {
     }
 
     /// Prepares `map` now instead of inside a plan's budget: its distance transform and row
-    /// counts (whole-map work that the first plan on an unprepared map does before its budget
-    /// is checked), and the 2D heuristic's passable grid for the footprint without a safety
-    /// margin. The grid's tiles and the per-goal distance fields are made lazily inside each
+    /// bits (whole-map work that the first plan on an unprepared map otherwise does inside
+    /// its budget, answering `Timeout` if the budget runs out first), and the 2D heuristic's
+    /// passable grid for the footprint without a safety margin. The grid's tiles and the per-goal distance fields are made lazily inside each
     /// search's budget, in proportion to the area it reaches.
     pub fn prepare(&self, map: &MapHandle) {
         map.clearance();
@@ -240,6 +240,14 @@ impl Planner {
         let started = Instant::now();
         let request = normalise(request)?;
         self.check_map_size(map)?;
+        // Whole-map work on a map not prepared yet counts against the budget too.
+        if !map.prepare_until(started.checked_add(request.time_budget)) {
+            return Err(PlanError::Timeout {
+                elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+                expansions: 0,
+                closest: None,
+            });
+        }
         let with_points = |c: CollisionChecker| match &obstacles {
             Some(o) => c.with_obstacles(o.clone()),
             None => c,
@@ -252,16 +260,28 @@ impl Planner {
             .with_slip(self.slip.clone());
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
-        // The search stops early enough to leave post-processing its share of the budget.
+        // The search stops early enough to leave post-processing its share of the budget,
+        // sized by the 2D route's cost from the start (what the search's first heuristic
+        // call settles anyway; at least the straight distance).
+        let start = request.start.position();
+        let straight = start.distance(request.goal.position());
+        let at_most = request
+            .time_budget
+            .saturating_sub(post_reserve(&request, straight));
+        distance.begin(map, start, started.checked_add(at_most));
+        let route = distance.distance(start);
+        let metres = if route.is_finite() {
+            route.max(straight)
+        } else {
+            straight
+        };
         let searching = PlanRequest {
-            time_budget: request.time_budget.saturating_sub(post_reserve(&request)),
+            time_budget: request
+                .time_budget
+                .saturating_sub(post_reserve(&request, metres)),
             ..request.clone()
         };
-        distance.begin(
-            map,
-            request.start.position(),
-            started.checked_add(searching.time_budget),
-        );
+        distance.begin(map, start, started.checked_add(searching.time_budget));
         let searched = self.search(&checker, &mut distance, &searching, started);
         if let Some(shared) = cached {
             give_back(&shared, distance);
@@ -664,11 +684,10 @@ struct Searched {
 }
 
 /// The part of the budget kept for smoothing and the result's measures: the search and
-/// shortcutting stop before it. 3 ms plus 15 µs per metre from start to goal (sized from
-/// timing the steps once on Nav2 plans of about 46 m and on the big-map example's 661 m plan),
-/// at most half the budget.
-fn post_reserve(request: &PlanRequest) -> Duration {
-    let metres = request.start.position().distance(request.goal.position());
+/// shortcutting stop before it. 3 ms plus 15 µs per metre of the expected path (`metres`;
+/// sized from timing the steps once on Nav2 plans of about 46 m and on the big-map example's
+/// 661 m plan), at most half the budget.
+fn post_reserve(request: &PlanRequest, metres: f64) -> Duration {
     Duration::from_secs_f64(3e-3 + 15e-6 * metres).min(request.time_budget / 2)
 }
 
