@@ -1,9 +1,11 @@
 //! Hybrid A* over turning-model arcs.
 //!
-//! - `planner.rs`: the entry point, [`Planner::plan`].
+//! - `planner.rs`: the entry point, [`Planner::plan`], with its caches; `planner/passes.rs`
+//!   (the search passes) and `planner/finish.rs` (shortcut, smoothing, the result).
 //! - `request.rs`, `error.rs`, `result.rs`, [`segment`]: what goes in ([`PlanRequest`],
 //!   [`PlannerConfig`]) and comes out ([`PlanResult`], [`PlanError`], [`Segment`]).
-//! - `cost.rs`: the one cost model (length, reverse, cusps, pivots, bending, clearance).
+//! - `cost.rs`: the one cost model (length, reverse, cusps, pivots, bending, turn changes,
+//!   clearance).
 //! - `search.rs`: the A* core, generic over the problem.
 //! - `hybrid.rs`: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.

@@ -3,27 +3,22 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
-use super::cost::{Arrival, CostModel};
-use super::error::{Approach, ConfigError, NoPathReason, PlanError};
-use super::fine_sweep::fine_motion_free;
-use super::hybrid::HybridProblem;
-use super::measures;
+use super::error::{ConfigError, PlanError};
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
-use super::postprocess::{assign_sprockets, cusps, shortcut, ShotContext};
 use super::primitives::arc_command;
 use super::primitives::PrimitiveSet;
 use super::request::{PlanMode, PlanRequest, PlannerConfig};
-use super::result::{PlanResult, PlanStats};
-use super::search::{search, Outcome, Stop};
-use super::segment::{sample_along, PathSample, Segment};
-use super::smooth::{smooth, SmoothLimits};
-use super::tight::FineMoves;
+use super::result::PlanResult;
+use super::smooth::SmoothLimits;
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCurve};
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
+
+mod finish;
+mod passes;
 
 /// A shared, lazily completed goal distance field.
 type SharedField = Arc<Mutex<LazyDistance>>;
@@ -364,228 +359,6 @@ impl Planner {
         }
     }
 
-    /// Hybrid A* in passes: the lattice (fine only at tight spots), then, when that
-    /// exhausts and the 2D relaxation leaves the goal reachable, the refining pass that
-    /// checks every rejected move with the exact fine sweep. Returns the raw segments.
-    fn search(
-        &self,
-        checker: &CollisionChecker,
-        distance: &mut LazyDistance,
-        request: &PlanRequest,
-        started: Instant,
-    ) -> Result<Searched, PlanError> {
-        let table = match request.mode {
-            PlanMode::Forward => self.curve_table(CurveKind::Dubins),
-            _ => self.curve_table(CurveKind::ReedsShepp),
-        };
-        let primitives = self.primitives(request.mode);
-        let (w, h) = checker.map().grid().extent();
-        let fine = FineMoves::new(
-            primitives,
-            request.mode,
-            checker.map().grid().origin(),
-            self.config.cell,
-            self.config.yaw_bins,
-            w.max(h),
-        );
-        let mut problem = HybridProblem::new(
-            checker,
-            primitives,
-            table,
-            distance,
-            request,
-            &fine,
-            &self.config,
-            self.min_radius(),
-            started,
-        );
-        let start = problem.start();
-        let mut outcome = search(&mut problem, start, self.config.heuristic_weight);
-        if let Outcome::Exhausted {
-            expansions,
-            closest: Some(_),
-        } = outcome
-        {
-            problem.next_pass(true, expansions);
-            outcome = search(&mut problem, start, self.config.heuristic_weight);
-        }
-        let total = |n: usize| problem.spent + n;
-        let (path, finished, expansions) = match outcome {
-            Outcome::Found {
-                path,
-                finished,
-                expansions,
-            } => (path, finished, total(expansions)),
-            Outcome::Exhausted {
-                expansions,
-                closest,
-            } => {
-                return Err(PlanError::NoValidPath {
-                    expansions: total(expansions),
-                    reason: if closest.is_none() {
-                        NoPathReason::Unreachable2D
-                    } else {
-                        NoPathReason::SearchExhausted
-                    },
-                })
-            }
-            Outcome::Stopped {
-                reason: Stop::Cancelled,
-                expansions,
-                ..
-            } => {
-                return Err(PlanError::Cancelled {
-                    expansions: total(expansions),
-                })
-            }
-            Outcome::Stopped {
-                reason: Stop::Budget,
-                expansions,
-                closest,
-            } => {
-                return Err(PlanError::Timeout {
-                    elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
-                    expansions: total(expansions),
-                    closest: closest.map(|s| Approach {
-                        pose: s.pose,
-                        distance: s.pose.position().distance(request.goal.position()),
-                    }),
-                })
-            }
-        };
-        // Rebuild the exact geometry of the move chain, then the analytic tail.
-        let mut raw: Vec<Segment> = path
-            .windows(2)
-            .filter_map(|w| {
-                problem.step(w[0].0.pose, w[1].1.expect("non-start nodes have actions"))
-            })
-            .collect();
-        if finished {
-            raw.append(&mut problem.tail);
-        }
-        Ok(Searched {
-            raw,
-            expansions,
-            shots: problem.shots,
-        })
-    }
-
-    /// Shortcuts the raw path, re-checks every segment and assigns sprocket commands.
-    fn post_process(
-        &self,
-        raw: Vec<Segment>,
-        checker: &CollisionChecker,
-        request: &PlanRequest,
-        deadline: Option<Instant>,
-    ) -> Result<Vec<Segment>, PlanError> {
-        let model = CostModel::new(&request.costs, checker);
-        let shot = ShotContext {
-            checker,
-            radius: self.min_radius(),
-            mode: request.mode,
-            model: &model,
-        };
-        let mut segments = shortcut(raw.clone(), &shot, self.config.shortcut_attempts, deadline);
-        segments = smooth(&segments, checker, &model, self.smooth_limits);
-        let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
-        let continuous = |segs: &[Segment]| measures::max_curvature_jump(segs) <= STEP_TOLERANCE;
-        if !free(&segments) || !continuous(&segments) {
-            // Never return an unchecked path, and avoid a curvature step the smoother could
-            // not remove (a shot hugging an obstacle): the search's own (checked) chain,
-            // smoothed, may do better; otherwise it is the fallback for an unchecked path.
-            let raw = super::segment::merge(&raw);
-            let alternative = smooth(&raw, checker, &model, self.smooth_limits);
-            let alternative_free = free(&alternative);
-            if !free(&segments) || (alternative_free && continuous(&alternative)) {
-                segments = if alternative_free { alternative } else { raw };
-            }
-        }
-        assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
-        Ok(segments)
-    }
-
-    /// The result: segments, dense poses and statistics.
-    #[allow(clippy::too_many_arguments)]
-    fn assemble(
-        &self,
-        map: &MapHandle,
-        exact: &CollisionChecker,
-        checker: &CollisionChecker,
-        request: &PlanRequest,
-        segments: Vec<Segment>,
-        expansions: usize,
-        shots: usize,
-        margin: f64,
-        started: Instant,
-    ) -> PlanResult {
-        let res = map.grid().resolution();
-        let samples = if segments.is_empty() {
-            vec![PathSample {
-                pose: request.start,
-                curvature: 0.0,
-                direction: 0,
-            }]
-        } else {
-            sample_along(&segments, res, res / self.footprint.circumscribed_radius())
-        };
-        let path_yaw: Vec<f64> = samples.iter().map(|p| p.pose.yaw).collect();
-        let last = samples.len().saturating_sub(1);
-        // The first and last poses are at rest, where there is no side slip: they are the
-        // request's start and goal.
-        let poses: Vec<Pose2> = samples
-            .iter()
-            .enumerate()
-            .map(|(k, p)| match p.direction {
-                _ if k == 0 || k == last => p.pose,
-                0 => p.pose,
-                d => Pose2::new(
-                    p.pose.x,
-                    p.pose.y,
-                    wrap_angle(p.pose.yaw + self.slip.at(p.curvature, d)),
-                ),
-            })
-            .collect();
-        let stats = PlanStats {
-            planning_ms: 0.0,
-            expansions,
-            shots,
-            safety_margin: margin,
-            // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
-            length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
-            reverse_length: 0.0
-                + segments
-                    .iter()
-                    .filter(|s| !s.is_pivot() && s.direction < 0)
-                    .map(|s| s.length)
-                    .sum::<f64>(),
-            cusps: cusps(&segments),
-            pivot_angle: 0.0
-                + segments
-                    .iter()
-                    .filter(|s| s.is_pivot())
-                    .map(|s| s.length)
-                    .sum::<f64>(),
-            min_clearance: measures::min_clearance(exact, &poses),
-            total_turning: measures::total_turning(&segments),
-            bending_energy: measures::bending_energy(&segments),
-            curvature_sign_changes: measures::sign_changes(&segments),
-            max_curvature_jump: measures::max_curvature_jump(&segments),
-            segments: segments.len(),
-            cost: CostModel::new(&request.costs, checker).path(&segments, Arrival::REST),
-        };
-        // Timed last: the measures above are part of the answer.
-        let stats = PlanStats {
-            planning_ms: started.elapsed().as_secs_f64() * 1e3,
-            ..stats
-        };
-        PlanResult {
-            segments,
-            poses,
-            path_yaw,
-            stats,
-        }
-    }
-
     fn check_ends(&self, checker: &CollisionChecker, r: &PlanRequest) -> Result<(), PlanError> {
         let (s, g) = (r.start, r.goal);
         if !checker.in_bounds(s.position()) {
@@ -646,9 +419,6 @@ fn slip_curve(model: &TurningModel) -> Result<SlipCurve, PlannerError> {
     }
 }
 
-/// Largest curvature step (1/m) between drives in one direction that counts as continuous.
-const STEP_TOLERANCE: f64 = 0.01;
-
 /// The smoother's limits: the curvature cap, and the window per unit curvature step that
 /// makes a step's ramp drivable at top speed within the sprocket acceleration limit.
 fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits, PlannerError> {
@@ -674,13 +444,6 @@ fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits
         max_curvature: kmax,
         window_per_curvature: slope * top * top / vehicle.max_sprocket_accel,
     })
-}
-
-/// What the search hands to post-processing.
-struct Searched {
-    raw: Vec<Segment>,
-    expansions: usize,
-    shots: usize,
 }
 
 /// The part of the budget kept for smoothing and the result's measures: the search and
