@@ -12,7 +12,7 @@
 //! dodge the penalty) `turn_change_penalty`. [`geometric_cost`] is the same without the map (no clearance term), for
 //! ordering candidates before any collision check.
 
-use super::measures::turn_changes;
+use super::measures::SIGN_DEADBAND;
 use super::request::Costs;
 use super::segment::Segment;
 use crate::map::CollisionChecker;
@@ -27,9 +27,13 @@ pub const CLEARANCE_STEP: f64 = 0.3;
 pub struct Arrival {
     /// Last driving direction: +1 forward, -1 reverse, 0 before any driving.
     pub direction: i8,
-    /// Last turn direction (a drive's curvature beyond
-    /// [`crate::plan::measures::SIGN_DEADBAND`], or a pivot): +1 left, -1 right, 0 none yet.
+    /// Last turn direction (a drive's curvature beyond [`SIGN_DEADBAND`], or a pivot between
+    /// drives): +1 left, -1 right, 0 none yet.
     pub turn: i8,
+    /// Direction of the pivot since the last drive (+1 counterclockwise, -1, or 0): it counts
+    /// as a turn once driving resumes, so pivots at the start and the goal, where the vehicle
+    /// is at rest anyway, owe no turn change, and a pivot in the middle cannot dodge one.
+    pub pivot: i8,
 }
 
 impl Arrival {
@@ -37,19 +41,66 @@ impl Arrival {
     pub const REST: Arrival = Arrival {
         direction: 0,
         turn: 0,
+        pivot: 0,
     };
 
     /// How the path arrives after driving `segs` from here.
     pub fn after(self, segs: &[Segment]) -> Arrival {
-        let direction = segs
-            .iter()
-            .rev()
-            .find(|s| !s.is_pivot())
-            .map_or(self.direction, |s| s.direction);
-        Arrival {
-            direction,
-            turn: turn_changes(segs, self.turn, true).1,
+        self.through(segs, usize::MAX).1
+    }
+
+    /// Turn changes along `segs` from here, counting until `drives_with_turn` drives that
+    /// have a turn direction are passed, and the arrival after them.
+    fn through(self, segs: &[Segment], drives_with_turn: usize) -> (usize, Arrival) {
+        let mut at = self;
+        let mut changes = 0;
+        let mut seen = 0;
+        let mut turn_to = |at: &mut Arrival, sign: i8| {
+            if at.turn != 0 && sign != at.turn {
+                changes += 1;
+            }
+            at.turn = sign;
+        };
+        for s in segs {
+            if seen >= drives_with_turn {
+                break;
+            }
+            if s.is_pivot() {
+                if s.length >= SIGN_DEADBAND {
+                    at.pivot = if s.heading_change() > 0.0 { 1 } else { -1 };
+                }
+                continue;
+            }
+            // Driving resumes: a pivot since the last drive turned the vehicle, unless it
+            // was at rest before it (the start).
+            let pivot = at.pivot;
+            if pivot != 0 && at.direction != 0 {
+                turn_to(&mut at, pivot);
+            }
+            at.pivot = 0;
+            let mut signed = false;
+            for k in [s.curvature, s.curvature_end] {
+                if k.abs() >= SIGN_DEADBAND {
+                    turn_to(&mut at, if k > 0.0 { 1 } else { -1 });
+                    signed = true;
+                }
+            }
+            seen += usize::from(signed);
+            at.direction = s.direction;
         }
+        (changes, at)
+    }
+
+    /// Turn changes along `segs` from here.
+    pub fn turn_changes(self, segs: &[Segment]) -> usize {
+        self.through(segs, usize::MAX).0
+    }
+
+    /// Turn changes from here up to and including the first drive of `rest` with a turn
+    /// direction: what arriving as `self` adds where `rest` begins (after that drive the
+    /// count no longer depends on how the path arrived).
+    pub fn changes_into(self, rest: &[Segment]) -> usize {
+        self.through(rest, 1).0
     }
 }
 
@@ -177,7 +228,7 @@ pub fn bending(k0: f64, k1: f64, length: f64) -> f64 {
 
 /// Cost of `segs` (m) without the clearance term, after arriving as `before`.
 pub fn geometric_cost(segs: &[Segment], costs: &Costs, before: Arrival) -> f64 {
-    let mut total = costs.turn_change_penalty * turn_changes(segs, before.turn, true).0 as f64;
+    let mut total = costs.turn_change_penalty * before.turn_changes(segs) as f64;
     let mut direction = before.direction;
     for s in segs {
         if s.is_pivot() {
@@ -252,7 +303,7 @@ mod tests {
         // Arriving in reverse owes a cusp at the start.
         let reversing = Arrival {
             direction: -1,
-            turn: 0,
+            ..Arrival::REST
         };
         let cost = geometric_cost(&[a, b, d], &c, reversing);
         assert!((cost - want - c.cusp_penalty).abs() < 1e-12);
@@ -269,18 +320,42 @@ mod tests {
         let cost = geometric_cost(&s_bend, &c, Arrival::REST);
         assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
         // Arriving from a right turn adds one more change; from a left turn none.
-        let from = |turn| Arrival { direction: 1, turn };
+        let from = |turn| Arrival {
+            direction: 1,
+            turn,
+            pivot: 0,
+        };
         let cost = geometric_cost(&s_bend, &c, from(-1));
         assert!((cost - plain - 2.0 * c.turn_change_penalty).abs() < 1e-12);
         let cost = geometric_cost(&s_bend, &c, from(1));
         assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
         assert_eq!(Arrival::REST.after(&s_bend), from(-1));
-        // Straights leave the arrival's turn as it was; a pivot turns like an arc.
         assert_eq!(from(1).after(&[straight]), from(1));
-        let pivot = Segment::pivot(right.end(), -1.0);
-        assert_eq!(from(1).after(&[straight, pivot]), from(-1));
-        let cost = geometric_cost(&[left, pivot], &c, Arrival::REST);
+        // A pivot between drives turns like an arc (one right between two lefts: two
+        // changes); one at the start or the end, at rest anyway, owes nothing.
+        let pivot = |at: Pose2| Segment::pivot(at, -1.0);
+        let p = pivot(left.end());
+        let after_p = Segment::drive(p.end(), 1.0, 0.5, 1);
+        let plain = 2.0 + 2.0 * c.bending_weight * 0.25 + c.pivot_per_radian;
+        let cost = geometric_cost(&[left, p, after_p], &c, Arrival::REST);
+        assert!((cost - plain - 2.0 * c.turn_change_penalty).abs() < 1e-12);
+        let pending = Arrival {
+            pivot: -1,
+            ..from(1)
+        };
+        assert_eq!(Arrival::REST.after(&[left, p]), pending);
         let plain = 1.0 + c.bending_weight * 0.25 + c.pivot_per_radian;
-        assert!((cost - plain - c.turn_change_penalty).abs() < 1e-12);
+        let cost = geometric_cost(&[left, p], &c, Arrival::REST);
+        assert!((cost - plain).abs() < 1e-12);
+        let start = pivot(Pose2::default());
+        let cost = geometric_cost(
+            &[start, Segment::drive(start.end(), 1.0, 0.5, 1)],
+            &c,
+            Arrival::REST,
+        );
+        assert!((cost - plain).abs() < 1e-12);
+        // Where a rest of the path begins: the pending pivot and the first turn count.
+        assert_eq!(pending.changes_into(&[straight, after_p, right]), 2);
+        assert_eq!(from(1).changes_into(&[straight, after_p, right]), 0);
     }
 }

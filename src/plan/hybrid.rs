@@ -194,7 +194,11 @@ impl<'a> HybridProblem<'a> {
     /// changes) far below the cost (a turn-change penalty of 1 m made the 20 % Nav2 map's
     /// plans 5x slower). The state still carries its turn for the analytic shots.
     fn step_cost(&self, arrival: Arrival, seg: &Segment) -> f64 {
-        let lattice = Arrival { turn: 0, ..arrival };
+        let lattice = Arrival {
+            turn: 0,
+            pivot: 0,
+            ..arrival
+        };
         self.cost_model().segment(seg, lattice)
     }
 

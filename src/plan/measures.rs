@@ -41,45 +41,20 @@ pub fn bending_energy(segments: &[Segment]) -> f64 {
 
 /// Sign changes of the drives' curvature along the path, skipping [`SIGN_DEADBAND`].
 pub fn sign_changes(segments: &[Segment]) -> usize {
-    turn_changes(segments, 0, false).0
-}
-
-/// Changes of turn direction along `segments` after arriving turning `before` (+1 left, -1
-/// right, 0 none yet), and the last turn direction (`before` if none): the signs of the
-/// drives' curvature beyond [`SIGN_DEADBAND`], and with `pivots` also the pivots' (+1
-/// counterclockwise).
-pub(crate) fn turn_changes(segments: &[Segment], before: i8, pivots: bool) -> (usize, i8) {
-    let mut last = before;
+    let mut last = 0.0f64;
     let mut n = 0;
-    for sign in turns(segments, pivots) {
-        if last != 0 && sign != last {
-            n += 1;
-        }
-        last = sign;
-    }
-    (n, last)
-}
-
-/// The first turn direction along `segments` as [`turn_changes`] reads them (0 if none).
-pub(crate) fn first_turn(segments: &[Segment], pivots: bool) -> i8 {
-    turns(segments, pivots).next().unwrap_or(0)
-}
-
-/// The turn directions along `segments`, in order (see [`turn_changes`]).
-fn turns(segments: &[Segment], pivots: bool) -> impl Iterator<Item = i8> + '_ {
-    let sign = |k: f64| if k > 0.0 { 1 } else { -1 };
-    segments
-        .iter()
-        .filter(move |s| pivots || !s.is_pivot())
-        .flat_map(|s| {
-            if s.is_pivot() {
-                [s.heading_change(), 0.0]
-            } else {
-                [s.curvature, s.curvature_end]
+    for s in segments.iter().filter(|s| !s.is_pivot()) {
+        for k in [s.curvature, s.curvature_end] {
+            if k.abs() < SIGN_DEADBAND {
+                continue;
             }
-        })
-        .filter(|k| k.abs() >= SIGN_DEADBAND)
-        .map(sign)
+            if last != 0.0 && k.signum() != last {
+                n += 1;
+            }
+            last = k.signum();
+        }
+    }
+    n
 }
 
 /// Vertices of a polyline turning less than this (rad) have no turn direction for

@@ -2,7 +2,6 @@
 //! validation and statistics.
 
 use super::cost::{geometric_cost, Arrival, CostModel, Priced};
-use super::measures::first_turn;
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
 use super::segment::{merge, Segment};
@@ -177,11 +176,7 @@ pub(crate) fn junction(rest: &[Segment], arrival: Arrival, costs: &Costs) -> f64
             owed += costs.cusp_penalty;
         }
     }
-    let turn = first_turn(rest, true);
-    if arrival.turn != 0 && turn != 0 && turn != arrival.turn {
-        owed += costs.turn_change_penalty;
-    }
-    owed
+    owed + costs.turn_change_penalty * arrival.changes_into(rest) as f64
 }
 
 /// Fills each segment's sprocket command from the turning model.
