@@ -86,6 +86,8 @@ struct ShapeRow {
     total_turning: f64,
     /// Heading change pivoted in place (rad): a stop each time.
     pivot_angle: f64,
+    /// Pivots between the first and the last drive: stops the ends do not already make.
+    inner_pivots: usize,
     bending_energy: f64,
     sign_changes: usize,
     segments: usize,
@@ -121,6 +123,15 @@ impl ShapeRow {
             interior_clearance,
             total_turning: s.total_turning,
             pivot_angle: s.pivot_angle,
+            inner_pivots: {
+                let drives = || r.segments.iter().enumerate().filter(|(_, s)| !s.is_pivot());
+                match (drives().next(), drives().next_back()) {
+                    (Some((a, _)), Some((b, _))) => {
+                        r.segments[a..b].iter().filter(|s| s.is_pivot()).count()
+                    }
+                    _ => 0,
+                }
+            },
             bending_energy: s.bending_energy,
             sign_changes: s.curvature_sign_changes,
             segments: s.segments,
@@ -294,18 +305,19 @@ fn opt(x: Option<f64>) -> String {
 fn write_csv(file: &std::path::Path, rows: &[Row]) -> Result<(), CliError> {
     let mut text = String::from(
         "start_x,start_y,start_yaw,goal_x,goal_y,goal_yaw,status,planning_ms,length,reference,ratio,cusps,\
-         min_clearance,interior_clearance,total_turning,pivot_angle,bending_energy,curvature_sign_changes,segments\n",
+         min_clearance,interior_clearance,total_turning,pivot_angle,inner_pivots,bending_energy,curvature_sign_changes,segments\n",
     );
     for r in rows {
         let shape = r.shape.map_or_else(
-            || ",,,,,,".to_string(),
+            || ",,,,,,,".to_string(),
             |h| {
                 format!(
-                    "{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{}",
                     h.min_clearance,
                     h.interior_clearance,
                     h.total_turning,
                     h.pivot_angle,
+                    h.inner_pivots,
                     h.bending_energy,
                     h.sign_changes,
                     h.segments
@@ -370,6 +382,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         "interior_clearance_mean": finite(mean(shapes.iter().map(|h| h.interior_clearance))),
         "total_turning_mean": finite(mean(shapes.iter().map(|h| h.total_turning))),
         "pivot_angle_mean": finite(mean(shapes.iter().map(|h| h.pivot_angle))),
+        "inner_pivots_mean": finite(mean(shapes.iter().map(|h| h.inner_pivots as f64))),
         "bending_energy_mean": finite(mean(shapes.iter().map(|h| h.bending_energy))),
         "curvature_sign_changes_mean": finite(mean(shapes.iter().map(|h| h.sign_changes as f64))),
         "reference_sign_changes_mean": finite(mean(
@@ -394,6 +407,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
                     "interior_clearance": r.shape.map(|h| h.interior_clearance),
                     "total_turning": r.shape.map(|h| h.total_turning),
                     "pivot_angle": r.shape.map(|h| h.pivot_angle),
+                    "inner_pivots": r.shape.map(|h| h.inner_pivots),
                     "bending_energy": r.shape.map(|h| h.bending_energy),
                     "curvature_sign_changes": r.shape.map(|h| h.sign_changes),
                     "reference_sign_changes": r.reference_sign_changes,
@@ -441,7 +455,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     outln!(
         "{} pairs, {:.1} % succeeded; time ms mean {}, median {}, p95 {}, max {}; \
          length m mean {}, 2D reference m mean {}, ratio mean {}; cusps mean {}; \
-         clearance m mean {} (away from the ends {}); turning rad mean {} (pivoted {}); \
+         clearance m mean {} (away from the ends {}); turning rad mean {} (pivoted {}, pivots between drives {}); \
          bending 1/m mean {}; \
          curvature sign changes mean {} (2D reference route {}); segments mean {}; \
          largest curvature jump {} 1/m",
@@ -459,6 +473,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         num("interior_clearance_mean", 3),
         num("total_turning_mean", 2),
         num("pivot_angle_mean", 2),
+        num("inner_pivots_mean", 2),
         num("bending_energy_mean", 2),
         num("curvature_sign_changes_mean", 2),
         num("reference_sign_changes_mean", 2),
