@@ -257,3 +257,63 @@ fn nav2_pairs_meet_the_shape_targets() {
     assert!(clear >= 0.12, "mean interior clearance {clear} m");
     assert!(bend <= 5.8, "mean bending energy {bend} 1/m");
 }
+
+#[test]
+fn a_sideways_offset_is_one_turn_back_or_two_pivots_at_rest_not_an_s_bend() {
+    // An open 20 m square; the goal 10 m ahead and 1 m to the left, same heading. Driving
+    // only (forward mode) it needs a left turn and a right turn back: exactly one change of
+    // curvature sign, whatever the path. A tracked vehicle can turn in place at both ends,
+    // where it is at rest anyway, and drive straight; the turn-change penalty (0.5 m) makes
+    // that the cheaper plan, and without it the search's S-bend is kept.
+    let map = MapHandle::new(plan_common::open_map(20.0, 20.0));
+    let request = PlanRequest::new(Pose2::new(4.0, 9.0, 0.0), Pose2::new(14.0, 10.0, 0.0));
+    let sign_changes_from_poses = |plan: &PlanResult| {
+        // Turn direction from three consecutive dense positions (the poses' own yaw carries
+        // side slip), independent of the segments; pivots do not move, so they drop out.
+        let mut points: Vec<Point2> = plan.poses.iter().map(|p| p.position()).collect();
+        points.dedup_by(|a, b| a.distance(*b) < 1e-9);
+        let mut last = 0.0f64;
+        let mut n = 0;
+        for w in points.windows(3) {
+            let (ax, ay) = (w[1].x - w[0].x, w[1].y - w[0].y);
+            let (bx, by) = (w[2].x - w[1].x, w[2].y - w[1].y);
+            let turn = (ax * by - ay * bx).atan2(ax * bx + ay * by);
+            if turn.abs() < 1e-5 {
+                continue; // straight
+            }
+            if last != 0.0 && turn.signum() != last {
+                n += 1;
+            }
+            last = turn.signum();
+        }
+        n
+    };
+    let forward = request
+        .clone()
+        .with_mode(trackplan::plan::PlanMode::Forward);
+    let plan = planner().plan(&map, None, &forward).unwrap();
+    assert_valid(&map, &forward, &plan);
+    assert_eq!(plan.stats.curvature_sign_changes, 1);
+    assert_eq!(sign_changes_from_poses(&plan), 1);
+
+    let plan = planner().plan(&map, None, &request).unwrap();
+    assert_valid(&map, &request, &plan);
+    assert_eq!(plan.stats.curvature_sign_changes, 0, "{:?}", plan.segments);
+    assert_eq!(sign_changes_from_poses(&plan), 0);
+    let drives: Vec<&Segment> = plan.segments.iter().filter(|s| !s.is_pivot()).collect();
+    assert!(drives.iter().all(|s| s.curvature.abs() < 1e-9));
+    let first = plan.segments.iter().position(|s| !s.is_pivot()).unwrap();
+    let last = plan.segments.iter().rposition(|s| !s.is_pivot()).unwrap();
+    assert!(plan.segments[first..=last].iter().all(|s| !s.is_pivot()));
+    // Pivots at both ends, each about atan(1 / 10).
+    assert!((plan.stats.pivot_angle - 2.0 * 0.1f64.atan()).abs() < 0.02);
+
+    let mut free_turns = request.clone();
+    free_turns.costs.turn_change_penalty = 0.0;
+    let plan = planner().plan(&map, None, &free_turns).unwrap();
+    assert!(
+        plan.stats.curvature_sign_changes >= 1,
+        "{:?}",
+        plan.segments
+    );
+}
