@@ -32,6 +32,7 @@ pub mod obstacle_heuristic;
 pub(crate) mod planner;
 pub(crate) mod postprocess;
 pub mod primitives;
+pub(crate) mod relax;
 pub(crate) mod request;
 pub(crate) mod result;
 pub(crate) mod search;

@@ -9,6 +9,7 @@ use crate::plan::error::PlanError;
 use crate::plan::fine_sweep::fine_motion_free;
 use crate::plan::measures;
 use crate::plan::postprocess::{assign_sprockets, cusps, shortcut, ShotContext};
+use crate::plan::relax::relax_joints;
 use crate::plan::request::PlanRequest;
 use crate::plan::result::{PlanResult, PlanStats};
 use crate::plan::segment::{merge, sample_along, PathSample, Segment};
@@ -34,6 +35,11 @@ impl Planner {
             model: &model,
         };
         let mut segments = shortcut(raw.clone(), &shot, self.config.shortcut_attempts, deadline);
+        // The shots' joints are search poses at lattice headings: turn them where that
+        // saves an S-bend (or any cost), within the same share of the budget.
+        let mut anchors: Vec<Pose2> = raw.iter().map(|s| s.start).collect();
+        anchors.extend(raw.last().map(|s| s.end()));
+        segments = relax_joints(segments, &anchors, &shot, deadline);
         segments = smooth(&segments, checker, &model, self.smooth_limits);
         let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
         let continuous = |segs: &[Segment]| measures::max_curvature_jump(segs) <= STEP_TOLERANCE;
