@@ -96,7 +96,7 @@ pub(crate) struct ShotContext<'a> {
 }
 
 /// The cheapest collision-free shot from `from` to `to` after arriving in `before`, with its
-/// cost (m) including `after(direction it ends in)`, if one costs less than `bound` (m).
+/// cost (m) including `after(how it arrives at its end)`, if one costs less than `bound` (m).
 pub(crate) fn best_shot(
     from: Pose2,
     to: Pose2,
