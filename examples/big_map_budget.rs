@@ -17,6 +17,31 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
+/// Plans and prints the outcome under `label`: wall time against the budget, expansions and
+/// length, or the error.
+fn report(
+    planner: &Planner,
+    map: &MapHandle,
+    label: &str,
+    request: &PlanRequest,
+    points: Option<Arc<PointObstacles>>,
+) {
+    let t = Instant::now();
+    let result = planner.plan(map, points, request);
+    let wall = ms(t.elapsed());
+    let budget = ms(request.time_budget);
+    match result {
+        Ok(r) => println!(
+            "{label}: ok in {wall:.1} ms wall (budget {budget:.0} ms), {} expansions, {:.1} m",
+            r.stats.expansions, r.stats.length
+        ),
+        Err(e) => println!(
+            "{label}: {} after {wall:.2} ms wall (budget {budget:.0} ms): {e}",
+            e.code()
+        ),
+    }
+}
+
 /// 500 m x 500 m of free space at 5 cm.
 fn empty_map() -> Result<OccupancyGrid, trackplan::map::MapError> {
     OccupancyGrid::filled(
@@ -46,22 +71,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let start = Pose2::new(5.0, 5.0, 0.0);
     let goal = Pose2::new(285.0, 285.0, 0.0);
-    let run = |label: &str, request: &PlanRequest, points: Option<Arc<PointObstacles>>| {
-        let t = Instant::now();
-        let result = planner.plan(&map, points, request);
-        let wall = ms(t.elapsed());
-        let budget = ms(request.time_budget);
-        match result {
-            Ok(r) => println!(
-                "{label}: ok in {wall:.1} ms wall (budget {budget:.0} ms), {} expansions, {:.1} m",
-                r.stats.expansions, r.stats.length
-            ),
-            Err(e) => println!(
-                "{label}: {} after {wall:.2} ms wall (budget {budget:.0} ms): {e}",
-                e.code()
-            ),
-        }
-    };
+    let run =
+        |label: &str, request: &PlanRequest, points| report(&planner, &map, label, request, points);
     let request = PlanRequest::new(start, goal);
     run("first plan, default budget", &request, None);
     run("same plan again (cached field)", &request, None);
@@ -96,35 +107,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for budget_ms in [100, 1000] {
         let mut near = PlanRequest::new(Pose2::new(240.0, 10.0, 0.0), Pose2::new(245.0, 12.0, 0.0));
         near.time_budget = Duration::from_millis(budget_ms);
-        let t = Instant::now();
-        let result = planner.plan(&walled, None, &near);
-        let wall = ms(t.elapsed());
-        match result {
-            Ok(r) => println!(
-                "unprepared walled map, {budget_ms} ms budget: ok in {wall:.1} ms wall, {:.1} m",
-                r.stats.length
-            ),
-            Err(e) => println!(
-                "unprepared walled map, {budget_ms} ms budget: {} after {wall:.2} ms wall",
-                e.code()
-            ),
-        }
+        let label = format!("unprepared walled map, {budget_ms} ms budget");
+        report(&planner, &walled, &label, &near, None);
     }
     planner.prepare(&walled);
     for budget_ms in [1, 10, 100, 1000] {
         let goal = Pose2::new(260.0, 10.0 + budget_ms as f64 / 100.0, 0.0);
         let mut across = PlanRequest::new(Pose2::new(240.0, 10.0, 0.0), goal);
         across.time_budget = Duration::from_millis(budget_ms);
-        let t = Instant::now();
-        let result = planner.plan(&walled, None, &across);
-        let wall = ms(t.elapsed());
-        match result {
-            Ok(r) => println!(
-                "walled map, {budget_ms} ms budget: ok in {wall:.1} ms wall, {} expansions, {:.1} m",
-                r.stats.expansions, r.stats.length
-            ),
-            Err(e) => println!("walled map, {budget_ms} ms budget: {} after {wall:.2} ms wall", e.code()),
-        }
+        let label = format!("walled map, {budget_ms} ms budget");
+        report(&planner, &walled, &label, &across, None);
     }
     Ok(())
 }

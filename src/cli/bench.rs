@@ -123,15 +123,7 @@ impl ShapeRow {
             interior_clearance,
             total_turning: s.total_turning,
             pivot_angle: s.pivot_angle,
-            inner_pivots: {
-                let drives = || r.segments.iter().enumerate().filter(|(_, s)| !s.is_pivot());
-                match (drives().next(), drives().next_back()) {
-                    (Some((a, _)), Some((b, _))) => {
-                        r.segments[a..b].iter().filter(|s| s.is_pivot()).count()
-                    }
-                    _ => 0,
-                }
-            },
+            inner_pivots: measures::pivots_between_drives(&r.segments),
             bending_energy: s.bending_energy,
             sign_changes: s.curvature_sign_changes,
             segments: s.segments,

@@ -191,8 +191,8 @@ impl<'a> HybridProblem<'a> {
     /// Cost of driving `seg` after arriving as `arrival`, under the one cost model, except
     /// that a lattice move owes no turn change: the lattice's own alternations are what
     /// shortcutting replaces, and charging them leaves the 2D heuristic (blind to turn
-    /// changes) far below the cost (charged, the 20 % Nav2 map's plans took 2.6x as long for
-    /// no fewer sign changes). The state still carries its turn for the analytic shots.
+    /// changes) far below the cost (a trial that charged them planned much slower for no
+    /// fewer sign changes). The state still carries its turn for the analytic shots.
     fn step_cost(&self, arrival: Arrival, seg: &Segment) -> f64 {
         let lattice = Arrival {
             turn: 0,

@@ -1,7 +1,7 @@
 //! Shape measures of a path, from its segments: turning, bending, curvature sign changes and
 //! jumps, and the exact minimum clearance over dense poses.
 
-use super::cost::bending;
+use super::cost::{bending, Arrival};
 use super::segment::Segment;
 use crate::geometry::{Point2, Pose2};
 use crate::map::CollisionChecker;
@@ -41,20 +41,19 @@ pub fn bending_energy(segments: &[Segment]) -> f64 {
 
 /// Sign changes of the drives' curvature along the path, skipping [`SIGN_DEADBAND`].
 pub fn sign_changes(segments: &[Segment]) -> usize {
-    let mut last = 0.0f64;
-    let mut n = 0;
-    for s in segments.iter().filter(|s| !s.is_pivot()) {
-        for k in [s.curvature, s.curvature_end] {
-            if k.abs() < SIGN_DEADBAND {
-                continue;
-            }
-            if last != 0.0 && k.signum() != last {
-                n += 1;
-            }
-            last = k.signum();
-        }
+    // The cost model's turn count, with pivots left out (a pivot has no curvature).
+    let drives: Vec<Segment> = segments.iter().filter(|s| !s.is_pivot()).copied().collect();
+    Arrival::REST.turn_changes(&drives)
+}
+
+/// Pivots between the first and the last drive (stops the path's ends do not already make).
+pub fn pivots_between_drives(segments: &[Segment]) -> usize {
+    let first = segments.iter().position(|s| !s.is_pivot());
+    let last = segments.iter().rposition(|s| !s.is_pivot());
+    match (first, last) {
+        (Some(a), Some(b)) => segments[a..b].iter().filter(|s| s.is_pivot()).count(),
+        _ => 0,
     }
-    n
 }
 
 /// Vertices of a polyline turning less than this (rad) have no turn direction for

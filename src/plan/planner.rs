@@ -152,11 +152,11 @@ impl Planner {
     /// Prepares `map` now instead of inside a plan's budget: its distance transform and row
     /// bits (whole-map work that the first plan on an unprepared map otherwise does inside
     /// its budget, answering `Timeout` if the budget runs out first), and the 2D heuristic's
-    /// passable grid for the footprint without a safety margin. The grid's tiles and the per-goal distance fields are made lazily inside each
-    /// search's budget, in proportion to the area it reaches.
+    /// passable grid for the footprint without a safety margin. The grid's tiles and the
+    /// per-goal distance fields are made lazily inside each search's budget, in proportion to
+    /// the area it reaches.
     pub fn prepare(&self, map: &MapHandle) {
-        map.clearance();
-        map.blocked_rows();
+        map.prepare_until(None);
         self.passable_grid(map, self.footprint.inscribed_radius());
     }
 
@@ -255,35 +255,20 @@ impl Planner {
             .with_slip(self.slip.clone());
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
-        // The search stops early enough to leave post-processing its share of the budget,
-        // sized by the 2D route's cost from the start (what the search's first heuristic
-        // call settles anyway; at least the straight distance).
-        let start = request.start.position();
-        let straight = start.distance(request.goal.position());
-        let at_most = request
-            .time_budget
-            .saturating_sub(post_reserve(&request, straight));
-        distance.begin(map, start, started.checked_add(at_most));
-        let route = distance.distance(start);
-        let metres = if route.is_finite() {
-            route.max(straight)
-        } else {
-            straight
-        };
+        // The search stops early enough to leave post-processing its share of the budget.
+        let shares = budget_shares(map, &mut distance, &request, started);
         let searching = PlanRequest {
-            time_budget: request
-                .time_budget
-                .saturating_sub(post_reserve(&request, metres)),
+            time_budget: shares.search,
             ..request.clone()
         };
-        distance.begin(map, start, started.checked_add(searching.time_budget));
         let searched = self.search(&checker, &mut distance, &searching, started);
         if let Some(shared) = cached {
             give_back(&shared, distance);
         }
         let searched = searched?;
-        // Shortcutting only improves a valid path: it gets what the search left of its time.
-        let deadline = started.checked_add(searching.time_budget);
+        // Shortcutting and relaxation only improve a valid path: they get what the search
+        // left of the time before the whole reserve.
+        let deadline = started.checked_add(shares.improve);
         let segments = self.post_process(searched.raw, &checker, &request, deadline)?;
         Ok(self.assemble(
             map,
@@ -446,12 +431,50 @@ fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits
     })
 }
 
-/// The part of the budget kept for smoothing and the result's measures: the search and
-/// shortcutting stop before it. 3 ms plus 15 µs per metre of the expected path (`metres`;
-/// sized from timing the steps once on Nav2 plans of about 46 m and on the big-map example's
-/// 661 m plan), at most half the budget.
-fn post_reserve(request: &PlanRequest, metres: f64) -> Duration {
-    Duration::from_secs_f64(3e-3 + 15e-6 * metres).min(request.time_budget / 2)
+/// How a plan's budget is shared out, as times from its start.
+struct Shares {
+    /// When the search stops: the budget less [`post_reserve`], at most half of it.
+    search: Duration,
+    /// When shortcutting and joint relaxation stop: the budget less the whole reserve, so a
+    /// reserve larger than half the budget is not eaten by improvements (no later than
+    /// `search`).
+    improve: Duration,
+}
+
+/// The budget's shares for the expected path: the 2D route's cost from the start (what the
+/// search's first heuristic call settles anyway; at least the straight distance). Leaves
+/// `distance` aimed at the start with the search's deadline.
+fn budget_shares(
+    map: &MapHandle,
+    distance: &mut LazyDistance,
+    request: &PlanRequest,
+    started: Instant,
+) -> Shares {
+    let budget = request.time_budget;
+    let start = request.start.position();
+    let straight = start.distance(request.goal.position());
+    let at_most = budget.saturating_sub(post_reserve(straight).min(budget / 2));
+    distance.begin(map, start, started.checked_add(at_most));
+    let route = distance.distance(start);
+    let metres = if route.is_finite() {
+        route.max(straight)
+    } else {
+        straight
+    };
+    let reserve = post_reserve(metres);
+    let shares = Shares {
+        search: budget.saturating_sub(reserve.min(budget / 2)),
+        improve: budget.saturating_sub(reserve),
+    };
+    distance.begin(map, start, started.checked_add(shares.search));
+    shares
+}
+
+/// The time smoothing and the result's measures take for a path of `metres` (m), as planned
+/// for: 3 ms plus 15 µs per metre (sized from timing the steps once on Nav2 plans of about
+/// 46 m and on the big-map example's 661 m plan).
+fn post_reserve(metres: f64) -> Duration {
+    Duration::from_secs_f64(3e-3 + 15e-6 * metres)
 }
 
 /// The request's safety margin, reduced to what the ends allow less room for the swept

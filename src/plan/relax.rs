@@ -9,7 +9,7 @@
 //! pair costs less than what it replaces, so the path's cost never rises. Joints keep their
 //! positions, which the search found free.
 
-use super::cost::{Arrival, CostModel};
+use super::cost::Arrival;
 use super::postprocess::{best_shot, junction, ShotContext};
 use super::segment::{merge, Segment};
 use crate::geometry::Pose2;
@@ -38,18 +38,18 @@ pub(crate) fn relax_joints(
     }
     'passes: for _ in 0..PASSES {
         let mut moved = false;
+        // How the path arrives at the start of pieces[m - 1].
+        let mut before = Arrival::REST;
         for m in 1..pieces.len() {
             if late() {
                 break 'passes;
             }
-            let before = pieces[..m - 1]
-                .iter()
-                .fold(Arrival::REST, |a, p| a.after(p));
-            if let Some((a, b)) = relax_one(&pieces, m, before, ctx.model, ctx) {
+            if let Some((a, b)) = relax_one(&pieces, m, before, ctx, &late) {
                 pieces[m - 1] = a;
                 pieces[m] = b;
                 moved = true;
             }
+            before = before.after(&pieces[m - 1]);
         }
         if !moved {
             break;
@@ -58,14 +58,16 @@ pub(crate) fn relax_joints(
     merge(&pieces.concat())
 }
 
-/// The cheaper pair of shots through joint `m` (the start of `pieces[m]`) turned, if one is.
+/// The cheaper pair of shots through joint `m` (the start of `pieces[m]`) turned, if one is
+/// found before `late` (shots between far joints take long swept checks).
 fn relax_one(
     pieces: &[Vec<Segment>],
     m: usize,
     before: Arrival,
-    model: &CostModel<'_>,
     ctx: &ShotContext<'_>,
+    late: &dyn Fn() -> bool,
 ) -> Option<(Vec<Segment>, Vec<Segment>)> {
+    let model = ctx.model;
     let costs = model.costs();
     let from = pieces[m - 1].first()?.start;
     let joint = pieces[m].first()?.start;
@@ -75,6 +77,9 @@ fn relax_one(
     let old_cost = model.path(&old, before) + junction(&rest, before.after(&old), costs);
     let mut best: Option<(f64, Vec<Segment>, Vec<Segment>)> = None;
     for turn in TURNS {
+        if late() {
+            break;
+        }
         let via = Pose2::new(joint.x, joint.y, joint.yaw + turn);
         let bound = best.as_ref().map_or(old_cost - 1e-6, |b| b.0);
         let Some((first_cost, first)) = best_shot(from, via, before, |_| 0.0, bound, ctx) else {
@@ -112,6 +117,7 @@ fn split_at_anchors(segments: &[Segment], anchors: &[Pose2]) -> Vec<Vec<Segment>
 mod tests {
     use super::*;
     use crate::map::{Cell, CollisionChecker, Footprint, MapHandle, MapLimits, OccupancyGrid};
+    use crate::plan::cost::CostModel;
     use crate::plan::measures::sign_changes;
     use crate::plan::request::{Costs, PlanMode};
     use crate::plan::shots::candidates;
