@@ -91,13 +91,26 @@ pub fn max_curvature_jump(segments: &[Segment]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The exact smallest footprint clearance (m) over `poses`: cheap lower bounds order them
-/// (the cover discs' first, the boundary samples' where that is not enough), and exact
-/// distances are taken until no lower bound is below the best so far.
+/// The exact smallest footprint clearance (m) over `poses`. The centre's clearance bounds
+/// each pose's from both sides (the footprint holds the inscribed disc and lies within the
+/// circumscribed one), so poses whose lower bound is above the least upper bound are skipped;
+/// cheap disc-cover bounds order the rest, and exact distances are taken until no lower
+/// bound is below the best so far.
 pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
+    let footprint = checker.footprint();
+    let slack = checker.map().clearance().lipschitz_slack();
+    let centre: Vec<f64> = poses
+        .iter()
+        .map(|p| checker.clearance_at(p.position()))
+        .collect();
+    // clearance_at is at most one cell diagonal (within the slack) below the true distance.
+    let upper =
+        centre.iter().fold(f64::INFINITY, |m, &c| m.min(c)) + slack - footprint.inscribed_radius();
     let mut bounds: Vec<(f64, Pose2)> = poses
         .iter()
-        .map(|&p| (checker.quick_clearance(p), p))
+        .zip(&centre)
+        .filter(|(_, &c)| c - footprint.circumscribed_radius() < upper)
+        .map(|(&p, _)| (checker.quick_clearance(p), p))
         .collect();
     bounds.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best = f64::INFINITY;
