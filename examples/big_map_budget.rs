@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{Cell, MapHandle, MapLimits, OccupancyGrid, PointObstacles};
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanRequest, Planner, PlannerConfig};
+use trackplan::plan::{PlanRequest, Planner, PlannerConfig, StageOutcome};
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
@@ -31,10 +31,32 @@ fn report(
     let wall = ms(t.elapsed());
     let budget = ms(request.time_budget);
     match result {
-        Ok(r) => println!(
-            "{label}: ok in {wall:.1} ms wall (budget {budget:.0} ms), {} expansions, {:.1} m",
-            r.stats.expansions, r.stats.length
-        ),
+        Ok(r) => {
+            let stages: Vec<String> = r
+                .stats
+                .stages
+                .named()
+                .iter()
+                .filter(|(_, s)| s.outcome != StageOutcome::Skipped)
+                .map(|(name, s)| {
+                    format!(
+                        "{name} {:.1}{}",
+                        s.ms,
+                        if s.outcome == StageOutcome::Stopped {
+                            " (stopped)"
+                        } else {
+                            ""
+                        }
+                    )
+                })
+                .collect();
+            println!(
+                "{label}: ok in {wall:.1} ms wall (budget {budget:.0} ms), {} expansions, {:.1} m; {}",
+                r.stats.expansions,
+                r.stats.length,
+                stages.join(", ")
+            )
+        }
         Err(e) => println!(
             "{label}: {} after {wall:.2} ms wall (budget {budget:.0} ms): {e}",
             e.code()

@@ -60,6 +60,11 @@ impl MapHandle {
             .get_or_init(|| ClearanceField::compute(&self.0.grid))
     }
 
+    /// True when the distance transform and the blocked-cell bits are ready.
+    pub fn is_prepared(&self) -> bool {
+        self.0.clearance.get().is_some() && self.0.rows.get().is_some()
+    }
+
     /// Computes the distance transform and the blocked-cell bits now unless `deadline`
     /// passes first: true when both are ready. Abandoned work is not kept (a later call
     /// starts over); what a concurrent call finished first is used as it is.

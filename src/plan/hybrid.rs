@@ -4,6 +4,7 @@
 //! the refining pass (`refine`) checks every move the normal sweep rejects finely.
 
 use super::analytic::CurveDistanceTable;
+use super::budget::past;
 use super::cost::{geometric_cost, Arrival, CostModel, Priced};
 use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
@@ -73,7 +74,8 @@ pub(crate) struct HybridProblem<'a> {
     pub(crate) analytic_interval: usize,
     pub(crate) analytic_near: f64,
     pub(crate) heuristic_weight: f64,
-    pub(crate) started: Instant,
+    /// When the search stops (the plan's budget less the result's reserve).
+    pub(crate) deadline: Option<Instant>,
     /// The finishing segments found by `try_finish`.
     pub(crate) tail: Vec<Segment>,
     /// Analytic shots tried (for statistics).
@@ -107,7 +109,7 @@ impl<'a> HybridProblem<'a> {
         fine: &'a FineMoves,
         config: &super::request::PlannerConfig,
         radius: f64,
-        started: Instant,
+        deadline: Option<Instant>,
     ) -> Self {
         let goal_tight =
             request.tolerance.yaw.is_none() || FineMoves::is_tight(checker, request.goal);
@@ -124,7 +126,7 @@ impl<'a> HybridProblem<'a> {
             analytic_interval: config.analytic_interval,
             analytic_near: config.analytic_near,
             heuristic_weight: config.heuristic_weight,
-            started,
+            deadline,
             tail: Vec::new(),
             shots: 0,
             fine,
@@ -452,9 +454,7 @@ impl SearchProblem for HybridProblem<'_> {
         }
         // The clock is read at every expansion: one costs microseconds (collision checks,
         // shots) and a read tens of nanoseconds, so the budget overruns by one expansion at most.
-        if self.spent + expansions >= self.request.max_expansions
-            || self.started.elapsed() > self.request.time_budget
-        {
+        if self.spent + expansions >= self.request.max_expansions || past(self.deadline) {
             return Some(Stop::Budget);
         }
         None

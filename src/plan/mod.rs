@@ -22,6 +22,7 @@
 //! ones, all but [`segment`] are advanced API (see each module).
 
 pub mod analytic;
+pub(crate) mod budget;
 pub(crate) mod cost;
 pub(crate) mod error;
 pub(crate) mod fine_sweep;
@@ -41,6 +42,7 @@ pub mod shots;
 pub(crate) mod smooth;
 pub(crate) mod tight;
 
+pub use budget::{StageOutcome, StageReport, Stages};
 pub use error::{Approach, ConfigError, InternalError, NoPathReason, PlanError, RequestError};
 pub use planner::{Planner, PlannerError};
 pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode};

@@ -3,6 +3,7 @@
 //! tables are built once and per-map data is cached by map version.
 
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
+use super::budget::{Budget, StageReport, Stages};
 use super::error::{ConfigError, PlanError};
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
 use super::primitives::arc_command;
@@ -15,10 +16,12 @@ use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCur
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 mod finish;
 mod passes;
+
+use passes::Searched;
 
 /// A shared, lazily completed goal distance field.
 type SharedField = Arc<Mutex<LazyDistance>>;
@@ -225,23 +228,32 @@ impl Planner {
         Some(field)
     }
 
-    /// Plans on `map` (plus optional sensor `obstacles`) for `request`.
+    /// Plans on `map` (plus optional sensor `obstacles`) for `request`, within its
+    /// `time_budget`: the stages (see [`crate::plan::Stages`]) share one deadline; a timeout
+    /// means the search found no path in time, and once it has one the answer is that path,
+    /// improved as far as the budget allows.
     pub fn plan(
         &self,
         map: &MapHandle,
         obstacles: Option<Arc<PointObstacles>>,
         request: &PlanRequest,
     ) -> Result<PlanResult, PlanError> {
-        let started = Instant::now();
+        let budget = Budget::new(Instant::now(), request.time_budget);
         let request = normalise(request)?;
         self.check_map_size(map)?;
+        let mut stages = Stages::default();
         // Whole-map work on a map not prepared yet counts against the budget too.
-        if !map.prepare_until(started.checked_add(request.time_budget)) {
+        let began = Instant::now();
+        let prepared = map.is_prepared();
+        if !map.prepare_until(budget.deadline()) {
             return Err(PlanError::Timeout {
-                elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+                elapsed_ms: budget.elapsed_ms(),
                 expansions: 0,
                 closest: None,
             });
+        }
+        if !prepared {
+            stages.prepare = StageReport::since(began, true);
         }
         let with_points = |c: CollisionChecker| match &obstacles {
             Some(o) => c.with_obstacles(o.clone()),
@@ -255,31 +267,28 @@ impl Planner {
             .with_slip(self.slip.clone());
         let (cached, mut distance) =
             self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
-        // The search stops early enough to leave post-processing its share of the budget.
-        let shares = budget_shares(map, &mut distance, &request, started);
-        let searching = PlanRequest {
-            time_budget: shares.search,
-            ..request.clone()
-        };
-        let searched = self.search(&checker, &mut distance, &searching, started);
+        let began = Instant::now();
+        let deadline = aim_search(map, &mut distance, &request, &budget);
+        let searched = self.search(&checker, &mut distance, &request, &budget, deadline);
         if let Some(shared) = cached {
             give_back(&shared, distance);
         }
         let searched = searched?;
-        // Shortcutting and relaxation only improve a valid path: they get what the search
-        // left of the time before the whole reserve.
-        let deadline = started.checked_add(shares.improve);
-        let segments = self.post_process(searched.raw, &checker, &request, deadline)?;
+        stages.search = StageReport::since(began, true);
+        let segments = self.post_process(searched.raw, &checker, &request, &budget, &mut stages)?;
         Ok(self.assemble(
             map,
             &exact,
             &checker,
             &request,
             segments,
-            searched.expansions,
-            searched.shots,
+            Searched {
+                raw: Vec::new(),
+                ..searched
+            },
             margin,
-            started,
+            &budget,
+            stages,
         ))
     }
 
@@ -317,9 +326,7 @@ impl Planner {
             costs: request.costs,
             // The footprint's half length: its clearance where an obstacle is ahead or
             // behind. The half width (less the estimate's slack) would make the 2D cost a
-            // bound, but a weak one: the yard plan (2, 2, 0) -> (27, 27, 3) expanded 3954
-            // states with it, 852 with the mean of the two half sides; the goal (6, 16) from
-            // the README example's start 10235 with the mean, 6561 with the half length.
+            // bound, but so weak a one that searches expand several times more states.
             reach: checker.footprint().half_length(),
         });
         let goal_outside = || PlanError::GoalOutsideMap {
@@ -431,50 +438,27 @@ fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits
     })
 }
 
-/// How a plan's budget is shared out, as times from its start.
-struct Shares {
-    /// When the search stops: the budget less [`post_reserve`], at most half of it.
-    search: Duration,
-    /// When shortcutting and joint relaxation stop: the budget less the whole reserve, so a
-    /// reserve larger than half the budget is not eaten by improvements (no later than
-    /// `search`).
-    improve: Duration,
-}
-
-/// The budget's shares for the expected path: the 2D route's cost from the start (what the
-/// search's first heuristic call settles anyway; at least the straight distance). Leaves
-/// `distance` aimed at the start with the search's deadline.
-fn budget_shares(
+/// Aims `distance` at the start with the search's deadline: the budget less the reserve for
+/// the path expected, whose length is about the 2D route's cost from the start (what the
+/// search's first heuristic call settles anyway; at least the straight distance).
+fn aim_search(
     map: &MapHandle,
     distance: &mut LazyDistance,
     request: &PlanRequest,
-    started: Instant,
-) -> Shares {
-    let budget = request.time_budget;
+    budget: &Budget,
+) -> Option<Instant> {
     let start = request.start.position();
     let straight = start.distance(request.goal.position());
-    let at_most = budget.saturating_sub(post_reserve(straight).min(budget / 2));
-    distance.begin(map, start, started.checked_add(at_most));
+    distance.begin(map, start, budget.search_deadline(straight));
     let route = distance.distance(start);
     let metres = if route.is_finite() {
         route.max(straight)
     } else {
         straight
     };
-    let reserve = post_reserve(metres);
-    let shares = Shares {
-        search: budget.saturating_sub(reserve.min(budget / 2)),
-        improve: budget.saturating_sub(reserve),
-    };
-    distance.begin(map, start, started.checked_add(shares.search));
-    shares
-}
-
-/// The time smoothing and the result's measures take for a path of `metres` (m), as planned
-/// for: 3 ms plus 15 µs per metre (sized from timing the steps once on Nav2 plans of about
-/// 46 m and on the big-map example's 661 m plan).
-fn post_reserve(metres: f64) -> Duration {
-    Duration::from_secs_f64(3e-3 + 15e-6 * metres)
+    let deadline = budget.search_deadline(metres);
+    distance.begin(map, start, deadline);
+    deadline
 }
 
 /// The request's safety margin, reduced to what the ends allow less room for the swept

@@ -1,6 +1,7 @@
 //! Turning a search result into the final path: shortcutting, merging, sprocket commands,
 //! validation and statistics.
 
+use super::budget::past;
 use super::cost::{geometric_cost, Arrival, CostModel, Priced};
 use super::primitives::{arc_command, pivot_command};
 use super::request::{Costs, PlanMode};
@@ -16,15 +17,15 @@ use std::time::Instant;
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between; passes repeat while they replace something. Shots
 /// and the sub-paths they replace are priced by the one cost model (clearance included). At
-/// most `attempts` shots are tried, and none after `deadline` (what the search left of its
-/// share of the budget).
+/// most `attempts` shots are tried, and none after `deadline`. Returns the path and whether
+/// the passes completed (false: stopped at the deadline with the replacements made by then).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
     shot: &ShotContext<'_>,
     attempts: usize,
     deadline: Option<Instant>,
-) -> Vec<Segment> {
-    let late = || deadline.is_some_and(|d| Instant::now() >= d);
+) -> (Vec<Segment>, bool) {
+    let late = || past(deadline);
     let model = shot.model;
     let costs = model.costs();
     let mut segs = merge(&segments);
@@ -44,7 +45,7 @@ pub(crate) fn shortcut(
             let mut replaced = false;
             while span >= 2 && tries < attempts {
                 if late() {
-                    return segs;
+                    return (segs, false);
                 }
                 let j = i + span;
                 let old = &segs[i..j];
@@ -84,7 +85,7 @@ pub(crate) fn shortcut(
             break;
         }
     }
-    segs
+    (segs, true)
 }
 
 /// What picking a shot needs: the map, the turning radius (m), the mode and the prices.

@@ -9,6 +9,7 @@
 //! pair costs less than what it replaces, so the path's cost never rises. Joints keep their
 //! positions, which the search found free.
 
+use super::budget::past;
 use super::cost::Arrival;
 use super::postprocess::{best_shot, junction, ShotContext};
 use super::segment::{merge, Segment};
@@ -24,24 +25,27 @@ const PASSES: usize = 3;
 
 /// `segments` with their joints relaxed (see the module docs). A joint is a segment start
 /// equal, bit for bit, to one of `anchors` (the poses of the search's own chain, where every
-/// shot starts and ends). Stops at `deadline`, keeping the moves made by then.
+/// shot starts and ends). Stops at `deadline`, keeping the moves made by then; the flag
+/// says whether the passes completed.
 pub(crate) fn relax_joints(
     segments: Vec<Segment>,
     anchors: &[Pose2],
     ctx: &ShotContext<'_>,
     deadline: Option<Instant>,
-) -> Vec<Segment> {
-    let late = || deadline.is_some_and(|d| Instant::now() >= d);
+) -> (Vec<Segment>, bool) {
+    let late = || past(deadline);
     let mut pieces = split_at_anchors(&segments, anchors);
     if pieces.len() < 2 {
-        return segments;
+        return (segments, true);
     }
+    let mut complete = true;
     'passes: for _ in 0..PASSES {
         let mut moved = false;
         // How the path arrives at the start of pieces[m - 1].
         let mut before = Arrival::REST;
         for m in 1..pieces.len() {
             if late() {
+                complete = false;
                 break 'passes;
             }
             if let Some((a, b)) = relax_one(&pieces, m, before, ctx, &late) {
@@ -55,7 +59,7 @@ pub(crate) fn relax_joints(
             break;
         }
     }
-    merge(&pieces.concat())
+    (merge(&pieces.concat()), complete && !late())
 }
 
 /// The cheaper pair of shots through joint `m` (the start of `pieces[m]`) turned, if one is
@@ -166,7 +170,8 @@ mod tests {
         let path = merge(&first);
         assert!(sign_changes(&path) >= 1, "{path:?}");
         let cost = |segs: &[Segment]| model.path(segs, Arrival::REST);
-        let relaxed = relax_joints(path.clone(), &[a, joint, b], &ctx, None);
+        let (relaxed, complete) = relax_joints(path.clone(), &[a, joint, b], &ctx, None);
+        assert!(complete);
         // Cheaper, one way only, from the same start to the same end, collision free.
         assert!(cost(&relaxed) < cost(&path) - 0.1, "{relaxed:?}");
         assert_eq!(sign_changes(&relaxed), 0, "{relaxed:?}");
@@ -176,6 +181,6 @@ mod tests {
         assert!(crate::geometry::angle_diff(end.yaw, b.yaw).abs() < 1e-9);
         assert!(relaxed.iter().all(|s| checker.motion_free(&s.motion())));
         // Without anchors there is no joint to move.
-        assert_eq!(relax_joints(path.clone(), &[], &ctx, None), path);
+        assert_eq!(relax_joints(path.clone(), &[], &ctx, None), (path, true));
     }
 }

@@ -1,5 +1,6 @@
 //! What a successful plan returns.
 
+use super::budget::Stages;
 use super::segment::Segment;
 use crate::geometry::Pose2;
 use serde::Serialize;
@@ -13,6 +14,9 @@ pub struct PlanStats {
     pub expansions: usize,
     /// Analytic shots tried during the search.
     pub shots: usize,
+    /// How each pipeline stage ran: its time and whether it completed, stopped at the
+    /// deadline (its result so far used) or was skipped.
+    pub stages: Stages,
     /// Distance driven by the body origin (m).
     pub length: f64,
     /// Of which in reverse (m).

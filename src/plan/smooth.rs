@@ -32,18 +32,25 @@
 //! Pivots shorter than [`MIN_PIVOT`] are folded into the run they touch: the Newton solve
 //! absorbs their heading change.
 
+use super::budget::past;
 use super::cost::{Arrival, CostModel};
 use super::fine_sweep::fine_motion_free;
 use super::measures::sign_changes;
 use super::segment::{Segment, SegmentKind};
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
+use std::time::Instant;
 
 /// Shortest drive piece the smoother emits (m).
 pub const MIN_PIECE: f64 = 0.05;
 
 /// Pivots turning less than this (rad, 0.5 degrees) are folded into a neighbouring run.
 pub const MIN_PIVOT: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// Curvature differences (1/m) the smoother treats as none: a knot this close to zero is a
+/// line's, and knots this close to each other bound one arc. 0.005 1/m is a 200 m radius,
+/// whose sagitta over a 5 m piece is 1.6 cm.
+pub const KIND_TOLERANCE: f64 = 0.005;
 
 /// The narrowest window tried (m).
 pub const LAST_WINDOW: f64 = 0.1;
@@ -65,14 +72,17 @@ pub struct SmoothLimits {
     pub window_per_curvature: f64,
 }
 
-/// Smooths `segments` (see the module docs); runs no window fits are returned unchanged.
+/// Smooths `segments` (see the module docs); runs no window fits are returned unchanged, and
+/// so is every section not reached by `deadline`. The flag says whether all were tried.
 pub fn smooth(
     segments: &[Segment],
     checker: &CollisionChecker,
     model: &CostModel<'_>,
     limits: SmoothLimits,
-) -> Vec<Segment> {
+    deadline: Option<Instant>,
+) -> (Vec<Segment>, bool) {
     let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
+    let mut complete = true;
     for item in fold_tiny_pivots(segments) {
         match item {
             Item::Pivot(p) => out.push(p),
@@ -81,7 +91,10 @@ pub fn smooth(
                 for section in sections(&run, top) {
                     // Continue exactly from what is already out (equal to round-off).
                     let start = out.last().map_or(section.start, |s| s.end());
-                    if let Some(mut segs) = smooth_run(&section, start, checker, model, limits) {
+                    let smoothed = (!past(deadline))
+                        .then(|| smooth_run(&section, start, checker, model, limits, deadline))
+                        .flatten();
+                    if let Some(mut segs) = smoothed {
                         out.append(&mut segs);
                         continue;
                     }
@@ -89,7 +102,12 @@ pub fn smooth(
                     // on its own, cutting in every piece with room for the narrowest window.
                     for part in sections(&section, LAST_WINDOW) {
                         let start = out.last().map_or(part.start, |s| s.end());
-                        match smooth_run(&part, start, checker, model, limits) {
+                        if past(deadline) {
+                            complete = false;
+                            out.extend(part.original.iter().copied());
+                            continue;
+                        }
+                        match smooth_run(&part, start, checker, model, limits, deadline) {
                             Some(mut segs) => out.append(&mut segs),
                             None => out.extend(part.original.iter().copied()),
                         }
@@ -98,7 +116,7 @@ pub fn smooth(
             }
         }
     }
-    out
+    (out, complete && !past(deadline))
 }
 
 /// A pivot, or a run of drives in one direction (tiny pivots folded in).
@@ -229,13 +247,14 @@ fn sections(run: &Run, top: f64) -> Vec<Run> {
     out
 }
 
-/// The smoothed run from `start`, or `None` when no window fits.
+/// The smoothed run from `start`, or `None` when no window fits before `deadline`.
 fn smooth_run(
     run: &Run,
     start: Pose2,
     checker: &CollisionChecker,
     model: &CostModel<'_>,
     limits: SmoothLimits,
+    deadline: Option<Instant>,
 ) -> Option<Vec<Segment>> {
     let steps = run.pieces.windows(2).map(|w| (w[1].1 - w[0].1).abs());
     let largest_step = steps.fold(0.0, f64::max);
@@ -259,6 +278,9 @@ fn smooth_run(
         }
         tried = w;
         for segs in averaged(run, start, w, limits.max_curvature) {
+            if past(deadline) {
+                return None;
+            }
             let adds_signs = sign_changes(&segs) > signs;
             if adds_signs && fallback.is_some() {
                 continue;
@@ -373,6 +395,52 @@ fn tidy_knots(mut kept: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     kept
 }
 
+/// Makes curvature residue exact: knots within [`KIND_TOLERANCE`] of zero become 0, and each
+/// stretch of consecutive knots within it of the stretch's first takes their mean, weighted by
+/// the pieces they bound. The [`Correction::Pieces`] correction keeps zero and equal knots so,
+/// and its Newton solve puts the run's end back exactly, so its lines and arcs come out as
+/// lines and arcs rather than clothoids with a residue.
+fn snap_knots(mut knots: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    for k in &mut knots {
+        if k.1.abs() <= KIND_TOLERANCE {
+            k.1 = 0.0;
+        }
+    }
+    let mut first = 0;
+    while first < knots.len() {
+        let base = knots[first].1;
+        let mut last = first;
+        while last + 1 < knots.len() && (knots[last + 1].1 - base).abs() <= KIND_TOLERANCE {
+            last += 1;
+        }
+        if last > first && base != 0.0 {
+            // Each knot weighs the half pieces on either side inside the stretch.
+            let weight = |i: usize| {
+                let before = if i > first {
+                    knots[i].0 - knots[i - 1].0
+                } else {
+                    0.0
+                };
+                let after = if i < last {
+                    knots[i + 1].0 - knots[i].0
+                } else {
+                    0.0
+                };
+                0.5 * (before + after)
+            };
+            let total: f64 = (first..=last).map(weight).sum();
+            if total > 0.0 {
+                let mean = (first..=last).map(|i| weight(i) * knots[i].1).sum::<f64>() / total;
+                for k in &mut knots[first..=last] {
+                    k.1 = mean;
+                }
+            }
+        }
+        first = last + 1;
+    }
+    knots
+}
+
 /// How the three correction parameters reshape a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Correction {
@@ -469,7 +537,7 @@ fn residual(segs: &[Segment], target: Pose2) -> [f64; 3] {
 /// The run averaged over `w` and corrected to end at the run's end pose, by each correction
 /// that converges within the curvature limit (lines kept straight first).
 fn averaged(run: &Run, start: Pose2, w: f64, max_curvature: f64) -> Vec<Vec<Segment>> {
-    let knots = tidy_knots(average_knots(&run.pieces, w));
+    let knots = snap_knots(tidy_knots(average_knots(&run.pieces, w)));
     if knots.len() < 2 {
         return Vec::new();
     }

@@ -1,9 +1,10 @@
 //! The finishing steps of [`Planner::plan`]: shortcutting and smoothing the raw path, and
 //! the result with its dense poses and statistics.
 
-use super::Planner;
+use super::{Planner, Searched};
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, MapHandle};
+use crate::plan::budget::{past, Budget, StageOutcome, StageReport, Stages};
 use crate::plan::cost::{Arrival, CostModel};
 use crate::plan::error::PlanError;
 use crate::plan::fine_sweep::fine_motion_free;
@@ -13,19 +14,82 @@ use crate::plan::relax::relax_joints;
 use crate::plan::request::PlanRequest;
 use crate::plan::result::{PlanResult, PlanStats};
 use crate::plan::segment::{merge, sample_along, PathSample, Segment};
-use crate::plan::smooth::smooth;
+use crate::plan::smooth::{smooth, SmoothLimits};
 use std::time::Instant;
 
 /// Largest curvature step (1/m) between drives in one direction that counts as continuous.
 const STEP_TOLERANCE: f64 = 0.01;
+
+fn continuous(segments: &[Segment]) -> bool {
+    measures::max_curvature_jump(segments) <= STEP_TOLERANCE
+}
+
+/// Distance travelled along `segments` (m).
+fn travel(segments: &[Segment]) -> f64 {
+    segments.iter().map(Segment::travel).sum()
+}
+
+/// The smooth and verify stages, run on one path or another, their times added up.
+struct Smoothing<'a> {
+    checker: &'a CollisionChecker,
+    model: &'a CostModel<'a>,
+    limits: SmoothLimits,
+    stages: &'a mut Stages,
+}
+
+impl Smoothing<'_> {
+    /// `segments` smoothed and verified collision free by `deadline`, or `None` (no time, or
+    /// the result does not pass the fine swept check).
+    fn run(&mut self, segments: &[Segment], deadline: Option<Instant>) -> Option<Vec<Segment>> {
+        if past(deadline) {
+            return None;
+        }
+        let began = Instant::now();
+        let (smoothed, done) = smooth(segments, self.checker, self.model, self.limits, deadline);
+        self.stages.smooth = add(self.stages.smooth, StageReport::since(began, done));
+        let began = Instant::now();
+        let mut verdict = Some(true);
+        for s in &smoothed {
+            if past(deadline) {
+                verdict = None;
+                break;
+            }
+            if !fine_motion_free(self.checker, &s.motion()) {
+                verdict = Some(false);
+                break;
+            }
+        }
+        self.stages.verify = add(
+            self.stages.verify,
+            StageReport::since(began, verdict.is_some()),
+        );
+        (verdict == Some(true)).then_some(smoothed)
+    }
+}
+
+/// Two runs of one stage: their times added, stopped if either stopped.
+fn add(a: StageReport, b: StageReport) -> StageReport {
+    let outcome = if a.outcome == StageOutcome::Stopped {
+        a.outcome
+    } else {
+        b.outcome
+    };
+    StageReport {
+        outcome,
+        ms: a.ms + b.ms,
+    }
+}
 impl Planner {
-    /// Shortcuts the raw path, re-checks every segment and assigns sprocket commands.
+    /// The stages after the search: shortcut, relax, smooth and verify each improve a valid
+    /// path and stop at the budget's deadline less the reserve for the result of the path
+    /// they hold, which they keep; then the sprocket commands.
     pub(super) fn post_process(
         &self,
         raw: Vec<Segment>,
         checker: &CollisionChecker,
         request: &PlanRequest,
-        deadline: Option<Instant>,
+        budget: &Budget,
+        stages: &mut Stages,
     ) -> Result<Vec<Segment>, PlanError> {
         let model = CostModel::new(&request.costs, checker);
         let shot = ShotContext {
@@ -34,26 +98,48 @@ impl Planner {
             mode: request.mode,
             model: &model,
         };
-        let mut segments = shortcut(raw.clone(), &shot, self.config.shortcut_attempts, deadline);
-        // The shots' joints are search poses at lattice headings: turn them where that
-        // saves an S-bend (or any cost), within the same share of the budget.
-        let mut anchors: Vec<Pose2> = raw.iter().map(|s| s.start).collect();
-        anchors.extend(raw.last().map(|s| s.end()));
-        segments = relax_joints(segments, &anchors, &shot, deadline);
-        segments = smooth(&segments, checker, &model, self.smooth_limits);
-        let free = |segs: &[Segment]| segs.iter().all(|s| fine_motion_free(checker, &s.motion()));
-        let continuous = |segs: &[Segment]| measures::max_curvature_jump(segs) <= STEP_TOLERANCE;
-        if !free(&segments) || !continuous(&segments) {
-            // Never return an unchecked path, and avoid a curvature step the smoother could
-            // not remove (a shot hugging an obstacle): the search's own (checked) chain,
-            // smoothed, may do better; otherwise it is the fallback for an unchecked path.
-            let raw = merge(&raw);
-            let alternative = smooth(&raw, checker, &model, self.smooth_limits);
-            let alternative_free = free(&alternative);
-            if !free(&segments) || (alternative_free && continuous(&alternative)) {
-                segments = if alternative_free { alternative } else { raw };
-            }
+        let deadline = |segs: &[Segment]| budget.improve_deadline(travel(segs));
+        // The search's own chain is collision free by its checks: the first valid answer.
+        let chain = merge(&raw);
+        let mut best = chain.clone();
+        let d = deadline(&best);
+        if !past(d) {
+            let began = Instant::now();
+            let (segs, done) = shortcut(best, &shot, self.config.shortcut_attempts, d);
+            stages.shortcut = StageReport::since(began, done);
+            best = segs;
         }
+        // The shots' joints are search poses at lattice headings: turn them where that
+        // saves an S-bend (or any cost).
+        let d = deadline(&best);
+        if !past(d) {
+            let mut anchors: Vec<Pose2> = raw.iter().map(|s| s.start).collect();
+            anchors.extend(raw.last().map(|s| s.end()));
+            let began = Instant::now();
+            let (segs, done) = relax_joints(best, &anchors, &shot, d);
+            stages.relax = StageReport::since(began, done);
+            best = segs;
+        }
+        let mut smoothing = Smoothing {
+            checker,
+            model: &model,
+            limits: self.smooth_limits,
+            stages,
+        };
+        let smoothed = smoothing.run(&best, deadline(&best));
+        // A curvature step the smoother could not remove (a shot hugging an obstacle): the
+        // search's chain, smoothed, may do without.
+        let segments = match smoothed {
+            Some(s) if continuous(&s) => s,
+            smoothed => {
+                let alternative = smoothing
+                    .run(&chain, deadline(&chain))
+                    .filter(|a| smoothed.is_none() || continuous(a));
+                alternative.or(smoothed).unwrap_or(best)
+            }
+        };
+        // Sections meet in the middle of lines and arcs: one shape, one segment.
+        let mut segments = merge(&segments);
         assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
         Ok(segments)
     }
@@ -67,10 +153,10 @@ impl Planner {
         checker: &CollisionChecker,
         request: &PlanRequest,
         segments: Vec<Segment>,
-        expansions: usize,
-        shots: usize,
+        searched: Searched,
         margin: f64,
-        started: Instant,
+        budget: &Budget,
+        stages: Stages,
     ) -> PlanResult {
         let res = map.grid().resolution();
         let samples = if segments.is_empty() {
@@ -101,8 +187,9 @@ impl Planner {
             .collect();
         let stats = PlanStats {
             planning_ms: 0.0,
-            expansions,
-            shots,
+            expansions: searched.expansions,
+            shots: searched.shots,
+            stages,
             safety_margin: margin,
             // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
             length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
@@ -129,7 +216,7 @@ impl Planner {
         };
         // Timed last: the measures above are part of the answer.
         let stats = PlanStats {
-            planning_ms: started.elapsed().as_secs_f64() * 1e3,
+            planning_ms: budget.elapsed_ms(),
             ..stats
         };
         PlanResult {

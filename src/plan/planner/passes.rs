@@ -3,6 +3,7 @@
 use super::Planner;
 use crate::map::CollisionChecker;
 use crate::plan::analytic::CurveKind;
+use crate::plan::budget::Budget;
 use crate::plan::error::{Approach, NoPathReason, PlanError};
 use crate::plan::hybrid::HybridProblem;
 use crate::plan::obstacle_heuristic::LazyDistance;
@@ -28,7 +29,8 @@ impl Planner {
         checker: &CollisionChecker,
         distance: &mut LazyDistance,
         request: &PlanRequest,
-        started: Instant,
+        budget: &Budget,
+        deadline: Option<Instant>,
     ) -> Result<Searched, PlanError> {
         let table = match request.mode {
             PlanMode::Forward => self.curve_table(CurveKind::Dubins),
@@ -53,7 +55,7 @@ impl Planner {
             &fine,
             &self.config,
             self.min_radius(),
-            started,
+            deadline,
         );
         let start = problem.start();
         let mut outcome = search(&mut problem, start, self.config.heuristic_weight);
@@ -100,7 +102,7 @@ impl Planner {
                 closest,
             } => {
                 return Err(PlanError::Timeout {
-                    elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+                    elapsed_ms: budget.elapsed_ms(),
                     expansions: total(expansions),
                     closest: closest.map(|s| Approach {
                         pose: s.pose,

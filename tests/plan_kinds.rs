@@ -1,0 +1,81 @@
+//! Segment kinds are exact: a drive of constant curvature is a `line` (zero) or an `arc`,
+//! only a varying one is a `transition`; neighbours of one shape are one segment.
+
+mod data_common;
+mod plan_common;
+
+use plan_common::{assert_valid, planner, shipped};
+use std::f64::consts::FRAC_PI_2;
+use trackplan::geometry::Pose2;
+use trackplan::map::{load_map, LoadOptions, MapHandle};
+use trackplan::plan::{PlanRequest, Segment, SegmentKind};
+
+/// Checks each segment's kind against its curvatures and that no two neighbours continue one
+/// line or arc; returns how many lines and arcs there are.
+fn assert_exact_kinds(segments: &[Segment]) -> (usize, usize) {
+    for s in segments {
+        match s.kind {
+            SegmentKind::Line => assert!(s.curvature == 0.0 && s.curvature_end == 0.0, "{s:?}"),
+            SegmentKind::Arc => {
+                assert!(
+                    s.curvature != 0.0 && s.curvature == s.curvature_end,
+                    "{s:?}"
+                )
+            }
+            SegmentKind::Transition => assert!(
+                (s.curvature_end - s.curvature).abs() > 1e-9,
+                "a transition of constant curvature: {s:?}"
+            ),
+            SegmentKind::Pivot => {}
+        }
+    }
+    for w in segments.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let one_shape = a.kind == b.kind
+            && a.kind != SegmentKind::Transition
+            && a.kind != SegmentKind::Pivot
+            && a.direction == b.direction
+            && a.curvature == b.curvature;
+        assert!(!one_shape, "two segments of one shape: {a:?} {b:?}");
+    }
+    let count = |kind| segments.iter().filter(|s| s.kind == kind).count();
+    (count(SegmentKind::Line), count(SegmentKind::Arc))
+}
+
+#[test]
+fn the_warehouse_example_has_lines_and_arcs() {
+    let map = shipped("warehouse");
+    let request = PlanRequest::new(Pose2::new(2.0, 3.0, FRAC_PI_2), Pose2::new(20.0, 16.0, 0.0));
+    let plan = planner().plan(&map, None, &request).unwrap();
+    assert_valid(&map, &request, &plan);
+    let (lines, arcs) = assert_exact_kinds(&plan.segments);
+    assert!(lines >= 1 && arcs >= 1, "{:?}", plan.segments);
+}
+
+#[test]
+fn nav2_plans_have_exact_kinds() {
+    let Some(dir) = data_common::bench_data("nav2") else {
+        return;
+    };
+    let map =
+        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
+    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
+    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    let pose = |v: &serde_json::Value| {
+        Pose2::new(
+            v[0].as_f64().unwrap(),
+            v[1].as_f64().unwrap(),
+            v[2].as_f64().unwrap(),
+        )
+    };
+    let (mut lines, mut arcs) = (0, 0);
+    for p in pairs.iter().take(20) {
+        let request = PlanRequest::new(pose(&p["start"]), pose(&p["goal"]));
+        let plan = planner().plan(&map, None, &request).unwrap();
+        let (l, a) = assert_exact_kinds(&plan.segments);
+        lines += l;
+        arcs += a;
+    }
+    // Every plan drives straight somewhere; most turns hold a constant arc.
+    assert!(lines >= 20 && arcs >= 10, "{lines} lines, {arcs} arcs");
+}
