@@ -1,5 +1,5 @@
 //! TOPP-RA against a brute-force dynamic programme on small cases, with sprocket constraints
-//! written here from the ideal-drive closed form (MODEL.md §2), independent of the profiler.
+//! written here from the ideal-drive closed form (docs/model.md), independent of the profiler.
 
 use trackplan::profile::topp::{duration, solve, HalfPlane, ToppProblem};
 

@@ -1,6 +1,7 @@
-//! Trajectory tracking by Lyapunov backstepping (Kanayama et al. 1990; MODEL.md §5), with an
-//! integral variant (as in the three-wheel paper's integral backstepping) and a pivot-safe
-//! variant, turned into sprocket speeds through the inverse turning model.
+//! Trajectory tracking by Lyapunov backstepping (Kanayama et al. 1990;
+//! docs/profile-control.md), with an integral variant (as in the three-wheel paper's
+//! integral backstepping) and a pivot-safe variant, turned into sprocket speeds through the
+//! inverse turning model.
 //!
 //! Errors in the robot frame: `[e_x, e_y] = R(theta)^T [x_r - x, y_r - y]`,
 //! `e_theta = theta_r - theta`. The law is

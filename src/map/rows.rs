@@ -3,7 +3,7 @@
 //! the exact footprint check.
 //!
 //! Memory: `ceil(width / 64) * 8` bytes per row, 0.125 bytes per cell (12.5 MB for a
-//! 10000 x 10000 map; per-row prefix counts, which this replaced, took 4 bytes per cell).
+//! 10000 x 10000 map, where per-row prefix counts would take 4 bytes per cell).
 
 use super::clearance::CHECK_ROWS;
 use super::OccupancyGrid;

@@ -1,4 +1,4 @@
-//! The ideal differentially driven vehicle (DDV): no slip (MODEL.md §2; paper eqs. 12–19).
+//! The ideal differentially driven vehicle (DDV): no slip (docs/model.md; paper eqs. 12–19).
 //!
 //! **Advanced API**: the closed forms the physics tests compare against; plan and profile with
 //! [`crate::TurningModel`].

@@ -1,4 +1,4 @@
-//! Fitting the closed-form turning model (MODEL.md §3; paper eqs. 21, 22, 27) to the
+//! Fitting the closed-form turning model (docs/model.md; paper eqs. 21, 22, 27) to the
 //! MWD physics by linear least squares over a grid of sprocket speeds.
 
 use super::ddv;

@@ -1,4 +1,4 @@
-//! The Multiple-Wheels-Drive (MWD) steady-turning physics (MODEL.md §1; paper eqs. 3–9).
+//! The Multiple-Wheels-Drive (MWD) steady-turning physics (docs/model.md; paper eqs. 3–9).
 //!
 //! Each track is `k` driven wheels spread evenly over the contact length, each carrying
 //! `W / 2k` and sliding with Coulomb friction `f = -mu N s / |s|` (eq. 3). The unknowns are

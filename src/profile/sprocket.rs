@@ -1,6 +1,6 @@
 //! The sampled sprocket-speed profile: speeds, torques, power and energy.
 //!
-//! Torque comes from the MWD physics (MODEL.md §1): at the sample's sprocket speeds the
+//! Torque comes from the MWD physics (docs/model.md): at the sample's sprocket speeds the
 //! steady solution gives each wheel's ground force `f_i` on the vehicle; a sprocket drives its
 //! track with `tau = r sum_side f_x` (the ground pushes the vehicle forward exactly as hard as
 //! the track pushes the ground back). The steady model has no inertia, so the force to

@@ -23,7 +23,7 @@
 //! the S-turns the reference keeps, and the 10 % reserve cannot make up the difference).
 //! Continuous-curvature paths need no averaging.
 //!
-//! **Constraints (item 1 of issue 10).** Per track `j`, at every grid point, `w_j = g_j v` with
+//! **Constraints.** Per track `j`, at every grid point, `w_j = g_j v` with
 //! `g_j = inverse(kappa, dir v) / v` from the turning model (linear in `v` for the ideal and
 //! fitted models; re-evaluated at the first pass's speed for the physics table), so
 //! `|g_j| sqrt(u) <= W'` and `dw_j/dt = g_j a + (dg_j/ds) u` with `u = v²`, `a = u'/2`, where

@@ -33,8 +33,8 @@ use std::sync::Arc;
 /// Half-width `h` of the side-slip moving average (s).
 const SLIP_WINDOW: f64 = 0.5;
 
-/// What a tracking controller needs at one instant (MODEL.md §5: `x_r, y_r, theta_r, v_r, w_r`
-/// and, for a dynamic layer, `v_r'`, `w_r'`).
+/// What a tracking controller needs at one instant (docs/profile-control.md: `x_r, y_r,
+/// theta_r, v_r, w_r` and, for a dynamic layer, `v_r'`, `w_r'`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Reference {
     /// Time from the trajectory start (s).

@@ -13,7 +13,7 @@
 //! loads follow the usual linear (rigid body on an elastic ground) distribution
 //! `N_i = W/2k + W c_x x_i / sum x² + W c_y y_i / sum y²`, which keeps `sum N = W` and puts
 //! the load centre at the centre of mass. This solver is the same three equilibrium
-//! equations (MODEL.md §1) with per-wheel loads: `sum f_x + m v_y w_z = 0`,
+//! equations (docs/model.md) with per-wheel loads: `sum f_x + m v_y w_z = 0`,
 //! `sum f_y - m v_x w_z = 0`, `sum (x f_y - y f_x) = 0`, friction
 //! `f = -mu N s / sqrt(|s|² + eps²)` with a stick zone `eps` of 1e-6 of the fastest track
 //! speed, solved by Newton's method warm-started from the previous step, else from the
