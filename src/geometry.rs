@@ -3,6 +3,10 @@
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+mod shape;
+
+pub use shape::{Direction, Shape};
+
 /// A position in the world frame (m).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Point2 {

@@ -4,9 +4,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
 use std::sync::Arc;
-use trackplan::geometry::{Point2, Pose2};
+use trackplan::geometry::{Direction, Point2, Pose2, Shape};
 use trackplan::map::{
-    Cell as MapCell, CollisionChecker, Footprint, MapHandle, MapLimits, Motion, OccupancyGrid,
+    Cell as MapCell, CollisionChecker, Footprint, MapHandle, MapLimits, OccupancyGrid,
     PointObstacles,
 };
 
@@ -70,11 +70,8 @@ fn pose_and_motion_checks_do_not_allocate() {
             std::hint::black_box(c.pose_clearance(pose));
             std::hint::black_box(c.arc_free(pose, 0.8, 1.0));
             std::hint::black_box(c.pivot_free(pose, 2.0));
-            std::hint::black_box(c.motion_min_clearance(&Motion::Arc {
-                start: pose,
-                curvature: -0.5,
-                length: -0.7,
-            }));
+            let back = Shape::arc(0.7, -0.5, Direction::Reverse);
+            std::hint::black_box(c.motion_min_clearance(pose, &back));
             std::hint::black_box(c.clearance_at(pose.position()));
         }
     });

@@ -5,10 +5,8 @@ mod map_common;
 use map_common::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
-use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::{
-    CollisionChecker, Footprint, MapHandle, Motion, OccupancyGrid, PointObstacles,
-};
+use trackplan::geometry::{angle_diff, Direction, Point2, Pose2, Shape};
+use trackplan::map::{CollisionChecker, Footprint, MapHandle, OccupancyGrid, PointObstacles};
 
 const L: f64 = 0.8;
 const W: f64 = 0.6;
@@ -21,6 +19,11 @@ fn checker(grid: OccupancyGrid) -> CollisionChecker {
 fn wall_map() -> OccupancyGrid {
     let cells: Vec<(usize, usize)> = (0..40).map(|j| (50, j)).collect();
     grid_with(100, 40, 0.05, &cells)
+}
+
+/// A drive of signed `length` (m, negative backs up) along `curvature` (1/m).
+fn arc(curvature: f64, length: f64) -> Shape {
+    Shape::arc(length.abs(), curvature, Direction::of(length))
 }
 
 #[test]
@@ -46,16 +49,12 @@ fn arc_through_a_thin_wall_collides_though_both_ends_are_free() {
     let cells: Vec<(usize, usize)> = (40..64).map(|i| (i, 90)).collect();
     let c = checker(grid_with(120, 140, 0.05, &cells));
     let start = Pose2::new(1.0, 3.0, 0.0);
-    let m = Motion::Arc {
-        start,
-        curvature: 1.0 / 1.5,
-        length: PI * 1.5,
-    };
-    let end = m.end();
+    let m = arc(1.0 / 1.5, PI * 1.5);
+    let end = m.pose_at(start, m.extent());
     assert!((end.x - 1.0).abs() < 1e-9 && (end.y - 6.0).abs() < 1e-9);
     assert!(c.pose_free(start) && c.pose_free(end));
-    assert!(!c.motion_free(&m));
-    assert!(checker(grid_with(120, 140, 0.05, &[])).motion_free(&m));
+    assert!(!c.motion_free(start, &m));
+    assert!(checker(grid_with(120, 140, 0.05, &[])).motion_free(start, &m));
 }
 
 #[test]
@@ -97,23 +96,18 @@ fn swept_checks_never_say_free_when_a_dense_sweep_collides() {
         for _ in 0..40 {
             let start = Pose2::new(rng.range(0.6, 3.4), rng.range(0.6, 3.4), rng.range(-PI, PI));
             let m = if rng.next_f64() < 0.3 {
-                Motion::Pivot {
-                    pose: start,
-                    delta_yaw: rng.range(-3.0, 3.0),
+                Shape::Pivot {
+                    angle: rng.range(-3.0, 3.0),
                 }
             } else {
-                Motion::Arc {
-                    start,
-                    curvature: rng.range(-2.0, 2.0),
-                    length: rng.range(-1.5, 1.5),
-                }
+                arc(rng.range(-2.0, 2.0), rng.range(-1.5, 1.5))
             };
-            let fast = c.motion_free(&m);
+            let fast = c.motion_free(start, &m);
             // Dense brute force: corners move at most 2 mm between samples.
             let n = 2000;
             let dense_hit = (0..=n).any(|k| {
                 let u = m.extent() * k as f64 / n as f64;
-                brute_collides(&grid, m.pose_at(u), L, W)
+                brute_collides(&grid, m.pose_at(start, u), L, W)
             });
             if fast {
                 free_count += 1;
@@ -135,18 +129,15 @@ fn min_clearance_along_a_motion_matches_the_geometry() {
     // 5 m x 2 m empty map; centre line y = 1: sides 0.7 m from the edges; from x = 1 to 4
     // the rear starts and the front ends 0.6 m from the left / right edges.
     let c = checker(grid_with(100, 40, 0.05, &[]));
-    let m = Motion::Arc {
-        start: Pose2::new(1.0, 1.0, 0.0),
-        curvature: 0.0,
-        length: 3.0,
-    };
-    let got = c.motion_min_clearance(&m);
+    let start = Pose2::new(1.0, 1.0, 0.0);
+    let m = arc(0.0, 3.0);
+    let got = c.motion_min_clearance(start, &m);
     assert!(
         got <= 0.6 + 1e-9 && got >= 0.6 - 0.025 - 0.05 * 2f64.sqrt() - 1e-5,
         "{got}"
     );
     let blocked = checker(wall_map());
-    assert_eq!(blocked.motion_min_clearance(&m), 0.0);
+    assert_eq!(blocked.motion_min_clearance(start, &m), 0.0);
 }
 
 #[test]
@@ -158,10 +149,7 @@ fn non_finite_or_runaway_motions_are_not_free() {
     assert!(!c.arc_free(a, 0.0, 1e12), "leaves the map");
     assert!(!c.pivot_free(a, f64::NAN));
     assert_eq!(
-        c.motion_min_clearance(&Motion::Pivot {
-            pose: a,
-            delta_yaw: f64::NAN
-        }),
+        c.motion_min_clearance(a, &Shape::Pivot { angle: f64::NAN }),
         0.0
     );
 }
@@ -173,12 +161,7 @@ fn arc_poses_lie_on_the_turning_circle() {
         // Centre of the turning circle: radius 1/k to the left of the heading.
         let (cx, cy) = (start.x - start.yaw.sin() / k, start.y + start.yaw.cos() / k);
         for s in [-3.0, -0.4, 0.0, 0.25, 2.0] {
-            let p = Motion::Arc {
-                start,
-                curvature: k,
-                length: s,
-            }
-            .pose_at(s.abs());
+            let p = arc(k, s).pose_at(start, s.abs());
             let yaw = start.yaw + k * s;
             if k.abs() > 1e-6 {
                 let r = ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt();
@@ -192,7 +175,7 @@ fn arc_poses_lie_on_the_turning_circle() {
                 assert!((p.x - (start.x + s * start.yaw.cos())).abs() < 1e-9);
                 assert!((p.y - (start.y + s * start.yaw.sin())).abs() < 1e-9);
             }
-            assert!((p.yaw - yaw).abs() < 1e-12);
+            assert!(angle_diff(p.yaw, yaw).abs() < 1e-12);
         }
     }
 }

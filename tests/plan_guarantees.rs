@@ -299,7 +299,7 @@ fn sensor_points_are_avoided() {
     )
     .with_obstacles(obstacles);
     for s in &plan.segments {
-        assert!(checker.motion_free(&s.motion()));
+        assert!(checker.motion_free(s.start, &s.shape()));
     }
     // The static map itself is unchanged: without the points the straight line is back.
     assert_eq!(planner().plan(&map, None, &req).unwrap().segments.len(), 1);

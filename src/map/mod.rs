@@ -5,18 +5,21 @@
 //! - `load.rs`: the one entry point, [`load_map`] with [`LoadOptions`], over the formats in
 //!   [`ros`] / [`pgm`] and [`movingai`].
 //! - `registry.rs`: every map under a directory, by id and version ([`MapRegistry`]).
-//! - `clearance.rs`, `rows.rs`: per-map derived fields ([`ClearanceField`], [`BlockedRows`]),
-//!   cached in a [`MapHandle`].
-//! - `footprint.rs`, `obstacles.rs`, `collision.rs`, `motion.rs`: pose and swept checks
-//!   ([`Footprint`], [`PointObstacles`], [`CollisionChecker`], [`Motion`]).
+//! - `distance_field.rs` (the distance transform, [`ClearanceField`]), `rows.rs` (the blocked
+//!   cell bits, [`BlockedRows`]): per-map derived fields, cached in a [`MapHandle`].
+//! - The one collision and clearance API, [`CollisionChecker`], over [`Footprint`] and
+//!   [`PointObstacles`]: `collision.rs` (pose tests and clearance bounds), `exact_clearance.rs`
+//!   (exact distances), `motion.rs` (the swept check of a start pose and a
+//!   [`crate::geometry::Shape`]) and `fine_sweep.rs` (its fine mode for tight spots).
 //! - [`generate`]: the maps the project ships in `maps/`.
 //!
 //! Imports `geometry` and `model`, never `plan`.
 
-pub(crate) mod clearance;
 pub(crate) mod collision;
-pub(crate) mod distance;
+pub(crate) mod distance_field;
 pub(crate) mod error;
+pub(crate) mod exact_clearance;
+pub(crate) mod fine_sweep;
 pub(crate) mod footprint;
 pub mod generate;
 pub(crate) mod grid;
@@ -32,8 +35,8 @@ pub(crate) mod rows;
 pub(crate) mod slip;
 mod text;
 
-pub use clearance::ClearanceField;
 pub use collision::CollisionChecker;
+pub use distance_field::ClearanceField;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
 pub use grid::{
@@ -42,7 +45,6 @@ pub use grid::{
 pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
-pub use motion::Motion;
 pub use movingai::{FileCell, Scenario};
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};

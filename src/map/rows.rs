@@ -5,7 +5,7 @@
 //! Memory: `ceil(width / 64) * 8` bytes per row, 0.125 bytes per cell (12.5 MB for a
 //! 10000 x 10000 map, where per-row prefix counts would take 4 bytes per cell).
 
-use super::clearance::CHECK_ROWS;
+use super::distance_field::CHECK_ROWS;
 use super::OccupancyGrid;
 use std::time::Instant;
 

@@ -9,8 +9,8 @@
 
 use super::ddv;
 use super::fit::{FitCoefficients, FitGrid};
+use super::kind::{check_limit, ModelError, ModelKind};
 use super::motion::{BodyMotion, SprocketSpeeds};
-use super::turning::{check_limit, ModelError, ModelKind};
 use super::vehicle::Vehicle;
 
 /// The fitted model bound to a vehicle.

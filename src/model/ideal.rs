@@ -1,8 +1,8 @@
 //! The ideal differential drive as a turning model (no slip).
 
 use super::ddv;
+use super::kind::{check_limit, ModelError};
 use super::motion::{BodyMotion, SprocketSpeeds};
-use super::turning::{check_limit, ModelError};
 use super::vehicle::Vehicle;
 
 /// No-slip kinematics: `v_x = r (w_l + w_r) / 2`, `w_z = r (w_r - w_l) / d`, `v_y = 0`.

@@ -5,6 +5,7 @@ pub mod ddv;
 pub(crate) mod fit;
 pub(crate) mod fitted;
 pub(crate) mod ideal;
+pub(crate) mod kind;
 pub(crate) mod motion;
 pub(crate) mod physics;
 pub(crate) mod table;

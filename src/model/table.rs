@@ -7,9 +7,9 @@
 //! straight (`theta = pi/4, -3pi/4`) and pivot (`3pi/4, -pi/4`) rays, where the physics is
 //! exactly symmetric. Forward is bilinear interpolation; inverse is Newton's method on it.
 
+use super::kind::{check_limit, ModelError};
 use super::motion::{BodyMotion, SprocketSpeeds};
 use super::physics::MwdSolver;
-use super::turning::{check_limit, ModelError};
 use super::vehicle::Vehicle;
 use std::f64::consts::PI;
 

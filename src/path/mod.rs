@@ -3,176 +3,12 @@
 //! A [`Path`] is a start pose and a list of [`Shape`]s. `plan` produces one
 //! (`plan::segment::to_path`), `profile` times one; neither imports the other.
 //!
-//! Conventions (the planner's): a [`Shape::Drive`] travels `length` metres (> 0) in its
-//! [`Direction`]; its signed curvature (1/m, left positive) is that of the curve traced, whatever
-//! the direction, and varies linearly with travelled length from `curvature` to
-//! `curvature_end` (a clothoid; equal ends are an arc or line). Per metre travelled,
-//! `x' = dir cos(yaw)`, `y' = dir sin(yaw)`, `yaw' = dir curvature`, where `yaw` is the body
-//! heading and `dir = +1` forward, `-1` reverse. A [`Shape::Pivot`] turns in place by a signed
-//! `angle` (rad, CCW positive).
+//! The shapes and their conventions are [`crate::geometry::Shape`]'s, re-exported here.
 
-use crate::geometry::{wrap_angle, Pose2};
+use crate::geometry::Pose2;
+pub use crate::geometry::{Direction, Shape};
 use serde::Serialize;
 use thiserror::Error;
-
-/// Which way the body moves along a drive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Direction {
-    /// Body x forward.
-    Forward,
-    /// Backing up.
-    Reverse,
-}
-
-impl Direction {
-    /// `+1.0` forward, `-1.0` reverse.
-    pub fn sign(self) -> f64 {
-        match self {
-            Direction::Forward => 1.0,
-            Direction::Reverse => -1.0,
-        }
-    }
-
-    /// The direction of a signed speed or distance (`>= 0` is forward).
-    pub fn of(value: f64) -> Self {
-        if value < 0.0 {
-            Direction::Reverse
-        } else {
-            Direction::Forward
-        }
-    }
-}
-
-/// One piece of a path.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "lowercase")]
-pub enum Shape {
-    /// Drive along a line, arc or clothoid.
-    Drive {
-        /// Travelled length (m, > 0).
-        length: f64,
-        /// Signed curvature at the start (1/m).
-        curvature: f64,
-        /// Signed curvature at the end (1/m); equal to `curvature` for lines and arcs.
-        curvature_end: f64,
-        /// Forward or reverse.
-        direction: Direction,
-    },
-    /// Turn in place.
-    Pivot {
-        /// Signed heading change (rad, CCW positive, non-zero).
-        angle: f64,
-    },
-}
-
-impl Shape {
-    /// A line (`curvature = 0`) or arc of `length` m.
-    pub fn arc(length: f64, curvature: f64, direction: Direction) -> Self {
-        Shape::Drive {
-            length,
-            curvature,
-            curvature_end: curvature,
-            direction,
-        }
-    }
-
-    /// Distance travelled by the body origin (m): 0 for a pivot.
-    pub fn travel(&self) -> f64 {
-        match *self {
-            Shape::Drive { length, .. } => length,
-            Shape::Pivot { .. } => 0.0,
-        }
-    }
-
-    /// Signed heading change over the whole shape (rad).
-    pub fn heading_change(&self) -> f64 {
-        match *self {
-            Shape::Drive {
-                length,
-                curvature,
-                curvature_end,
-                direction,
-            } => direction.sign() * 0.5 * (curvature + curvature_end) * length,
-            Shape::Pivot { angle } => angle,
-        }
-    }
-
-    /// Signed curvature (1/m) after travelling `s` m; 0 for a pivot.
-    pub fn curvature_at(&self, s: f64) -> f64 {
-        match *self {
-            Shape::Drive {
-                length,
-                curvature,
-                curvature_end,
-                ..
-            } => curvature + (curvature_end - curvature) * (s / length).clamp(0.0, 1.0),
-            Shape::Pivot { .. } => 0.0,
-        }
-    }
-
-    /// The pose after `s` (m travelled, or rad turned for a pivot; `0 <= s <= extent`) from
-    /// `start`.
-    pub fn pose_at(&self, start: Pose2, s: f64) -> Pose2 {
-        match *self {
-            Shape::Drive {
-                length,
-                curvature,
-                curvature_end,
-                direction,
-            } => {
-                let dir = direction.sign();
-                let sharpness = (curvature_end - curvature) / length;
-                // In signed distance q = dir s the curvature grows by dir * sharpness per metre.
-                start.advance(curvature, dir * sharpness, dir * s)
-            }
-            Shape::Pivot { angle } => {
-                Pose2::new(start.x, start.y, wrap_angle(start.yaw + angle.signum() * s))
-            }
-        }
-    }
-
-    /// The parameter range: `length` (m) for a drive, `|angle|` (rad) for a pivot.
-    pub fn extent(&self) -> f64 {
-        match *self {
-            Shape::Drive { length, .. } => length,
-            Shape::Pivot { angle } => angle.abs(),
-        }
-    }
-
-    fn validate(&self, index: usize) -> Result<(), PathError> {
-        let bad = |field: &'static str, value: f64, reason: &'static str| PathError::Invalid {
-            index,
-            field,
-            value,
-            reason,
-        };
-        match *self {
-            Shape::Drive {
-                length,
-                curvature,
-                curvature_end,
-                ..
-            } => {
-                if !(length.is_finite() && length > 0.0) {
-                    return Err(bad("length", length, "must be finite and positive (m)"));
-                }
-                if !curvature.is_finite() {
-                    return Err(bad("curvature", curvature, "must be finite (1/m)"));
-                }
-                if !curvature_end.is_finite() {
-                    return Err(bad("curvature_end", curvature_end, "must be finite (1/m)"));
-                }
-            }
-            Shape::Pivot { angle } => {
-                if !(angle.is_finite() && angle != 0.0) {
-                    return Err(bad("angle", angle, "must be finite and non-zero (rad)"));
-                }
-            }
-        }
-        Ok(())
-    }
-}
 
 /// A shape placed in the world: where it starts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -193,6 +29,40 @@ impl PathSegment {
     pub fn end(&self) -> Pose2 {
         self.pose_at(self.shape.extent())
     }
+}
+
+/// Checks one shape's numbers.
+fn validate(shape: &Shape, index: usize) -> Result<(), PathError> {
+    let bad = |field: &'static str, value: f64, reason: &'static str| PathError::Invalid {
+        index,
+        field,
+        value,
+        reason,
+    };
+    match *shape {
+        Shape::Drive {
+            length,
+            curvature,
+            curvature_end,
+            ..
+        } => {
+            if !(length.is_finite() && length > 0.0) {
+                return Err(bad("length", length, "must be finite and positive (m)"));
+            }
+            if !curvature.is_finite() {
+                return Err(bad("curvature", curvature, "must be finite (1/m)"));
+            }
+            if !curvature_end.is_finite() {
+                return Err(bad("curvature_end", curvature_end, "must be finite (1/m)"));
+            }
+        }
+        Shape::Pivot { angle } => {
+            if !(angle.is_finite() && angle != 0.0) {
+                return Err(bad("angle", angle, "must be finite and non-zero (rad)"));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Why a path was rejected.
@@ -247,7 +117,7 @@ impl Path {
         let mut segments = Vec::with_capacity(shapes.len());
         let mut pose = start;
         for (index, shape) in shapes.iter().enumerate() {
-            shape.validate(index)?;
+            validate(shape, index)?;
             let seg = PathSegment {
                 start: pose,
                 shape: *shape,
@@ -290,43 +160,59 @@ impl Path {
     }
 
     /// Dense poses including both ends and every joint, with the body origin moving at most
-    /// `max_step` (m) and the heading at most `max_yaw_step` (rad) between neighbours. Each
-    /// pose comes with the index of its segment and its distance travelled from the path start
-    /// (m).
+    /// `max_step` (m) and the heading at most `max_yaw_step` (rad) between neighbours (see
+    /// [`sample_segments`]).
     pub fn sample(&self, max_step: f64, max_yaw_step: f64) -> Vec<PathSample> {
-        let mut out = Vec::new();
-        let mut travelled = 0.0;
-        for (k, seg) in self.segments.iter().enumerate() {
-            let extent = seg.shape.extent();
-            let step = match seg.shape {
-                Shape::Pivot { .. } => max_yaw_step,
-                Shape::Drive {
-                    curvature,
-                    curvature_end,
-                    ..
-                } => {
-                    let kmax = curvature.abs().max(curvature_end.abs());
-                    if kmax > 0.0 {
-                        max_step.min(max_yaw_step / kmax)
-                    } else {
-                        max_step
-                    }
-                }
-            };
-            let n = (extent / step).ceil().max(1.0) as usize;
-            let first = usize::from(k != 0);
-            for i in first..=n {
-                let s = extent * i as f64 / n as f64;
-                out.push(PathSample {
-                    pose: seg.pose_at(s),
-                    segment: k,
-                    travelled: travelled + seg.shape.travel() * i as f64 / n as f64,
-                });
-            }
-            travelled += seg.shape.travel();
-        }
-        out
+        sample_segments(&self.segments, max_step, max_yaw_step)
     }
+}
+
+/// Dense poses along placed `segments` (each starting where the previous ends), including
+/// both ends and every joint, with the body origin moving at most `max_step` (m) and the
+/// heading at most `max_yaw_step` (rad) between neighbours. Each pose comes with its
+/// segment's index, its distance travelled from the first segment's start (m), the
+/// curvature there and the direction of travel.
+pub fn sample_segments(
+    segments: &[PathSegment],
+    max_step: f64,
+    max_yaw_step: f64,
+) -> Vec<PathSample> {
+    let mut out = Vec::new();
+    let mut travelled = 0.0;
+    for (k, seg) in segments.iter().enumerate() {
+        let extent = seg.shape.extent();
+        let (step, direction) = match seg.shape {
+            Shape::Pivot { .. } => (max_yaw_step, None),
+            Shape::Drive {
+                curvature,
+                curvature_end,
+                direction,
+                ..
+            } => {
+                let kmax = curvature.abs().max(curvature_end.abs());
+                let step = if kmax > 0.0 {
+                    max_step.min(max_yaw_step / kmax)
+                } else {
+                    max_step
+                };
+                (step, Some(direction))
+            }
+        };
+        let n = (extent / step).ceil().max(1.0) as usize;
+        let first = usize::from(k != 0);
+        for i in first..=n {
+            let s = extent * i as f64 / n as f64;
+            out.push(PathSample {
+                pose: seg.pose_at(s),
+                segment: k,
+                travelled: travelled + seg.shape.travel() * i as f64 / n as f64,
+                curvature: seg.shape.curvature_at(s),
+                direction,
+            });
+        }
+        travelled += seg.shape.travel();
+    }
+    out
 }
 
 /// One pose of [`Path::sample`].
@@ -338,6 +224,10 @@ pub struct PathSample {
     pub segment: usize,
     /// Distance travelled from the path start (m).
     pub travelled: f64,
+    /// Signed curvature of the path there (1/m); 0 on pivots.
+    pub curvature: f64,
+    /// Direction of travel; `None` while turning in place.
+    pub direction: Option<Direction>,
 }
 
 #[cfg(test)]
@@ -360,21 +250,6 @@ mod tests {
         assert!((mid.x - 2.0).abs() < 1e-12 && (mid.y - 2.0).abs() < 1e-12);
         let end = path.end();
         assert!(end.x.abs() < 1e-12 && end.y.abs() < 1e-12 && end.yaw.abs() < 1e-12);
-    }
-
-    #[test]
-    fn reversed_clothoid_heading_change_is_the_mean_curvature_times_length() {
-        let shape = Shape::Drive {
-            length: 1.5,
-            curvature: 0.2,
-            curvature_end: 1.0,
-            direction: Direction::Reverse,
-        };
-        let end = shape.pose_at(Pose2::default(), 1.5);
-        assert!((end.yaw - (-0.6 * 1.5)).abs() < 1e-12);
-        assert!((shape.heading_change() + 0.9).abs() < 1e-12);
-        // Reversing moves the body backwards: x decreases at first.
-        assert!(shape.pose_at(Pose2::default(), 0.1).x < 0.0);
     }
 
     #[test]
@@ -419,6 +294,17 @@ mod tests {
         }
         let last = samples.last().unwrap();
         assert!((last.travelled - 3.0).abs() < 1e-12 && last.segment == 2);
+        assert_eq!(
+            (last.curvature, last.direction),
+            (1.0, Some(Direction::Forward))
+        );
+        for p in samples.iter().filter(|p| p.segment == 1) {
+            assert_eq!(
+                (p.curvature, p.direction),
+                (0.0, None),
+                "pivots drive nowhere"
+            );
+        }
         assert!((path.length() - 3.0).abs() < 1e-12);
         assert!((path.pivot_angle() - PI / 2.0).abs() < 1e-12);
     }

@@ -9,13 +9,30 @@
 //! `pivot_per_radian` per radian, every switch between forward and reverse
 //! `cusp_penalty`, and every change of turn direction (the sign of the drives' curvature as
 //! [`crate::plan::measures::sign_changes`] reads it, and of pivots, which would otherwise
-//! dodge the penalty) `turn_change_penalty`. [`geometric_cost`] is the same without the map (no clearance term), for
-//! ordering candidates before any collision check.
+//! dodge the penalty) `turn_change_penalty`. [`geometric_cost`] is the same without the map
+//! (no clearance term), for ordering candidates before any collision check. The weights are
+//! [`Costs`] (documented defaults, validated by [`Costs::validate`]).
+//!
+//! **What the search minimises.** Hybrid A* expands by `f = g + w h` with `w` the planner's
+//! `heuristic_weight` (1.2 by default), `g` the sum of [`CostModel::lattice_move`] over the
+//! moves (the one exception to pricing every motion alike: lattice moves owe no turn
+//! change) plus the analytic tail priced by [`CostModel::path_within`], and `h` the larger of the
+//! 2D obstacle-aware distance (its cells priced with the clearance estimate taken at the
+//! footprint's half length) and the obstacle-free Dubins / Reeds-Shepp distance. The curve
+//! distance is a lower bound on the remaining length; the 2D part is not quite one (an
+//! 8-connected distance between coarse cell centres can exceed the straight distance by up
+//! to 8 %, and the clearance pricing is an estimate), so `h` is not admissible and the search
+//! has no formal suboptimality bound (with an admissible `h` it would be `w`). Measured
+//! instead: paths are 1.02-1.03 x the any-angle 2D reference length on the Nav2 benchmark
+//! (`docs/benchmarks.md`).
 
-use super::measures::SIGN_DEADBAND;
 use super::request::Costs;
 use super::segment::Segment;
 use crate::map::CollisionChecker;
+
+/// Curvatures closer to zero than this (1/m) have no turn direction: for the turn-change
+/// penalty and for [`crate::plan::measures::sign_changes`].
+pub const SIGN_DEADBAND: f64 = 1e-3;
 
 /// Longest piece of a drive priced at one clearance sample (m): one sample per search
 /// primitive (0.29 m by default), a few per shot or smoothed segment.
@@ -128,6 +145,20 @@ impl<'a> CostModel<'a> {
         clearance_penalty(self.costs, clearance)
     }
 
+    /// The cost of a search lattice move `seg` after arriving as `before`: the segment's
+    /// cost, except that a lattice move owes no turn change. The lattice's own left-right
+    /// alternations are what shortcutting replaces, and charging them would put the cost far
+    /// above the 2D heuristic (blind to turn changes), so the search would widen for no fewer
+    /// sign changes in the answer. Analytic shots, shortcuts and smoothing pay them.
+    pub fn lattice_move(&self, seg: &Segment, before: Arrival) -> f64 {
+        let no_turn = Arrival {
+            turn: 0,
+            pivot: 0,
+            ..before
+        };
+        self.segment(seg, no_turn)
+    }
+
     /// Cost of `seg` (m) after arriving as `before`.
     pub fn segment(&self, seg: &Segment, before: Arrival) -> f64 {
         geometric_cost(std::slice::from_ref(seg), self.costs, before) + self.clearance_cost(seg)
@@ -169,14 +200,16 @@ impl<'a> CostModel<'a> {
         if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
             return Priced::Cost(0.0);
         }
-        let motion = seg.motion();
+        let shape = seg.shape();
         let n = (seg.length / CLEARANCE_STEP).ceil().max(1.0);
         let piece = seg.length / n;
         let radius = self.costs.inflation_radius;
         let mut total = 0.0;
         let mut k = 0.0;
         while k < n {
-            let pose = self.checker.footprint_pose(&motion, (k + 0.5) * piece);
+            let pose = self
+                .checker
+                .footprint_pose(seg.start, &shape, (k + 0.5) * piece);
             let c = self.checker.clearance_estimate_within(pose, radius);
             if c < floor {
                 return Priced::BelowFloor;

@@ -6,7 +6,6 @@
 use super::analytic::CurveDistanceTable;
 use super::budget::past;
 use super::cost::{geometric_cost, Arrival, CostModel, Priced};
-use super::fine_sweep::fine_motion_free;
 use super::obstacle_heuristic::LazyDistance;
 use super::primitives::PrimitiveSet;
 use super::request::{Costs, PlanMode, PlanRequest};
@@ -133,7 +132,7 @@ impl<'a> HybridProblem<'a> {
             fine_moves: Vec::new(),
             refine: false,
             goal_tight,
-            targets: goal_targets(checker, request.goal, request.tolerance),
+            targets: goal_targets(checker, request.goal, request.tolerance, deadline),
             spent: 0,
             scratch: Vec::new(),
         }
@@ -182,26 +181,18 @@ impl<'a> HybridProblem<'a> {
 
     /// The swept check, fine when `careful`.
     fn free(&self, seg: &Segment, careful: bool) -> bool {
-        let m = seg.motion();
+        let shape = seg.shape();
         if careful {
-            fine_motion_free(self.checker, &m)
+            self.checker.motion_free_fine(seg.start, &shape)
         } else {
-            self.checker.motion_free(&m)
+            self.checker.motion_free(seg.start, &shape)
         }
     }
 
-    /// Cost of driving `seg` after arriving as `arrival`, under the one cost model, except
-    /// that a lattice move owes no turn change: the lattice's own alternations are what
-    /// shortcutting replaces, and charging them leaves the 2D heuristic (blind to turn
-    /// changes) far below the cost (a trial that charged them planned much slower for no
-    /// fewer sign changes). The state still carries its turn for the analytic shots.
+    /// Cost of the lattice move `seg` after arriving as `arrival`
+    /// ([`CostModel::lattice_move`]).
     fn step_cost(&self, arrival: Arrival, seg: &Segment) -> f64 {
-        let lattice = Arrival {
-            turn: 0,
-            pivot: 0,
-            ..arrival
-        };
-        self.cost_model().segment(seg, lattice)
+        self.cost_model().lattice_move(seg, arrival)
     }
 
     fn cost_model(&self) -> CostModel<'_> {
@@ -238,7 +229,8 @@ impl<'a> HybridProblem<'a> {
     fn push_fine(&mut self, s: &State, out: &mut Vec<(State, Move, f64)>) {
         let mut moves = std::mem::take(&mut self.scratch);
         moves.clear();
-        self.fine.moves(self.checker, s.pose, &mut moves);
+        self.fine
+            .moves(self.checker, s.pose, self.deadline, &mut moves);
         for seg in &moves {
             let next = State {
                 pose: seg.end(),
@@ -304,8 +296,11 @@ impl<'a> HybridProblem<'a> {
         (0.5 * c.inflation_radius).min(ends - SHOT_FLOOR_SLACK)
     }
 
+    /// True when every segment of a shot is free; false once the deadline has passed (a long
+    /// shot's swept checks take a while).
     fn shot_allowed(&self, segs: &[Segment], careful: bool) -> bool {
-        segs.iter().all(|s| self.free(s, careful))
+        segs.iter()
+            .all(|s| !past(self.deadline) && self.free(s, careful))
     }
 }
 
@@ -409,7 +404,7 @@ impl SearchProblem for HybridProblem<'_> {
             for (lower, segs) in costed.into_iter().take(tries) {
                 // The map-free cost is a lower bound: nothing later can beat the best.
                 let cap = best.as_ref().map_or(f64::INFINITY, |b| b.0);
-                if lower >= cap {
+                if lower >= cap || past(self.deadline) {
                     break;
                 }
                 // Collision first: it stops at the first hit, and most shots far from the

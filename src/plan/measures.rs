@@ -1,13 +1,11 @@
 //! Shape measures of a path, from its segments: turning, bending, curvature sign changes and
 //! jumps, and the exact minimum clearance over dense poses.
 
+pub use super::cost::SIGN_DEADBAND;
 use super::cost::{bending, Arrival};
 use super::segment::Segment;
 use crate::geometry::{Point2, Pose2};
 use crate::map::CollisionChecker;
-
-/// Curvatures closer to zero than this (1/m) have no sign for [`sign_changes`].
-pub const SIGN_DEADBAND: f64 = 1e-3;
 
 /// `integral of |kappa| ds` over the drives plus every pivot's angle (rad).
 pub fn total_turning(segments: &[Segment]) -> f64 {

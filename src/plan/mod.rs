@@ -9,8 +9,8 @@
 //! - `search.rs`: the A* core, generic over the problem.
 //! - `hybrid.rs`: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
-//! - `tight.rs`, `fine_sweep.rs`: the fallback at tight spots (fine lattice, fine motions,
-//!   stand-in goal targets) and its exact fine swept check.
+//! - `tight.rs`: the fallback at tight spots (fine lattice, fine motions,
+//!   stand-in goal targets); the fine swept check itself is the map's `motion_free_fine`.
 //! - [`obstacle_heuristic`]: the 2D obstacle-aware distance, cached per map and goal.
 //! - [`analytic`], [`shots`]: Dubins, Reeds–Shepp and pivot shots.
 //! - `postprocess.rs`: shortcutting, sprocket commands, statistics.
@@ -25,7 +25,6 @@ pub mod analytic;
 pub(crate) mod budget;
 pub(crate) mod cost;
 pub(crate) mod error;
-pub(crate) mod fine_sweep;
 pub(crate) mod hybrid;
 pub mod lower_bound;
 pub mod measures;

@@ -17,15 +17,14 @@ use std::time::Instant;
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between; passes repeat while they replace something. Shots
 /// and the sub-paths they replace are priced by the one cost model (clearance included). At
-/// most `attempts` shots are tried, and none after `deadline`. Returns the path and whether
+/// most `attempts` shots are tried, and none after the context's deadline. Returns the path and whether
 /// the passes completed (false: stopped at the deadline with the replacements made by then).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
     shot: &ShotContext<'_>,
     attempts: usize,
-    deadline: Option<Instant>,
 ) -> (Vec<Segment>, bool) {
-    let late = || past(deadline);
+    let late = || past(shot.deadline);
     let model = shot.model;
     let costs = model.costs();
     let mut segs = merge(&segments);
@@ -88,12 +87,14 @@ pub(crate) fn shortcut(
     (segs, true)
 }
 
-/// What picking a shot needs: the map, the turning radius (m), the mode and the prices.
+/// What picking a shot needs: the map, the turning radius (m), the mode, the prices and
+/// when to give up.
 pub(crate) struct ShotContext<'a> {
     pub checker: &'a CollisionChecker,
     pub radius: f64,
     pub mode: PlanMode,
     pub model: &'a CostModel<'a>,
+    pub deadline: Option<Instant>,
 }
 
 /// The cheapest collision-free shot from `from` to `to` after arriving in `before`, with its
@@ -127,7 +128,10 @@ pub(crate) fn best_shot(
         }
         // Collision first (it stops at the first hit), then the clearance term, which stops
         // once the shot cannot win.
-        if !c.iter().all(|s| ctx.checker.motion_free(&s.motion())) {
+        if !c
+            .iter()
+            .all(|s| ctx.checker.motion_free(s.start, &s.shape()))
+        {
             continue;
         }
         let extra = lower - geometric_cost(&c, costs, before);

@@ -15,7 +15,6 @@ use super::postprocess::{best_shot, junction, ShotContext};
 use super::segment::{merge, Segment};
 use crate::geometry::Pose2;
 use std::collections::HashSet;
-use std::time::Instant;
 
 /// Heading offsets tried at a joint (rad): up to about two lattice bins either way.
 const TURNS: [f64; 8] = [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2];
@@ -25,15 +24,14 @@ const PASSES: usize = 3;
 
 /// `segments` with their joints relaxed (see the module docs). A joint is a segment start
 /// equal, bit for bit, to one of `anchors` (the poses of the search's own chain, where every
-/// shot starts and ends). Stops at `deadline`, keeping the moves made by then; the flag
+/// shot starts and ends). Stops at the context's deadline, keeping the moves made by then; the flag
 /// says whether the passes completed.
 pub(crate) fn relax_joints(
     segments: Vec<Segment>,
     anchors: &[Pose2],
     ctx: &ShotContext<'_>,
-    deadline: Option<Instant>,
 ) -> (Vec<Segment>, bool) {
-    let late = || past(deadline);
+    let late = || past(ctx.deadline);
     let mut pieces = split_at_anchors(&segments, anchors);
     if pieces.len() < 2 {
         return (segments, true);
@@ -149,6 +147,7 @@ mod tests {
             radius: 0.45,
             mode: PlanMode::Forward,
             model: &model,
+            deadline: None,
         };
         let (a, joint, b) = (
             Pose2::new(2.0, 2.0, 0.0),
@@ -170,7 +169,7 @@ mod tests {
         let path = merge(&first);
         assert!(sign_changes(&path) >= 1, "{path:?}");
         let cost = |segs: &[Segment]| model.path(segs, Arrival::REST);
-        let (relaxed, complete) = relax_joints(path.clone(), &[a, joint, b], &ctx, None);
+        let (relaxed, complete) = relax_joints(path.clone(), &[a, joint, b], &ctx);
         assert!(complete);
         // Cheaper, one way only, from the same start to the same end, collision free.
         assert!(cost(&relaxed) < cost(&path) - 0.1, "{relaxed:?}");
@@ -179,8 +178,10 @@ mod tests {
         let end = relaxed.last().unwrap().end();
         assert!(end.position().distance(b.position()) < 1e-9);
         assert!(crate::geometry::angle_diff(end.yaw, b.yaw).abs() < 1e-9);
-        assert!(relaxed.iter().all(|s| checker.motion_free(&s.motion())));
+        assert!(relaxed
+            .iter()
+            .all(|s| checker.motion_free(s.start, &s.shape())));
         // Without anchors there is no joint to move.
-        assert_eq!(relax_joints(path.clone(), &[], &ctx, None), (path, true));
+        assert_eq!(relax_joints(path.clone(), &[], &ctx), (path, true));
     }
 }

@@ -9,8 +9,7 @@
 //! `curvature_end == curvature`. A pivot turns in place: `length` is the heading change
 //! (rad, > 0), `direction` its sense (+1 CCW, -1 CW), both curvatures are 0 and not used.
 
-use crate::geometry::{wrap_angle, Pose2};
-use crate::map::Motion;
+use crate::geometry::{Direction, Pose2, Shape};
 use crate::model::SprocketSpeeds;
 use serde::Serialize;
 
@@ -138,15 +137,10 @@ impl Segment {
         self.curvature + self.sharpness() * s.clamp(0.0, self.length)
     }
 
-    /// Pose after `s` along the segment (m, or rad for a pivot), `0 <= s <= length`.
+    /// Pose after `s` along the segment (m, or rad for a pivot), `0 <= s <= length`, by the
+    /// one integrator ([`Shape::pose_at`]).
     pub fn pose_at(&self, s: f64) -> Pose2 {
-        let p = self.start;
-        let dir = f64::from(self.direction);
-        if self.is_pivot() {
-            return Pose2::new(p.x, p.y, wrap_angle(p.yaw + dir * s));
-        }
-        // Per signed distance q the heading is yaw + k q + dir sharpness q² / 2.
-        p.advance(self.curvature, dir * self.sharpness(), dir * s)
+        self.shape().pose_at(self.start, s)
     }
 
     /// Pose at the end.
@@ -154,25 +148,19 @@ impl Segment {
         self.pose_at(self.length)
     }
 
-    /// The swept motion, for collision checks.
-    pub fn motion(&self) -> Motion {
+    /// What the segment does, in the shared vocabulary: the shape collision checks, the
+    /// profile and the dense poses use.
+    pub fn shape(&self) -> Shape {
         if self.is_pivot() {
-            Motion::Pivot {
-                pose: self.start,
-                delta_yaw: self.heading_change(),
-            }
-        } else if self.kind == SegmentKind::Transition {
-            Motion::Clothoid {
-                start: self.start,
-                curvature: self.curvature,
-                sharpness: self.sharpness(),
-                length: f64::from(self.direction) * self.length,
+            Shape::Pivot {
+                angle: self.heading_change(),
             }
         } else {
-            Motion::Arc {
-                start: self.start,
+            Shape::Drive {
+                length: self.length,
                 curvature: self.curvature,
-                length: f64::from(self.direction) * self.length,
+                curvature_end: self.curvature_end,
+                direction: Direction::of(f64::from(self.direction)),
             }
         }
     }
@@ -197,26 +185,9 @@ pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
 /// The neutral [`crate::path::Path`] of `segments`: placed from the first segment's start,
 /// each shape advanced from the previous end.
 pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::PathError> {
-    use crate::path::{Direction, Path, Shape};
-    let shapes: Vec<Shape> = segments
-        .iter()
-        .map(|s| {
-            if s.is_pivot() {
-                Shape::Pivot {
-                    angle: s.heading_change(),
-                }
-            } else {
-                Shape::Drive {
-                    length: s.length,
-                    curvature: s.curvature,
-                    curvature_end: s.curvature_end,
-                    direction: Direction::of(f64::from(s.direction)),
-                }
-            }
-        })
-        .collect();
+    let shapes: Vec<Shape> = segments.iter().map(Segment::shape).collect();
     let start = segments.first().map(|s| s.start).unwrap_or_default();
-    Path::new(start, &shapes)
+    crate::path::Path::new(start, &shapes)
 }
 
 /// Segments shorter than this (m, or rad for pivots) are round-off, not motion: dropping one
@@ -234,55 +205,6 @@ pub(crate) fn merge(segments: &[Segment]) -> Vec<Segment> {
         match out.last_mut() {
             Some(last) if last.same_command(s) => last.length += s.length,
             _ => out.push(*s),
-        }
-    }
-    out
-}
-
-/// Dense poses along `segments`, including both ends and every joint, with the body origin
-/// moving at most `max_step` (m) and the heading at most `max_yaw_step` (rad) between poses.
-pub fn sample(segments: &[Segment], max_step: f64, max_yaw_step: f64) -> Vec<Pose2> {
-    sample_along(segments, max_step, max_yaw_step)
-        .into_iter()
-        .map(|p| p.pose)
-        .collect()
-}
-
-/// One dense sample of a path.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathSample {
-    /// Pose of the path geometry (yaw: body heading without side slip).
-    pub pose: Pose2,
-    /// Signed curvature there (1/m); 0 on pivots.
-    pub curvature: f64,
-    /// +1 forward, -1 reverse, 0 turning in place.
-    pub direction: i8,
-}
-
-/// [`sample`] with the curvature and driving direction at each pose.
-pub fn sample_along(segments: &[Segment], max_step: f64, max_yaw_step: f64) -> Vec<PathSample> {
-    let mut out = Vec::new();
-    for (k, s) in segments.iter().enumerate() {
-        let step = if s.is_pivot() {
-            max_yaw_step
-        } else if s.curvature != 0.0 || s.curvature_end != 0.0 {
-            max_step.min(max_yaw_step / s.curvature.abs().max(s.curvature_end.abs()))
-        } else {
-            max_step
-        };
-        let n = (s.length / step).ceil().max(1.0) as usize;
-        let first = if k == 0 { 0 } else { 1 };
-        for i in first..=n {
-            let at = s.length * i as f64 / n as f64;
-            out.push(PathSample {
-                pose: s.pose_at(at),
-                curvature: if s.is_pivot() {
-                    0.0
-                } else {
-                    s.curvature_at(at)
-                },
-                direction: if s.is_pivot() { 0 } else { s.direction },
-            });
         }
     }
     out
@@ -319,20 +241,5 @@ mod tests {
         assert_eq!(m.len(), 3);
         assert_eq!(m[0].length, 3.0);
         assert!((m[0].end().x - 3.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn samples_are_dense_and_end_exactly() {
-        let segs = [
-            Segment::drive(Pose2::default(), 1.0, 0.0, 1),
-            Segment::pivot(Pose2::new(1.0, 0.0, 0.0), PI / 2.0),
-        ];
-        let poses = sample(&segs, 0.1, 0.05);
-        for w in poses.windows(2) {
-            assert!(w[0].position().distance(w[1].position()) <= 0.1 + 1e-12);
-            assert!(crate::geometry::angle_diff(w[1].yaw, w[0].yaw).abs() <= 0.05 + 1e-12);
-        }
-        let last = poses.last().unwrap();
-        assert!((last.yaw - PI / 2.0).abs() < 1e-12 && (last.x - 1.0).abs() < 1e-12);
     }
 }

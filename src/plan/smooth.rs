@@ -34,7 +34,6 @@
 
 use super::budget::past;
 use super::cost::{Arrival, CostModel};
-use super::fine_sweep::fine_motion_free;
 use super::measures::sign_changes;
 use super::segment::{Segment, SegmentKind};
 use crate::geometry::{angle_diff, Pose2};
@@ -277,7 +276,7 @@ fn smooth_run(
             continue;
         }
         tried = w;
-        for segs in averaged(run, start, w, limits.max_curvature) {
+        for segs in averaged(run, start, w, limits.max_curvature, deadline) {
             if past(deadline) {
                 return None;
             }
@@ -285,7 +284,10 @@ fn smooth_run(
             if adds_signs && fallback.is_some() {
                 continue;
             }
-            if !segs.iter().all(|s| fine_motion_free(checker, &s.motion())) {
+            if !segs
+                .iter()
+                .all(|s| checker.motion_free_fine(s.start, &s.shape()))
+            {
                 continue;
             }
             if last || model.path(&segs, before) <= old_cost * (1.0 + COST_SLACK) {
@@ -536,25 +538,32 @@ fn residual(segs: &[Segment], target: Pose2) -> [f64; 3] {
 
 /// The run averaged over `w` and corrected to end at the run's end pose, by each correction
 /// that converges within the curvature limit (lines kept straight first).
-fn averaged(run: &Run, start: Pose2, w: f64, max_curvature: f64) -> Vec<Vec<Segment>> {
+fn averaged(
+    run: &Run,
+    start: Pose2,
+    w: f64,
+    max_curvature: f64,
+    deadline: Option<Instant>,
+) -> Vec<Vec<Segment>> {
     let knots = snap_knots(tidy_knots(average_knots(&run.pieces, w)));
     if knots.len() < 2 {
         return Vec::new();
     }
     [Correction::Pieces, Correction::Bumps]
         .into_iter()
-        .filter_map(|how| corrected(run, &knots, start, max_curvature, how))
+        .filter_map(|how| corrected(run, &knots, start, max_curvature, how, deadline))
         .collect()
 }
 
 /// Newton on the three correction parameters; `None` unless it lands on the end pose within
-/// the curvature limit.
+/// the curvature limit before `deadline`.
 fn corrected(
     run: &Run,
     knots: &[(f64, f64)],
     start: Pose2,
     max_curvature: f64,
     how: Correction,
+    deadline: Option<Instant>,
 ) -> Option<Vec<Segment>> {
     let make = |p: [f64; 3]| build(knots, start, run.direction, p, max_curvature, how);
     let mut p = match how {
@@ -567,6 +576,9 @@ fn corrected(
     for _ in 0..20 {
         if done(&r) {
             break;
+        }
+        if past(deadline) {
+            return None;
         }
         let mut jac = nalgebra::Matrix3::zeros();
         for j in 0..3 {

@@ -21,13 +21,14 @@
 //! with more room than a tight goal, so an analytic shot need not arrive exactly aligned
 //! 5 mm from two walls.
 
-use super::fine_sweep::fine_motion_free;
+use super::budget::past;
 use super::primitives::PrimitiveSet;
 use super::request::PlanMode;
 use super::segment::Segment;
 use crate::geometry::{fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::{PI, TAU};
+use std::time::Instant;
 
 /// A pose is tight when the footprint grown by this much (m) on every side collides.
 pub(crate) const TIGHT_MARGIN: f64 = crate::map::motion::MAX_SWEEP_STEP;
@@ -112,22 +113,39 @@ impl FineMoves {
     }
 
     /// Appends every fine motion from `from` that stays on the map and sweeps free by the
-    /// exact fine check.
-    pub(crate) fn moves(&self, checker: &CollisionChecker, from: Pose2, out: &mut Vec<Segment>) {
+    /// exact fine check, until `deadline` (fine checks of tight motions take long).
+    pub(crate) fn moves(
+        &self,
+        checker: &CollisionChecker,
+        from: Pose2,
+        deadline: Option<Instant>,
+        out: &mut Vec<Segment>,
+    ) {
         for &(curvature, length) in &self.drives {
+            if past(deadline) {
+                return;
+            }
             let seg = Segment::drive(from, length.abs(), curvature, length.signum() as i8);
-            if checker.in_bounds(seg.end().position()) && fine_motion_free(checker, &seg.motion()) {
+            if checker.in_bounds(seg.end().position())
+                && checker.motion_free_fine(seg.start, &seg.shape())
+            {
                 out.push(seg);
             }
         }
         for &delta in &self.pivots {
+            if past(deadline) {
+                return;
+            }
             let seg = Segment::pivot(from, delta);
-            if fine_motion_free(checker, &seg.motion()) {
+            if checker.motion_free_fine(seg.start, &seg.shape()) {
                 out.push(seg);
             }
         }
         if self.widest_pivot {
             for sign in [1.0, -1.0] {
+                if past(deadline) {
+                    return;
+                }
                 let widest = self.widest_pivot(checker, from, sign);
                 if widest > 4.5 * TAU / self.yaw_bins as f64 {
                     out.push(Segment::pivot(from, sign * widest));
@@ -141,7 +159,7 @@ impl FineMoves {
     fn widest_pivot(&self, checker: &CollisionChecker, from: Pose2, sign: f64) -> f64 {
         let free = |a: f64| {
             let seg = Segment::pivot(from, sign * a);
-            checker.pose_free(seg.end()) && fine_motion_free(checker, &seg.motion())
+            checker.pose_free(seg.end()) && checker.motion_free_fine(seg.start, &seg.shape())
         };
         if free(PI) {
             return PI;
@@ -182,6 +200,7 @@ pub(crate) fn goal_targets(
     checker: &CollisionChecker,
     goal: Pose2,
     tolerance: super::request::GoalTolerance,
+    deadline: Option<Instant>,
 ) -> Vec<GoalTarget> {
     let at = |pose| GoalTarget { pose, then: None };
     let mut out = vec![at(goal)];
@@ -219,6 +238,7 @@ pub(crate) fn goal_targets(
     out.extend(
         [1.0, -1.0]
             .into_iter()
+            .filter(|_| !past(deadline))
             .filter_map(|side| slide(checker, goal, side)),
     );
     out
@@ -237,10 +257,12 @@ fn slide(checker: &CollisionChecker, goal: Pose2, side: f64) -> Option<GoalTarge
         }
         if !FineMoves::is_tight(checker, pose) {
             let seg = Segment::drive(pose, d, 0.0, if side > 0.0 { -1 } else { 1 });
-            return fine_motion_free(checker, &seg.motion()).then_some(GoalTarget {
-                pose,
-                then: Some(seg),
-            });
+            return checker
+                .motion_free_fine(seg.start, &seg.shape())
+                .then_some(GoalTarget {
+                    pose,
+                    then: Some(seg),
+                });
         }
         d += step;
     }

@@ -5,7 +5,6 @@
 
 use super::config::{ConfigError, ServiceConfig};
 use super::maps::MapsService;
-use super::metrics::serve_metrics;
 use super::planner::PlannerService;
 use super::proto;
 use super::state::{ServiceState, StateError};
@@ -250,4 +249,36 @@ async fn drain(state: &Arc<ServiceState>, health: &tonic_health::server::HealthR
         state.aborted.store(true, Ordering::SeqCst);
         state.in_flight.cancel_all();
     });
+}
+
+/// Serves `/metrics` on `listener` until `shutdown` resolves.
+async fn serve_metrics(
+    listener: tokio::net::TcpListener,
+    state: Arc<super::state::ServiceState>,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    use axum::routing::get;
+    let app = axum::Router::new().route(
+        "/metrics",
+        get(move || {
+            let state = state.clone();
+            async move {
+                let body = state.metrics.encode(
+                    state.pool.queued(),
+                    state.pool.busy(),
+                    state.in_flight.len(),
+                );
+                (
+                    [(
+                        axum::http::header::CONTENT_TYPE,
+                        "application/openmetrics-text; version=1.0.0; charset=utf-8",
+                    )],
+                    body,
+                )
+            }
+        }),
+    );
+    axum::serve(listener, app)
+        .with_graceful_shutdown(shutdown)
+        .await
 }

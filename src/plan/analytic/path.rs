@@ -79,22 +79,10 @@ impl CurveSegment {
     }
 
     /// The pose after travelling `s` metres (clamped to `[0, length]`) from `start` on a
-    /// circle of `radius` metres; exact closed form.
+    /// circle of `radius` metres, by the one integrator ([`Pose2::advance`], closed form).
     pub fn pose_at(&self, start: Pose2, radius: f64, s: f64) -> Pose2 {
         let s = s.clamp(0.0, self.length);
-        let dir = f64::from(self.direction);
-        let kappa = self.curvature(radius);
-        if kappa == 0.0 {
-            let (sin, cos) = start.yaw.sin_cos();
-            return Pose2::new(start.x + dir * s * cos, start.y + dir * s * sin, start.yaw);
-        }
-        let yaw_end = start.yaw + dir * kappa * s;
-        // x(s) = x0 + (sin(yaw(s)) - sin(yaw0)) / kappa, y(s) = y0 - (cos(yaw(s)) - cos(yaw0)) / kappa.
-        Pose2::new(
-            start.x + (yaw_end.sin() - start.yaw.sin()) / kappa,
-            start.y - (yaw_end.cos() - start.yaw.cos()) / kappa,
-            yaw_end,
-        )
+        start.advance(self.curvature(radius), 0.0, f64::from(self.direction) * s)
     }
 
     /// The pose at the end of the segment.
@@ -239,14 +227,6 @@ impl AnalyticPath {
             .count()
     }
 
-    /// Planner cost (m-equivalent): `forward_length + reverse_multiplier * reverse_length
-    /// + cusp_penalty * cusps`; `cusp_penalty` is in metres per cusp.
-    pub fn cost(&self, reverse_multiplier: f64, cusp_penalty: f64) -> f64 {
-        self.forward_length()
-            + reverse_multiplier * self.reverse_length()
-            + cusp_penalty * self.cusps() as f64
-    }
-
     /// Each segment with the pose where it starts, in travel order, for a path from `start`.
     pub fn segments_with_start(
         &self,
@@ -336,7 +316,6 @@ mod tests {
         let path = AnalyticPath::from_normalized("CSC", &s, &[1.0, -2.0, 0.5], 1.0);
         assert_eq!(path.cusps(), 2);
         assert!((path.length() - 3.5).abs() < 1e-12);
-        assert!((path.cost(3.0, 10.0) - (1.5 + 6.0 + 20.0)).abs() < 1e-12);
         assert_eq!(path.word.as_str(), "L+S-R+");
     }
 

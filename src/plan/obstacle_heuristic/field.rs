@@ -74,8 +74,9 @@ pub struct LazyDistance {
     penalty: Option<CellPenalty>,
     /// The goal cell (x, y).
     goal: (usize, usize),
-    /// Per tile, made when the search first reaches it.
-    tiles: Vec<Option<Box<FieldTile>>>,
+    /// Per tile, made when the search first reaches it; shared with the fields cloned from
+    /// this one until one of them writes to it (a clone costs a pointer per tile).
+    tiles: Vec<Option<Arc<FieldTile>>>,
     /// The map of the current search (held by its caller), to pool new tiles from.
     map: Option<WeakMapHandle>,
     /// Open cells as ([`key`], cell index), least first.
@@ -222,35 +223,41 @@ impl LazyDistance {
     }
 
     fn tile_mut(&mut self, t: usize) -> &mut FieldTile {
-        let (grid, map, work, goal) = (&self.grid, &self.map, &mut self.work, self.goal);
-        let pricing = self.penalty;
-        self.tiles[t].get_or_insert_with(|| {
-            *work += TILE_WORK;
-            let map = map.as_ref().and_then(WeakMapHandle::upgrade);
-            let penalty = match (pricing, &map) {
-                (Some(p), Some(m)) => {
-                    *work += TILE_WORK;
-                    grid.pool_clearance(m, t)
-                        .into_iter()
-                        .map(|c| clearance_penalty(&p.costs, f64::from(c) - p.reach) as f32)
-                        .collect()
-                }
-                // Without the map nothing is passable in the tile anyway.
-                (Some(_), None) => vec![0.0; TILE_CELLS],
-                (None, _) => Vec::new(),
-            };
-            let mut tile = Box::new(FieldTile {
-                passable: grid.tile(t, map.as_ref()),
-                settled: [0; TILE_CELLS / 64],
-                dist: [UNREACHED; TILE_CELLS],
-                penalty,
-            });
-            let (goal_tile, k) = grid.tiling.locate(goal.0, goal.1);
-            if goal_tile == t {
-                tile.dist[k] = 0;
+        let tile = match self.tiles[t].take() {
+            Some(tile) => tile,
+            None => Arc::new(self.make_tile(t)),
+        };
+        Arc::make_mut(self.tiles[t].insert(tile))
+    }
+
+    /// Tile `t` as the search first reaches it: pooled from the map, the goal at 0.
+    fn make_tile(&mut self, t: usize) -> FieldTile {
+        self.work += TILE_WORK;
+        let map = self.map.as_ref().and_then(WeakMapHandle::upgrade);
+        let penalty = match (self.penalty, &map) {
+            (Some(p), Some(m)) => {
+                self.work += TILE_WORK;
+                self.grid
+                    .pool_clearance(m, t)
+                    .into_iter()
+                    .map(|c| clearance_penalty(&p.costs, f64::from(c) - p.reach) as f32)
+                    .collect()
             }
-            tile
-        })
+            // Without the map nothing is passable in the tile anyway.
+            (Some(_), None) => vec![0.0; TILE_CELLS],
+            (None, _) => Vec::new(),
+        };
+        let mut tile = FieldTile {
+            passable: self.grid.tile(t, map.as_ref()),
+            settled: [0; TILE_CELLS / 64],
+            dist: [UNREACHED; TILE_CELLS],
+            penalty,
+        };
+        let (goal_tile, k) = self.grid.tiling.locate(self.goal.0, self.goal.1);
+        if goal_tile == t {
+            tile.dist[k] = 0;
+        }
+        tile
     }
 
     fn settle(&mut self, x: usize, y: usize) -> f64 {

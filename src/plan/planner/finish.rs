@@ -4,16 +4,16 @@
 use super::{Planner, Searched};
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, MapHandle};
+use crate::path::{sample_segments, PathSample, PathSegment};
 use crate::plan::budget::{past, Budget, StageOutcome, StageReport, Stages};
 use crate::plan::cost::{Arrival, CostModel};
 use crate::plan::error::PlanError;
-use crate::plan::fine_sweep::fine_motion_free;
 use crate::plan::measures;
 use crate::plan::postprocess::{assign_sprockets, cusps, shortcut, ShotContext};
 use crate::plan::relax::relax_joints;
 use crate::plan::request::PlanRequest;
 use crate::plan::result::{PlanResult, PlanStats};
-use crate::plan::segment::{merge, sample_along, PathSample, Segment};
+use crate::plan::segment::{merge, Segment};
 use crate::plan::smooth::{smooth, SmoothLimits};
 use std::time::Instant;
 
@@ -54,7 +54,7 @@ impl Smoothing<'_> {
                 verdict = None;
                 break;
             }
-            if !fine_motion_free(self.checker, &s.motion()) {
+            if !self.checker.motion_free_fine(s.start, &s.shape()) {
                 verdict = Some(false);
                 break;
             }
@@ -92,11 +92,12 @@ impl Planner {
         stages: &mut Stages,
     ) -> Result<Vec<Segment>, PlanError> {
         let model = CostModel::new(&request.costs, checker);
-        let shot = ShotContext {
+        let shot = |deadline| ShotContext {
             checker,
             radius: self.min_radius(),
             mode: request.mode,
             model: &model,
+            deadline,
         };
         let deadline = |segs: &[Segment]| budget.improve_deadline(travel(segs));
         // The search's own chain is collision free by its checks: the first valid answer.
@@ -105,7 +106,7 @@ impl Planner {
         let d = deadline(&best);
         if !past(d) {
             let began = Instant::now();
-            let (segs, done) = shortcut(best, &shot, self.config.shortcut_attempts, d);
+            let (segs, done) = shortcut(best, &shot(d), self.config.shortcut_attempts);
             stages.shortcut = StageReport::since(began, done);
             best = segs;
         }
@@ -116,7 +117,7 @@ impl Planner {
             let mut anchors: Vec<Pose2> = raw.iter().map(|s| s.start).collect();
             anchors.extend(raw.last().map(|s| s.end()));
             let began = Instant::now();
-            let (segs, done) = relax_joints(best, &anchors, &shot, d);
+            let (segs, done) = relax_joints(best, &anchors, &shot(d));
             stages.relax = StageReport::since(began, done);
             best = segs;
         }
@@ -159,14 +160,23 @@ impl Planner {
         stages: Stages,
     ) -> PlanResult {
         let res = map.grid().resolution();
+        let placed: Vec<PathSegment> = segments
+            .iter()
+            .map(|s| PathSegment {
+                start: s.start,
+                shape: s.shape(),
+            })
+            .collect();
         let samples = if segments.is_empty() {
             vec![PathSample {
                 pose: request.start,
+                segment: 0,
+                travelled: 0.0,
                 curvature: 0.0,
-                direction: 0,
+                direction: None,
             }]
         } else {
-            sample_along(&segments, res, res / self.footprint.circumscribed_radius())
+            sample_segments(&placed, res, res / self.footprint.circumscribed_radius())
         };
         let path_yaw: Vec<f64> = samples.iter().map(|p| p.pose.yaw).collect();
         let last = samples.len().saturating_sub(1);
@@ -177,11 +187,11 @@ impl Planner {
             .enumerate()
             .map(|(k, p)| match p.direction {
                 _ if k == 0 || k == last => p.pose,
-                0 => p.pose,
-                d => Pose2::new(
+                None => p.pose,
+                Some(d) => Pose2::new(
                     p.pose.x,
                     p.pose.y,
-                    wrap_angle(p.pose.yaw + self.slip.at(p.curvature, d)),
+                    wrap_angle(p.pose.yaw + self.slip.at(p.curvature, d.sign() as i8)),
                 ),
             })
             .collect();

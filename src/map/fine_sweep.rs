@@ -16,8 +16,9 @@
 //! only for motions passing within [`MIN_GAP`] of an obstacle, or needing more than
 //! [`MAX_SAMPLES`] samples.
 
-use crate::map::motion::MAX_SWEEP_STEP;
-use crate::map::{CollisionChecker, Motion};
+use super::motion::{finite, sweep_extent, MAX_SWEEP_STEP};
+use super::CollisionChecker;
+use crate::geometry::{Pose2, Shape};
 
 /// Smallest free radius the fine check works with (m): motions passing closer are rejected.
 /// MovingAI starts at cell centres can be 0.04 mm from a wall (a 0.8 m x 0.6 m body at a
@@ -31,10 +32,13 @@ pub(crate) const MAX_SAMPLES: usize = 4096;
 /// Largest margin asked of the exact test (m): beyond it the normal check already decides.
 const MAX_MARGIN: f64 = 0.5 * MAX_SWEEP_STEP;
 
-/// True when the swept footprint of `motion` is free (see the module docs): the normal check
-/// first, then the adaptive one where it was too conservative.
-pub(crate) fn fine_motion_free(checker: &CollisionChecker, motion: &Motion) -> bool {
-    checker.motion_free(motion) || adaptive_free(checker, motion)
+impl CollisionChecker {
+    /// True when the swept footprint along `shape` from `start` is free, exact down to a gap
+    /// of [`MIN_GAP`] (see the module docs): [`CollisionChecker::motion_free`] first, then the
+    /// adaptive check where that was too conservative. Non-finite input is never free.
+    pub fn motion_free_fine(&self, start: Pose2, shape: &Shape) -> bool {
+        self.motion_free(start, shape) || adaptive_free(self, start, shape)
+    }
 }
 
 /// Corner travel between the exact pose tests that reject colliding motions cheaply (m).
@@ -43,11 +47,7 @@ const PROBE_STEP: f64 = 0.05;
 /// A radius (m, >= `MIN_GAP`) by which the footprint at `pose` is free, or `None` when it is
 /// not free by `MIN_GAP`. The margin ladder halves from `hint` (the previous sample's radius
 /// doubled, since neighbouring samples have similar radii).
-pub(crate) fn free_radius(
-    checker: &CollisionChecker,
-    pose: crate::geometry::Pose2,
-    hint: f64,
-) -> Option<f64> {
+pub(crate) fn free_radius(checker: &CollisionChecker, pose: Pose2, hint: f64) -> Option<f64> {
     let quick = checker.quick_clearance(pose);
     if quick >= MAX_MARGIN {
         return Some(quick);
@@ -62,26 +62,27 @@ pub(crate) fn free_radius(
     None
 }
 
-fn adaptive_free(checker: &CollisionChecker, motion: &Motion) -> bool {
+fn adaptive_free(checker: &CollisionChecker, start: Pose2, shape: &Shape) -> bool {
     checker
-        .slip_scales(motion)
+        .slip_scales(shape)
         .iter()
-        .all(|&scale| adaptive_free_at(checker, motion, scale))
+        .all(|&scale| adaptive_free_at(checker, start, shape, scale))
 }
 
 /// The adaptive check at one slip scale (see [`CollisionChecker::slip_scales`]).
-fn adaptive_free_at(checker: &CollisionChecker, motion: &Motion, scale: f64) -> bool {
-    if !motion.is_finite() {
+fn adaptive_free_at(checker: &CollisionChecker, start: Pose2, shape: &Shape, scale: f64) -> bool {
+    if !finite(start, shape) {
         return false;
     }
-    let ext = motion.extent();
-    let speed = checker.point_speed(motion);
+    let ext = sweep_extent(shape);
+    let speed = checker.point_speed(shape);
     // Most motions the normal check rejects really collide: find that with a few exact
     // pose tests before walking finely.
     let probes = (ext * speed / PROBE_STEP).ceil().max(1.0);
     let mut k = probes;
     while k >= 0.0 {
-        if !checker.pose_free(checker.footprint_pose_scaled(motion, ext * k / probes, scale)) {
+        if !checker.pose_free(checker.footprint_pose_scaled(start, shape, ext * k / probes, scale))
+        {
             return false;
         }
         k -= 1.0;
@@ -89,7 +90,7 @@ fn adaptive_free_at(checker: &CollisionChecker, motion: &Motion, scale: f64) -> 
     let mut u = 0.0;
     let Some(mut r) = free_radius(
         checker,
-        checker.footprint_pose_scaled(motion, 0.0, scale),
+        checker.footprint_pose_scaled(start, shape, 0.0, scale),
         MAX_MARGIN,
     ) else {
         return false;
@@ -107,7 +108,7 @@ fn adaptive_free_at(checker: &CollisionChecker, motion: &Motion, scale: f64) -> 
             let t = (next - u) * speed;
             match free_radius(
                 checker,
-                checker.footprint_pose_scaled(motion, next, scale),
+                checker.footprint_pose_scaled(start, shape, next, scale),
                 2.0 * r,
             ) {
                 Some(r2) if r + r2 >= t => {
@@ -126,8 +127,13 @@ fn adaptive_free_at(checker: &CollisionChecker, motion: &Motion, scale: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Pose2;
+    use crate::geometry::Direction;
     use crate::map::{Cell, Footprint, MapHandle, MapLimits, OccupancyGrid};
+
+    /// A drive of signed `length` (m, negative backs up) along `curvature` (1/m).
+    fn arc(curvature: f64, length: f64) -> Shape {
+        Shape::arc(length.abs(), curvature, Direction::of(length))
+    }
 
     /// A 4 m x 4 m map at 0.1 m with a wall at x >= 2 m.
     fn wall() -> CollisionChecker {
@@ -154,23 +160,14 @@ mod tests {
         // Front edge 5 mm from the wall, facing it; backing away is free.
         let start = Pose2::new(2.0 - 0.405, 1.0, 0.0);
         assert!(c.pose_free(start));
-        let back = Motion::Arc {
-            start,
-            curvature: 0.0,
-            length: -0.3,
-        };
+        let back = arc(0.0, -0.3);
         assert!(
-            !c.motion_free(&back),
+            !c.motion_free(start, &back),
             "the normal check is conservative here"
         );
-        assert!(fine_motion_free(&c, &back));
+        assert!(c.motion_free_fine(start, &back));
         // Driving into it is not.
-        let into = Motion::Arc {
-            start,
-            curvature: 0.0,
-            length: 0.01,
-        };
-        assert!(!fine_motion_free(&c, &into));
+        assert!(!c.motion_free_fine(start, &arc(0.0, 0.01)));
     }
 
     #[test]
@@ -178,21 +175,12 @@ mod tests {
         let c = wall();
         // Side 2 mm from the wall, driving parallel to it.
         let start = Pose2::new(2.0 - 0.302, 1.0, std::f64::consts::FRAC_PI_2);
-        let slide = Motion::Arc {
-            start,
-            curvature: 0.0,
-            length: 1.5,
-        };
-        assert!(fine_motion_free(&c, &slide));
+        assert!(c.motion_free_fine(start, &arc(0.0, 1.5)));
         // Turning towards the wall while sliding hits it within a few degrees.
-        let turn = Motion::Arc {
-            start,
-            curvature: -2.0,
-            length: 0.2,
-        };
-        assert!(!fine_motion_free(&c, &turn));
+        let turn = arc(-2.0, 0.2);
+        assert!(!c.motion_free_fine(start, &turn));
         // Independent: every pose along the turn at 1 mm steps, some collides.
-        let hit = (0..=200).any(|k| !c.pose_free(turn.pose_at(k as f64 * 1e-3)));
+        let hit = (0..=200).any(|k| !c.pose_free(turn.pose_at(start, k as f64 * 1e-3)));
         assert!(hit);
     }
 
@@ -216,29 +204,24 @@ mod tests {
             if !c.pose_free(start) {
                 continue;
             }
-            let motion = if rnd() < 0.3 {
-                Motion::Pivot {
-                    pose: start,
-                    delta_yaw: (rnd() - 0.5) * 0.6,
+            let shape = if rnd() < 0.3 {
+                Shape::Pivot {
+                    angle: (rnd() - 0.5) * 0.6,
                 }
             } else {
-                Motion::Arc {
-                    start,
-                    curvature: (rnd() - 0.5) * 4.0,
-                    length: (rnd() - 0.5) * 0.6,
-                }
+                arc((rnd() - 0.5) * 4.0, (rnd() - 0.5) * 0.6)
             };
-            if fine_motion_free(&c, &motion) {
+            if c.motion_free_fine(start, &shape) {
                 accepted += 1;
-                let ext = motion.extent();
-                let step = match motion {
-                    Motion::Pivot { .. } => 0.05f64.to_radians(),
-                    Motion::Arc { .. } | Motion::Clothoid { .. } => 1e-3,
+                let ext = shape.extent();
+                let step = match shape {
+                    Shape::Pivot { .. } => 0.05f64.to_radians(),
+                    Shape::Drive { .. } => 1e-3,
                 };
                 let n = (ext / step).ceil() as usize;
                 for k in 0..=n {
-                    let p = motion.pose_at(ext * k as f64 / n.max(1) as f64);
-                    assert!(c.pose_free(p), "{motion:?} collides at {p:?}");
+                    let p = shape.pose_at(start, ext * k as f64 / n.max(1) as f64);
+                    assert!(c.pose_free(p), "{shape:?} collides at {p:?}");
                 }
             }
         }
