@@ -9,7 +9,7 @@ use std::time::Duration;
 use trackplan::geometry::Point2;
 use trackplan::map::{load_map, LoadOptions, MapHandle};
 use trackplan::model::Vehicle;
-use trackplan::plan::lower_bound::any_angle_length;
+use trackplan::tools::lower_bound::any_angle_length;
 
 const BUDGET: usize = 10_000_000;
 

@@ -9,12 +9,12 @@ use std::f64::consts::PI;
 use std::hint::black_box;
 use std::path::Path;
 use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::generate::SplitMix64;
 use trackplan::map::{
     load_map, Cell, ClearanceField, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits,
     OccupancyGrid, PointObstacles,
 };
 use trackplan::model::Vehicle;
+use trackplan::tools::rng::SplitMix64;
 
 fn big_map() -> OccupancyGrid {
     let nav2 = concat!(

@@ -13,6 +13,8 @@
 //! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
 //! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
 //! - [`service`] (feature `service`): the gRPC service.
+//! - [`tools`]: benchmark and test tooling (reference lengths, map generation, benchmark
+//!   files), not part of the planning API and not re-exported.
 //!
 //! The `trackplan` command line lives on the binary side (feature `cli`), so library users
 //! compile neither clap nor the service unless they ask for them.
@@ -94,6 +96,7 @@ pub mod profile;
 #[cfg(feature = "service")]
 pub mod service;
 pub mod sim;
+pub mod tools;
 
 pub use geometry::{Point2, Pose2};
 pub use map::{

@@ -7,10 +7,11 @@ mod map_common;
 use map_common::*;
 use std::path::{Path, PathBuf};
 use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::movingai::{load_scen, parse_movingai_map, parse_scen};
+use trackplan::map::movingai::parse_movingai_map;
 use trackplan::map::pgm::parse_pgm;
 use trackplan::map::ros::{encode_ros, parse_ros_yaml, write_ros};
 use trackplan::map::{load_map, Cell, LoadOptions, MapError, MapLimits, OccupancyGrid};
+use trackplan::tools::scenario::{load_scen, parse_scen};
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {

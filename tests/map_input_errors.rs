@@ -3,12 +3,12 @@
 
 use std::path::{Path, PathBuf};
 use trackplan::geometry::Pose2;
-use trackplan::map::movingai::load_scen;
 use trackplan::map::ros::parse_ros_yaml;
 use trackplan::map::{
     load_map, Cell, LoadOptions, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE,
     MAX_RESOLUTION, MIN_RESOLUTION,
 };
+use trackplan::tools::scenario::load_scen;
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("trackplan-input-{}-{name}", std::process::id()));

@@ -2,10 +2,10 @@
 
 use std::path::{Path, PathBuf};
 use trackplan::geometry::Pose2;
-use trackplan::map::generate::{project_maps, CORRIDOR_PATH};
 use trackplan::map::ros::encode_ros;
 use trackplan::map::{CollisionChecker, Footprint, LoadOptions, MapError, MapRegistry};
 use trackplan::model::Vehicle;
+use trackplan::tools::generate::{project_maps, CORRIDOR_PATH};
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/maps"))

@@ -5,11 +5,11 @@ mod data_common;
 
 use std::f64::consts::PI;
 use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::generate::SplitMix64;
 use trackplan::map::{load_map, Cell, LoadOptions, MapHandle, MapLimits, OccupancyGrid};
 use trackplan::model::Vehicle;
-use trackplan::plan::lower_bound::{any_angle_length, any_angle_route};
 use trackplan::plan::measures::polyline_sign_changes;
+use trackplan::tools::lower_bound::{any_angle_length, any_angle_route};
+use trackplan::tools::rng::SplitMix64;
 
 const BUDGET: usize = 10_000_000;
 

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use trackplan::map::generate::project_maps;
 use trackplan::map::ros::write_ros;
+use trackplan::tools::generate::project_maps;
 
 fn main() -> ExitCode {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "maps".into()));

@@ -5,14 +5,15 @@ use super::plan::PlanSetup;
 use super::{emit_json, outln, value, CliError};
 use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Deserialize;
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
-use trackplan::map::{movingai, CollisionChecker, MapHandle, OccupancyGrid};
-use trackplan::plan::lower_bound::any_angle_route;
+use trackplan::map::{CollisionChecker, MapHandle, OccupancyGrid};
 use trackplan::plan::measures::polyline_sign_changes;
 use trackplan::plan::{measures, PlanResult, Planner};
+use trackplan::tools::lower_bound::any_angle_route;
+use trackplan::tools::pairs::read_pairs;
+use trackplan::tools::scenario::load_scen;
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]
@@ -42,24 +43,6 @@ pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-}
-
-/// One entry of a pairs file: `{"start": [x, y, yaw], "goal": [x, y, yaw]}` (m, m, rad).
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct Pair {
-    /// Start pose.
-    pub start: [f64; 3],
-    /// Goal pose.
-    pub goal: [f64; 3],
-}
-
-/// Reads a pairs file (a JSON array of [`Pair`]; unknown keys are refused).
-pub(crate) fn read_pairs(path: &std::path::Path) -> Result<Vec<Pair>, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    Ok(serde_json::from_str(&text)
-        .map_err(|e| format!("{}: not a pairs file: {e}", path.display()))?)
 }
 
 /// Per-pair result.
@@ -134,17 +117,9 @@ impl ShapeRow {
 
 fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose2)>, CliError> {
     let mut pairs: Vec<(Pose2, Pose2)> = if let Some(path) = &args.pairs {
-        read_pairs(path)?
-            .into_iter()
-            .map(|p| {
-                (
-                    Pose2::new(p.start[0], p.start[1], p.start[2]),
-                    Pose2::new(p.goal[0], p.goal[1], p.goal[2]),
-                )
-            })
-            .collect()
+        read_pairs(path)?.iter().map(|p| p.poses()).collect()
     } else if let Some(path) = &args.scen {
-        let scen = movingai::load_scen(path)?;
+        let scen = load_scen(path)?;
         let mut out = Vec::with_capacity(scen.len());
         for s in &scen {
             let a = s.start_world(grid)?;

@@ -3,7 +3,6 @@
 //! requests, the transport floor (health calls), an overload phase, deadline overshoot and
 //! resident memory over the run.
 
-use super::bench::{read_pairs, Pair};
 use super::{emit_json, outln, CliError};
 use clap::Args;
 use serde_json::json;
@@ -15,6 +14,7 @@ use tonic::Code;
 use trackplan::service::proto;
 use trackplan::service::proto::planner_client::PlannerClient;
 use trackplan::service::{self, ServiceConfig};
+use trackplan::tools::pairs::{read_pairs, Pair};
 
 /// Arguments of `trackplan loadtest`.
 #[derive(Debug, Args)]

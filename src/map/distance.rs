@@ -197,7 +197,7 @@ mod tests {
             MapLimits::default(),
         )
         .unwrap();
-        let mut rng = crate::map::generate::SplitMix64::new(7);
+        let mut rng = crate::tools::rng::SplitMix64::new(7);
         let mut next = || rng.uniform(0.0, 1.0);
         for _ in 0..60 {
             g.set(

@@ -9,7 +9,6 @@
 //!   cached in a [`MapHandle`].
 //! - `footprint.rs`, `obstacles.rs`, `collision.rs`, `motion.rs`: pose and swept checks
 //!   ([`Footprint`], [`PointObstacles`], [`CollisionChecker`], [`Motion`]).
-//! - [`generate`]: the maps the project ships in `maps/`.
 //!
 //! Imports `geometry` and `model`, never `plan`.
 
@@ -18,7 +17,6 @@ pub(crate) mod collision;
 pub(crate) mod distance;
 pub(crate) mod error;
 pub(crate) mod footprint;
-pub mod generate;
 pub(crate) mod grid;
 pub(crate) mod handle;
 pub(crate) mod load;
@@ -30,7 +28,7 @@ pub(crate) mod registry;
 pub mod ros;
 pub(crate) mod rows;
 pub(crate) mod slip;
-mod text;
+pub(crate) mod text;
 
 pub use clearance::ClearanceField;
 pub use collision::CollisionChecker;
@@ -43,7 +41,6 @@ pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
 pub use motion::Motion;
-pub use movingai::{FileCell, Scenario};
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;

@@ -16,7 +16,6 @@
 //! - `postprocess.rs`: shortcutting, sprocket commands, statistics.
 //! - `smooth.rs`: curvature-continuous runs (clothoid transitions), tiny pieces removed.
 //! - [`measures`]: turning, bending, curvature sign changes and jumps, exact clearance.
-//! - [`lower_bound`]: the any-angle 2D reference length the benchmark compares against.
 //!
 //! The modules linked above are public; those named by file are internal. Of the public
 //! ones, all but [`segment`] are advanced API (see each module).
@@ -26,7 +25,6 @@ pub(crate) mod cost;
 pub(crate) mod error;
 pub(crate) mod fine_sweep;
 pub(crate) mod hybrid;
-pub mod lower_bound;
 pub mod measures;
 pub mod obstacle_heuristic;
 pub(crate) mod planner;

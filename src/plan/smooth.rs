@@ -578,7 +578,7 @@ mod tests {
 
     #[test]
     fn tidy_knots_keeps_ends_and_heading_and_leaves_no_short_piece() {
-        let mut rng = crate::map::generate::SplitMix64::new(11);
+        let mut rng = crate::tools::rng::SplitMix64::new(11);
         let mut next = || rng.uniform(0.0, 1.0);
         for case in 0..3000 {
             // Knots with gaps from 1 mm to 0.3 m, some clustered below MIN_PIECE.

@@ -38,8 +38,7 @@
 //! zero-initialised, so the allocator hands out untouched zero pages: a search pays only for
 //! the pages of the cells it reaches, even on a 2000 x 2000 map.
 //!
-//! **Advanced API**: a benchmark tool (the reference column of `trackplan bench` and its tests),
-//! not used by the planner.
+//! The reference column of `trackplan bench` and its tests; the planner does not use it.
 
 use crate::geometry::Point2;
 use crate::map::{MapHandle, OccupancyGrid, NEIGHBOURS_8};
