@@ -1,7 +1,8 @@
 //! Nav2 benchmark start/goal pair files: a JSON array of
 //! `{"start": [x, y, yaw], "goal": [x, y, yaw]}` (m, m, rad); unknown keys are refused.
 //!
-//! [`Pair`] deserializes with serde from any format; [`read_pairs`] reads a JSON file.
+//! [`Pair`] deserializes with serde from any format; `read_pairs`, which reads a JSON file,
+//! needs the `cli` feature (it brings serde_json).
 
 use crate::geometry::Pose2;
 use serde::Deserialize;
@@ -25,6 +26,7 @@ impl Pair {
 }
 
 /// Why a pairs file could not be read.
+#[cfg(feature = "cli")]
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum PairsError {
     /// The file could not be read.
@@ -45,7 +47,9 @@ pub enum PairsError {
     },
 }
 
-/// Reads a pairs file (a JSON array of [`Pair`]; unknown keys are refused).
+/// Reads a pairs file (a JSON array of [`Pair`]; unknown keys are refused). Needs the `cli`
+/// feature.
+#[cfg(feature = "cli")]
 pub fn read_pairs(path: &std::path::Path) -> Result<Vec<Pair>, PairsError> {
     let text = std::fs::read_to_string(path).map_err(|e| PairsError::Read {
         path: path.display().to_string(),
