@@ -1,9 +1,12 @@
 //! Dubins and Reeds–Shepp paths checked against facts independent of the solver: numerical
 //! integration of the kinematics, closed-form cases, symmetries, and a brute-force search.
 
+mod support;
+
 use proptest::prelude::*;
 use std::collections::HashSet;
 use std::f64::consts::PI;
+use support::{random_pose, SplitMix64};
 use trackplan::geometry::{angle_diff, Pose2};
 use trackplan::plan::analytic::{
     dubins_all, dubins_shortest, reeds_shepp_all, reeds_shepp_shortest, AnalyticPath,
@@ -49,25 +52,6 @@ fn assert_reaches(path: &AnalyticPath, start: Pose2, goal: Pose2, tol: f64) {
 
 fn pose() -> impl Strategy<Value = Pose2> {
     (-6.0..6.0f64, -6.0..6.0f64, -PI..PI).prop_map(|(x, y, yaw)| Pose2::new(x, y, yaw))
-}
-
-/// Deterministic pseudo-random numbers in [0, 1) (no extra crates).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn pose(&mut self, half: f64) -> Pose2 {
-        Pose2::new(
-            (2.0 * self.next() - 1.0) * half,
-            (2.0 * self.next() - 1.0) * half,
-            (2.0 * self.next() - 1.0) * PI,
-        )
-    }
 }
 
 proptest! {
@@ -204,11 +188,11 @@ fn pure_reverse_has_no_cusp() {
 
 #[test]
 fn all_48_reeds_shepp_words_occur() {
-    let mut rng = Lcg(7);
+    let mut rng = SplitMix64::new(7);
     let mut words = HashSet::new();
     let mut optimal = HashSet::new();
     for _ in 0..40_000 {
-        let goal = rng.pose(4.0);
+        let goal = random_pose(&mut rng, 4.0);
         let all = reeds_shepp_all(Pose2::new(0.0, 0.0, 0.0), goal, 1.0);
         for p in &all {
             words.insert(p.word.as_str().to_string());

@@ -5,7 +5,10 @@
 //! of the closure condition, bisection refines it, and each found path is re-checked by
 //! driving its arcs. The solver's six-word minimum must equal the brute-force minimum.
 
+mod support;
+
 use std::f64::consts::{PI, TAU};
+use support::{random_pose, SplitMix64};
 use trackplan::geometry::Pose2;
 use trackplan::plan::analytic::dubins_shortest;
 
@@ -108,17 +111,11 @@ fn brute_force(start: Pose2, goal: Pose2, r: f64) -> f64 {
 
 #[test]
 fn dubins_shortest_equals_brute_force_minimum() {
-    let mut seed = 3u64;
-    let mut next = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = SplitMix64::new(3);
     for _ in 0..300 {
-        let r = 0.3 + 2.0 * next();
-        let start = Pose2::new(4.0 * next() - 2.0, 4.0 * next() - 2.0, TAU * next() - PI);
-        let goal = Pose2::new(4.0 * next() - 2.0, 4.0 * next() - 2.0, TAU * next() - PI);
+        let r = rng.uniform(0.3, 2.3);
+        let start = random_pose(&mut rng, 2.0);
+        let goal = random_pose(&mut rng, 2.0);
         let solver = dubins_shortest(start, goal, r).unwrap().length();
         let brute = brute_force(start, goal, r);
         assert!(

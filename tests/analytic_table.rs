@@ -1,38 +1,29 @@
 //! The distance table against direct computation at random poses.
 
+mod support;
+
 use std::f64::consts::{PI, TAU};
+use support::SplitMix64;
 use trackplan::geometry::Pose2;
 use trackplan::plan::analytic::{
     dubins_shortest, reeds_shepp_shortest, CurveDistanceTable, CurveKind, TableConfig,
 };
 
-/// Deterministic pseudo-random numbers in [0, 1).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Largest (overestimate, underestimate) of lookups vs the public shortest-path functions.
 fn errors(kind: CurveKind, radius: f64, samples: usize) -> (f64, f64) {
     let table = CurveDistanceTable::build(kind, TableConfig::new(radius)).unwrap();
-    let mut rng = Lcg(11);
+    let mut rng = SplitMix64::new(11);
     let (mut over, mut under) = (0.0f64, 0.0f64);
     for _ in 0..samples {
         let goal = Pose2::new(
-            rng.next() * 4.0,
-            rng.next() * 4.0,
-            (rng.next() * 2.0 - 1.0) * PI,
+            rng.uniform(0.0, 4.0),
+            rng.uniform(0.0, 4.0),
+            rng.uniform(-PI, PI),
         );
         let from = Pose2::new(
-            goal.x + (rng.next() * 2.0 - 1.0) * 9.0,
-            goal.y + (rng.next() * 2.0 - 1.0) * 9.0,
-            rng.next() * TAU,
+            goal.x + rng.uniform(-9.0, 9.0),
+            goal.y + rng.uniform(-9.0, 9.0),
+            rng.uniform(0.0, TAU),
         );
         let exact = match kind {
             CurveKind::Dubins => dubins_shortest(from, goal, radius).unwrap().length(),

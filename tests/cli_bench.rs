@@ -1,44 +1,28 @@
 //! `trackplan bench`: summaries computed from its own rows by the usual definitions, its
 //! inputs, its CSV and its exit status.
 
-mod cli_common;
+mod support;
 
-use cli_common::{run, shipped};
 use serde_json::Value;
-use std::path::PathBuf;
-
-fn temp_file(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("trackplan-cli-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
+use support::cli::{bench_on_warehouse, run, shipped};
+use support::{scratch, write};
 
 /// One real plan and one start == goal pair (0 m path, 0 m reference: no ratio).
 const TWO_PAIRS: &str = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
                             {"start": [2, 3, 1.5708], "goal": [2, 3, 1.5708]}]"#;
 
-fn bench_json(extra: &[&str]) -> Value {
-    let pairs = temp_file("two.json", TWO_PAIRS);
-    let map = shipped("warehouse.yaml");
-    let mut args = vec![
-        "bench",
-        "--map",
-        &map,
-        "--pairs",
-        pairs.to_str().unwrap(),
-        "--json",
-    ];
+/// `bench --json` on [`TWO_PAIRS`] (in the scratch directory `name`) with `extra` arguments.
+fn bench_json(name: &str, extra: &[&str]) -> Value {
+    let mut args = vec!["--json"];
     args.extend(extra);
-    let (code, out, err) = run(&args);
+    let (code, out, err) = bench_on_warehouse(name, TWO_PAIRS, &args);
     assert_eq!(code, 0, "{err}");
     serde_json::from_str(&out).unwrap()
 }
 
 #[test]
 fn a_start_equal_to_goal_pair_is_left_out_of_the_ratio_and_the_median_of_two_is_their_midpoint() {
-    let v = bench_json(&[]);
+    let v = bench_json("bench-ratio", &[]);
     let rows = v["rows"].as_array().unwrap();
     let s = &v["summary"];
     assert_eq!(rows[1]["status"], "ok");
@@ -59,8 +43,11 @@ fn a_start_equal_to_goal_pair_is_left_out_of_the_ratio_and_the_median_of_two_is_
 
 #[test]
 fn no_reference_skips_the_2d_reference_and_csv_has_one_row_per_pair() {
-    let csv = std::env::temp_dir().join(format!("trackplan-bench-{}.csv", std::process::id()));
-    let v = bench_json(&["--no-reference", "--csv", csv.to_str().unwrap()]);
+    let csv = scratch("bench-csv-out").join("rows.csv");
+    let v = bench_json(
+        "bench-csv",
+        &["--no-reference", "--csv", csv.to_str().unwrap()],
+    );
     let rows = v["rows"].as_array().unwrap();
     assert!(rows.iter().all(|r| r["lower_bound"].is_null()));
     assert!(v["summary"]["length_ratio_mean"].is_null());
@@ -81,16 +68,7 @@ fn no_reference_skips_the_2d_reference_and_csv_has_one_row_per_pair() {
 
 #[test]
 fn text_output_is_a_table_with_a_header_and_a_summary_line_not_json() {
-    let pairs = temp_file("text.json", TWO_PAIRS);
-    let map = shipped("warehouse.yaml");
-    let (code, out, err) = run(&[
-        "bench",
-        "--map",
-        &map,
-        "--pairs",
-        pairs.to_str().unwrap(),
-        "--no-reference",
-    ]);
+    let (code, out, err) = bench_on_warehouse("bench-text", TWO_PAIRS, &["--no-reference"]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), 4, "{out}");
@@ -102,24 +80,11 @@ fn text_output_is_a_table_with_a_header_and_a_summary_line_not_json() {
 #[test]
 fn min_success_turns_a_failed_pair_into_exit_status_1() {
     // The second start is inside a rack: 50 % succeed.
-    let pairs = temp_file(
-        "half.json",
-        r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
-            {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#,
-    );
-    let map = shipped("warehouse.yaml");
-    let base = [
-        "bench",
-        "--map",
-        &map,
-        "--pairs",
-        pairs.to_str().unwrap(),
-        "--no-reference",
-    ];
+    let half = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+                   {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#;
     let with = |r: &str| {
-        let mut a = base.to_vec();
-        a.extend(["--min-success", r, "--json"]);
-        run(&a)
+        let extra = ["--no-reference", "--min-success", r, "--json"];
+        bench_on_warehouse("bench-half", half, &extra)
     };
     let (code, out, err) = with("0.6");
     assert_eq!(code, 1, "{err}");
@@ -140,11 +105,14 @@ fn min_success_turns_a_failed_pair_into_exit_status_1() {
 #[test]
 fn bad_pairs_files_and_missing_inputs_are_one_line_errors() {
     let map = shipped("warehouse.yaml");
-    let unknown_key = temp_file(
+    let d = scratch("bench-bad");
+    let unknown_key = write(
+        &d,
         "extra.json",
         r#"[{"start": [2, 3, 0], "goal": [20, 16, 0], "tolerance": 1}]"#,
     );
-    let huge_yaw = temp_file(
+    let huge_yaw = write(
+        &d,
         "yaw.json",
         r#"[{"start": [2, 3, 1e300], "goal": [20, 16, 0]}]"#,
     );

@@ -1,9 +1,9 @@
 //! Bad values on the command line: exit 2 and one line that names the option, says what is
 //! wrong with the value and what is allowed; clap's own messages keep their content.
 
-mod cli_common;
+mod support;
 
-use cli_common::{example_plan, run, shipped};
+use support::cli::{example_plan, run, shipped};
 
 /// Runs a command that must fail as bad input; returns its one stderr line.
 fn refused(args: &[&str]) -> String {

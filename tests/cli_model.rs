@@ -1,8 +1,8 @@
 //! The `trackplan model` commands as a user runs them.
 
-mod cli_common;
+mod support;
 
-use cli_common::run;
+use support::cli::run;
 
 #[test]
 fn solve_json_has_the_documented_keys() {
@@ -51,14 +51,11 @@ fn fit_json_has_the_documented_keys() {
 
 #[test]
 fn bad_input_exits_non_zero_with_one_line() {
-    let dir = std::env::temp_dir().join(format!("trackplan-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let bad_vehicle = dir.join("bad.toml");
-    std::fs::write(
-        &bad_vehicle,
+    let bad_vehicle = support::write(
+        &support::scratch("model-bad-input"),
+        "bad.toml",
         trackplan::model::DEFAULT_VEHICLE_TOML.replace("axles = 8", "axles = 0"),
-    )
-    .unwrap();
+    );
     let bad_vehicle = bad_vehicle.to_str().unwrap();
     let cases: Vec<Vec<&str>> = vec![
         vec!["model", "solve", "--wl", "nan", "--wr", "1"],

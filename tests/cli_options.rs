@@ -1,22 +1,16 @@
 //! The options a user expects on `plan` and `map check`: goal tolerance, unknown cells,
 //! sensor points, writing the path, a pivot's angle, a vehicle's footprint, poses off the map.
 
-mod cli_common;
+mod support;
 
-use cli_common::{example_plan, run, shipped};
 use serde_json::Value;
 use std::f64::consts::FRAC_PI_2;
-use std::path::PathBuf;
+use support::cli::{example_plan, run, shipped};
+use support::{scratch, write};
 
 /// The start yaw as typed on the command line (`1.5708`, not exactly pi/2).
 #[allow(clippy::approx_constant)]
 const TYPED_NORTH: f64 = 1.5708;
-
-fn temp_path(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("trackplan-cli-options-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 fn ok_json(args: &[&str]) -> Value {
     let (code, out, err) = run(args);
@@ -50,13 +44,12 @@ fn map_check_uses_the_given_vehicles_footprint() {
     let default = ok_json(&["map", "check", &map, "--pose", pose, "--json"]);
     assert_eq!(default["free"], true);
     // A footprint 2 m wide cannot stand in a 1.8 m aisle.
-    let wide = temp_path("wide.toml");
-    std::fs::write(
-        &wide,
+    let wide = write(
+        &scratch("options-wide"),
+        "wide.toml",
         trackplan::model::DEFAULT_VEHICLE_TOML
             .replace("footprint_width = 0.6", "footprint_width = 2.0"),
-    )
-    .unwrap();
+    );
     let v = ok_json(&[
         "map",
         "check",
@@ -170,7 +163,7 @@ fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
     let map = shipped("warehouse.yaml");
     let plan = example_plan(&map);
     // A ring of points around the goal, as CSV with a header.
-    let csv = temp_path("ring.csv");
+    let d = scratch("options-points");
     let mut text = String::from("x,y\n");
     for i in 0..36 {
         let a = f64::from(i) * 10f64.to_radians();
@@ -180,7 +173,7 @@ fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
             16.0 + 0.2 * a.sin()
         ));
     }
-    std::fs::write(&csv, text).unwrap();
+    let csv = write(&d, "ring.csv", text);
     let mut args = plan.to_vec();
     args.extend(["--points", csv.to_str().unwrap(), "--json"]);
     let (code, out, _) = run(&args);
@@ -188,14 +181,12 @@ fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "goal_occupied", "{v}");
     // Points far from the path (space separated, a comment, a blank line) change nothing.
-    let far = temp_path("far.txt");
-    std::fs::write(&far, "# far corner\n\n29.5 19.5\n29.4 19.5\n").unwrap();
+    let far = write(&d, "far.txt", "# far corner\n\n29.5 19.5\n29.4 19.5\n");
     let mut args = plan.to_vec();
     args.extend(["--points", far.to_str().unwrap(), "--json"]);
     assert_eq!(ok_json(&args)["status"], "ok");
     // A bad third line.
-    let bad = temp_path("bad.txt");
-    std::fs::write(&bad, "1 2\n3 4\n5 nope\n").unwrap();
+    let bad = write(&d, "bad.txt", "1 2\n3 4\n5 nope\n");
     let mut args = plan.to_vec();
     args.extend(["--points", bad.to_str().unwrap()]);
     let err = refused(&args);
@@ -205,8 +196,8 @@ fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
 #[test]
 fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     let map = shipped("warehouse.yaml");
-    let csv = temp_path("path.csv");
-    let json = temp_path("path.json");
+    let d = scratch("options-out");
+    let (csv, json) = (d.join("path.csv"), d.join("path.json"));
     let plan = example_plan(&map);
     // One run writes the CSV and prints its poses; another writes the JSON file.
     let mut args = plan.to_vec();

@@ -1,9 +1,9 @@
 //! Where the CLI's output goes: a failing stdout is a clean error, a closed pipe is quiet.
 
-mod cli_common;
+mod support;
 
-use cli_common::{example_plan, shipped};
 use std::process::{Command, Stdio};
+use support::cli::{example_plan, shipped};
 
 /// Runs `trackplan args...` with stdout on `/dev/full` (every write fails with ENOSPC).
 fn run_into_full_disk(args: &[&str]) -> (Option<i32>, String) {

@@ -1,8 +1,8 @@
 //! `trackplan plan` and `trackplan bench` as a user runs them.
 
-mod cli_common;
+mod support;
 
-use cli_common::{example_plan, run, shipped};
+use support::cli::{bench_on_warehouse, example_plan, run, shipped};
 
 use std::process::Command;
 
@@ -95,25 +95,10 @@ fn plan_errors_exit_non_zero_with_one_line_and_json_status() {
 
 #[test]
 fn bench_json_summarises_every_pair() {
-    let dir = std::env::temp_dir().join(format!("trackplan-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let pairs = dir.join("pairs.json");
-    std::fs::write(
-        &pairs,
-        r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
-            {"start": [2, 3, 0], "goal": [28.5, 10, 1.5708]},
-            {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#,
-    )
-    .unwrap();
-    let map = shipped("warehouse.yaml");
-    let (code, out, err) = run(&[
-        "bench",
-        "--map",
-        &map,
-        "--pairs",
-        pairs.to_str().unwrap(),
-        "--json",
-    ]);
+    let pairs = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+                    {"start": [2, 3, 0], "goal": [28.5, 10, 1.5708]},
+                    {"start": [5, 2.5, 0], "goal": [20, 16, 0]}]"#;
+    let (code, out, err) = bench_on_warehouse("plan-bench", pairs, &["--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let s = &v["summary"];
@@ -145,6 +130,7 @@ fn bench_json_summarises_every_pair() {
             "a path shorter than the 2D reference: {len} < {lb}"
         );
     }
+    let map = shipped("warehouse.yaml");
     let (code, _, err) = run(&["bench", "--map", &map, "--pairs", "/nonexistent.json"]);
     assert_ne!(code, 0);
     assert_eq!(err.trim_end().lines().count(), 1);

@@ -1,21 +1,18 @@
 //! `trackplan serve` as a process: it announces where it listens, plans, and stops cleanly on
 //! SIGTERM; bad settings exit 2 with one line.
 
-mod cli_common;
+mod support;
 
-use cli_common::run;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use support::cli::run;
 
 #[test]
 fn bad_settings_exit_2_with_one_line_naming_the_setting() {
-    let dir = std::env::temp_dir().join(format!("trackplan-serve-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let unknown = dir.join("unknown.toml");
-    std::fs::write(&unknown, "workers = 2\nqueue_length = 5\n").unwrap();
-    let zero_budget = dir.join("budget.toml");
-    std::fs::write(&zero_budget, "max_budget_ms = 0\n").unwrap();
+    let dir = support::scratch("serve-settings");
+    let unknown = support::write(&dir, "unknown.toml", "workers = 2\nqueue_length = 5\n");
+    let zero_budget = support::write(&dir, "budget.toml", "max_budget_ms = 0\n");
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["--listen".into(), "nowhere".into()], "--listen"),
         (

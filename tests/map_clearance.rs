@@ -1,9 +1,10 @@
 //! The distance transform against brute force, and its caching per map.
 
-mod map_common;
+mod support;
 
-use map_common::*;
 use proptest::prelude::*;
+use support::geometry::*;
+use support::SplitMix64;
 use trackplan::geometry::Pose2;
 use trackplan::map::{Cell, ClearanceField, MapHandle, MapLimits, OccupancyGrid};
 
@@ -38,10 +39,10 @@ fn assert_matches_brute(grid: &OccupancyGrid) {
 
 #[test]
 fn seeded_random_maps_match_brute_force() {
-    let mut rng = Lcg(42);
+    let mut rng = SplitMix64::new(42);
     for trial in 0..30 {
-        let w = 1 + (rng.next_f64() * 40.0) as usize;
-        let h = 1 + (rng.next_f64() * 40.0) as usize;
+        let w = 1 + rng.uniform(0.0, 40.0) as usize;
+        let h = 1 + rng.uniform(0.0, 40.0) as usize;
         let density = [0.0, 0.001, 0.02, 0.1, 0.5, 0.95][trial % 6];
         assert_matches_brute(&random_grid(&mut rng, w, h, 0.05, density));
     }
@@ -50,7 +51,7 @@ fn seeded_random_maps_match_brute_force() {
 proptest! {
     #[test]
     fn proptest_maps_match_brute_force(w in 1usize..25, h in 1usize..25, seed in any::<u64>(), density in 0.0f64..0.3) {
-        let mut rng = Lcg(seed);
+        let mut rng = SplitMix64::new(seed);
         assert_matches_brute(&random_grid(&mut rng, w, h, 0.1, density));
     }
 }
@@ -161,21 +162,13 @@ fn tall_maps_whose_rows_are_shared_over_threads_match_brute_force() {
     // 700 rows: more than one thread's share (256 rows) on any multi-core machine. Sparse
     // obstacles keep the brute force cheap: nearest of the listed cells and the border ring.
     let (w, h) = (70usize, 700usize);
-    let mut g = OccupancyGrid::filled(
-        w,
-        h,
-        0.05,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )
-    .unwrap();
-    let mut rng = Lcg(9);
+    let mut g = grid_with(w, h, 0.05, &[]);
+    let mut rng = SplitMix64::new(9);
     let mut blocked = Vec::new();
     for _ in 0..40 {
         let (i, j) = (
-            (rng.next_f64() * w as f64) as usize,
-            (rng.next_f64() * h as f64) as usize,
+            rng.uniform(0.0, w as f64) as usize,
+            rng.uniform(0.0, h as f64) as usize,
         );
         g.set(i, j, Cell::Occupied);
         blocked.push((i as i64, j as i64));

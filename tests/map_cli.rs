@@ -1,26 +1,14 @@
 //! The `trackplan map` commands, run as the real binary.
 
-mod data_common;
+mod support;
 
-use std::process::Command;
-
-fn trackplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_trackplan"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use support::cli::run;
 
 #[test]
 fn map_info_json_reports_the_grid() {
-    let out = trackplan(&["map", "info", "maps/warehouse.yaml", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (code, out, err) = run(&["map", "info", "maps/warehouse.yaml", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["width"], 600);
     assert_eq!(v["height"], 400);
     assert_eq!(v["resolution"], 0.05);
@@ -33,12 +21,12 @@ fn map_info_json_reports_the_grid() {
 
 #[test]
 fn map_info_on_movingai_uses_the_given_resolution() {
-    let Some(path) = data_common::bench_data("movingai/den312d.map") else {
+    let Some(path) = support::data::bench_data("movingai/den312d.map") else {
         return;
     };
     let path = path.to_str().unwrap();
-    let out = trackplan(&["map", "info", path, "--resolution", "0.25", "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (_, out, _) = run(&["map", "info", path, "--resolution", "0.25", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(
         (v["width"].as_u64(), v["height"].as_u64()),
         (Some(65), Some(81))
@@ -49,7 +37,7 @@ fn map_info_on_movingai_uses_the_given_resolution() {
 #[test]
 fn map_check_reports_free_and_blocked_poses() {
     // Aisle centre (free) and inside a rack (blocked) of the shipped warehouse.
-    let out = trackplan(&[
+    let (_, out, _) = run(&[
         "map",
         "check",
         "maps/warehouse.yaml",
@@ -57,11 +45,11 @@ fn map_check_reports_free_and_blocked_poses() {
         "8.5,1.1,0.3",
         "--json",
     ]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["free"], true);
     let c = v["clearance"].as_f64().unwrap();
     assert!(c > 0.1 && c < 0.9, "{c}");
-    let out = trackplan(&[
+    let (_, out, _) = run(&[
         "map",
         "check",
         "maps/warehouse.yaml",
@@ -69,7 +57,7 @@ fn map_check_reports_free_and_blocked_poses() {
         "8.5,2.6,-1.0",
         "--json",
     ]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["free"], false);
     assert_eq!(v["clearance"], 0.0);
 }
@@ -80,10 +68,9 @@ fn bad_input_exits_2_with_one_line() {
         &["map", "info", "maps/missing.yaml"][..],
         &["map", "check", "maps/warehouse.yaml", "--pose", "1,nan,0"][..],
     ] {
-        let out = trackplan(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.stdout.is_empty());
+        let (code, out, err) = run(args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(out.is_empty());
         assert!(err.contains("missing.yaml") || err.contains("nan"), "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     }

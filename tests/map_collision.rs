@@ -1,14 +1,14 @@
 //! Single-pose footprint checks against independent geometry (separating axes, exact
 //! polygon distances) on hand-made and random maps.
 
-mod map_common;
+mod support;
 
-use map_common::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
+use support::geometry::*;
+use support::SplitMix64;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
-use trackplan::model::Vehicle;
 
 const L: f64 = 0.8;
 const W: f64 = 0.6;
@@ -66,16 +66,16 @@ fn single_cell_just_touching_collides_and_just_missing_is_free() {
 
 #[test]
 fn matches_brute_force_on_random_maps() {
-    let mut rng = Lcg(7);
+    let mut rng = SplitMix64::new(7);
     let mut disagreements = 0;
     for trial in 0..20 {
         let grid = random_grid(&mut rng, 40, 30, 0.1, 0.01 + 0.002 * trial as f64);
         let c = checker(grid.clone());
         for _ in 0..300 {
             let pose = Pose2::new(
-                rng.range(-0.2, 4.2),
-                rng.range(-0.2, 3.2),
-                rng.range(-PI, PI),
+                rng.uniform(-0.2, 4.2),
+                rng.uniform(-0.2, 3.2),
+                rng.uniform(-PI, PI),
             );
             if c.pose_free(pose) == brute_collides(&grid, pose, L, W) {
                 disagreements += 1;
@@ -109,14 +109,18 @@ fn non_finite_poses_are_never_free() {
 
 #[test]
 fn pose_clearance_is_a_tight_lower_bound() {
-    let mut rng = Lcg(11);
+    let mut rng = SplitMix64::new(11);
     let res = 0.1;
     let slack = 0.5 * res + res * 2f64.sqrt() + 1e-9;
     for _ in 0..10 {
         let grid = random_grid(&mut rng, 40, 30, res, 0.01);
         let c = checker(grid.clone());
         for _ in 0..100 {
-            let pose = Pose2::new(rng.range(0.0, 4.0), rng.range(0.0, 3.0), rng.range(-PI, PI));
+            let pose = Pose2::new(
+                rng.uniform(0.0, 4.0),
+                rng.uniform(0.0, 3.0),
+                rng.uniform(-PI, PI),
+            );
             let got = c.pose_clearance(pose);
             let truth = brute_distance(&grid, pose, L, W);
             let collides = brute_collides(&grid, pose, L, W);
@@ -135,11 +139,11 @@ fn pose_clearance_is_a_tight_lower_bound() {
 
 #[test]
 fn clearance_at_never_overstates_the_distance_to_a_blocked_square() {
-    let mut rng = Lcg(3);
+    let mut rng = SplitMix64::new(3);
     let grid = random_grid(&mut rng, 30, 30, 0.1, 0.03);
     let c = checker(grid.clone());
     for _ in 0..2000 {
-        let p = Point2::new(rng.range(0.0, 3.0), rng.range(0.0, 3.0));
+        let p = Point2::new(rng.uniform(0.0, 3.0), rng.uniform(0.0, 3.0));
         let mut truth = p.x.min(p.y).min(3.0 - p.x).min(3.0 - p.y);
         for j in 0..30 {
             for i in 0..30 {
@@ -159,10 +163,7 @@ fn clearance_at_never_overstates_the_distance_to_a_blocked_square() {
 #[test]
 fn point_obstacles_block_without_touching_the_map() {
     let map = MapHandle::new(grid_with(40, 40, 0.1, &[]));
-    let base = CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+    let base = support::default_checker(&map);
     let pose = Pose2::new(2.0, 2.0, PI / 6.0);
     assert!(base.pose_free(pose));
     // A point 1 mm inside the front-left corner, and one 1 mm outside it.
@@ -189,14 +190,18 @@ fn point_obstacles_block_without_touching_the_map() {
 
 #[test]
 fn many_points_match_brute_force() {
-    let mut rng = Lcg(5);
+    let mut rng = SplitMix64::new(5);
     let pts: Vec<Point2> = (0..400)
-        .map(|_| Point2::new(rng.range(0.0, 4.0), rng.range(0.0, 4.0)))
+        .map(|_| Point2::new(rng.uniform(0.0, 4.0), rng.uniform(0.0, 4.0)))
         .collect();
     let c = checker(grid_with(40, 40, 0.1, &[]))
         .with_obstacles(Arc::new(PointObstacles::new(&pts).unwrap()));
     for _ in 0..500 {
-        let pose = Pose2::new(rng.range(0.5, 3.5), rng.range(0.5, 3.5), rng.range(-PI, PI));
+        let pose = Pose2::new(
+            rng.uniform(0.5, 3.5),
+            rng.uniform(0.5, 3.5),
+            rng.uniform(-PI, PI),
+        );
         let hit = pts.iter().any(|p| {
             let b = pose.to_body(*p);
             b.x.abs() <= L / 2.0 && b.y.abs() <= W / 2.0

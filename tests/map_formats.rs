@@ -1,31 +1,15 @@
 //! File formats: round trips, ROS semantics, MovingAI maps and scenarios, the benchmark
 //! maps, and every malformed input, one by one.
 
-mod data_common;
-mod map_common;
+mod support;
 
-use map_common::*;
-use std::path::{Path, PathBuf};
+use support::{data, scratch, write, SplitMix64};
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::movingai::parse_movingai_map;
 use trackplan::map::pgm::parse_pgm;
 use trackplan::map::ros::{encode_ros, parse_ros_yaml, write_ros};
 use trackplan::map::{load_map, Cell, LoadOptions, MapError, MapLimits, OccupancyGrid};
-use trackplan::tools::scenario::{load_scen, parse_scen};
-
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("trackplan-map-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, data: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, data).unwrap();
-    p
-}
+use trackplan::tools::scenario::parse_scen;
 
 const YAML_OK: &str = "image: m.pgm\nresolution: 0.5\norigin: [1.0, -2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
 
@@ -33,7 +17,7 @@ const YAML_OK: &str = "image: m.pgm\nresolution: 0.5\norigin: [1.0, -2.0, 0.0]\n
 fn load_pair(name: &str, yaml: &str, pgm: &[u8]) -> Result<OccupancyGrid, MapError> {
     let d = scratch(name);
     write(&d, "m.pgm", pgm);
-    let y = write(&d, "m.yaml", yaml.as_bytes());
+    let y = write(&d, "m.yaml", yaml);
     load_map(y, &LoadOptions::default())
 }
 
@@ -43,7 +27,7 @@ fn err_text(r: Result<OccupancyGrid, MapError>) -> String {
 
 #[test]
 fn ros_round_trip_keeps_cells_and_version() {
-    let mut rng = Lcg(1);
+    let mut rng = SplitMix64::new(1);
     let mut g = OccupancyGrid::filled(
         37,
         23,
@@ -55,7 +39,7 @@ fn ros_round_trip_keeps_cells_and_version() {
     .unwrap();
     for j in 0..23 {
         for i in 0..37 {
-            let r = rng.next_f64();
+            let r = rng.uniform(0.0, 1.0);
             g.set(
                 i,
                 j,
@@ -136,38 +120,23 @@ fn bare_pgm_uses_map_server_defaults() {
 
 #[test]
 fn nav2_benchmark_maps_load_with_their_stated_occupancy() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(sets) = data::nav2_all() else {
         return;
     };
-    for (name, stated) in [
-        ("100by100_10", 0.10),
-        ("100by100_15", 0.15),
-        ("100by100_20", 0.206),
-    ] {
-        let g = load_map(dir.join(format!("{name}.yaml")), &LoadOptions::default()).unwrap();
+    for (set, stated) in sets.iter().zip([0.10, 0.15, 0.206]) {
+        let g = set.map.grid();
         assert_eq!((g.width(), g.height(), g.resolution()), (2000, 2000, 0.05));
         let f = g.occupied_fraction();
-        assert!((f - stated).abs() < 0.006, "{name}: {f}");
+        assert!((f - stated).abs() < 0.006, "{}: {f}", set.density);
     }
 }
 
 #[test]
 fn movingai_benchmark_scenarios_start_and_end_on_free_cells() {
-    let Some(dir) = data_common::bench_data("movingai") else {
-        return;
-    };
-    for name in [
-        "den312d",
-        "AR0011SR",
-        "16room_000",
-        "maze512-8-0",
-        "random512-10-0",
-    ] {
-        let scen_path = dir.join(format!("{name}.map.scen"));
-        let scen = load_scen(&scen_path).unwrap();
-        assert!(!scen.is_empty());
-        let map_path = scen[0].resolve_map(&scen_path);
-        let g = load_map(&map_path, &LoadOptions::default()).unwrap();
+    for name in data::MOVINGAI_SCENARIO_MAPS {
+        let Some((scen, g)) = data::movingai_scenarios(name) else {
+            return;
+        };
         for s in &scen {
             for (what, p) in [
                 ("start", s.start_world(&g).unwrap()),

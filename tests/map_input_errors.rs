@@ -1,7 +1,9 @@
 //! Bad map input, one class per test: each is refused with one line that says what is wrong,
 //! where (file and line), and what is allowed, with numbers in a readable form.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use support::{scratch, write};
 use trackplan::geometry::Pose2;
 use trackplan::map::ros::parse_ros_yaml;
 use trackplan::map::{
@@ -9,19 +11,6 @@ use trackplan::map::{
     MAX_RESOLUTION, MIN_RESOLUTION,
 };
 use trackplan::tools::scenario::load_scen;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("trackplan-input-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, data: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, data).unwrap();
-    p
-}
 
 fn yaml(resolution: &str, origin: &str) -> String {
     format!(
@@ -86,7 +75,7 @@ fn a_map_reaching_beyond_the_coordinate_range_is_refused_naming_the_file() {
     let mut pgm = b"P5\n2000 1\n255\n".to_vec();
     pgm.extend(std::iter::repeat_n(254u8, 2000));
     write(&d, "m.pgm", &pgm);
-    let y = write(&d, "m.yaml", yaml("900", "[0, 0, 0]").as_bytes());
+    let y = write(&d, "m.yaml", yaml("900", "[0, 0, 0]"));
     let e = load_map(&y, &LoadOptions::default()).unwrap_err();
     match &e {
         MapError::InFile { path, source } => {
@@ -183,7 +172,7 @@ fn a_binary_movingai_map_says_what_it_is_not_an_encoding_error() {
     assert!(text.contains("looks like a PGM image"), "{text}");
     assert!(!text.contains("UTF-8"), "{text}");
     // Bytes that are not UTF-8 at all, with no recognisable magic.
-    let p = write(&d, "noise.map", &[b't', b'y', 0xff, 0xfe, b'\n']);
+    let p = write(&d, "noise.map", [b't', b'y', 0xff, 0xfe, b'\n']);
     let text = load_map(&p, &LoadOptions::default())
         .unwrap_err()
         .to_string();
@@ -192,13 +181,13 @@ fn a_binary_movingai_map_says_what_it_is_not_an_encoding_error() {
         "{text}"
     );
     // The same for scenarios and map YAML.
-    let p = write(&d, "s.scen", &[0x1f, 0x8b, 8, 0]);
+    let p = write(&d, "s.scen", [0x1f, 0x8b, 8, 0]);
     let text = load_scen(&p).unwrap_err().to_string();
     assert!(
         text.contains("not a MovingAI scenario (.scen)") && text.contains("gzip"),
         "{text}"
     );
-    let p = write(&d, "m.yaml", &[0x89, b'P', b'N', b'G', 13, 10, 26, 10]);
+    let p = write(&d, "m.yaml", [0x89, b'P', b'N', b'G', 13, 10, 26, 10]);
     let text = load_map(&p, &LoadOptions::default())
         .unwrap_err()
         .to_string();
@@ -212,7 +201,7 @@ fn a_binary_movingai_map_says_what_it_is_not_an_encoding_error() {
 fn a_yaml_naming_a_missing_image_names_the_yaml_its_line_and_the_resolved_path() {
     let d = scratch("noimage");
     let text = "# a map\nresolution: 0.05\nimage: maps/gone.pgm\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
-    let y = write(&d, "site.yaml", text.as_bytes());
+    let y = write(&d, "site.yaml", text);
     let e = load_map(&y, &LoadOptions::default()).unwrap_err();
     let resolved = d.join("maps/gone.pgm");
     match &e {

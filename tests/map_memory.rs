@@ -3,6 +3,8 @@
 //! map (grid, clearance field, blocked-cell bits) costs 5.125 bytes per cell plus row-sized
 //! scratch. One test in this binary, so no other test's allocations are counted.
 
+mod support;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use trackplan::map::{load_map, LoadOptions, MapHandle};
@@ -39,12 +41,10 @@ fn peak_during<T>(f: impl FnOnce() -> T) -> (T, usize) {
 fn a_prepared_map_costs_5_125_bytes_per_cell_and_loading_needs_no_pixel_copy() {
     let (w, h) = (1280, 1000);
     let cells = w * h;
-    let dir = std::env::temp_dir().join(format!("trackplan-memory-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("m.pgm");
+    let dir = support::scratch("memory");
     let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
     pgm.extend((0..cells).map(|k| if k % 97 == 0 { 0u8 } else { 254 }));
-    std::fs::write(&path, &pgm).unwrap();
+    let path = support::write(&dir, "m.pgm", &pgm);
     // Slack for paths, error-free bookkeeping and per-row scratch: far below a byte per cell.
     let slack = 64 * 1024 + 64 * w;
 

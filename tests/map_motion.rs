@@ -1,10 +1,11 @@
 //! Swept checks: thin walls that end poses alone would miss, and brute-force dense sweeps.
 
-mod map_common;
+mod support;
 
-use map_common::*;
 use std::f64::consts::PI;
 use std::sync::Arc;
+use support::geometry::*;
+use support::SplitMix64;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{
     CollisionChecker, Footprint, MapHandle, Motion, OccupancyGrid, PointObstacles,
@@ -89,23 +90,27 @@ fn point_obstacles_are_included_in_swept_checks() {
 
 #[test]
 fn swept_checks_never_say_free_when_a_dense_sweep_collides() {
-    let mut rng = Lcg(99);
+    let mut rng = SplitMix64::new(99);
     let mut free_count = 0;
     for _ in 0..15 {
         let grid = random_grid(&mut rng, 80, 80, 0.05, 0.004);
         let c = checker(grid.clone());
         for _ in 0..40 {
-            let start = Pose2::new(rng.range(0.6, 3.4), rng.range(0.6, 3.4), rng.range(-PI, PI));
-            let m = if rng.next_f64() < 0.3 {
+            let start = Pose2::new(
+                rng.uniform(0.6, 3.4),
+                rng.uniform(0.6, 3.4),
+                rng.uniform(-PI, PI),
+            );
+            let m = if rng.uniform(0.0, 1.0) < 0.3 {
                 Motion::Pivot {
                     pose: start,
-                    delta_yaw: rng.range(-3.0, 3.0),
+                    delta_yaw: rng.uniform(-3.0, 3.0),
                 }
             } else {
                 Motion::Arc {
                     start,
-                    curvature: rng.range(-2.0, 2.0),
-                    length: rng.range(-1.5, 1.5),
+                    curvature: rng.uniform(-2.0, 2.0),
+                    length: rng.uniform(-1.5, 1.5),
                 }
             };
             let fast = c.motion_free(&m);

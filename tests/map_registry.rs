@@ -1,15 +1,13 @@
 //! The shipped maps: registry loading, byte-exact regeneration, and that they are usable.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::PathBuf;
+use support::{default_checker, maps_dir, scratch, shipped_path, write};
 use trackplan::geometry::Pose2;
 use trackplan::map::ros::encode_ros;
-use trackplan::map::{CollisionChecker, Footprint, LoadOptions, MapError, MapRegistry};
-use trackplan::model::Vehicle;
+use trackplan::map::{LoadOptions, MapError, MapRegistry};
 use trackplan::tools::generate::{project_maps, CORRIDOR_PATH};
-
-fn maps_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/maps"))
-}
 
 #[test]
 fn regenerating_gives_the_shipped_bytes() {
@@ -41,41 +39,34 @@ fn registry_loads_every_shipped_map_by_id_and_version() {
     }
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("trackplan-reg-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+/// A scratch directory `name` with the shipped corridor map and a file `file` holding `text`.
+fn corridor_and(name: &str, file: &str, text: &str) -> PathBuf {
+    let d = scratch(name);
+    for shipped in ["corridor.yaml", "corridor.pgm"] {
+        std::fs::copy(shipped_path(shipped), d.join(shipped)).unwrap();
+    }
+    write(&d, file, text);
     d
-}
-
-fn copy(from: &Path, to: &Path) {
-    std::fs::copy(from, to).unwrap();
 }
 
 #[test]
 fn a_bad_file_fails_the_registry_naming_it() {
-    let d = scratch("bad");
-    copy(&maps_dir().join("corridor.yaml"), &d.join("corridor.yaml"));
-    copy(&maps_dir().join("corridor.pgm"), &d.join("corridor.pgm"));
-    std::fs::write(
-        d.join("broken.map"),
+    let d = corridor_and(
+        "bad",
+        "broken.map",
         "type octile\nheight 1\nwidth 2\nmap\n.?\n",
-    )
-    .unwrap();
+    );
     let e = MapRegistry::load_dir(&d, &LoadOptions::default()).unwrap_err();
     assert!(e.to_string().contains("broken.map:5:"), "{e}");
 }
 
 #[test]
 fn duplicate_ids_are_an_error() {
-    let d = scratch("dup");
-    copy(&maps_dir().join("corridor.yaml"), &d.join("corridor.yaml"));
-    copy(&maps_dir().join("corridor.pgm"), &d.join("corridor.pgm"));
-    std::fs::write(
-        d.join("corridor.map"),
+    let d = corridor_and(
+        "dup",
+        "corridor.map",
         "type octile\nheight 1\nwidth 1\nmap\n.\n",
-    )
-    .unwrap();
+    );
     let e = MapRegistry::load_dir(&d, &LoadOptions::default()).unwrap_err();
     assert!(matches!(e, MapError::DuplicateId { .. }), "{e}");
     assert!(MapRegistry::load_dir(d.join("nope"), &LoadOptions::default()).is_err());
@@ -84,15 +75,14 @@ fn duplicate_ids_are_an_error() {
 #[test]
 fn shipped_maps_have_the_advertised_geometry() {
     let reg = MapRegistry::load_dir(maps_dir(), &LoadOptions::default()).unwrap();
-    let fp = Footprint::from_vehicle(&Vehicle::default()).unwrap();
     // Warehouse: the robot pivots a full turn in every aisle (aisle centres y = 1.1 + 3k).
-    let wh = CollisionChecker::new(reg.get("warehouse").unwrap().clone(), fp.clone());
+    let wh = default_checker(reg.get("warehouse").unwrap());
     for k in 0..6 {
         let pose = Pose2::new(8.5, 1.1 + 3.0 * k as f64, 0.0);
         assert!(wh.pivot_free(pose, std::f64::consts::TAU), "aisle {k}");
     }
     // Corridor: drivable along every straight leg, but too narrow to pivot mid-leg.
-    let co = CollisionChecker::new(reg.get("corridor").unwrap().clone(), fp);
+    let co = default_checker(reg.get("corridor").unwrap());
     for leg in CORRIDOR_PATH.windows(2) {
         let ((ax, ay), (bx, by)) = (leg[0], leg[1]);
         let yaw = (by - ay).atan2(bx - ax);

@@ -1,11 +1,11 @@
 //! Every way a plan request can fail gets its own typed error, input by input.
 
-mod plan_common;
+mod support;
 
-use plan_common::{block, open_map, planner};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use support::plan::{block, open_map, planner};
 use trackplan::geometry::Pose2;
 use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, Vehicle};

@@ -1,14 +1,15 @@
 //! The planner's guarantees, checked independently of its own swept checks.
 
-mod data_common;
-mod plan_common;
+mod support;
 
-use plan_common::{
-    assert_valid, block, for_each_dense_pose, open_map, path_curvature, planner, shipped,
-};
 use std::f64::consts::PI;
+use support::plan::{
+    assert_valid, block, for_each_dense_pose, new_planner, open_map, path_curvature, planner,
+    shipped,
+};
+use support::{data, default_checker};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, LoadOptions, MapHandle, PointObstacles};
+use trackplan::map::{MapHandle, PointObstacles};
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
 use trackplan::plan::{PlanError, PlanMode, PlanRequest, SegmentKind};
 
@@ -128,15 +129,9 @@ fn every_turning_model_plans() {
     let map = shipped("warehouse");
     let req = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));
     for kind in ModelKind::ALL {
-        let p = trackplan::plan::Planner::new(
-            &Vehicle::default(),
-            kind,
-            trackplan::plan::PlannerConfig::default(),
-        )
-        .unwrap();
-        // The lazily built curve tables count against the 1 s budget; build them first so a
-        // busy machine does not time this out.
-        p.warm_up();
+        // Warmed up: the lazily built curve tables count against the 1 s budget, and a busy
+        // machine must not time this out.
+        let p = new_planner(kind);
         let plan = p.plan(&map, None, &req).unwrap();
         let bent = path_curvature(&plan.poses);
         let cap = p.model().max_curvature();
@@ -293,11 +288,7 @@ fn sensor_points_are_avoided() {
         plan.poses.iter().any(|p| p.y > 15.5),
         "goes round the top of the wall"
     );
-    let checker = trackplan::map::CollisionChecker::new(
-        map.clone(),
-        trackplan::map::Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    )
-    .with_obstacles(obstacles);
+    let checker = default_checker(&map).with_obstacles(obstacles);
     for s in &plan.segments {
         assert!(checker.motion_free(&s.motion()));
     }
@@ -307,24 +298,13 @@ fn sensor_points_are_avoided() {
 
 #[test]
 fn nav2_benchmark_pairs_give_valid_paths() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(nav2) = data::nav2(20) else {
         return;
     };
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
-    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-    for p in pairs.iter().take(12) {
-        let pose = |v: &serde_json::Value| {
-            Pose2::new(
-                v[0].as_f64().unwrap(),
-                v[1].as_f64().unwrap(),
-                v[2].as_f64().unwrap(),
-            )
-        };
-        let req = PlanRequest::new(pose(&p["start"]), pose(&p["goal"]));
-        let plan = planner().plan(&map, None, &req).unwrap();
-        assert_valid(&map, &req, &plan);
+    for &(start, goal) in nav2.pairs.iter().take(12) {
+        let req = PlanRequest::new(start, goal);
+        let plan = planner().plan(&nav2.map, None, &req).unwrap();
+        assert_valid(&nav2.map, &req, &plan);
     }
 }
 
@@ -360,10 +340,7 @@ fn one_planner_serves_threads_in_parallel_with_the_same_answers() {
 #[test]
 fn a_safety_margin_is_kept_along_the_whole_path() {
     let map = shipped("yard");
-    let checker = trackplan::map::CollisionChecker::new(
-        map.clone(),
-        trackplan::map::Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+    let checker = default_checker(&map);
     for (start, goal) in [
         (Pose2::new(3.0, 15.0, 0.0), Pose2::new(27.0, 15.0, 0.0)),
         (Pose2::new(2.0, 2.0, 0.0), Pose2::new(27.0, 27.0, 3.0)),

@@ -1,29 +1,18 @@
 //! The any-angle disc reference length, checked against closed forms (straight lines,
 //! tangent-arc-tangent around an inflated corner) and a brute-force visibility graph.
 
-mod data_common;
+mod support;
 
 use std::f64::consts::PI;
-use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::{load_map, Cell, LoadOptions, MapHandle, MapLimits, OccupancyGrid};
+use support::geometry::grid_with;
+use support::{data, SplitMix64};
+use trackplan::geometry::Point2;
+use trackplan::map::{Cell, MapHandle, OccupancyGrid};
 use trackplan::model::Vehicle;
 use trackplan::plan::measures::polyline_sign_changes;
 use trackplan::tools::lower_bound::{any_angle_length, any_angle_route};
-use trackplan::tools::rng::SplitMix64;
 
 const BUDGET: usize = 10_000_000;
-
-fn open_grid(w: usize, h: usize, res: f64) -> OccupancyGrid {
-    OccupancyGrid::filled(
-        w,
-        h,
-        res,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )
-    .unwrap()
-}
 
 fn block(
     g: &mut OccupancyGrid,
@@ -64,7 +53,7 @@ fn assert_wraps_the_inflated_corner(map: &MapHandle, s: Point2, g: Point2, c: Po
 
 #[test]
 fn open_map_length_is_the_straight_line() {
-    let map = MapHandle::new(open_grid(50, 50, 0.1));
+    let map = MapHandle::new(grid_with(50, 50, 0.1, &[]));
     for (s, g) in [
         (Point2::new(1.23, 1.37), Point2::new(3.71, 4.02)),
         (Point2::new(4.4, 0.6), Point2::new(0.6, 4.4)),
@@ -82,7 +71,7 @@ fn open_map_length_is_the_straight_line() {
 #[test]
 fn wall_with_a_gap_is_passed_around_its_inflated_end() {
     // Wall: column 30, rows 0..=24 (y in [0, 2.5] m), open above up to the top at 4 m.
-    let mut grid = open_grid(60, 40, 0.1);
+    let mut grid = grid_with(60, 40, 0.1, &[]);
     block(&mut grid, 30..=30, 0..=24);
     let map = MapHandle::new(grid);
     let (s, g) = (Point2::new(1.05, 1.05), Point2::new(5.05, 1.05));
@@ -92,7 +81,7 @@ fn wall_with_a_gap_is_passed_around_its_inflated_end() {
 #[test]
 fn l_shaped_obstacle_is_passed_around_its_outer_corner() {
     // Vertical arm: column 30, rows 10..=40; horizontal arm: row 10, columns 30..=50.
-    let mut grid = open_grid(60, 50, 0.1);
+    let mut grid = grid_with(60, 50, 0.1, &[]);
     block(&mut grid, 30..=30, 10..=40);
     block(&mut grid, 30..=50, 10..=10);
     let map = MapHandle::new(grid);
@@ -103,7 +92,7 @@ fn l_shaped_obstacle_is_passed_around_its_outer_corner() {
 #[test]
 fn blocked_start_moves_to_the_nearest_free_cell_within_two_cells() {
     // Free for 0.3 m at 0.1 m: at least 4 cells from the outside ring, i.e. columns 3..=46.
-    let map = MapHandle::new(open_grid(50, 50, 0.1));
+    let map = MapHandle::new(grid_with(50, 50, 0.1, &[]));
     let goal = Point2::new(2.55, 2.55);
     // Column 1 -> column 3 (0.2 m), then straight on.
     let len = any_angle_length(&map, 0.3, Point2::new(0.15, 2.55), goal, BUDGET).unwrap();
@@ -117,7 +106,7 @@ fn blocked_start_moves_to_the_nearest_free_cell_within_two_cells() {
 
 #[test]
 fn sealed_box_outside_points_and_a_spent_budget_give_none() {
-    let mut grid = open_grid(60, 60, 0.1);
+    let mut grid = grid_with(60, 60, 0.1, &[]);
     // A ring around the centre, interior 20 x 20 cells.
     block(&mut grid, 19..=40, 19..=19);
     block(&mut grid, 19..=40, 40..=40);
@@ -148,7 +137,7 @@ fn sealed_box_outside_points_and_a_spent_budget_give_none() {
 
 /// A random map: a few rectangles of blocked cells on a `n` x `n` grid at 0.1 m.
 fn random_grid(rng: &mut SplitMix64, n: usize, rects: usize) -> OccupancyGrid {
-    let mut g = open_grid(n, n, 0.1);
+    let mut g = grid_with(n, n, 0.1, &[]);
     for _ in 0..rects {
         let i = (rng.next_u64() % n as u64) as usize;
         let j = (rng.next_u64() % n as u64) as usize;
@@ -345,18 +334,13 @@ fn never_shorter_than_euclidean_and_symmetric() {
 
 #[test]
 fn nav2_benchmark_pairs_have_a_reference_length() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(nav2) = data::nav2(10) else {
         return;
     };
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_10.yaml"), &LoadOptions::default()).unwrap());
     let radius = Vehicle::default().inscribed_radius();
-    let text = std::fs::read_to_string(dir.join("pairs_10.json")).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-    let point = |v: &serde_json::Value| Point2::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
-    for pair in pairs.iter().take(10) {
-        let (s, g) = (point(&pair["start"]), point(&pair["goal"]));
-        let len = any_angle_length(&map, radius, s, g, BUDGET)
+    for (start, goal) in nav2.pairs.iter().take(10) {
+        let (s, g) = (start.position(), goal.position());
+        let len = any_angle_length(&nav2.map, radius, s, g, BUDGET)
             .unwrap_or_else(|| panic!("no reference length for {s:?} -> {g:?}"));
         assert!(len >= s.distance(g) - 1e-9, "{len} < {}", s.distance(g));
     }
@@ -365,7 +349,7 @@ fn nav2_benchmark_pairs_have_a_reference_length() {
 #[test]
 fn the_reference_route_bends_one_way_around_a_corner_and_both_ways_through_a_chicane() {
     // A 5 m x 5 m room at 0.1 m. One block: the route bends around it one way only.
-    let mut g = open_grid(50, 50, 0.1);
+    let mut g = grid_with(50, 50, 0.1, &[]);
     block(&mut g, 20..=29, 0..=29);
     let map = MapHandle::new(g);
     let (s, goal) = (Point2::new(1.0, 1.0), Point2::new(4.0, 1.0));
@@ -388,7 +372,7 @@ fn the_reference_route_bends_one_way_around_a_corner_and_both_ways_through_a_chi
     assert_eq!(polyline_sign_changes(&path), 0);
     // A chicane: a wall from below, then one from above; the route bends right around the
     // first wall's end, then left around the second's: one change.
-    let mut g = open_grid(50, 50, 0.1);
+    let mut g = grid_with(50, 50, 0.1, &[]);
     block(&mut g, 15..=16, 0..=34);
     block(&mut g, 33..=34, 15..=49);
     let map = MapHandle::new(g);

@@ -4,27 +4,18 @@
 //! solved, with a path that passes the independent dense pose check. Skipped with a note when
 //! `../shared/bench-maps` is absent (fails then under `TRACKPLAN_REQUIRE_DATA=1`).
 
-mod data_common;
-mod plan_common;
+mod support;
 
-use plan_common::assert_valid;
 use std::time::Duration;
+use support::plan::{assert_valid, new_planner};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, LoadOptions, MapHandle, MapLimits};
-use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanRequest, Planner, PlannerConfig};
+use trackplan::map::MapHandle;
+use trackplan::model::ModelKind;
+use trackplan::plan::PlanRequest;
 
 /// A MovingAI map at 1 m per cell, upsampled x10 (as in the README's runs).
 fn movingai(name: &str) -> Option<MapHandle> {
-    let path = data_common::bench_data("movingai")?.join(name);
-    let options = LoadOptions {
-        resolution: Some(1.0),
-        ..LoadOptions::default()
-    };
-    let base = load_map(path, &options).unwrap();
-    Some(MapHandle::new(
-        base.upsampled(10, MapLimits::default()).unwrap(),
-    ))
+    support::data::movingai_map(name, 1.0, 10)
 }
 
 /// A start and a goal cell centre (m).
@@ -33,12 +24,7 @@ type Pair = ((f64, f64), (f64, f64));
 /// Plans every pair on `map` with a fresh planner (its goal-field cache is dropped after)
 /// and a generous budget: this checks answers, not speed.
 fn solves_all(map: &MapHandle, pairs: &[Pair]) {
-    let planner = Planner::new(
-        &Vehicle::default(),
-        ModelKind::Fitted,
-        PlannerConfig::default(),
-    )
-    .unwrap();
+    let planner = new_planner(ModelKind::Fitted);
     for &((sx, sy), (gx, gy)) in pairs {
         let yaw = (gy - sy).atan2(gx - sx);
         let mut req = PlanRequest::new(Pose2::new(sx, sy, yaw), Pose2::new(gx, gy, yaw));
@@ -52,7 +38,7 @@ fn solves_all(map: &MapHandle, pairs: &[Pair]) {
 
 #[test]
 fn den312d_tight_starts_are_solved() {
-    let Some(map) = movingai("den312d.map") else {
+    let Some(map) = movingai("den312d") else {
         return;
     };
     solves_all(
@@ -71,7 +57,7 @@ fn den312d_tight_starts_are_solved() {
 
 #[test]
 fn room_16_tight_starts_are_solved() {
-    let Some(map) = movingai("16room_000.map") else {
+    let Some(map) = movingai("16room_000") else {
         return;
     };
     solves_all(

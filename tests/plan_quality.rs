@@ -2,13 +2,13 @@
 //! clothoids that follow their closed form, clearance measured by brute force, side slip
 //! from the turning model, and the shape targets on the shipped example and the Nav2 pairs.
 
-mod data_common;
-mod plan_common;
+mod support;
 
-use plan_common::{assert_valid, planner, shipped};
 use std::f64::consts::{FRAC_PI_2, PI};
+use support::data;
+use support::plan::{assert_valid, planner, shipped};
 use trackplan::geometry::{angle_diff, Point2, Pose2};
-use trackplan::map::{load_map, LoadOptions, MapHandle};
+use trackplan::map::MapHandle;
 use trackplan::plan::primitives::arc_command;
 use trackplan::plan::{PlanRequest, PlanResult, Segment, SegmentKind};
 
@@ -150,14 +150,6 @@ fn assert_drivable(plan: &PlanResult) {
     }
 }
 
-fn pose(v: &serde_json::Value) -> Pose2 {
-    Pose2::new(
-        v[0].as_f64().unwrap(),
-        v[1].as_f64().unwrap(),
-        v[2].as_f64().unwrap(),
-    )
-}
-
 #[test]
 fn clothoid_poses_follow_the_fresnel_closed_form() {
     // A clothoid from curvature 0 with sharpness a: x = integral cos(a s²/2), the Fresnel
@@ -223,16 +215,13 @@ fn plans_on_the_shipped_maps_are_drivable() {
 
 #[test]
 fn nav2_pairs_meet_the_shape_targets() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(nav2) = data::nav2(20) else {
         return;
     };
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
-    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
+    let map = nav2.map;
     let (mut clear, mut bend, mut n) = (0.0, 0.0, 0.0);
-    for p in pairs.iter().take(20) {
-        let mut req = PlanRequest::new(pose(&p["start"]), pose(&p["goal"]));
+    for &(start, goal) in nav2.pairs.iter().take(20) {
+        let mut req = PlanRequest::new(start, goal);
         req.costs.clearance_weight = 2.0;
         let plan = planner().plan(&map, None, &req).unwrap();
         assert_valid(&map, &req, &plan);
@@ -265,7 +254,7 @@ fn a_sideways_offset_is_one_turn_back_or_two_pivots_at_rest_not_an_s_bend() {
     // curvature sign, whatever the path. A tracked vehicle can turn in place at both ends,
     // where it is at rest anyway, and drive straight; the turn-change penalty (0.5 m) makes
     // that the cheaper plan, and without it the search's S-bend is kept.
-    let map = MapHandle::new(plan_common::open_map(20.0, 20.0));
+    let map = MapHandle::new(support::plan::open_map(20.0, 20.0));
     let request = PlanRequest::new(Pose2::new(4.0, 9.0, 0.0), Pose2::new(14.0, 10.0, 0.0));
     let sign_changes_from_poses = |plan: &PlanResult| {
         // Turn direction from three consecutive dense positions (the poses' own yaw carries

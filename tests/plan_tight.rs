@@ -4,13 +4,13 @@
 //! independent checker; and honest failures (which proof a `no_valid_path` has, the closest
 //! approach of a timeout).
 
-mod plan_common;
+mod support;
 
-use plan_common::{assert_valid, block, open_map, open_map_at, path_free, planner};
 use std::f64::consts::{FRAC_PI_2, PI};
+use support::default_checker;
+use support::plan::{assert_valid, block, open_map, open_map_at, path_free, planner};
 use trackplan::geometry::{angle_diff, Pose2};
-use trackplan::map::{Cell, CollisionChecker, Footprint, MapHandle};
-use trackplan::model::Vehicle;
+use trackplan::map::{Cell, MapHandle};
 use trackplan::plan::{NoPathReason, PlanError, PlanMode, PlanRequest, Segment};
 
 /// A straight of signed length `d` (m) from `p`.
@@ -47,10 +47,7 @@ fn route(start: Pose2, lead: f64, points: &[(f64, f64)], yaw: f64) -> Vec<Segmen
 /// True when the map's own swept check (1.25 cm margin on 5 cm maps) rejects every tracked
 /// lattice primitive from `pose`: the lattice alone cannot leave it.
 fn lattice_is_stuck(map: &MapHandle, pose: Pose2) -> bool {
-    let checker = CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+    let checker = default_checker(map);
     planner()
         .primitives(PlanMode::Tracked)
         .primitives
@@ -270,11 +267,7 @@ fn a_budget_stop_is_a_timeout_with_the_closest_approach() {
             };
             let a = closest.expect("the search expanded something");
             // A pose the search reached: free, and its distance is what it says.
-            let checker = CollisionChecker::new(
-                map.clone(),
-                Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-            );
-            assert!(checker.pose_free(a.pose));
+            assert!(default_checker(&map).pose_free(a.pose));
             let d = a.pose.position().distance(req.goal.position());
             assert!((d - a.distance).abs() < 1e-12);
             assert!(e.to_string().contains("closest approach"), "{e}");

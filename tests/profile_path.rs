@@ -1,24 +1,18 @@
 //! The planner's segments as a neutral path: the same geometry, segment by segment.
 
+mod support;
+
 use std::f64::consts::FRAC_PI_2;
+use support::plan::{planner, shipped};
 use trackplan::geometry::{angle_diff, Pose2};
-use trackplan::map::{load_map, LoadOptions, MapHandle};
-use trackplan::model::{ModelKind, Vehicle};
 use trackplan::path::{Direction, Shape};
 use trackplan::plan::segment::to_path;
-use trackplan::plan::{PlanMode, PlanRequest, Planner, PlannerConfig};
+use trackplan::plan::{PlanMode, PlanRequest};
 
 #[test]
 fn converted_plans_start_every_segment_where_the_planner_does() {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/warehouse.yaml");
-    let map = MapHandle::new(load_map(file, &LoadOptions::default()).unwrap());
-    let planner = Planner::new(
-        &Vehicle::default(),
-        ModelKind::Fitted,
-        PlannerConfig::default(),
-    )
-    .unwrap();
-    planner.warm_up();
+    let map = shipped("warehouse");
+    let planner = planner();
     for mode in [PlanMode::Tracked, PlanMode::Reverse] {
         let mut req =
             PlanRequest::new(Pose2::new(2.0, 3.0, FRAC_PI_2), Pose2::new(20.0, 16.0, 0.0))

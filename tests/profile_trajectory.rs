@@ -1,18 +1,15 @@
 //! The profiler against closed forms, limits and symmetries.
 
+mod support;
+
 use std::f64::consts::PI;
 use std::sync::Arc;
+use support::plan::profiler;
 use trackplan::geometry::{angle_diff, Pose2};
 use trackplan::model::{ModelKind, MwdSolver, SprocketSpeeds, TurningModel, Vehicle};
 use trackplan::path::{Direction, Path, Shape};
 use trackplan::profile::sprocket::track_forces;
 use trackplan::profile::{ProfileConfig, ProfileError, Profiler, Trajectory};
-
-fn profiler(kind: ModelKind) -> Profiler {
-    let v = Vehicle::default();
-    let model = Arc::new(TurningModel::build(kind, &v).unwrap());
-    Profiler::new(model, &v, ProfileConfig::default()).unwrap()
-}
 
 fn path(shapes: &[Shape]) -> Path {
     Path::new(Pose2::new(1.0, 2.0, 0.3), shapes).unwrap()

@@ -2,16 +2,17 @@
 //! tonic clients. Answers are checked against the library run in-process and against
 //! independent facts (map versions from the files, segment geometry, closed-form limits).
 
-mod service_common;
+mod support;
 
-use service_common::*;
 use std::time::{Duration, Instant};
+use support::service::*;
+use support::shipped_path;
 use tonic::Code;
 use tonic_types::StatusExt;
 use trackplan::geometry::{angle_diff, Pose2};
-use trackplan::map::{load_map, LoadOptions, MapHandle};
+use trackplan::map::{load_map, LoadOptions};
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanRequest, Planner, PlannerConfig};
+use trackplan::plan::PlanRequest;
 use trackplan::service::proto;
 use trackplan::service::proto::maps_client::MapsClient;
 use trackplan::service::proto::turning_model_client::TurningModelClient;
@@ -72,7 +73,7 @@ async fn a_plan_on_a_shipped_map_is_a_joined_path_from_start_to_goal_on_the_file
     let r = client.plan(warehouse_request()).await.unwrap().into_inner();
     assert_eq!(r.request_id, "warehouse-example");
     assert_eq!(r.map_id, "warehouse");
-    let file = load_map(maps_dir().join("warehouse.yaml"), &LoadOptions::default()).unwrap();
+    let file = load_map(shipped_path("warehouse.yaml"), &LoadOptions::default()).unwrap();
     assert_eq!(r.map_version, format!("{:016x}", file.version()));
     let model = r.model.clone().unwrap();
     assert_eq!(model.kind, proto::ModelKind::Fitted as i32);
@@ -115,15 +116,8 @@ async fn the_service_answers_what_the_library_answers_in_process() {
     let server = shared();
     let mut client = planner(server.addr).await;
     let remote = client.plan(warehouse_request()).await.unwrap().into_inner();
-    let planner = Planner::new(
-        &Vehicle::default(),
-        ModelKind::Fitted,
-        PlannerConfig::default(),
-    )
-    .unwrap();
-    let map = MapHandle::new(
-        load_map(maps_dir().join("warehouse.yaml"), &LoadOptions::default()).unwrap(),
-    );
+    let planner = support::plan::new_planner(ModelKind::Fitted);
+    let map = support::plan::shipped("warehouse");
     let request = PlanRequest::new(
         Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2),
         Pose2::new(20.0, 16.0, 0.0),
@@ -501,7 +495,7 @@ async fn unknown_maps_and_vehicles_are_not_found_and_stale_versions_fail_the_pre
     assert_eq!(reason(&e).as_deref(), Some("map_version_mismatch"));
 
     // The right version plans.
-    let file = load_map(maps_dir().join("warehouse.yaml"), &LoadOptions::default()).unwrap();
+    let file = load_map(shipped_path("warehouse.yaml"), &LoadOptions::default()).unwrap();
     let ok = client
         .plan(proto::PlanRequest {
             map_version: Some(format!("{:016x}", file.version())),

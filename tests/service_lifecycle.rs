@@ -1,10 +1,10 @@
 //! The service under time pressure: deadlines, cancellation, overload and shutdown, each on
 //! its own server with a real listener.
 
-mod service_common;
+mod support;
 
-use service_common::*;
 use std::time::{Duration, Instant};
+use support::service::*;
 use tonic::Code;
 use tonic_health::pb::health_check_response::ServingStatus;
 use tonic_health::pb::health_client::HealthClient;

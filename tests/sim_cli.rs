@@ -1,8 +1,8 @@
 //! `trackplan plan --profile` and `trackplan simulate` as a user runs them.
 
-mod cli_common;
+mod support;
 
-use cli_common::{run, shipped};
+use support::cli::{run, shipped};
 
 const README: [&str; 4] = ["--start", "2,3,1.5708", "--goal", "20,16,0"];
 

@@ -1,50 +1,40 @@
 //! Issue 10's proof that the arcs come from the turning model: the README example planned,
 //! profiled and driven on the MWD physics, open loop and closed loop, nominal and perturbed.
 
-use std::sync::{Arc, OnceLock};
+mod support;
+
+use std::sync::OnceLock;
+use support::default_checker;
+use support::plan::{new_planner, profiler};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, CollisionChecker, Footprint, LoadOptions, MapHandle};
-use trackplan::model::{ModelKind, TurningModel, Vehicle};
+use trackplan::map::MapHandle;
+use trackplan::model::{ModelKind, Vehicle};
 use trackplan::plan::segment::to_path;
-use trackplan::plan::{PlanRequest, Planner, PlannerConfig};
-use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
+use trackplan::plan::PlanRequest;
+use trackplan::profile::Trajectory;
 use trackplan::sim::{replay_open_loop, simulate, Perturbations, SimConfig};
 
 fn map() -> MapHandle {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/warehouse.yaml");
-    MapHandle::new(load_map(file, &LoadOptions::default()).unwrap())
+    support::plan::shipped("warehouse")
 }
 
 /// The README example (warehouse (2, 3, pi/2) to (20, 16, 0), tracked) planned and profiled
 /// with `kind`.
 #[allow(clippy::approx_constant)] // the README's request, verbatim
 fn readme_trajectory(map: &MapHandle, kind: ModelKind) -> Trajectory {
-    let v = Vehicle::default();
-    let planner = Planner::new(&v, kind, PlannerConfig::default()).unwrap();
-    planner.warm_up();
+    let planner = new_planner(kind);
     let mut req = PlanRequest::new(Pose2::new(2.0, 3.0, 1.5708), Pose2::new(20.0, 16.0, 0.0));
     // Tests run in parallel on a shared machine: the budget is not what is tested here.
     req.time_budget = std::time::Duration::from_secs(20);
     let plan = planner.plan(map, None, &req).unwrap();
     let path = to_path(&plan.segments).unwrap();
-    let model = Arc::new(TurningModel::build(kind, &v).unwrap());
-    Profiler::new(model, &v, ProfileConfig::default())
-        .unwrap()
-        .trajectory(&path)
-        .unwrap()
+    profiler(kind).trajectory(&path).unwrap()
 }
 
 /// The fitted-model trajectory, planned once for every test of this file.
 fn fitted(map: &MapHandle) -> &'static Trajectory {
     static CELL: OnceLock<Trajectory> = OnceLock::new();
     CELL.get_or_init(|| readme_trajectory(map, ModelKind::Fitted))
-}
-
-fn checker(map: &MapHandle) -> CollisionChecker {
-    CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    )
 }
 
 #[test]
@@ -88,7 +78,13 @@ fn closed_loop_nominal_tracks_within_five_centimetres() {
     let v = Vehicle::default();
     let map = map();
     let traj = fitted(&map);
-    let r = simulate(traj, &v, Some(&checker(&map)), &SimConfig::default()).unwrap();
+    let r = simulate(
+        traj,
+        &v,
+        Some(&default_checker(&map)),
+        &SimConfig::default(),
+    )
+    .unwrap();
     eprintln!("nominal: {r:?}");
     assert!(r.max_cross_track_m <= 0.05, "{}", r.max_cross_track_m);
     assert!(
@@ -153,8 +149,7 @@ fn closed_loop_tracks_cusps_reverse_arcs_and_pivots() {
     use std::f64::consts::FRAC_PI_2;
     use trackplan::path::{Direction, Path, Shape};
     let v = Vehicle::default();
-    let model = Arc::new(TurningModel::build(ModelKind::Fitted, &v).unwrap());
-    let p = Profiler::new(model, &v, ProfileConfig::default()).unwrap();
+    let p = profiler(ModelKind::Fitted);
     let path = Path::new(
         Pose2::new(0.0, 0.0, 0.0),
         &[

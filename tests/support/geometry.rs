@@ -1,24 +1,10 @@
 //! Independent geometry for the map tests: separating-axis intersection and exact distances
-//! between a rectangle and axis-aligned squares, and brute-force references.
-#![allow(dead_code)]
+//! between a rectangle and axis-aligned squares, brute-force references, and grids built cell
+//! by cell.
 
+use super::SplitMix64;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{Cell, MapLimits, OccupancyGrid};
-
-/// A small deterministic generator (independent of the crate's).
-pub struct Lcg(pub u64);
-impl Lcg {
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
 
 pub fn corners(pose: Pose2, length: f64, width: f64) -> [Point2; 4] {
     let (l, w) = (length / 2.0, width / 2.0);
@@ -136,7 +122,8 @@ pub fn brute_distance(grid: &OccupancyGrid, pose: Pose2, length: f64, width: f64
     best.max(0.0)
 }
 
-/// A `w` x `h` free grid at `res` with the listed cells occupied.
+/// A `w` x `h` cell free grid at `res` (m per cell, origin at 0) with the listed cells
+/// occupied.
 pub fn grid_with(w: usize, h: usize, res: f64, occupied: &[(usize, usize)]) -> OccupancyGrid {
     let mut g = OccupancyGrid::filled(
         w,
@@ -154,11 +141,17 @@ pub fn grid_with(w: usize, h: usize, res: f64, occupied: &[(usize, usize)]) -> O
 }
 
 /// A random grid with roughly `density` of cells occupied.
-pub fn random_grid(rng: &mut Lcg, w: usize, h: usize, res: f64, density: f64) -> OccupancyGrid {
+pub fn random_grid(
+    rng: &mut SplitMix64,
+    w: usize,
+    h: usize,
+    res: f64,
+    density: f64,
+) -> OccupancyGrid {
     let mut g = grid_with(w, h, res, &[]);
     for j in 0..h {
         for i in 0..w {
-            if rng.next_f64() < density {
+            if rng.uniform(0.0, 1.0) < density {
                 g.set(i, j, Cell::Occupied);
             }
         }

@@ -1,41 +1,38 @@
-//! Shared helpers for the planner tests: maps, a planner, and an independent path checker.
-#![allow(dead_code)]
+//! The planner tests' and benches' helpers: the planner and profiler factories, maps, and an
+//! independent path checker.
 
-use std::path::PathBuf;
 use std::sync::OnceLock;
 use trackplan::geometry::{angle_diff, Point2, Pose2};
-use trackplan::map::{
-    load_map, Cell, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
-};
-use trackplan::model::{ModelKind, Vehicle};
-use trackplan::plan::{PlanRequest, PlanResult, Planner, PlannerConfig};
+use trackplan::map::{load_map, Cell, LoadOptions, MapHandle, OccupancyGrid};
+use trackplan::model::{ModelKind, TurningModel, Vehicle};
+use trackplan::plan::{PlanRequest, PlanResult, Planner, PlannerConfig, Segment};
+use trackplan::profile::{ProfileConfig, Profiler};
 
-/// One planner for the whole test binary (its tables take a fraction of a second).
+/// A new planner for the default vehicle with `kind` and the default config, warmed up (its
+/// lazily built tables would otherwise count against the first plan's budget).
+pub fn new_planner(kind: ModelKind) -> Planner {
+    let p = Planner::new(&Vehicle::default(), kind, PlannerConfig::default()).unwrap();
+    p.warm_up();
+    p
+}
+
+/// One fitted-model planner for the whole test binary (its tables take a fraction of a
+/// second).
 pub fn planner() -> &'static Planner {
     static P: OnceLock<Planner> = OnceLock::new();
-    P.get_or_init(|| {
-        let p = Planner::new(
-            &Vehicle::default(),
-            ModelKind::Fitted,
-            PlannerConfig::default(),
-        )
-        .unwrap();
-        p.warm_up();
-        p
-    })
+    P.get_or_init(|| new_planner(ModelKind::Fitted))
+}
+
+/// A profiler for the default vehicle with `kind` and the default config.
+pub fn profiler(kind: ModelKind) -> Profiler {
+    let v = Vehicle::default();
+    let model = std::sync::Arc::new(TurningModel::build(kind, &v).unwrap());
+    Profiler::new(model, &v, ProfileConfig::default()).unwrap()
 }
 
 /// An all-free map of `w` x `h` metres at 0.05 m.
 pub fn open_map(w: f64, h: f64) -> OccupancyGrid {
-    OccupancyGrid::filled(
-        (w / 0.05).round() as usize,
-        (h / 0.05).round() as usize,
-        0.05,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )
-    .unwrap()
+    open_map_at(w, h, 0.05)
 }
 
 /// Marks the axis-aligned box `[x0, x1] x [y0, y1]` (m) occupied.
@@ -51,11 +48,9 @@ pub fn block(g: &mut OccupancyGrid, x0: f64, y0: f64, x1: f64, y1: f64) {
     }
 }
 
-/// A shipped map from `maps/`.
+/// The shipped map `maps/<name>.yaml`.
 pub fn shipped(name: &str) -> MapHandle {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("maps")
-        .join(format!("{name}.yaml"));
+    let path = super::shipped_path(&format!("{name}.yaml"));
     MapHandle::new(load_map(path, &LoadOptions::default()).unwrap())
 }
 
@@ -65,10 +60,7 @@ pub fn shipped(name: &str) -> MapHandle {
 /// tighter than the model's curvature limit (measured from the poses, see [`path_curvature`])
 /// and are no more than one cell apart.
 pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
-    let checker = CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+    let checker = super::default_checker(map);
     let max_curvature = planner().model().max_curvature();
     let first = plan.segments.first().expect("a plan has segments");
     assert!(first.start.position().distance(request.start.position()) < 1e-9);
@@ -110,8 +102,13 @@ pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
 }
 
 /// Calls `f` on poses along every segment of `plan`, 5 mm (or 0.5 degree) apart.
-pub fn for_each_dense_pose(plan: &PlanResult, mut f: impl FnMut(Pose2)) {
-    for s in &plan.segments {
+pub fn for_each_dense_pose(plan: &PlanResult, f: impl FnMut(Pose2)) {
+    for_each_segment_pose(&plan.segments, f);
+}
+
+/// Calls `f` on poses along every one of `segments`, 5 mm (or 0.5 degree) apart.
+pub fn for_each_segment_pose(segments: &[Segment], mut f: impl FnMut(Pose2)) {
+    for s in segments {
         let step = if s.is_pivot() {
             0.5f64.to_radians()
         } else {
@@ -168,40 +165,24 @@ pub fn path_curvature(poses: &[Pose2]) -> f64 {
 
 /// An all-free map of `w` x `h` metres at `res` metres per cell.
 pub fn open_map_at(w: f64, h: f64, res: f64) -> OccupancyGrid {
-    OccupancyGrid::filled(
+    super::geometry::grid_with(
         (w / res).round() as usize,
         (h / res).round() as usize,
         res,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
+        &[],
     )
-    .unwrap()
 }
 
 /// True when every pose along `segments` at 5 mm / 0.5 degree spacing is free for the
 /// default footprint by the exact single-pose test, and the segments join up: an
 /// independent witness that a hand-made path is feasible.
-pub fn path_free(map: &MapHandle, segments: &[trackplan::plan::Segment]) -> bool {
-    let checker = CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+pub fn path_free(map: &MapHandle, segments: &[Segment]) -> bool {
+    let checker = super::default_checker(map);
     let joined = segments.windows(2).all(|w| {
         let (a, b) = (w[0].end(), w[1].start);
         a.position().distance(b.position()) < 1e-9 && angle_diff(a.yaw, b.yaw).abs() < 1e-9
     });
     let mut free = true;
-    for s in segments {
-        let step = if s.is_pivot() {
-            0.5f64.to_radians()
-        } else {
-            0.005
-        };
-        let n = (s.length / step).ceil() as usize + 1;
-        for k in 0..=n {
-            free &= checker.pose_free(s.pose_at(s.length * k as f64 / n as f64));
-        }
-    }
+    for_each_segment_pose(segments, |p| free &= checker.pose_free(p));
     joined && free
 }

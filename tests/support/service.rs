@@ -1,20 +1,14 @@
-//! Shared helpers for the gRPC tests: a real server on an ephemeral port (on its own runtime,
-//! so it outlives each test's runtime), generated clients, and test maps.
-#![allow(dead_code)]
+//! The gRPC tests' helpers: a real server on an ephemeral port (on its own runtime, so it
+//! outlives each test's runtime), generated clients, and test maps.
 
+use super::maps_dir;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use tonic::transport::Channel;
 use trackplan::service::proto;
 use trackplan::service::proto::planner_client::PlannerClient;
 use trackplan::service::{RunningServer, ServiceConfig, ServiceState};
-
-/// The crate's shipped maps.
-pub fn maps_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps")
-}
 
 /// A config serving `maps/` on an ephemeral loopback port.
 pub fn config() -> ServiceConfig {

@@ -1,0 +1,72 @@
+//! The one support module of the tests and the benches: each test file says `mod support;`,
+//! each bench `#[path = "../tests/support/mod.rs"] mod support;`.
+//!
+//! - [`data`]: the benchmark data sets in `../shared/bench-maps` (Nav2 maps and pairs, MovingAI
+//!   maps and scenarios), skipped with a note when absent unless `TRACKPLAN_REQUIRE_DATA=1`.
+//! - [`plan`]: the planner and profiler factories, test maps and an independent path checker.
+//! - [`geometry`]: independent brute-force geometry for the map tests.
+//! - `cli` (feature `cli`): running the `trackplan` binary.
+//! - `service` (feature `service`): a real gRPC server in process, clients and test maps.
+//!
+//! Here: the one random generator ([`SplitMix64`], the crate's), scratch directories, the
+//! shipped maps' paths and the default vehicle's collision checker.
+#![allow(dead_code)]
+
+#[cfg(feature = "cli")]
+pub mod cli;
+pub mod data;
+pub mod geometry;
+pub mod plan;
+#[cfg(feature = "service")]
+pub mod service;
+
+use std::path::{Path, PathBuf};
+use trackplan::geometry::Pose2;
+use trackplan::map::{CollisionChecker, Footprint, MapHandle};
+use trackplan::model::Vehicle;
+
+pub use trackplan::tools::rng::SplitMix64;
+
+/// A random pose: x and y uniform in `[-half, half)` (m), yaw uniform in `[-pi, pi)` (rad).
+pub fn random_pose(rng: &mut SplitMix64, half: f64) -> Pose2 {
+    let pi = std::f64::consts::PI;
+    Pose2::new(
+        rng.uniform(-half, half),
+        rng.uniform(-half, half),
+        rng.uniform(-pi, pi),
+    )
+}
+
+/// A fresh, empty directory `<temp>/trackplan-<pid>-<name>` (emptied first if an earlier run
+/// left it). Tests in one binary run in parallel: give each its own `name`.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("trackplan-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes `data` to `dir/name`; returns that path.
+pub fn write(dir: &Path, name: &str, data: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, data).unwrap();
+    p
+}
+
+/// The crate's shipped maps, `<crate>/maps`.
+pub fn maps_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps")
+}
+
+/// The path of a file shipped in `maps/`, e.g. `shipped_path("warehouse.yaml")`.
+pub fn shipped_path(file: &str) -> PathBuf {
+    maps_dir().join(file)
+}
+
+/// The collision checker of the default vehicle's footprint on `map`.
+pub fn default_checker(map: &MapHandle) -> CollisionChecker {
+    CollisionChecker::new(
+        map.clone(),
+        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
+    )
+}
