@@ -1,49 +1,21 @@
 //! Map benchmarks: distance transform, single-pose checks (open space and near obstacles),
-//! swept checks, point-cloud builds, and loading and preparing a 10000 x 10000 map (500 m x
-//! 500 m at 5 cm; `large_map_*`, which also prints the map's bytes per cell). Uses the Nav2 2000 x 2000 benchmark map when
-//! `../shared/bench-maps` is present, else the shipped yard map (and a synthetic 2000 x 2000
-//! grid for the transform).
+//! swept checks and point-cloud builds on the Nav2 2000 x 2000 benchmark map, and loading and
+//! preparing a generated 10000 x 10000 map (500 m x 500 m at 5 cm; `large_map_*`, which also
+//! prints the map's bytes per cell). Without the benchmark data the Nav2 group skips with a
+//! note (it fails under `TRACKPLAN_REQUIRE_DATA=1`, as the tests do).
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::f64::consts::PI;
 use std::hint::black_box;
-use std::path::Path;
+use std::path::PathBuf;
+use support::{default_checker, scratch, write, SplitMix64};
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{
-    load_map, Cell, ClearanceField, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits,
-    OccupancyGrid, PointObstacles,
+    load_map, ClearanceField, LoadOptions, MapHandle, OccupancyGrid, PointObstacles,
 };
-use trackplan::model::Vehicle;
-use trackplan::tools::rng::SplitMix64;
-
-fn big_map() -> OccupancyGrid {
-    let nav2 = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/bench-maps/nav2/100by100_20.yaml"
-    );
-    if Path::new(nav2).exists() {
-        return load_map(nav2, &LoadOptions::default()).expect("nav2 map loads");
-    }
-    eprintln!("note: {nav2} absent; using a synthetic 2000 x 2000 map");
-    let mut g = OccupancyGrid::filled(
-        2000,
-        2000,
-        0.05,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )
-    .unwrap();
-    let mut rng = SplitMix64::new(1);
-    for _ in 0..800_000 {
-        let (i, j) = (
-            (rng.next_u64() % 2000) as usize,
-            (rng.next_u64() % 2000) as usize,
-        );
-        g.set(i, j, Cell::Occupied);
-    }
-    g
-}
 
 /// Up to 1024 poses whose centre clearance (m) lies in `[lo, hi)`, with varied headings.
 fn poses_with_clearance(map: &MapHandle, lo: f64, hi: f64) -> Vec<Pose2> {
@@ -67,16 +39,16 @@ fn poses_with_clearance(map: &MapHandle, lo: f64, hi: f64) -> Vec<Pose2> {
 }
 
 fn benches(c: &mut Criterion) {
-    let grid = big_map();
+    let Some(nav2) = support::data::nav2(20) else {
+        return;
+    };
+    let grid = nav2.map.grid().clone();
     c.bench_function("edt_2000x2000", |b| {
         b.iter(|| ClearanceField::compute(black_box(&grid)))
     });
 
     let map = MapHandle::new(grid);
-    let checker = CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    );
+    let checker = default_checker(&map);
     let open = poses_with_clearance(&map, 1.0, f64::INFINITY);
     let near = poses_with_clearance(&map, 0.3, 0.6);
     let mut k = 0;
@@ -123,10 +95,9 @@ fn benches(c: &mut Criterion) {
 }
 
 /// Writes a 10000 x 10000 P5 map (free, with a 0.5 m wall every 25 m in x and y leaving
-/// 2 m doors, so the distance transform has work to do) and its YAML to a temp folder.
-fn large_map_files() -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("trackplan-bench-large-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// 2 m doors, so the distance transform has work to do) and its YAML to a scratch folder.
+fn large_map_files() -> PathBuf {
+    let dir = scratch("bench-large-map");
     let n = 10_000;
     let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
     pgm.reserve(n * n);
@@ -138,13 +109,12 @@ fn large_map_files() -> std::path::PathBuf {
             pgm.push(if blocked { 0 } else { 254 });
         }
     }
-    std::fs::write(dir.join("large.pgm"), pgm).unwrap();
-    std::fs::write(
-        dir.join("large.yaml"),
+    write(&dir, "large.pgm", pgm);
+    write(
+        &dir,
+        "large.yaml",
         "image: large.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
     )
-    .unwrap();
-    dir.join("large.yaml")
 }
 
 /// The map and both derived fields, as a planner's collision checks need them.

@@ -1,37 +1,23 @@
 //! Speed of the planner and its inner pieces. `cargo bench --bench plan`.
-//! The Nav2 benches skip with a note when `../shared/bench-maps` is absent.
+//! The Nav2 benches skip with a note when the benchmark data is absent (they fail under
+//! `TRACKPLAN_REQUIRE_DATA=1`, as the tests do).
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::sync::Arc;
+use support::plan::new_planner;
 use trackplan::geometry::{Point2, Pose2};
-use trackplan::map::{load_map, LoadOptions, MapHandle};
-use trackplan::model::{ModelKind, Vehicle};
+use trackplan::model::ModelKind;
 use trackplan::plan::obstacle_heuristic::{LazyDistance, PassableGrid};
 use trackplan::plan::shots::candidates;
-use trackplan::plan::{Costs, PlanMode, PlanRequest, Planner, PlannerConfig};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn planner() -> Planner {
-    let p = Planner::new(
-        &Vehicle::default(),
-        ModelKind::Fitted,
-        PlannerConfig::default(),
-    )
-    .unwrap();
-    p.warm_up();
-    p
-}
+use trackplan::plan::{Costs, PlanMode, PlanRequest};
 
 fn shipped(c: &mut Criterion) {
-    let planner = planner();
-    let map = MapHandle::new(
-        load_map(root().join("maps/warehouse.yaml"), &LoadOptions::default()).unwrap(),
-    );
+    let planner = new_planner(ModelKind::Fitted);
+    let map = support::plan::shipped("warehouse");
     let req = PlanRequest::new(
         Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2),
         Pose2::new(20.0, 16.0, 0.0),
@@ -56,16 +42,10 @@ fn shipped(c: &mut Criterion) {
 }
 
 fn nav2(c: &mut Criterion) {
-    let dir = root().join("../shared/bench-maps/nav2");
-    if !dir.is_dir() {
-        eprintln!(
-            "note: {} is absent; skipping the Nav2 benches",
-            dir.display()
-        );
+    let Some(nav2) = support::data::nav2(20) else {
         return;
-    }
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
+    };
+    let map = nav2.map;
     map.clearance();
     // Tiles (32 x 32 cells of 0.2 m: 6.4 m) are pooled on first use: touch one cell of each
     // to pool the whole grid.
@@ -97,20 +77,12 @@ fn nav2(c: &mut Criterion) {
             d.distance(corner)
         })
     });
-    let planner = planner();
-    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-    let pose = |v: &serde_json::Value| {
-        Pose2::new(
-            v[0].as_f64().unwrap(),
-            v[1].as_f64().unwrap(),
-            v[2].as_f64().unwrap(),
-        )
-    };
-    let reqs: Vec<PlanRequest> = pairs
+    let planner = new_planner(ModelKind::Fitted);
+    let reqs: Vec<PlanRequest> = nav2
+        .pairs
         .iter()
         .take(10)
-        .map(|p| PlanRequest::new(pose(&p["start"]), pose(&p["goal"])))
+        .map(|&(start, goal)| PlanRequest::new(start, goal))
         .collect();
     let mut group = c.benchmark_group("plan_nav2_20");
     group.sample_size(10);

@@ -1,26 +1,22 @@
 //! Speed of the profile, controller and simulation, and the quality of the time law on the
 //! Nav2 maps. `cargo bench --bench profile` (`-- nav2` for the Nav2 ratio alone). The Nav2
-//! group skips with a note when `../shared/bench-maps` is absent.
+//! group skips with a note when the benchmark data is absent (it fails under
+//! `TRACKPLAN_REQUIRE_DATA=1`, as the tests do).
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
+use std::sync::OnceLock;
+use support::plan::{new_planner, profiler};
 use trackplan::control::{Controller, Gains, Variant};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, LoadOptions, MapHandle};
-use trackplan::model::{ModelKind, TurningModel, Vehicle};
+use trackplan::model::{ModelKind, Vehicle};
 use trackplan::path::{Direction, Path, Shape};
 use trackplan::plan::segment::to_path;
-use trackplan::plan::{PlanMode, PlanRequest, Planner, PlannerConfig};
-use trackplan::profile::{ProfileConfig, Profiler};
+use trackplan::plan::{PlanMode, PlanRequest};
 use trackplan::sim::{simulate, SimConfig};
-
-fn profiler() -> Profiler {
-    let v = Vehicle::default();
-    let model = Arc::new(TurningModel::build(ModelKind::Fitted, &v).unwrap());
-    Profiler::new(model, &v, ProfileConfig::default()).unwrap()
-}
 
 /// 50 m: eight times a 4.5 m line and a 1.75 m arc of radius 1 m, alternating sides.
 fn path_50m() -> Path {
@@ -34,7 +30,7 @@ fn path_50m() -> Path {
 }
 
 fn speed(c: &mut Criterion) {
-    let p = profiler();
+    let p = profiler(ModelKind::Fitted);
     let path = path_50m();
     c.bench_function("profile_50m_path", |b| {
         b.iter(|| p.trajectory(black_box(&path)).unwrap())
@@ -73,82 +69,52 @@ fn speed(c: &mut Criterion) {
     group.finish();
 }
 
-/// The Nav2 forward-mode paths (all pairs of the three maps), planned once.
-fn nav2_paths() -> Option<Vec<(usize, Path)>> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/bench-maps/nav2");
-    if !dir.is_dir() {
-        eprintln!(
-            "note: {} is absent; skipping the Nav2 profiles",
-            dir.display()
-        );
-        return None;
-    }
-    let v = Vehicle::default();
-    let planner = Planner::new(&v, ModelKind::Fitted, PlannerConfig::default()).unwrap();
-    planner.warm_up();
+/// The forward-mode paths of every pair of the Nav2 `sets`, planned once.
+fn nav2_paths(sets: &[support::data::Nav2]) -> Vec<(u32, Path)> {
+    let planner = new_planner(ModelKind::Fitted);
     let mut out = Vec::new();
-    for density in [10, 15, 20] {
-        let map = MapHandle::new(
-            load_map(
-                dir.join(format!("100by100_{density}.yaml")),
-                &LoadOptions::default(),
-            )
-            .unwrap(),
-        );
-        let text = std::fs::read_to_string(dir.join(format!("pairs_{density}.json"))).unwrap();
-        let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-        let pose = |v: &serde_json::Value| {
-            Pose2::new(
-                v[0].as_f64().unwrap(),
-                v[1].as_f64().unwrap(),
-                v[2].as_f64().unwrap(),
-            )
-        };
-        for pair in &pairs {
-            let req = PlanRequest::new(pose(&pair["start"]), pose(&pair["goal"]))
-                .with_mode(PlanMode::Forward);
-            if let Ok(plan) = planner.plan(&map, None, &req) {
-                out.push((density, to_path(&plan.segments).unwrap()));
+    for set in sets {
+        for &(start, goal) in &set.pairs {
+            let req = PlanRequest::new(start, goal).with_mode(PlanMode::Forward);
+            if let Ok(plan) = planner.plan(&set.map, None, &req) {
+                out.push((set.density, to_path(&plan.segments).unwrap()));
             }
         }
     }
-    Some(out)
+    out
 }
 
 /// Profiles every Nav2 forward-mode path; first prints the mean of
 /// duration / (length / top speed) per map (a property of the time law, not a timing).
 fn nav2(c: &mut Criterion) {
-    let cache: OnceLock<Option<Vec<(usize, Path)>>> = OnceLock::new();
-    let p = profiler();
+    let Some(sets) = support::data::nav2_all() else {
+        return;
+    };
+    // Planned on first use, so a filter that leaves this group out does not plan them.
+    let cache: OnceLock<Vec<(u32, Path)>> = OnceLock::new();
+    let p = profiler(ModelKind::Fitted);
     let v = Vehicle::default();
     let top = v.sprocket_radius * v.max_sprocket_speed;
     let mut group = c.benchmark_group("nav2_forward");
     group.sample_size(10);
     group.bench_function("profile_every_path", |b| {
-        let Some(paths) = cache
-            .get_or_init(|| {
-                let paths = nav2_paths()?;
-                for density in [10, 15, 20] {
-                    let ratios: Vec<f64> = paths
-                        .iter()
-                        .filter(|(d, _)| *d == density)
-                        .map(|(_, path)| {
-                            p.trajectory(path).unwrap().duration() / (path.length() / top)
-                        })
-                        .collect();
-                    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
-                    let max = ratios.iter().cloned().fold(0.0, f64::max);
-                    println!(
-                        "nav2 {density} % forward: {} paths, duration / (length / {top} m/s): mean {mean:.3}, max {max:.3}",
-                        ratios.len()
-                    );
-                }
-                Some(paths)
-            })
-            .as_ref()
-        else {
-            return;
-        };
+        let paths = cache.get_or_init(|| {
+            let paths = nav2_paths(&sets);
+            for density in support::data::NAV2_DENSITIES {
+                let ratios: Vec<f64> = paths
+                    .iter()
+                    .filter(|(d, _)| *d == density)
+                    .map(|(_, path)| p.trajectory(path).unwrap().duration() / (path.length() / top))
+                    .collect();
+                let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+                let max = ratios.iter().cloned().fold(0.0, f64::max);
+                println!(
+                    "nav2 {density} % forward: {} paths, duration / (length / {top} m/s): mean {mean:.3}, max {max:.3}",
+                    ratios.len()
+                );
+            }
+            paths
+        });
         b.iter(|| {
             for (_, path) in paths {
                 black_box(p.trajectory(path).unwrap());
