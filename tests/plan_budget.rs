@@ -6,15 +6,14 @@
 //! The plans run one at a time (a lock serialises the tests of this file), since the rules are
 //! about the planner's own time, not about waiting for a core.
 
-mod data_common;
-mod plan_common;
+mod support;
 
-use plan_common::{assert_valid, planner, shipped};
 use std::f64::consts::FRAC_PI_2;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use support::plan::{assert_valid, planner, shipped};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, LoadOptions, MapHandle};
+use trackplan::map::MapHandle;
 use trackplan::plan::{PlanError, PlanRequest, StageOutcome};
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -102,38 +101,18 @@ fn shipped_maps_answer_within_the_budget() {
     assert!(tally.plans > tally.timeouts, "{tally:?}");
 }
 
-/// The first `count` start/goal pairs of a Nav2 benchmark pairs file.
-fn nav2_pairs(dir: &std::path::Path, file: &str, count: usize) -> Vec<(Pose2, Pose2)> {
-    let text = std::fs::read_to_string(dir.join(file)).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-    let pose = |v: &serde_json::Value| {
-        Pose2::new(
-            v[0].as_f64().unwrap(),
-            v[1].as_f64().unwrap(),
-            v[2].as_f64().unwrap(),
-        )
-    };
-    pairs
-        .iter()
-        .take(count)
-        .map(|p| (pose(&p["start"]), pose(&p["goal"])))
-        .collect()
-}
-
 #[test]
 fn nav2_pairs_answer_within_the_budget_and_all_plan_in_50_ms() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(nav2) = support::data::nav2(20) else {
         return;
     };
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
-    let pairs = nav2_pairs(&dir, "pairs_20.json", 10);
+    let (map, pairs) = (nav2.map, &nav2.pairs[..10]);
     let mut tally = Tally::default();
     sweep(&map, &pairs[..4], &mut tally);
     println!("{tally:?}");
     assert!(tally.timeouts > 0 && tally.anytime > 0, "{tally:?}");
-    for &(start, goal) in &pairs {
+    for &(start, goal) in pairs {
         let mut request = PlanRequest::new(start, goal);
         request.time_budget = Duration::from_millis(50);
         let plan = planner()

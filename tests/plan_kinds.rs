@@ -1,13 +1,11 @@
 //! Segment kinds are exact: a drive of constant curvature is a `line` (zero) or an `arc`,
 //! only a varying one is a `transition`; neighbours of one shape are one segment.
 
-mod data_common;
-mod plan_common;
+mod support;
 
-use plan_common::{assert_valid, planner, shipped};
 use std::f64::consts::FRAC_PI_2;
+use support::plan::{assert_valid, planner, shipped};
 use trackplan::geometry::Pose2;
-use trackplan::map::{load_map, LoadOptions, MapHandle};
 use trackplan::plan::{PlanRequest, Segment, SegmentKind};
 
 /// Checks each segment's kind against its curvatures and that no two neighbours continue one
@@ -54,24 +52,13 @@ fn the_warehouse_example_has_lines_and_arcs() {
 
 #[test]
 fn nav2_plans_have_exact_kinds() {
-    let Some(dir) = data_common::bench_data("nav2") else {
+    let Some(nav2) = support::data::nav2(20) else {
         return;
     };
-    let map =
-        MapHandle::new(load_map(dir.join("100by100_20.yaml"), &LoadOptions::default()).unwrap());
-    let text = std::fs::read_to_string(dir.join("pairs_20.json")).unwrap();
-    let pairs: Vec<serde_json::Value> = serde_json::from_str(&text).unwrap();
-    let pose = |v: &serde_json::Value| {
-        Pose2::new(
-            v[0].as_f64().unwrap(),
-            v[1].as_f64().unwrap(),
-            v[2].as_f64().unwrap(),
-        )
-    };
     let (mut lines, mut arcs) = (0, 0);
-    for p in pairs.iter().take(20) {
-        let request = PlanRequest::new(pose(&p["start"]), pose(&p["goal"]));
-        let plan = planner().plan(&map, None, &request).unwrap();
+    for &(start, goal) in nav2.pairs.iter().take(20) {
+        let request = PlanRequest::new(start, goal);
+        let plan = planner().plan(&nav2.map, None, &request).unwrap();
         let (l, a) = assert_exact_kinds(&plan.segments);
         lines += l;
         arcs += a;

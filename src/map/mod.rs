@@ -11,7 +11,6 @@
 //!   [`PointObstacles`]: `collision.rs` (pose tests and clearance bounds), `exact_clearance.rs`
 //!   (exact distances), `motion.rs` (the swept check of a start pose and a
 //!   [`crate::geometry::Shape`]) and `fine_sweep.rs` (its fine mode for tight spots).
-//! - [`generate`]: the maps the project ships in `maps/`.
 //!
 //! Imports `geometry` and `model`, never `plan`.
 
@@ -21,7 +20,6 @@ pub(crate) mod error;
 pub(crate) mod exact_clearance;
 pub(crate) mod fine_sweep;
 pub(crate) mod footprint;
-pub mod generate;
 pub(crate) mod grid;
 pub(crate) mod handle;
 pub(crate) mod load;
@@ -33,7 +31,7 @@ pub(crate) mod registry;
 pub mod ros;
 pub(crate) mod rows;
 pub(crate) mod slip;
-mod text;
+pub(crate) mod text;
 
 pub use collision::CollisionChecker;
 pub use distance_field::ClearanceField;
@@ -45,7 +43,6 @@ pub use grid::{
 pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
-pub use movingai::{FileCell, Scenario};
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;
