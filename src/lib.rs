@@ -2,17 +2,18 @@
 //!
 //! Data flows one way; lower layers never import higher ones:
 //!
-//! - [`geometry`]: small value types shared by every layer (`Pose2`, `Point2`).
+//! - [`geometry`]: small value types shared by every layer (`Pose2`, `Point2`) and the one
+//!   motion vocabulary (`Shape`: lines, arcs, clothoids, pivots) with its integrator.
 //! - [`model`]: vehicle profile, MWD friction physics, DDV closed forms, the fitted
 //!   turning model and its inverse (sprocket speeds for a wanted arc).
 //! - [`map`]: occupancy grids, file formats, clearance and footprint collision checks.
-//! - [`path`]: the neutral path type (drives along lines, arcs and clothoids; pivots).
-//! - [`plan`]: hybrid A* over turning-model arcs.
+//! - [`path`]: the neutral path: shapes placed from a start pose, and their dense poses.
+//! - [`plan`]: hybrid A* over turning-model arcs, in stages that share one time budget.
 //! - [`profile`]: time-optimal speed along a path, sprocket-speed profiles with torques and
 //!   energy, and tracking references evaluable at any time.
 //! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
 //! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
-//! - [`service`] (feature `service`): the gRPC service.
+//! - `service` (feature `service`): the gRPC service.
 //! - [`tools`]: benchmark and test tooling (reference lengths, map generation, benchmark
 //!   files), not part of the planning API and not re-exported.
 //!
