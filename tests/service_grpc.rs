@@ -104,6 +104,18 @@ async fn a_plan_on_a_shipped_map_is_a_joined_path_from_start_to_goal_on_the_file
     assert!(angle_diff(at.yaw, 0.0).abs() <= 0.1 + 1e-9);
     let stats = r.stats.unwrap();
     assert!((stats.length - length).abs() < 1e-6);
+    // The pipeline's stages in order; with the default 1 s budget every one that ran
+    // completed, and the search always runs.
+    let names: Vec<&str> = stats.stages.iter().map(|s| s.stage.as_str()).collect();
+    assert_eq!(
+        names,
+        ["prepare", "search", "shortcut", "relax", "smooth", "verify"]
+    );
+    assert_eq!(stats.stages[1].outcome, proto::StageOutcome::Done as i32);
+    assert!(stats
+        .stages
+        .iter()
+        .all(|s| s.outcome != proto::StageOutcome::Stopped as i32 && s.ms >= 0.0));
     // Dense poses at most a map cell apart (0.05 m), first at the start.
     assert!(r.poses.len() > 100);
     for w in r.poses.windows(2) {

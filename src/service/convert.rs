@@ -12,7 +12,7 @@ use crate::map::{Cell, OccupancyGrid};
 use crate::model::{FitCoefficients, FitReport, ModelKind, SteadyTurn, Vehicle, VehicleError};
 use crate::path::Direction;
 use crate::plan::{
-    GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, Segment, SegmentKind,
+    GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, Segment, SegmentKind, StageOutcome,
 };
 use crate::profile::{Reference, SprocketProfile};
 use std::time::Duration;
@@ -478,6 +478,16 @@ pub(crate) fn plan_response(
             curvature_sign_changes: s.curvature_sign_changes as u32,
             max_curvature_jump: s.max_curvature_jump,
             segment_count: s.segments as u32,
+            stages: s
+                .stages
+                .named()
+                .iter()
+                .map(|&(stage, report)| proto::StageReport {
+                    stage: stage.to_string(),
+                    outcome: stage_outcome(report.outcome) as i32,
+                    ms: report.ms,
+                })
+                .collect(),
         }),
         profile: None,
         reference: None,
@@ -486,6 +496,15 @@ pub(crate) fn plan_response(
         } else {
             result.path_yaw.clone()
         },
+    }
+}
+
+/// A stage's outcome on the wire.
+fn stage_outcome(outcome: StageOutcome) -> proto::StageOutcome {
+    match outcome {
+        StageOutcome::Skipped => proto::StageOutcome::Skipped,
+        StageOutcome::Done => proto::StageOutcome::Done,
+        StageOutcome::Stopped => proto::StageOutcome::Stopped,
     }
 }
 
