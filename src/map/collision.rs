@@ -14,6 +14,7 @@
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
 //! exactly and the row's blocked-cell bits answer whether any cell in it is blocked.
 
+use super::motion::DEFAULT_SWEEP_STEP;
 use super::{Footprint, MapHandle, PointObstacles, SlipCurve};
 use crate::geometry::{fast_floor, Point2, Pose2};
 use std::sync::Arc;
@@ -28,6 +29,8 @@ pub struct CollisionChecker {
     footprint: Footprint,
     obstacles: Option<Arc<PointObstacles>>,
     slip: Option<Arc<SlipCurve>>,
+    /// Largest corner travel between exact checks along a swept motion (m).
+    sweep_step: f64,
 }
 
 impl CollisionChecker {
@@ -40,7 +43,26 @@ impl CollisionChecker {
             footprint,
             obstacles: None,
             slip: None,
+            sweep_step: DEFAULT_SWEEP_STEP,
         }
+    }
+
+    /// The same checker with swept checks taking exact checks at most `step` (m) of corner
+    /// travel apart (and at most half a cell): a smaller step rejects fewer motions that pass
+    /// close to an obstacle, at the price of more checks. `None` unless `step` is finite and
+    /// within 0.1 mm to 0.5 m.
+    pub fn with_sweep_step(mut self, step: f64) -> Option<Self> {
+        if !(step.is_finite() && (1e-4..=0.5).contains(&step)) {
+            return None;
+        }
+        self.sweep_step = step;
+        Some(self)
+    }
+
+    /// The largest corner travel between exact checks along a swept motion (m); see
+    /// [`CollisionChecker::with_sweep_step`].
+    pub fn sweep_step(&self) -> f64 {
+        self.sweep_step
     }
 
     /// The same checker with the footprint turned by `slip` on drives (see

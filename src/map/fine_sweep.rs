@@ -16,7 +16,7 @@
 //! only for motions passing within [`MIN_GAP`] of an obstacle, or needing more than
 //! [`MAX_SAMPLES`] samples.
 
-use super::motion::{finite, sweep_extent, MAX_SWEEP_STEP};
+use super::motion::{finite, sweep_extent};
 use super::CollisionChecker;
 use crate::geometry::{Pose2, Shape};
 
@@ -28,9 +28,6 @@ pub(crate) const MIN_GAP: f64 = 1e-5;
 /// Most samples one fine check takes; a motion needing more (grazing an obstacle by
 /// micrometres over a long way) is rejected.
 pub(crate) const MAX_SAMPLES: usize = 4096;
-
-/// Largest margin asked of the exact test (m): beyond it the normal check already decides.
-const MAX_MARGIN: f64 = 0.5 * MAX_SWEEP_STEP;
 
 impl CollisionChecker {
     /// True when the swept footprint along `shape` from `start` is free, exact down to a gap
@@ -48,11 +45,13 @@ const PROBE_STEP: f64 = 0.05;
 /// not free by `MIN_GAP`. The margin ladder halves from `hint` (the previous sample's radius
 /// doubled, since neighbouring samples have similar radii).
 pub(crate) fn free_radius(checker: &CollisionChecker, pose: Pose2, hint: f64) -> Option<f64> {
+    // Largest margin asked of the exact test: beyond it the normal check already decides.
+    let max_margin = 0.5 * checker.sweep_step();
     let quick = checker.quick_clearance(pose);
-    if quick >= MAX_MARGIN {
+    if quick >= max_margin {
         return Some(quick);
     }
-    let mut margin = hint.clamp(MIN_GAP, MAX_MARGIN);
+    let mut margin = hint.clamp(MIN_GAP, max_margin);
     while margin >= MIN_GAP {
         if margin <= quick || checker.pose_free_with_margin(pose, margin) {
             return Some(margin.max(quick));
@@ -91,7 +90,7 @@ fn adaptive_free_at(checker: &CollisionChecker, start: Pose2, shape: &Shape, sca
     let Some(mut r) = free_radius(
         checker,
         checker.footprint_pose_scaled(start, shape, 0.0, scale),
-        MAX_MARGIN,
+        0.5 * checker.sweep_step(),
     ) else {
         return false;
     };
@@ -168,6 +167,22 @@ mod tests {
         assert!(c.motion_free_fine(start, &back));
         // Driving into it is not.
         assert!(!c.motion_free_fine(start, &arc(0.0, 0.01)));
+    }
+
+    #[test]
+    fn a_smaller_sweep_step_accepts_what_the_default_rejects() {
+        let c = wall();
+        let start = Pose2::new(2.0 - 0.405, 1.0, 0.0);
+        let back = arc(0.0, -0.3);
+        assert!(!c.motion_free(start, &back));
+        // Half of a 5 mm step is within the 5 mm gap: the normal check accepts.
+        let fine = c.clone().with_sweep_step(0.005).unwrap();
+        assert_eq!(fine.sweep_step(), 0.005);
+        assert!(fine.motion_free(start, &back));
+        assert!(!fine.motion_free(start, &arc(0.0, 0.01)), "into the wall");
+        for bad in [f64::NAN, 0.0, -0.01, 1.0] {
+            assert!(c.clone().with_sweep_step(bad).is_none(), "{bad}");
+        }
     }
 
     #[test]

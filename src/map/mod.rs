@@ -43,6 +43,7 @@ pub use grid::{
 pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
+pub use motion::DEFAULT_SWEEP_STEP;
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;

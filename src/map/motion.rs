@@ -7,7 +7,7 @@
 //! footprint grown by half a step is checked exactly: every intermediate footprint point
 //! is within half a step of its position at one of the two neighbouring samples, so the
 //! grown footprints at the samples cover the whole swept area. The step is half a cell,
-//! capped at [`MAX_SWEEP_STEP`] so that coarse maps (MovingAI grids at 1 m per cell) are not
+//! capped at the checker's [`CollisionChecker::sweep_step`] (2.5 cm by default) so that coarse maps (MovingAI grids at 1 m per cell) are not
 //! checked with a 25 cm grown footprint.
 //!
 //! Guarantee of [`CollisionChecker::motion_free`]: `true` means the area swept by the
@@ -19,8 +19,9 @@ use super::CollisionChecker;
 use crate::geometry::{Direction, Pose2, Shape};
 use std::f64::consts::TAU;
 
-/// Largest corner travel between exact checks along a motion (m).
-pub(crate) const MAX_SWEEP_STEP: f64 = 0.025;
+/// The default largest corner travel between exact checks along a motion (m); see
+/// [`CollisionChecker::with_sweep_step`].
+pub const DEFAULT_SWEEP_STEP: f64 = 0.025;
 
 /// The parameter range `[0, extent]` a sweep walks: travelled length (m) or heading change
 /// (rad), capped at one full turn for arcs and pivots (later turns sweep nothing new).
@@ -160,7 +161,7 @@ impl CollisionChecker {
         }
         let ext = sweep_extent(shape);
         let speed = self.point_speed(shape);
-        let step = (0.5 * self.map().grid().resolution()).min(MAX_SWEEP_STEP);
+        let step = (0.5 * self.map().grid().resolution()).min(self.sweep_step());
         let mut u = 0.0;
         loop {
             let pose = self.footprint_pose_scaled(start, shape, u, scale);

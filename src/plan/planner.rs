@@ -465,7 +465,7 @@ fn aim_search(
 /// checks' own half step (pose clearance is a lower bound, so the grown footprint is free at
 /// both ends and can move).
 fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
-    let room = 2.0 * crate::map::motion::MAX_SWEEP_STEP;
+    let room = 2.0 * exact.sweep_step();
     request
         .safety_margin
         .min(exact.pose_clearance(request.start) - room)

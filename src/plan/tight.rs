@@ -1,9 +1,10 @@
 //! Fallback motions for tight spots: where the lattice's primitives cannot move.
 //!
-//! A pose is *tight* when its footprint grown by [`TIGHT_MARGIN`] collides: there the normal
-//! swept check (which rejects motions within 1.25 cm of an obstacle) and the 0.286 m
-//! primitives are too coarse. MovingAI starts at cell centres beside a wall are often within
-//! a fraction of a millimetre of it, and every primitive from them collides.
+//! A pose is *tight* when its footprint grown by the checker's sweep step (2.5 cm by default)
+//! collides: there the normal swept check (which rejects motions within half a step, 1.25 cm,
+//! of an obstacle) and the 0.286 m primitives are too coarse. MovingAI starts at cell centres
+//! beside a wall are often within a fraction of a millimetre of it, and every primitive from
+//! them collides.
 //!
 //! The search (see [`super::hybrid`]) gives the fine treatment to a tight start, to fine
 //! states, and to tight states that no primitive leaves (deferred: such a dead end gets a
@@ -29,9 +30,6 @@ use crate::geometry::{fast_floor, Point2, Pose2};
 use crate::map::CollisionChecker;
 use std::f64::consts::{PI, TAU};
 use std::time::Instant;
-
-/// A pose is tight when the footprint grown by this much (m) on every side collides.
-pub(crate) const TIGHT_MARGIN: f64 = crate::map::motion::MAX_SWEEP_STEP;
 
 /// Fine lattice cells per lattice cell side, and fine heading bins per lattice bin.
 const REFINE: f64 = 4.0;
@@ -96,7 +94,7 @@ impl FineMoves {
 
     /// True when `pose` is tight (see the module docs).
     pub(crate) fn is_tight(checker: &CollisionChecker, pose: Pose2) -> bool {
-        !checker.pose_free_with_margin(pose, TIGHT_MARGIN)
+        !checker.pose_free_with_margin(pose, checker.sweep_step())
     }
 
     /// The fine-lattice key of `pose`: its own namespace (top bit set), so fine states never
@@ -208,9 +206,14 @@ pub(crate) fn goal_targets(
         return out;
     }
     let room = |p: Pose2| {
-        [0.05, 0.035, TIGHT_MARGIN, 0.5 * TIGHT_MARGIN]
-            .into_iter()
-            .find(|&m| checker.pose_free_with_margin(p, m))
+        [
+            0.05,
+            0.035,
+            checker.sweep_step(),
+            0.5 * checker.sweep_step(),
+        ]
+        .into_iter()
+        .find(|&m| checker.pose_free_with_margin(p, m))
     };
     let yaws: Vec<f64> = match tolerance.yaw {
         Some(y) => vec![0.0, 0.5 * y, -0.5 * y],
