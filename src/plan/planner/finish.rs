@@ -1,5 +1,5 @@
-//! The finishing steps of [`Planner::plan`]: shortcutting and smoothing the raw path, and
-//! the result with its dense poses and statistics.
+//! The stages of [`Planner::plan`] after the search (shortcut, relax, smooth, verify), each
+//! within the budget, and the result with its dense poses and statistics.
 
 use super::{Planner, Searched};
 use crate::geometry::{wrap_angle, Pose2};
@@ -20,6 +20,7 @@ use std::time::Instant;
 /// Largest curvature step (1/m) between drives in one direction that counts as continuous.
 const STEP_TOLERANCE: f64 = 0.01;
 
+/// True when no curvature step between drives exceeds [`STEP_TOLERANCE`].
 fn continuous(segments: &[Segment]) -> bool {
     measures::max_curvature_jump(segments) <= STEP_TOLERANCE
 }
@@ -79,6 +80,7 @@ fn add(a: StageReport, b: StageReport) -> StageReport {
         ms: a.ms + b.ms,
     }
 }
+
 impl Planner {
     /// The stages after the search: shortcut, relax, smooth and verify each improve a valid
     /// path and stop at the budget's deadline less the reserve for the result of the path
