@@ -67,12 +67,12 @@ fn pose_and_motion_checks_do_not_allocate() {
                 0.1 * k as f64 - PI,
             );
             std::hint::black_box(c.pose_free(pose));
-            std::hint::black_box(c.pose_clearance(pose));
+            std::hint::black_box(c.pose_clearance(pose).0);
             std::hint::black_box(c.arc_free(pose, 0.8, 1.0));
             std::hint::black_box(c.pivot_free(pose, 2.0));
             let back = Shape::arc(0.7, -0.5, Direction::Reverse);
-            std::hint::black_box(c.motion_min_clearance(pose, &back));
-            std::hint::black_box(c.clearance_at(pose.position()));
+            std::hint::black_box(c.motion_min_clearance(pose, &back).0);
+            std::hint::black_box(c.clearance_at(pose.position()).0);
         }
     });
     assert_eq!(n, 0);

@@ -103,8 +103,8 @@ fn non_finite_poses_are_never_free() {
     let c = checker(grid_with(40, 40, 0.1, &[]));
     assert!(!c.pose_free(Pose2::new(f64::NAN, 2.0, 0.0)));
     assert!(!c.pose_free(Pose2::new(2.0, 2.0, f64::INFINITY)));
-    assert_eq!(c.pose_clearance(Pose2::new(f64::NAN, 2.0, 0.0)), 0.0);
-    assert_eq!(c.clearance_at(Point2::new(f64::NAN, 1.0)), 0.0);
+    assert_eq!(c.pose_clearance(Pose2::new(f64::NAN, 2.0, 0.0)).0, 0.0);
+    assert_eq!(c.clearance_at(Point2::new(f64::NAN, 1.0)).0, 0.0);
 }
 
 #[test]
@@ -121,7 +121,7 @@ fn pose_clearance_is_a_tight_lower_bound() {
                 rng.uniform(0.0, 3.0),
                 rng.uniform(-PI, PI),
             );
-            let got = c.pose_clearance(pose);
+            let got = c.pose_clearance(pose).0;
             let truth = brute_distance(&grid, pose, L, W);
             let collides = brute_collides(&grid, pose, L, W);
             if collides {
@@ -155,7 +155,7 @@ fn clearance_at_never_overstates_the_distance_to_a_blocked_square() {
                 }
             }
         }
-        let got = c.clearance_at(p);
+        let got = c.clearance_at(p).0;
         assert!(got <= truth + 1e-9 && got >= truth - 0.1 * 2f64.sqrt() - 1e-9);
     }
 }
@@ -177,15 +177,15 @@ fn point_obstacles_block_without_touching_the_map() {
         .with_obstacles(Arc::new(PointObstacles::new(&[outside]).unwrap()));
     assert!(!with_in.pose_free(pose));
     assert!(with_out.pose_free(pose));
-    assert_eq!(with_in.pose_clearance(pose), 0.0);
-    let cl = with_out.pose_clearance(pose);
+    assert_eq!(with_in.pose_clearance(pose).0, 0.0);
+    let cl = with_out.pose_clearance(pose).0;
     assert!(cl > 0.0 && cl <= 0.001f64.hypot(0.001) + 1e-9, "{cl}");
     // The static map is untouched and shared.
     assert!(base.pose_free(pose));
     assert!(with_in.map().ptr_eq(&map));
     let far = Point2::new(0.5, 3.5);
     let expected = map.clearance().clearance_at(far).min(far.distance(inside));
-    assert!((with_in.clearance_at(far) - expected).abs() < 1e-12);
+    assert!((with_in.clearance_at(far).0 - expected).abs() < 1e-12);
 }
 
 #[test]

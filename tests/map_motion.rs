@@ -136,13 +136,13 @@ fn min_clearance_along_a_motion_matches_the_geometry() {
     let c = checker(grid_with(100, 40, 0.05, &[]));
     let start = Pose2::new(1.0, 1.0, 0.0);
     let m = arc(0.0, 3.0);
-    let got = c.motion_min_clearance(start, &m);
+    let got = c.motion_min_clearance(start, &m).0;
     assert!(
         got <= 0.6 + 1e-9 && got >= 0.6 - 0.025 - 0.05 * 2f64.sqrt() - 1e-5,
         "{got}"
     );
     let blocked = checker(wall_map());
-    assert_eq!(blocked.motion_min_clearance(start, &m), 0.0);
+    assert_eq!(blocked.motion_min_clearance(start, &m).0, 0.0);
 }
 
 #[test]
@@ -154,7 +154,7 @@ fn non_finite_or_runaway_motions_are_not_free() {
     assert!(!c.arc_free(a, 0.0, 1e12), "leaves the map");
     assert!(!c.pivot_free(a, f64::NAN));
     assert_eq!(
-        c.motion_min_clearance(a, &Shape::Pivot { angle: f64::NAN }),
+        c.motion_min_clearance(a, &Shape::Pivot { angle: f64::NAN }).0,
         0.0
     );
 }

@@ -171,7 +171,7 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
             }
             let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
             let free = checker.pose_free(pose);
-            let clearance = checker.pose_clearance(pose);
+            let clearance = checker.pose_clearance(pose).metres();
             if json {
                 emit_json(&json!({
                     "pose": [pose.x, pose.y, pose.yaw],

@@ -14,6 +14,7 @@
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
 //! exactly and the row's blocked-cell bits answer whether any cell in it is blocked.
 
+use super::guarantee::LowerBound;
 use super::motion::DEFAULT_SWEEP_STEP;
 use super::{Footprint, MapHandle, PointObstacles, SlipCurve};
 use crate::geometry::{fast_floor, Point2, Pose2};
@@ -109,12 +110,12 @@ impl CollisionChecker {
     /// outside the map or for a non-finite point. At most one cell diagonal below the truth
     /// for map obstacles, exact for sensor points.
     #[inline]
-    pub fn clearance_at(&self, p: Point2) -> f64 {
+    pub fn clearance_at(&self, p: Point2) -> LowerBound {
         let s = self.map.clearance().clearance_at(p);
-        match &self.obstacles {
+        LowerBound(match &self.obstacles {
             Some(o) if s > 0.0 => s.min(o.nearest_distance(p)),
             _ => s,
-        }
+        })
     }
 
     /// True when the footprint at `pose` is collision-free (see the module docs for the exact
@@ -162,13 +163,13 @@ impl CollisionChecker {
     /// most one cell apart along the rectangle's boundary (where a free rectangle's nearest
     /// point always lies), minus half that spacing, so it is below the true distance by at
     /// most half a cell plus one cell diagonal. Costs about one lookup per cell of perimeter.
-    pub fn pose_clearance(&self, pose: Pose2) -> f64 {
-        let quick = self.quick_clearance(pose);
+    pub fn pose_clearance(&self, pose: Pose2) -> LowerBound {
+        let quick = self.quick_clearance(pose).0;
         if quick <= 0.0 && !self.pose_free(pose) {
-            return 0.0;
+            return LowerBound(0.0);
         }
         let (lowest, spacing) = self.boundary_clearance(pose, self.map.grid().resolution());
-        quick.max(lowest - 0.5 * spacing).max(0.0)
+        LowerBound(quick.max(lowest - 0.5 * spacing).max(0.0))
     }
 
     /// The smallest [`CollisionChecker::clearance_at`] (m) over points on the footprint's
@@ -178,7 +179,7 @@ impl CollisionChecker {
         let slack = self.map.clearance().lipschitz_slack();
         let mut lowest = c
             .iter()
-            .fold(f64::INFINITY, |m, &q| m.min(self.clearance_at(q)));
+            .fold(f64::INFINITY, |m, &q| m.min(self.clearance_at(q).0));
         let mut spacing: f64 = 0.0;
         // Corners run front-left, rear-left, rear-right, front-right.
         let (long, wide) = (self.footprint.length(), self.footprint.width());
@@ -192,7 +193,7 @@ impl CollisionChecker {
             while t < n && lowest > 0.0 {
                 let f = t / n;
                 let q = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
-                let d = self.clearance_at(q);
+                let d = self.clearance_at(q).0;
                 lowest = lowest.min(d);
                 // Samples closer to q than `d - lowest - slack` cannot read below `lowest`
                 // (the field is 1-Lipschitz up to `slack`), so the result is the same as
@@ -208,11 +209,11 @@ impl CollisionChecker {
     /// disc-cover bound. Positive proves the pose free; <= 0 proves nothing (-inf for a
     /// non-finite pose). Used to skip ahead along motions.
     #[inline]
-    pub fn quick_clearance(&self, pose: Pose2) -> f64 {
+    pub fn quick_clearance(&self, pose: Pose2) -> LowerBound {
         if !pose.is_finite() {
-            return f64::NEG_INFINITY;
+            return LowerBound(f64::NEG_INFINITY);
         }
-        let centre = self.clearance_at(pose.position()) - self.footprint.circumscribed_radius();
+        let centre = self.clearance_at(pose.position()).0 - self.footprint.circumscribed_radius();
         let (s, c) = pose.yaw.sin_cos();
         let mut cover = f64::INFINITY;
         for d in self.footprint.cover() {
@@ -220,9 +221,9 @@ impl CollisionChecker {
                 pose.x + c * d.offset_x - s * d.offset_y,
                 pose.y + s * d.offset_x + c * d.offset_y,
             );
-            cover = cover.min(self.clearance_at(p) - d.radius);
+            cover = cover.min(self.clearance_at(p).0 - d.radius);
         }
-        cover.max(centre)
+        LowerBound(cover.max(centre))
     }
 
     /// Exact test of the rectangle with half sides `hl` x `hw` (m) at `pose` against blocked

@@ -11,7 +11,7 @@
 //! `ESTIMATE_SPACING` (10 cm) apart and takes the smallest clearance-field value there: within a
 //! few centimetres of the exact distance, smooth along a motion, and about thirty lookups.
 
-use super::CollisionChecker;
+use super::{CollisionChecker, Estimate, Exact};
 use crate::geometry::{fast_floor, Point2, Pose2};
 
 /// Largest spacing (m) between the boundary samples of [`CollisionChecker::clearance_estimate`].
@@ -30,14 +30,18 @@ impl CollisionChecker {
     /// when that is farther (nothing beyond `cap` is searched); 0 when the pose collides or is
     /// not finite. Costs one visit per cell within the clearance of the footprint, so it is
     /// meant for reports and tests, not for the search.
-    pub fn exact_clearance(&self, pose: Pose2, cap: f64) -> f64 {
+    pub fn exact_clearance(&self, pose: Pose2, cap: f64) -> Exact {
+        Exact(self.exact_metres(pose, cap))
+    }
+
+    fn exact_metres(&self, pose: Pose2, cap: f64) -> f64 {
         if !pose.is_finite() || !self.pose_free(pose) {
             return 0.0;
         }
         let grid = self.map().grid();
         let res = grid.resolution();
         // `pose_clearance` is at most half a cell plus a cell diagonal below the truth.
-        let reach = (self.pose_clearance(pose) + 2.0 * res).min(cap.max(0.0));
+        let reach = (self.pose_clearance(pose).0 + 2.0 * res).min(cap.max(0.0));
         let corners = self.footprint().corners(pose);
         let (hl, hw) = (
             self.footprint().half_length(),
@@ -106,17 +110,21 @@ impl CollisionChecker {
     /// clearance for costs (neither bound: it may miss an obstacle corner between samples by
     /// a few centimetres, and the field itself reads up to a cell diagonal low). 0 for a
     /// non-finite pose or one whose boundary touches an obstacle cell.
-    pub fn clearance_estimate(&self, pose: Pose2) -> f64 {
+    pub fn clearance_estimate(&self, pose: Pose2) -> Estimate {
         self.clearance_estimate_within(pose, f64::INFINITY)
     }
 
     /// [`CollisionChecker::clearance_estimate`] capped at `cap` (m): when the cheap lower
     /// bound already reaches `cap`, `cap` comes back without sampling the boundary.
-    pub fn clearance_estimate_within(&self, pose: Pose2, cap: f64) -> f64 {
+    pub fn clearance_estimate_within(&self, pose: Pose2, cap: f64) -> Estimate {
+        Estimate(self.estimate_metres(pose, cap))
+    }
+
+    fn estimate_metres(&self, pose: Pose2, cap: f64) -> f64 {
         if !pose.is_finite() {
             return 0.0;
         }
-        if self.quick_clearance(pose) >= cap {
+        if self.quick_clearance(pose).0 >= cap {
             return cap;
         }
         let (lowest, _) = self.boundary_clearance(pose, ESTIMATE_SPACING);
@@ -148,20 +156,20 @@ mod tests {
     fn exact_clearance_matches_closed_forms() {
         let c = one_block();
         // Facing +x, front edge at x = 2.7: 0.3 m from the square's left side.
-        let d = c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 10.0);
+        let d = c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 10.0).0;
         assert!((d - 0.3).abs() < 1e-12, "{d}");
         // Diagonal: front-left corner at (2.7, 2.8), square corner (3.0, 3.0).
-        let d = c.exact_clearance(Pose2::new(2.3, 2.5, 0.0), 10.0);
+        let d = c.exact_clearance(Pose2::new(2.3, 2.5, 0.0), 10.0).0;
         assert!((d - 0.3f64.hypot(0.2)).abs() < 1e-12, "{d}");
         // Rotated 45 degrees: the square's corner (3, 3) to the rotated front edge.
         let p = Pose2::new(2.0, 2.0, std::f64::consts::FRAC_PI_4);
         let b = p.to_body(crate::geometry::Point2::new(3.0, 3.0));
         let want = b.x - 0.4; // in front of the front edge, within its width
         assert!(b.y.abs() < 0.3);
-        assert!((c.exact_clearance(p, 10.0) - want).abs() < 1e-12);
+        assert!((c.exact_clearance(p, 10.0).0 - want).abs() < 1e-12);
         // The cap and the map border: 2.3 m to the left border from x = 0.4 + 2.3.
-        assert_eq!(c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 0.1), 0.1);
-        let d = c.exact_clearance(Pose2::new(0.9, 5.0, 0.0), 10.0);
+        assert_eq!(c.exact_clearance(Pose2::new(2.3, 3.05, 0.0), 0.1).0, 0.1);
+        let d = c.exact_clearance(Pose2::new(0.9, 5.0, 0.0), 10.0).0;
         assert!((d - 0.5).abs() < 1e-12, "{d}");
     }
 
@@ -174,8 +182,8 @@ mod tests {
             if !c.pose_free(p) {
                 continue;
             }
-            let exact = c.exact_clearance(p, 10.0);
-            let est = c.clearance_estimate(p);
+            let exact = c.exact_clearance(p, 10.0).0;
+            let est = c.clearance_estimate(p).0;
             // Field slack (a cell diagonal) below, sampling slack (half a spacing, squared
             // in) above.
             assert!(
@@ -223,7 +231,7 @@ mod tests {
                             a.x + f * (b.x - a.x),
                             a.y + f * (b.y - a.y),
                         );
-                        want = want.min(c.clearance_at(q));
+                        want = want.min(c.clearance_at(q).0);
                     }
                 }
                 assert!(

@@ -47,7 +47,7 @@ const PROBE_STEP: f64 = 0.05;
 pub(crate) fn free_radius(checker: &CollisionChecker, pose: Pose2, hint: f64) -> Option<f64> {
     // Largest margin asked of the exact test: beyond it the normal check already decides.
     let max_margin = 0.5 * checker.sweep_step();
-    let quick = checker.quick_clearance(pose);
+    let quick = checker.quick_clearance(pose).0;
     if quick >= max_margin {
         return Some(quick);
     }

@@ -21,6 +21,7 @@ pub(crate) mod exact_clearance;
 pub(crate) mod fine_sweep;
 pub(crate) mod footprint;
 pub(crate) mod grid;
+pub(crate) mod guarantee;
 pub(crate) mod handle;
 pub(crate) mod load;
 pub(crate) mod motion;
@@ -34,6 +35,7 @@ pub(crate) mod slip;
 pub(crate) mod text;
 
 pub use collision::CollisionChecker;
+pub use guarantee::{Estimate, Exact, LowerBound};
 pub use distance_field::ClearanceField;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};

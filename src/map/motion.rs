@@ -15,7 +15,7 @@
 //! a motion that passes within half a step (a quarter cell, at most 1.25 cm) of an obstacle
 //! (and so for an end pose that close, even if [`CollisionChecker::pose_free`] accepts it).
 
-use super::CollisionChecker;
+use super::{CollisionChecker, Estimate};
 use crate::geometry::{Direction, Pose2, Shape};
 use std::f64::consts::TAU;
 
@@ -165,7 +165,7 @@ impl CollisionChecker {
         let mut u = 0.0;
         loop {
             let pose = self.footprint_pose_scaled(start, shape, u, scale);
-            let c = self.quick_clearance(pose);
+            let c = self.quick_clearance(pose).0;
             let travel = if c >= step {
                 c
             } else {
@@ -203,7 +203,11 @@ impl CollisionChecker {
     /// `shape` from `start` so that no footprint point moves more than half a cell between samples
     /// (the continuous minimum can be up to a quarter cell lower). 0 when any sample
     /// collides or the input is not finite; a positive value proves those samples free.
-    pub fn motion_min_clearance(&self, start: Pose2, shape: &Shape) -> f64 {
+    pub fn motion_min_clearance(&self, start: Pose2, shape: &Shape) -> Estimate {
+        Estimate(self.sampled_min_clearance(start, shape))
+    }
+
+    fn sampled_min_clearance(&self, start: Pose2, shape: &Shape) -> f64 {
         if !finite(start, shape) {
             return 0.0;
         }
@@ -219,7 +223,7 @@ impl CollisionChecker {
                 if !self.pose_free(pose) {
                     return 0.0;
                 }
-                lowest = lowest.min(self.pose_clearance(pose));
+                lowest = lowest.min(self.pose_clearance(pose).0);
             }
             k += 1.0;
         }

@@ -210,7 +210,7 @@ impl<'a> CostModel<'a> {
             let pose = self
                 .checker
                 .footprint_pose(seg.start, &shape, (k + 0.5) * piece);
-            let c = self.checker.clearance_estimate_within(pose, radius);
+            let c = self.checker.clearance_estimate_within(pose, radius).0;
             if c < floor {
                 return Priced::BelowFloor;
             }

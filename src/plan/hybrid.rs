@@ -292,7 +292,8 @@ impl<'a> HybridProblem<'a> {
         let ends = self
             .checker
             .clearance_estimate(from)
-            .min(self.checker.clearance_estimate(to));
+            .0
+            .min(self.checker.clearance_estimate(to).0);
         (0.5 * c.inflation_radius).min(ends - SHOT_FLOOR_SLACK)
     }
 

@@ -99,7 +99,7 @@ pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
     let slack = checker.map().clearance().lipschitz_slack();
     let centre: Vec<f64> = poses
         .iter()
-        .map(|p| checker.clearance_at(p.position()))
+        .map(|p| checker.clearance_at(p.position()).0)
         .collect();
     // clearance_at is at most one cell diagonal (within the slack) below the true distance.
     let upper =
@@ -108,7 +108,7 @@ pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
         .iter()
         .zip(&centre)
         .filter(|(_, &c)| c - footprint.circumscribed_radius() < upper)
-        .map(|(&p, _)| (checker.quick_clearance(p), p))
+        .map(|(&p, _)| (checker.quick_clearance(p).0, p))
         .collect();
     bounds.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best = f64::INFINITY;
@@ -116,10 +116,10 @@ pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
         if quick >= best {
             break;
         }
-        if checker.pose_clearance(pose) >= best {
+        if checker.pose_clearance(pose).0 >= best {
             continue;
         }
-        best = best.min(checker.exact_clearance(pose, best));
+        best = best.min(checker.exact_clearance(pose, best).0);
     }
     if best.is_finite() {
         best

@@ -468,8 +468,8 @@ fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
     let room = 2.0 * exact.sweep_step();
     request
         .safety_margin
-        .min(exact.pose_clearance(request.start) - room)
-        .min(exact.pose_clearance(request.goal) - room)
+        .min(exact.pose_clearance(request.start).0 - room)
+        .min(exact.pose_clearance(request.goal).0 - room)
         .max(0.0)
 }
 
