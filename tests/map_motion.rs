@@ -154,7 +154,8 @@ fn non_finite_or_runaway_motions_are_not_free() {
     assert!(!c.arc_free(a, 0.0, 1e12), "leaves the map");
     assert!(!c.pivot_free(a, f64::NAN));
     assert_eq!(
-        c.motion_min_clearance(a, &Shape::Pivot { angle: f64::NAN }).0,
+        c.motion_min_clearance(a, &Shape::Pivot { angle: f64::NAN })
+            .0,
         0.0
     );
 }

@@ -35,13 +35,13 @@ pub(crate) mod slip;
 pub(crate) mod text;
 
 pub use collision::CollisionChecker;
-pub use guarantee::{Estimate, Exact, LowerBound};
 pub use distance_field::ClearanceField;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
 pub use grid::{
     Cell, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION, NEIGHBOURS_8,
 };
+pub use guarantee::{Estimate, Exact, LowerBound};
 pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
