@@ -22,9 +22,9 @@ fn a_straight_goal_ahead_in_free_space_is_exactly_one_line() {
         let plan = planner().plan(&map, None, &req).unwrap();
         assert_eq!(plan.segments.len(), 1, "{mode}: {:?}", plan.segments);
         let s = plan.segments[0];
-        assert_eq!(s.kind, SegmentKind::Line);
-        assert!((s.length - 12.0).abs() < 1e-9);
-        assert_eq!(s.direction, 1);
+        assert_eq!(s.kind(), SegmentKind::Line);
+        assert!((s.length() - 12.0).abs() < 1e-9);
+        assert_eq!(s.direction(), 1);
         assert_eq!(s.sprockets.left, s.sprockets.right);
         assert_valid(&map, &req, &plan);
     }
@@ -36,7 +36,7 @@ fn a_goal_behind_is_a_pivot_and_a_line_for_tracks_and_a_reverse_line_otherwise()
     let req = PlanRequest::new(Pose2::new(12.0, 10.0, 0.0), Pose2::new(5.0, 10.0, PI));
     let plan = planner().plan(&map, None, &req).unwrap();
     // Pivot half a turn (0.4 m/rad * pi = 1.26 m) beats backing up 7 m at 1.5x (3.5 m extra).
-    let kinds: Vec<SegmentKind> = plan.segments.iter().map(|s| s.kind).collect();
+    let kinds: Vec<SegmentKind> = plan.segments.iter().map(|s| s.kind()).collect();
     assert_eq!(
         kinds,
         [SegmentKind::Pivot, SegmentKind::Line],
@@ -54,7 +54,7 @@ fn a_goal_behind_is_a_pivot_and_a_line_for_tracks_and_a_reverse_line_otherwise()
     backwards.costs.reverse_multiplier = 1.0;
     let plan = planner().plan(&map, None, &backwards).unwrap();
     assert_eq!(plan.segments.len(), 1);
-    assert_eq!(plan.segments[0].direction, -1);
+    assert_eq!(plan.segments[0].direction(), -1);
     assert!((plan.stats.reverse_length - 7.0).abs() < 1e-9);
 }
 
@@ -79,9 +79,13 @@ fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
     let req = PlanRequest::new(Pose2::new(8.0, 8.0, 0.0), Pose2::new(8.0, 10.0, PI))
         .with_mode(PlanMode::Forward);
     let plan = planner().plan(&map, None, &req).unwrap();
-    for s in plan.segments.iter().filter(|s| s.kind == SegmentKind::Arc) {
+    for s in plan
+        .segments
+        .iter()
+        .filter(|s| s.kind() == SegmentKind::Arc)
+    {
         let m = fitted.forward(s.sprockets).unwrap();
-        assert!((m.curvature() - s.curvature).abs() < 1e-6, "{s:?}");
+        assert!((m.curvature() - s.curvature()).abs() < 1e-6, "{s:?}");
     }
     assert_valid(&map, &req, &plan);
 }
@@ -188,13 +192,13 @@ fn segment_commands_match_their_geometry() {
     assert_valid(&map, &req, &plan);
     let model = planner().model();
     for s in &plan.segments {
-        match s.kind {
+        match s.kind() {
             SegmentKind::Pivot => assert_eq!(s.sprockets.left, -s.sprockets.right),
             SegmentKind::Line => assert_eq!(s.sprockets.left, s.sprockets.right),
             _ => {
                 let m = model.forward(s.sprockets).unwrap();
-                assert!((m.curvature() - s.curvature).abs() < 1e-6);
-                assert_eq!(m.forward_speed.signum(), f64::from(s.direction));
+                assert!((m.curvature() - s.curvature()).abs() < 1e-6);
+                assert_eq!(m.forward_speed.signum(), f64::from(s.direction()));
             }
         }
     }
@@ -213,7 +217,7 @@ fn forward_mode_never_reverses_or_pivots_and_reverse_mode_never_pivots() {
         assert_valid(&map, &req, &plan);
         assert!(plan.segments.iter().all(|s| !s.is_pivot()));
         if mode == PlanMode::Forward {
-            assert!(plan.segments.iter().all(|s| s.direction == 1));
+            assert!(plan.segments.iter().all(|s| s.direction() == 1));
             assert_eq!(plan.stats.cusps, 0);
         }
     }
@@ -290,7 +294,7 @@ fn sensor_points_are_avoided() {
     );
     let checker = default_checker(&map).with_obstacles(obstacles);
     for s in &plan.segments {
-        assert!(checker.motion_free(s.start, &s.shape()));
+        assert!(checker.motion_free(s.start, &s.shape));
     }
     // The static map itself is unchanged: without the points the straight line is back.
     assert_eq!(planner().plan(&map, None, &req).unwrap().segments.len(), 1);

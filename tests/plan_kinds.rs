@@ -12,16 +12,16 @@ use trackplan::plan::{PlanRequest, Segment, SegmentKind};
 /// line or arc; returns how many lines and arcs there are.
 fn assert_exact_kinds(segments: &[Segment]) -> (usize, usize) {
     for s in segments {
-        match s.kind {
-            SegmentKind::Line => assert!(s.curvature == 0.0 && s.curvature_end == 0.0, "{s:?}"),
+        match s.kind() {
+            SegmentKind::Line => assert!(s.curvature() == 0.0 && s.curvature_end() == 0.0, "{s:?}"),
             SegmentKind::Arc => {
                 assert!(
-                    s.curvature != 0.0 && s.curvature == s.curvature_end,
+                    s.curvature() != 0.0 && s.curvature() == s.curvature_end(),
                     "{s:?}"
                 )
             }
             SegmentKind::Transition => assert!(
-                (s.curvature_end - s.curvature).abs() > 1e-9,
+                (s.curvature_end() - s.curvature()).abs() > 1e-9,
                 "a transition of constant curvature: {s:?}"
             ),
             SegmentKind::Pivot => {}
@@ -29,14 +29,14 @@ fn assert_exact_kinds(segments: &[Segment]) -> (usize, usize) {
     }
     for w in segments.windows(2) {
         let (a, b) = (&w[0], &w[1]);
-        let one_shape = a.kind == b.kind
-            && a.kind != SegmentKind::Transition
-            && a.kind != SegmentKind::Pivot
-            && a.direction == b.direction
-            && a.curvature == b.curvature;
+        let one_shape = a.kind() == b.kind()
+            && a.kind() != SegmentKind::Transition
+            && a.kind() != SegmentKind::Pivot
+            && a.direction() == b.direction()
+            && a.curvature() == b.curvature();
         assert!(!one_shape, "two segments of one shape: {a:?} {b:?}");
     }
-    let count = |kind| segments.iter().filter(|s| s.kind == kind).count();
+    let count = |kind| segments.iter().filter(|s| s.kind() == kind).count();
     (count(SegmentKind::Line), count(SegmentKind::Arc))
 }
 

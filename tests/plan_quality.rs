@@ -67,11 +67,11 @@ fn brute_clearance(map: &MapHandle, pose: Pose2, reach: f64) -> f64 {
 /// here (kappa linear in travelled length), independent of the library's integrator.
 fn integrate(s: &Segment) -> Pose2 {
     let n = 20_000;
-    let h = s.length / n as f64;
-    let dir = f64::from(s.direction);
+    let h = s.length() / n as f64;
+    let dir = f64::from(s.direction());
     let (mut x, mut y, mut yaw) = (s.start.x, s.start.y, s.start.yaw);
     for k in 0..n {
-        let kappa = |u: f64| s.curvature + (s.curvature_end - s.curvature) * u / s.length;
+        let kappa = |u: f64| s.curvature() + (s.curvature_end() - s.curvature()) * u / s.length();
         let u = k as f64 * h;
         let yaw_mid = yaw + dir * 0.5 * h * kappa(u + 0.25 * h);
         x += dir * h * yaw_mid.cos();
@@ -89,8 +89,8 @@ fn assert_drivable(plan: &PlanResult) {
     let segs = &plan.segments;
     let travel: f64 = segs.iter().map(|s| s.travel()).sum();
     for w in segs.windows(2) {
-        if !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction == w[1].direction {
-            let jump = (w[1].curvature - w[0].curvature_end).abs();
+        if !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction() == w[1].direction() {
+            let jump = (w[1].curvature() - w[0].curvature_end()).abs();
             assert!(
                 jump <= 0.01,
                 "curvature jumps by {jump} 1/m at {:?}",
@@ -101,22 +101,22 @@ fn assert_drivable(plan: &PlanResult) {
     for s in segs {
         if s.is_pivot() {
             assert!(
-                s.length >= 0.5f64.to_radians() * 0.999 || segs.len() == 1,
+                s.length() >= 0.5f64.to_radians() * 0.999 || segs.len() == 1,
                 "pivot of {} rad",
-                s.length
+                s.length()
             );
         } else {
             assert!(
-                s.length >= 0.045 || travel < 0.05,
+                s.length() >= 0.045 || travel < 0.05,
                 "drive of {} m",
-                s.length
+                s.length()
             );
             let end = integrate(s);
             let got = s.end();
             assert!(end.position().distance(got.position()) < 1e-6, "{s:?}");
             assert!(angle_diff(end.yaw, got.yaw).abs() < 1e-7);
-            if s.kind != SegmentKind::Transition {
-                assert_eq!(s.curvature, s.curvature_end);
+            if s.kind() != SegmentKind::Transition {
+                assert_eq!(s.curvature(), s.curvature_end());
             }
         }
     }
@@ -128,13 +128,13 @@ fn assert_drivable(plan: &PlanResult) {
         let slip = angle_diff(p.yaw, path_yaw);
         assert!(slip.abs() < 0.2, "slip {slip} rad");
     }
-    for s in segs.iter().filter(|s| s.kind == SegmentKind::Arc) {
+    for s in segs.iter().filter(|s| s.kind() == SegmentKind::Arc) {
         let want = model
-            .forward(arc_command(model, s.curvature, s.direction).unwrap())
+            .forward(arc_command(model, s.curvature(), s.direction()).unwrap())
             .unwrap()
             .side_slip();
         // The dense pose nearest the arc's middle.
-        let mid = s.pose_at(0.5 * s.length).position();
+        let mid = s.pose_at(0.5 * s.length()).position();
         let (k, _) = plan
             .poses
             .iter()
@@ -290,7 +290,7 @@ fn a_sideways_offset_is_one_turn_back_or_two_pivots_at_rest_not_an_s_bend() {
     assert_eq!(plan.stats.curvature_sign_changes, 0, "{:?}", plan.segments);
     assert_eq!(sign_changes_from_poses(&plan), 0);
     let drives: Vec<&Segment> = plan.segments.iter().filter(|s| !s.is_pivot()).collect();
-    assert!(drives.iter().all(|s| s.curvature.abs() < 1e-9));
+    assert!(drives.iter().all(|s| s.curvature().abs() < 1e-9));
     let first = plan.segments.iter().position(|s| !s.is_pivot()).unwrap();
     let last = plan.segments.iter().rposition(|s| !s.is_pivot()).unwrap();
     assert!(plan.segments[first..=last].iter().all(|s| !s.is_pivot()));

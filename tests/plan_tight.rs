@@ -58,7 +58,7 @@ fn lattice_is_stuck(map: &MapHandle, pose: Pose2) -> bool {
             } else {
                 Segment::drive(pose, p.length, p.curvature, p.direction)
             };
-            !checker.motion_free(seg.start, &seg.shape())
+            !checker.motion_free(seg.start, &seg.shape)
         })
 }
 

@@ -33,9 +33,9 @@ fn converted_plans_start_every_segment_where_the_planner_does() {
                     direction,
                     ..
                 } => {
-                    assert_eq!(length, seg.length);
-                    assert_eq!(curvature, seg.curvature);
-                    let expected = if seg.direction > 0 {
+                    assert_eq!(length, seg.length());
+                    assert_eq!(curvature, seg.curvature());
+                    let expected = if seg.direction() > 0 {
                         Direction::Forward
                     } else {
                         Direction::Reverse

@@ -140,7 +140,7 @@ async fn the_service_answers_what_the_library_answers_in_process() {
         let p = a.start.unwrap();
         assert_eq!((p.x, p.y, p.yaw), (b.start.x, b.start.y, b.start.yaw));
         assert_eq!(a.length, b.travel());
-        assert_eq!(a.curvature, b.curvature);
+        assert_eq!(a.curvature, b.curvature());
     }
     assert_eq!(remote.poses.len(), local.poses.len());
 }

@@ -351,9 +351,9 @@ pub fn result_json(r: &PlanResult) -> Value {
     json!({
         "status": "ok",
         "segments": r.segments.iter().map(|g| json!({
-            "kind": g.kind, "x": g.start.x, "y": g.start.y, "yaw": g.start.yaw,
-            "length": g.length, "curvature": g.curvature, "curvature_end": g.curvature_end,
-            "direction": g.direction, "sprockets": [g.sprockets.left, g.sprockets.right],
+            "kind": g.kind(), "x": g.start.x, "y": g.start.y, "yaw": g.start.yaw,
+            "length": g.length(), "curvature": g.curvature(), "curvature_end": g.curvature_end(),
+            "direction": g.direction(), "sprockets": [g.sprockets.left, g.sprockets.right],
         })).collect::<Vec<_>>(),
         "poses": r.poses.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>(),
         "path_yaw": r.path_yaw,
@@ -405,27 +405,27 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
         let (length, turn) = if g.is_pivot() {
             (
                 "-".to_string(),
-                format!("{:+.3}", g.length * f64::from(g.direction)),
+                format!("{:+.3}", g.length() * f64::from(g.direction())),
             )
         } else {
-            (format!("{:.3}", g.length), "-".to_string())
+            (format!("{:.3}", g.length()), "-".to_string())
         };
-        let to = if g.kind == SegmentKind::Transition {
-            format!("{:+.4}", g.curvature_end)
+        let to = if g.kind() == SegmentKind::Transition {
+            format!("{:+.4}", g.curvature_end())
         } else {
             "-".to_string()
         };
         outln!(
             "  {:<10} {:8.3} {:8.3} {:8.3}  {:>8}  {:>8}  {:>+10.4}  {:>10}  {:>+3}  {:+7.2} {:+7.2}",
-            format!("{:?}", g.kind).to_lowercase(),
+            format!("{:?}", g.kind()).to_lowercase(),
             g.start.x,
             g.start.y,
             g.start.yaw,
             length,
             turn,
-            g.curvature,
+            g.curvature(),
             to,
-            g.direction,
+            g.direction(),
             g.sprockets.left,
             g.sprockets.right
         )?;

@@ -83,7 +83,7 @@ impl Arrival {
                 break;
             }
             if s.is_pivot() {
-                if s.length >= SIGN_DEADBAND {
+                if s.length() >= SIGN_DEADBAND {
                     at.pivot = if s.heading_change() > 0.0 { 1 } else { -1 };
                 }
                 continue;
@@ -96,14 +96,14 @@ impl Arrival {
             }
             at.pivot = 0;
             let mut signed = false;
-            for k in [s.curvature, s.curvature_end] {
+            for k in [s.curvature(), s.curvature_end()] {
                 if k.abs() >= SIGN_DEADBAND {
                     turn_to(&mut at, if k > 0.0 { 1 } else { -1 });
                     signed = true;
                 }
             }
             seen += usize::from(signed);
-            at.direction = s.direction;
+            at.direction = s.direction();
         }
         (changes, at)
     }
@@ -200,9 +200,9 @@ impl<'a> CostModel<'a> {
         if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
             return Priced::Cost(0.0);
         }
-        let shape = seg.shape();
-        let n = (seg.length / CLEARANCE_STEP).ceil().max(1.0);
-        let piece = seg.length / n;
+        let shape = seg.shape;
+        let n = (seg.length() / CLEARANCE_STEP).ceil().max(1.0);
+        let piece = seg.length() / n;
         let radius = self.costs.inflation_radius;
         let mut total = 0.0;
         let mut k = 0.0;
@@ -265,19 +265,19 @@ pub fn geometric_cost(segs: &[Segment], costs: &Costs, before: Arrival) -> f64 {
     let mut direction = before.direction;
     for s in segs {
         if s.is_pivot() {
-            total += costs.pivot_per_radian * s.length;
+            total += costs.pivot_per_radian * s.length();
             continue;
         }
-        total += if s.direction < 0 {
-            costs.reverse_multiplier * s.length
+        total += if s.direction() < 0 {
+            costs.reverse_multiplier * s.length()
         } else {
-            s.length
+            s.length()
         };
-        total += costs.bending_weight * bending(s.curvature, s.curvature_end, s.length);
-        if direction != 0 && s.direction != direction {
+        total += costs.bending_weight * bending(s.curvature(), s.curvature_end(), s.length());
+        if direction != 0 && s.direction() != direction {
             total += costs.cusp_penalty;
         }
-        direction = s.direction;
+        direction = s.direction();
     }
     total
 }

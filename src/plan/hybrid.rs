@@ -181,7 +181,7 @@ impl<'a> HybridProblem<'a> {
 
     /// The swept check, fine when `careful`.
     fn free(&self, seg: &Segment, careful: bool) -> bool {
-        let shape = seg.shape();
+        let shape = seg.shape;
         if careful {
             self.checker.motion_free_fine(seg.start, &shape)
         } else {

@@ -13,14 +13,14 @@ pub fn total_turning(segments: &[Segment]) -> f64 {
         .iter()
         .map(|s| {
             if s.is_pivot() {
-                return s.length;
+                return s.length();
             }
-            let (a, b) = (s.curvature, s.curvature_end);
+            let (a, b) = (s.curvature(), s.curvature_end());
             if a * b >= 0.0 {
-                0.5 * (a.abs() + b.abs()) * s.length
+                0.5 * (a.abs() + b.abs()) * s.length()
             } else {
                 // Crosses zero: two triangles.
-                0.5 * (a * a + b * b) / (b - a).abs() * s.length
+                0.5 * (a * a + b * b) / (b - a).abs() * s.length()
             }
         })
         .sum::<f64>()
@@ -32,7 +32,7 @@ pub fn bending_energy(segments: &[Segment]) -> f64 {
     segments
         .iter()
         .filter(|s| !s.is_pivot())
-        .map(|s| bending(s.curvature, s.curvature_end, s.length))
+        .map(|s| bending(s.curvature(), s.curvature_end(), s.length()))
         .sum::<f64>()
         + 0.0
 }
@@ -84,8 +84,8 @@ pub fn polyline_sign_changes(points: &[Point2]) -> usize {
 pub fn max_curvature_jump(segments: &[Segment]) -> f64 {
     segments
         .windows(2)
-        .filter(|w| !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction == w[1].direction)
-        .map(|w| (w[1].curvature - w[0].curvature_end).abs())
+        .filter(|w| !w[0].is_pivot() && !w[1].is_pivot() && w[0].direction() == w[1].direction())
+        .map(|w| (w[1].curvature() - w[0].curvature_end()).abs())
         .fold(0.0, f64::max)
 }
 

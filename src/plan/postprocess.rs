@@ -128,10 +128,7 @@ pub(crate) fn best_shot(
         }
         // Collision first (it stops at the first hit), then the clearance term, which stops
         // once the shot cannot win.
-        if !c
-            .iter()
-            .all(|s| ctx.checker.motion_free(s.start, &s.shape()))
-        {
+        if !c.iter().all(|s| ctx.checker.motion_free(s.start, &s.shape)) {
             continue;
         }
         let extra = lower - geometric_cost(&c, costs, before);
@@ -160,10 +157,10 @@ impl Prices<'_> {
             s.start.x.to_bits(),
             s.start.y.to_bits(),
             s.start.yaw.to_bits(),
-            s.length.to_bits(),
-            s.curvature.to_bits(),
-            s.curvature_end.to_bits(),
-            (s.direction as u64) << 8 | s.is_pivot() as u64,
+            s.length().to_bits(),
+            s.curvature().to_bits(),
+            s.curvature_end().to_bits(),
+            (s.direction() as u64) << 8 | s.is_pivot() as u64,
         ];
         *self
             .known
@@ -177,7 +174,7 @@ impl Prices<'_> {
 pub(crate) fn junction(rest: &[Segment], arrival: Arrival, costs: &Costs) -> f64 {
     let mut owed = 0.0;
     if let Some(s) = rest.iter().find(|s| !s.is_pivot()) {
-        if arrival.direction != 0 && s.direction != arrival.direction {
+        if arrival.direction != 0 && s.direction() != arrival.direction {
             owed += costs.cusp_penalty;
         }
     }
@@ -191,9 +188,9 @@ pub(crate) fn assign_sprockets(
 ) -> Result<(), ModelError> {
     for s in segments {
         s.sprockets = if s.is_pivot() {
-            pivot_command(model, s.direction)?
+            pivot_command(model, s.direction())?
         } else {
-            arc_command(model, s.curvature, s.direction)?
+            arc_command(model, s.curvature(), s.direction())?
         };
     }
     Ok(())
@@ -205,10 +202,10 @@ pub(crate) fn cusps(segments: &[Segment]) -> usize {
     let mut dir = 0i8;
     let mut n = 0;
     for s in segments.iter().filter(|s| !s.is_pivot()) {
-        if dir != 0 && s.direction != dir {
+        if dir != 0 && s.direction() != dir {
             n += 1;
         }
-        dir = s.direction;
+        dir = s.direction();
     }
     n
 }

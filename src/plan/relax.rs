@@ -180,7 +180,7 @@ mod tests {
         assert!(crate::geometry::angle_diff(end.yaw, b.yaw).abs() < 1e-9);
         assert!(relaxed
             .iter()
-            .all(|s| checker.motion_free(s.start, &s.shape())));
+            .all(|s| checker.motion_free(s.start, &s.shape)));
         // Without anchors there is no joint to move.
         assert_eq!(relax_joints(path.clone(), &[], &ctx), (path, true));
     }

@@ -1,13 +1,10 @@
 //! The planner's output geometry: maximal segments of constant command.
 //!
-//! Conventions match [`crate::plan::analytic::AnalyticPath`]: `length` is travelled arc length
-//! (m, positive), `direction` is +1 forward / -1 reverse, and the signed `curvature` (1/m, left
-//! positive) is that of the circle traced, whatever the direction, so per metre travelled
-//! `x' = dir cos(yaw)`, `y' = dir sin(yaw)`, `yaw' = dir * curvature`. It equals the turning
-//! model's `w_z / v_x`. A transition (clothoid) has curvature varying linearly with travelled
-//! length from `curvature` at its start to `curvature_end`; lines and arcs have
-//! `curvature_end == curvature`. A pivot turns in place: `length` is the heading change
-//! (rad, > 0), `direction` its sense (+1 CCW, -1 CW), both curvatures are 0 and not used.
+//! A [`Segment`] is a start pose, one [`Shape`] (see [`crate::geometry::Shape`] for the
+//! conventions: the signed curvature is that of the curve traced, whatever the direction, and
+//! equals the turning model's `w_z / v_x`) and its sprocket command. Its accessors give the
+//! planner's view: `length` (m, or rad for a pivot), `direction` (+1 forward / -1 reverse; for
+//! a pivot +1 CCW / -1 CW) and both curvatures (0 for a pivot); [`Segment::kind`] is exact.
 
 use crate::geometry::{Direction, Pose2, Shape};
 use crate::model::SprocketSpeeds;
@@ -28,21 +25,15 @@ pub enum SegmentKind {
     Transition,
 }
 
-/// One maximal piece of the path.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// One maximal piece of the path: a start pose, one [`Shape`] and the sprocket command that
+/// drives it. It serialises as `kind`, `start`, `length`, `curvature`, `curvature_end`,
+/// `direction` and `sprockets` (the accessors below).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
-    /// Line, arc or pivot.
-    pub kind: SegmentKind,
     /// Pose at the start of the segment.
     pub start: Pose2,
-    /// Travelled length (m, > 0); for a pivot the heading change magnitude (rad, > 0).
-    pub length: f64,
-    /// Signed curvature (1/m) at the start; 0 for lines and pivots.
-    pub curvature: f64,
-    /// Signed curvature (1/m) at the end: equal to `curvature` except on transitions.
-    pub curvature_end: f64,
-    /// +1 forward / -1 reverse; for a pivot +1 CCW / -1 CW.
-    pub direction: i8,
+    /// What it does.
+    pub shape: Shape,
     /// Sprocket speeds that drive it with the faster track at the vehicle's limit (rad/s):
     /// the ratio the segment needs. With the fitted and ideal models the ratio is the same at
     /// every speed; with the physics model it is the low-speed ratio (centrifugal slip changes
@@ -50,22 +41,26 @@ pub struct Segment {
     pub sprockets: SprocketSpeeds,
 }
 
+impl Serialize for Segment {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut out = serializer.serialize_struct("Segment", 7)?;
+        out.serialize_field("kind", &self.kind())?;
+        out.serialize_field("start", &self.start)?;
+        out.serialize_field("length", &self.length())?;
+        out.serialize_field("curvature", &self.curvature())?;
+        out.serialize_field("curvature_end", &self.curvature_end())?;
+        out.serialize_field("direction", &self.direction())?;
+        out.serialize_field("sprockets", &self.sprockets)?;
+        out.end()
+    }
+}
+
 impl Segment {
-    /// A driving segment (line when `curvature == 0`, else arc).
+    /// A driving segment of `length` (m) along signed `curvature` (1/m), forward when
+    /// `direction >= 0`, else in reverse: a line when `curvature == 0`, else an arc.
     pub fn drive(start: Pose2, length: f64, curvature: f64, direction: i8) -> Self {
-        Self {
-            kind: if curvature == 0.0 {
-                SegmentKind::Line
-            } else {
-                SegmentKind::Arc
-            },
-            start,
-            length,
-            curvature,
-            curvature_end: curvature,
-            direction,
-            sprockets: SprocketSpeeds::default(),
-        }
+        Self::transition(start, length, curvature, curvature, direction)
     }
 
     /// A clothoid from signed `curvature` to `curvature_end` (1/m) over `length` (m) in
@@ -77,56 +72,101 @@ impl Segment {
         curvature_end: f64,
         direction: i8,
     ) -> Self {
-        if curvature == curvature_end {
-            return Self::drive(start, length, curvature, direction);
-        }
         Self {
-            kind: SegmentKind::Transition,
-            curvature_end,
-            ..Self::drive(start, length, curvature, direction)
+            start,
+            shape: Shape::Drive {
+                length,
+                curvature,
+                curvature_end,
+                direction: Direction::of(f64::from(direction)),
+            },
+            sprockets: SprocketSpeeds::default(),
         }
     }
 
     /// A pivot by signed `delta_yaw` (rad).
     pub fn pivot(start: Pose2, delta_yaw: f64) -> Self {
         Self {
-            kind: SegmentKind::Pivot,
             start,
-            length: delta_yaw.abs(),
-            curvature: 0.0,
-            curvature_end: 0.0,
-            direction: if delta_yaw >= 0.0 { 1 } else { -1 },
+            shape: Shape::Pivot { angle: delta_yaw },
             sprockets: SprocketSpeeds::default(),
+        }
+    }
+
+    /// Line, arc, transition or pivot: exact, from the shape's curvatures.
+    pub fn kind(&self) -> SegmentKind {
+        match self.shape {
+            Shape::Pivot { .. } => SegmentKind::Pivot,
+            Shape::Drive {
+                curvature,
+                curvature_end,
+                ..
+            } if curvature == curvature_end => {
+                if curvature == 0.0 {
+                    SegmentKind::Line
+                } else {
+                    SegmentKind::Arc
+                }
+            }
+            Shape::Drive { .. } => SegmentKind::Transition,
         }
     }
 
     /// True for a pivot in place.
     pub fn is_pivot(&self) -> bool {
-        self.kind == SegmentKind::Pivot
+        matches!(self.shape, Shape::Pivot { .. })
+    }
+
+    /// Travelled length (m, > 0); for a pivot the heading change magnitude (rad).
+    pub fn length(&self) -> f64 {
+        self.shape.extent()
+    }
+
+    /// Signed curvature (1/m) at the start; 0 for pivots.
+    pub fn curvature(&self) -> f64 {
+        match self.shape {
+            Shape::Drive { curvature, .. } => curvature,
+            Shape::Pivot { .. } => 0.0,
+        }
+    }
+
+    /// Signed curvature (1/m) at the end: equal to [`Segment::curvature`] except on
+    /// transitions; 0 for pivots.
+    pub fn curvature_end(&self) -> f64 {
+        match self.shape {
+            Shape::Drive { curvature_end, .. } => curvature_end,
+            Shape::Pivot { .. } => 0.0,
+        }
+    }
+
+    /// +1 forward / -1 reverse; for a pivot +1 CCW (or no turn) / -1 CW.
+    pub fn direction(&self) -> i8 {
+        match self.shape {
+            Shape::Drive { direction, .. } => direction.sign() as i8,
+            Shape::Pivot { angle } => {
+                if angle >= 0.0 {
+                    1
+                } else {
+                    -1
+                }
+            }
+        }
     }
 
     /// Distance travelled by the body origin (m): 0 for a pivot.
     pub fn travel(&self) -> f64 {
-        if self.is_pivot() {
-            0.0
-        } else {
-            self.length
-        }
+        self.shape.travel()
     }
 
     /// Signed heading change over the segment (rad).
     pub fn heading_change(&self) -> f64 {
-        if self.is_pivot() {
-            f64::from(self.direction) * self.length
-        } else {
-            f64::from(self.direction) * 0.5 * (self.curvature + self.curvature_end) * self.length
-        }
+        self.shape.heading_change()
     }
 
     /// Change of curvature per metre travelled (1/m²): 0 except on transitions.
     pub fn sharpness(&self) -> f64 {
-        if self.kind == SegmentKind::Transition {
-            (self.curvature_end - self.curvature) / self.length
+        if self.kind() == SegmentKind::Transition {
+            (self.curvature_end() - self.curvature()) / self.length()
         } else {
             0.0
         }
@@ -134,45 +174,50 @@ impl Segment {
 
     /// Signed curvature (1/m) after `s` travelled (0 for a pivot).
     pub fn curvature_at(&self, s: f64) -> f64 {
-        self.curvature + self.sharpness() * s.clamp(0.0, self.length)
+        self.curvature() + self.sharpness() * s.clamp(0.0, self.length())
     }
 
     /// Pose after `s` along the segment (m, or rad for a pivot), `0 <= s <= length`, by the
     /// one integrator ([`Shape::pose_at`]).
     pub fn pose_at(&self, s: f64) -> Pose2 {
-        self.shape().pose_at(self.start, s)
+        self.shape.pose_at(self.start, s)
     }
 
     /// Pose at the end.
     pub fn end(&self) -> Pose2 {
-        self.pose_at(self.length)
+        self.pose_at(self.length())
     }
 
-    /// What the segment does, in the shared vocabulary: the shape collision checks, the
-    /// profile and the dense poses use.
-    pub fn shape(&self) -> Shape {
-        if self.is_pivot() {
-            Shape::Pivot {
-                angle: self.heading_change(),
-            }
-        } else {
+    /// The segment with its length (m, or rad for a pivot) changed to `length`.
+    pub fn with_length(self, length: f64) -> Self {
+        let shape = match self.shape {
             Shape::Drive {
-                length: self.length,
-                curvature: self.curvature,
-                curvature_end: self.curvature_end,
-                direction: Direction::of(f64::from(self.direction)),
-            }
-        }
+                curvature,
+                curvature_end,
+                direction,
+                ..
+            } => Shape::Drive {
+                length,
+                curvature,
+                curvature_end,
+                direction,
+            },
+            Shape::Pivot { angle } => Shape::Pivot {
+                angle: length.copysign(angle),
+            },
+        };
+        Self { shape, ..self }
     }
 
     /// True when `next` continues this segment with the same command, so the two merge.
     pub fn same_command(&self, next: &Segment) -> bool {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs());
-        self.kind == next.kind
-            && self.direction == next.direction
-            && close(self.curvature, next.curvature)
-            && close(self.curvature_end, next.curvature_end)
-            && self.kind != SegmentKind::Transition
+        let kind = self.kind();
+        kind == next.kind()
+            && self.direction() == next.direction()
+            && close(self.curvature(), next.curvature())
+            && close(self.curvature_end(), next.curvature_end())
+            && kind != SegmentKind::Transition
     }
 }
 
@@ -185,7 +230,7 @@ pub fn advance(p: Pose2, curvature: f64, d: f64) -> Pose2 {
 /// The neutral [`crate::path::Path`] of `segments`: placed from the first segment's start,
 /// each shape advanced from the previous end.
 pub fn to_path(segments: &[Segment]) -> Result<crate::path::Path, crate::path::PathError> {
-    let shapes: Vec<Shape> = segments.iter().map(Segment::shape).collect();
+    let shapes: Vec<Shape> = segments.iter().map(|s| s.shape).collect();
     let start = segments.first().map(|s| s.start).unwrap_or_default();
     crate::path::Path::new(start, &shapes)
 }
@@ -199,11 +244,13 @@ pub(crate) const NEGLIGIBLE: f64 = 1e-7;
 pub(crate) fn merge(segments: &[Segment]) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::with_capacity(segments.len());
     for s in segments {
-        if s.length <= NEGLIGIBLE {
+        if s.length() <= NEGLIGIBLE {
             continue;
         }
         match out.last_mut() {
-            Some(last) if last.same_command(s) => last.length += s.length,
+            Some(last) if last.same_command(s) => {
+                *last = last.with_length(last.length() + s.length())
+            }
             _ => out.push(*s),
         }
     }
@@ -239,7 +286,7 @@ mod tests {
         let d = Segment::drive(c.end(), 1.0, 0.5, -1);
         let m = merge(&[a, b, c, d]);
         assert_eq!(m.len(), 3);
-        assert_eq!(m[0].length, 3.0);
+        assert_eq!(m[0].length(), 3.0);
         assert!((m[0].end().x - 3.0).abs() < 1e-12);
     }
 }

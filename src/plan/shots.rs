@@ -125,7 +125,7 @@ mod tests {
                     assert!(segs.iter().all(|s| !s.is_pivot()));
                 }
                 if mode == PlanMode::Forward {
-                    assert!(segs.iter().all(|s| s.direction == 1));
+                    assert!(segs.iter().all(|s| s.direction() == 1));
                 }
             }
             assert!(c.windows(2).all(|w| w[0].0 <= w[1].0));
@@ -139,7 +139,7 @@ mod tests {
         let segs = pivot_straight_pivot(from, to, false, false).unwrap();
         assert_eq!(segs.len(), 3);
         assert!((segs[0].heading_change() - PI / 2.0).abs() < 1e-12);
-        assert!((segs[1].length - 3.0).abs() < 1e-12);
+        assert!((segs[1].length() - 3.0).abs() < 1e-12);
         assert!((segs[2].heading_change() - PI / 2.0).abs() < 1e-12);
         let costs = Costs::default();
         let want = 3.0 + costs.pivot_per_radian * PI;

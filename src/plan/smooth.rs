@@ -144,7 +144,7 @@ impl Run {
             let kappa = s.heading_change() * f64::from(self.direction) / FOLD_LENGTH;
             (FOLD_LENGTH, kappa)
         } else {
-            (s.length, s.curvature)
+            (s.length(), s.curvature())
         };
         self.pieces.push(piece);
         self.original.push(*s);
@@ -159,7 +159,7 @@ fn fold_tiny_pivots(segments: &[Segment]) -> Vec<Item> {
     let mut items: Vec<Item> = Vec::new();
     let mut pending: Vec<Segment> = Vec::new();
     for (k, s) in segments.iter().enumerate() {
-        let tiny = s.is_pivot() && s.length < MIN_PIVOT;
+        let tiny = s.is_pivot() && s.length() < MIN_PIVOT;
         let drives_later = segments[k..].iter().any(|x| !x.is_pivot());
         match items.last_mut() {
             Some(Item::Run(run)) if tiny => run.push(s),
@@ -176,13 +176,13 @@ fn fold_tiny_pivots(segments: &[Segment]) -> Vec<Item> {
                     turn + s.heading_change(),
                 )));
             }
-            Some(Item::Run(run)) if run.direction == s.direction => run.push(s),
+            Some(Item::Run(run)) if run.direction == s.direction() => run.push(s),
             _ => {
                 let first = pending.first().unwrap_or(s);
                 let mut run = Run {
                     start: first.start,
                     end: first.start,
-                    direction: s.direction,
+                    direction: s.direction(),
                     pieces: Vec::new(),
                     original: Vec::new(),
                 };
@@ -217,13 +217,13 @@ fn sections(run: &Run, top: f64) -> Vec<Run> {
     let mut current: Option<Run> = None;
     let last = run.original.len().saturating_sub(1);
     for (k, s) in run.original.iter().enumerate() {
-        let splits = !s.is_pivot() && k > 0 && k < last && s.length >= top + 2.0 * MIN_PIECE;
+        let splits = !s.is_pivot() && k > 0 && k < last && s.length() >= top + 2.0 * MIN_PIECE;
         let pieces: Vec<Segment> = if splits {
-            let half = 0.5 * s.length;
-            let a = Segment::drive(s.start, half, s.curvature, s.direction);
+            let half = 0.5 * s.length();
+            let a = Segment::drive(s.start, half, s.curvature(), s.direction());
             vec![
                 a,
-                Segment::drive(a.end(), s.length - half, s.curvature, s.direction),
+                Segment::drive(a.end(), s.length() - half, s.curvature(), s.direction()),
             ]
         } else {
             vec![*s]
@@ -286,7 +286,7 @@ fn smooth_run(
             }
             if !segs
                 .iter()
-                .all(|s| checker.motion_free_fine(s.start, &s.shape()))
+                .all(|s| checker.motion_free_fine(s.start, &s.shape))
             {
                 continue;
             }
@@ -613,8 +613,8 @@ fn corrected(
     let converged = r[0].abs() < 1e-7 && r[1].abs() < 1e-7 && r[2].abs() < 1e-8;
     let within = segs
         .iter()
-        .all(|s| s.curvature.abs().max(s.curvature_end.abs()) <= max_curvature * (1.0 + 1e-9));
-    let long_enough = segs.iter().all(|s| s.length >= MIN_PIECE * 0.9);
+        .all(|s| s.curvature().abs().max(s.curvature_end().abs()) <= max_curvature * (1.0 + 1e-9));
+    let long_enough = segs.iter().all(|s| s.length() >= MIN_PIECE * 0.9);
     (converged && within && long_enough).then(|| merge_equal(segs))
 }
 
@@ -625,13 +625,13 @@ fn merge_equal(segs: Vec<Segment>) -> Vec<Segment> {
         if let Some(last) = out.last_mut() {
             let same_slope =
                 (last.sharpness() - s.sharpness()).abs() <= 1e-9 * (1.0 + last.sharpness().abs());
-            if same_slope && (last.curvature_end - s.curvature).abs() <= 1e-12 {
+            if same_slope && (last.curvature_end() - s.curvature()).abs() <= 1e-12 {
                 let joined = Segment::transition(
                     last.start,
-                    last.length + s.length,
-                    last.curvature,
-                    s.curvature_end,
-                    s.direction,
+                    last.length() + s.length(),
+                    last.curvature(),
+                    s.curvature_end(),
+                    s.direction(),
                 );
                 *last = joined;
                 continue;
@@ -640,8 +640,8 @@ fn merge_equal(segs: Vec<Segment>) -> Vec<Segment> {
         out.push(s);
     }
     out.iter_mut()
-        .filter(|s| s.kind == SegmentKind::Transition && s.curvature == s.curvature_end)
-        .for_each(|s| *s = Segment::drive(s.start, s.length, s.curvature, s.direction));
+        .filter(|s| s.kind() == SegmentKind::Transition && s.curvature() == s.curvature_end())
+        .for_each(|s| *s = Segment::drive(s.start, s.length(), s.curvature(), s.direction()));
     out
 }
 

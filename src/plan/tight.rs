@@ -125,7 +125,7 @@ impl FineMoves {
             }
             let seg = Segment::drive(from, length.abs(), curvature, length.signum() as i8);
             if checker.in_bounds(seg.end().position())
-                && checker.motion_free_fine(seg.start, &seg.shape())
+                && checker.motion_free_fine(seg.start, &seg.shape)
             {
                 out.push(seg);
             }
@@ -135,7 +135,7 @@ impl FineMoves {
                 return;
             }
             let seg = Segment::pivot(from, delta);
-            if checker.motion_free_fine(seg.start, &seg.shape()) {
+            if checker.motion_free_fine(seg.start, &seg.shape) {
                 out.push(seg);
             }
         }
@@ -157,7 +157,7 @@ impl FineMoves {
     fn widest_pivot(&self, checker: &CollisionChecker, from: Pose2, sign: f64) -> f64 {
         let free = |a: f64| {
             let seg = Segment::pivot(from, sign * a);
-            checker.pose_free(seg.end()) && checker.motion_free_fine(seg.start, &seg.shape())
+            checker.pose_free(seg.end()) && checker.motion_free_fine(seg.start, &seg.shape)
         };
         if free(PI) {
             return PI;
@@ -261,7 +261,7 @@ fn slide(checker: &CollisionChecker, goal: Pose2, side: f64) -> Option<GoalTarge
         if !FineMoves::is_tight(checker, pose) {
             let seg = Segment::drive(pose, d, 0.0, if side > 0.0 { -1 } else { 1 });
             return checker
-                .motion_free_fine(seg.start, &seg.shape())
+                .motion_free_fine(seg.start, &seg.shape)
                 .then_some(GoalTarget {
                     pose,
                     then: Some(seg),

@@ -348,7 +348,7 @@ fn pose_msg(p: Pose2) -> proto::Pose2D {
 }
 
 fn segment_msg(s: &Segment) -> proto::Segment {
-    let kind = match s.kind {
+    let kind = match s.kind() {
         SegmentKind::Line => proto::SegmentKind::Line,
         SegmentKind::Arc => proto::SegmentKind::Arc,
         SegmentKind::Pivot => proto::SegmentKind::Pivot,
@@ -359,9 +359,9 @@ fn segment_msg(s: &Segment) -> proto::Segment {
         kind: kind as i32,
         start: Some(pose_msg(s.start)),
         length: s.travel(),
-        curvature: s.curvature,
-        curvature_end: s.curvature_end,
-        reverse: !pivot && s.direction < 0,
+        curvature: s.curvature(),
+        curvature_end: s.curvature_end(),
+        reverse: !pivot && s.direction() < 0,
         pivot_angle: if pivot { s.heading_change() } else { 0.0 },
         sprockets: Some(proto::SprocketSpeeds {
             left: s.sprockets.left,

@@ -77,7 +77,7 @@ pub fn assert_valid(map: &MapHandle, request: &PlanRequest, plan: &PlanResult) {
         );
     }
     for s in &plan.segments {
-        assert!(s.length > 0.0);
+        assert!(s.length() > 0.0);
     }
     let bent = path_curvature(&plan.poses);
     assert!(
@@ -114,9 +114,9 @@ pub fn for_each_segment_pose(segments: &[Segment], mut f: impl FnMut(Pose2)) {
         } else {
             0.005
         };
-        let n = (s.length / step).ceil() as usize + 1;
+        let n = (s.length() / step).ceil() as usize + 1;
         for k in 0..=n {
-            f(s.pose_at(s.length * k as f64 / n as f64));
+            f(s.pose_at(s.length() * k as f64 / n as f64));
         }
     }
 }

@@ -55,7 +55,7 @@ impl Smoothing<'_> {
                 verdict = None;
                 break;
             }
-            if !self.checker.motion_free_fine(s.start, &s.shape()) {
+            if !self.checker.motion_free_fine(s.start, &s.shape) {
                 verdict = Some(false);
                 break;
             }
@@ -166,7 +166,7 @@ impl Planner {
             .iter()
             .map(|s| PathSegment {
                 start: s.start,
-                shape: s.shape(),
+                shape: s.shape,
             })
             .collect();
         let samples = if segments.is_empty() {
@@ -208,15 +208,15 @@ impl Planner {
             reverse_length: 0.0
                 + segments
                     .iter()
-                    .filter(|s| !s.is_pivot() && s.direction < 0)
-                    .map(|s| s.length)
+                    .filter(|s| !s.is_pivot() && s.direction() < 0)
+                    .map(|s| s.length())
                     .sum::<f64>(),
             cusps: cusps(&segments),
             pivot_angle: 0.0
                 + segments
                     .iter()
                     .filter(|s| s.is_pivot())
-                    .map(|s| s.length)
+                    .map(|s| s.length())
                     .sum::<f64>(),
             min_clearance: measures::min_clearance(exact, &poses),
             total_turning: measures::total_turning(&segments),
