@@ -7,8 +7,8 @@
 //! footprint grown by half a step is checked exactly: every intermediate footprint point
 //! is within half a step of its position at one of the two neighbouring samples, so the
 //! grown footprints at the samples cover the whole swept area. The step is half a cell,
-//! capped at the checker's [`CollisionChecker::sweep_step`] (2.5 cm by default) so that coarse maps (MovingAI grids at 1 m per cell) are not
-//! checked with a 25 cm grown footprint.
+//! capped at the checker's [`CollisionChecker::sweep_step`] (2.5 cm by default) so that
+//! coarse maps (MovingAI grids at 1 m per cell) are not checked with a 25 cm grown footprint.
 //!
 //! Guarantee of [`CollisionChecker::motion_free`]: `true` means the area swept by the
 //! footprint is free (no false "free", no gaps between samples). It may answer `false` for

@@ -17,8 +17,9 @@ use std::time::Instant;
 /// from each joint, the farthest later joint that a shot reaches (searched by halving the
 /// span) replaces everything in between; passes repeat while they replace something. Shots
 /// and the sub-paths they replace are priced by the one cost model (clearance included). At
-/// most `attempts` shots are tried, and none after the context's deadline. Returns the path and whether
-/// the passes completed (false: stopped at the deadline with the replacements made by then).
+/// most `attempts` shots are tried, and none after the context's deadline. Returns the path
+/// and whether the passes completed (false: stopped at the deadline with the replacements
+/// made by then).
 pub(crate) fn shortcut(
     segments: Vec<Segment>,
     shot: &ShotContext<'_>,

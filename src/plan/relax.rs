@@ -24,8 +24,8 @@ const PASSES: usize = 3;
 
 /// `segments` with their joints relaxed (see the module docs). A joint is a segment start
 /// equal, bit for bit, to one of `anchors` (the poses of the search's own chain, where every
-/// shot starts and ends). Stops at the context's deadline, keeping the moves made by then; the flag
-/// says whether the passes completed.
+/// shot starts and ends). Stops at the context's deadline, keeping the moves made by then;
+/// the flag says whether the passes completed.
 pub(crate) fn relax_joints(
     segments: Vec<Segment>,
     anchors: &[Pose2],

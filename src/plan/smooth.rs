@@ -5,10 +5,11 @@
 //! A run's curvature `kappa(s)` is piecewise constant. The smoother replaces it by its moving
 //! average over a window `w`: `kappa_w(s) = (K(s + w/2) - K(s - w/2)) / w` with `K` the
 //! integral of `kappa` (continued straight past the run's ends). That is continuous and
-//! piecewise linear, so every piece is a clothoid (a [`SegmentKind::Transition`]) or an arc or
-//! line; it never exceeds the largest |curvature| of the run; wiggles shorter than the window
-//! average out; and the heading change is the run's own. The averaged curve ends a little off
-//! the run's end pose, so a Newton solve on three parameters puts it back exactly: the run's
+//! piecewise linear, so every piece is a clothoid (a
+//! [`crate::plan::SegmentKind::Transition`]) or an arc or line; it never exceeds the largest
+//! |curvature| of the run; wiggles shorter than the window average out; and the heading
+//! change is the run's own. The averaged curve ends a little off the run's end pose, so a
+//! Newton solve on three parameters puts it back exactly: the run's
 //! length scale and two curvature corrections `a1 sin(pi t) + a2 sin(2 pi t)` (`t = s / L`),
 //! which vanish at the run's ends and keep the end curvatures.
 //!
@@ -35,7 +36,7 @@
 use super::budget::past;
 use super::cost::{Arrival, CostModel};
 use super::measures::sign_changes;
-use super::segment::{Segment, SegmentKind};
+use super::segment::Segment;
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
 use std::time::Instant;
@@ -639,9 +640,6 @@ fn merge_equal(segs: Vec<Segment>) -> Vec<Segment> {
         }
         out.push(s);
     }
-    out.iter_mut()
-        .filter(|s| s.kind() == SegmentKind::Transition && s.curvature() == s.curvature_end())
-        .for_each(|s| *s = Segment::drive(s.start, s.length(), s.curvature(), s.direction()));
     out
 }
 
