@@ -1,7 +1,7 @@
-//! Issue 9's MovingAI pairs (1 m per cell, upsampled x10, headings from start toward goal as
-//! `bench --scen` sets them): each was answered `no_valid_path` after one expansion (or timed
-//! out) although an independent Reeds–Shepp sampling planner solves it. Each must now be
-//! solved, with a path that passes the independent dense pose check. Skipped with a note when
+//! MovingAI pairs whose starts or goals are 0.02-6 mm from a wall (1 m per cell, upsampled
+//! x10, headings from start toward goal as `bench --scen` sets them), each solved by an
+//! independent Reeds–Shepp sampling planner. Each must be solved, with a path that passes the
+//! independent dense pose check. Skipped with a note when
 //! `../shared/bench-maps` is absent (fails then under `TRACKPLAN_REQUIRE_DATA=1`).
 
 mod support;

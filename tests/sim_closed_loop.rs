@@ -1,4 +1,4 @@
-//! Issue 10's proof that the arcs come from the turning model: the README example planned,
+//! The proof that the arcs come from the turning model: the README example planned,
 //! profiled and driven on the MWD physics, open loop and closed loop, nominal and perturbed.
 
 mod support;
@@ -104,7 +104,7 @@ fn closed_loop_perturbed_recovers_after_three_seconds() {
     let map = map();
     let traj = fitted(&map);
     let config = SimConfig {
-        perturbations: Perturbations::issue_case(),
+        perturbations: Perturbations::reference_case(),
         ..SimConfig::default()
     };
     let r = simulate(traj, &v, None, &config).unwrap();

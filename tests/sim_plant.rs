@@ -87,7 +87,7 @@ fn perturbation_spec_parses_and_rejects() {
         .unwrap();
     let issue = Perturbations {
         noise: 0.01,
-        ..Perturbations::issue_case()
+        ..Perturbations::reference_case()
     };
     assert_eq!(p, issue);
     let q: Perturbations = "com=0.05/-0.02".parse().unwrap();

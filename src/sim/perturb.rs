@@ -40,9 +40,9 @@ impl Default for Perturbations {
 }
 
 impl Perturbations {
-    /// The issue's perturbed case: centre of mass 0.1 m forward, friction -30 %, sprocket
-    /// radius +3 %, start 0.2 m to the left and 10° off.
-    pub fn issue_case() -> Self {
+    /// The documented perturbed case (docs/profile-control.md): centre of mass 0.1 m forward,
+    /// friction -30 %, sprocket radius +3 %, start 0.2 m to the left and 10° off.
+    pub fn reference_case() -> Self {
         Self {
             com_x: 0.1,
             friction_scale: 0.7,
