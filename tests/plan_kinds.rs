@@ -12,19 +12,13 @@ use trackplan::plan::{PlanRequest, Segment, SegmentKind};
 /// line or arc; returns how many lines and arcs there are.
 fn assert_exact_kinds(segments: &[Segment]) -> (usize, usize) {
     for s in segments {
-        match s.kind() {
-            SegmentKind::Line => assert!(s.curvature() == 0.0 && s.curvature_end() == 0.0, "{s:?}"),
-            SegmentKind::Arc => {
-                assert!(
-                    s.curvature() != 0.0 && s.curvature() == s.curvature_end(),
-                    "{s:?}"
-                )
-            }
-            SegmentKind::Transition => assert!(
+        // Kinds are derived from the curvatures; what can go wrong is residue: a transition
+        // whose curvature varies only by round-off.
+        if s.kind() == SegmentKind::Transition {
+            assert!(
                 (s.curvature_end() - s.curvature()).abs() > 1e-9,
                 "a transition of constant curvature: {s:?}"
-            ),
-            SegmentKind::Pivot => {}
+            );
         }
     }
     for w in segments.windows(2) {

@@ -149,13 +149,6 @@ impl Stages {
             ("verify", self.verify),
         ]
     }
-
-    /// True when every stage that ran completed.
-    pub fn complete(&self) -> bool {
-        self.named()
-            .iter()
-            .all(|(_, s)| s.outcome != StageOutcome::Stopped)
-    }
 }
 
 #[cfg(test)]

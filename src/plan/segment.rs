@@ -174,7 +174,7 @@ impl Segment {
 
     /// Signed curvature (1/m) after `s` travelled (0 for a pivot).
     pub fn curvature_at(&self, s: f64) -> f64 {
-        self.curvature() + self.sharpness() * s.clamp(0.0, self.length())
+        self.shape.curvature_at(s)
     }
 
     /// Pose after `s` along the segment (m, or rad for a pivot), `0 <= s <= length`, by the
