@@ -92,6 +92,7 @@ pub mod geometry;
 pub mod map;
 pub mod model;
 pub mod path;
+pub mod pipeline;
 pub mod plan;
 pub mod profile;
 #[cfg(feature = "service")]

@@ -3,13 +3,15 @@
 mod support;
 
 use std::f64::consts::PI;
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 use support::plan::profiler;
 use trackplan::geometry::{angle_diff, Pose2};
 use trackplan::model::{ModelKind, MwdSolver, SprocketSpeeds, TurningModel, Vehicle};
 use trackplan::path::{Direction, Path, Shape};
 use trackplan::profile::sprocket::track_forces;
-use trackplan::profile::{ProfileConfig, ProfileError, Profiler, Trajectory};
+use trackplan::profile::{ProfileConfig, ProfileError, Profiler, Stop, Trajectory};
 
 fn path(shapes: &[Shape]) -> Path {
     Path::new(Pose2::new(1.0, 2.0, 0.3), shapes).unwrap()
@@ -323,4 +325,73 @@ fn lateral_acceleration_limit_caps_the_arc_speed() {
         .fold(0.0, f64::max);
     assert!(peak <= 0.1f64.sqrt() * (1.0 + 1e-9), "{peak}");
     assert!(peak >= 0.1f64.sqrt() * 0.999, "{peak}");
+}
+
+/// A slow vehicle on a long line: the bang-bang closed form gives the duration, and sampling
+/// it more finely than the sample limit allows is refused before any sample is made.
+#[test]
+fn sample_counts_beyond_the_limit_are_refused_up_front() {
+    let v = Vehicle {
+        max_sprocket_accel: 0.01,
+        ..Vehicle::default()
+    };
+    let model = Arc::new(TurningModel::build(ModelKind::Fitted, &v).unwrap());
+    let config = ProfileConfig {
+        sample_period: 0.001,
+        ..ProfileConfig::default()
+    };
+    let p = Profiler::new(model, &v, config).unwrap();
+    let length = 30.0;
+    let traj = p
+        .trajectory(&path(&[Shape::arc(length, 0.0, Direction::Forward)]))
+        .unwrap();
+    // Acceleration-limited the whole way (the top speed is never reached at 0.009 rad/s²):
+    // accelerate to the middle, brake to the end, t = 2 sqrt(L / a).
+    let g = p.model().inverse(0.0, 1.0).unwrap().left;
+    let a = 0.9 * 0.01 / g;
+    let expected = 2.0 * (length / a).sqrt();
+    assert!(
+        (traj.duration() / expected - 1.0).abs() < 1e-3,
+        "{}",
+        traj.duration()
+    );
+    match p.sprocket_profile(&traj) {
+        Err(ProfileError::TooManySamples { samples, limit, .. }) => {
+            assert_eq!(limit, trackplan::profile::DEFAULT_MAX_SAMPLES);
+            assert!(samples > (expected / 0.001).floor(), "{samples}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        p.references(&traj, &Stop::default()),
+        Err(ProfileError::TooManySamples { .. })
+    ));
+}
+
+/// A passed deadline or a set cancel flag stops timing and sampling with their own errors.
+#[test]
+fn timing_stops_at_the_deadline_and_on_cancel() {
+    let p = profiler(ModelKind::Fitted);
+    let line = path(&[Shape::arc(5.0, 0.0, Direction::Forward)]);
+    let past = Stop::new(Some(Instant::now()), None);
+    assert!(matches!(
+        p.trajectory_until(&line, &past),
+        Err(ProfileError::DeadlineReached { stage: "timing" })
+    ));
+    let traj = p.trajectory(&line).unwrap();
+    assert!(matches!(
+        p.sprocket_profile_until(&traj, &past),
+        Err(ProfileError::DeadlineReached { stage: "sampling" })
+    ));
+    let cancel = Arc::new(AtomicBool::new(true));
+    let cancelled = Stop::new(None, Some(cancel));
+    assert!(matches!(
+        p.references(&traj, &cancelled),
+        Err(ProfileError::Cancelled { stage: "sampling" })
+    ));
+    let later = Stop::new(Some(Instant::now() + Duration::from_secs(60)), None);
+    assert_eq!(
+        p.references(&traj, &later).unwrap().len(),
+        traj.sample(p.config().sample_period).len()
+    );
 }

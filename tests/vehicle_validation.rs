@@ -179,7 +179,7 @@ fn huge_values_print_in_exponent_form_and_file_errors_name_the_file() {
         .to_string();
     assert_eq!(
         e,
-        "vehicle field `max_sprocket_accel` = -1e308 is invalid: must be greater than zero"
+        "vehicle field `max_sprocket_accel` = -1e308 is invalid: must be within [0.01, 1e5] rad/s²"
     );
     let path = std::env::temp_dir().join(format!("trackplan-huge-{}.toml", std::process::id()));
     std::fs::write(&path, with("weight", "0.0")).unwrap();
@@ -224,4 +224,49 @@ fn a_binary_profile_is_a_parse_error_at_the_bad_byte() {
         e.to_string().ends_with("byte 0xff is not UTF-8 text"),
         "{e}"
     );
+}
+
+/// Every numeric field is refused just outside its documented range, naming the field, and
+/// the range's text states the same bounds the check uses.
+#[test]
+fn every_field_is_refused_just_outside_its_range() {
+    use trackplan::model::FIELD_RANGES;
+    for range in FIELD_RANGES {
+        let text = format!("[{}, {}]", short(range.min), short(range.max));
+        assert!(
+            range.allowed.contains(&text),
+            "{}: {}",
+            range.field,
+            range.allowed
+        );
+        for bad in [range.min * 0.999, range.max * 1.001, -range.min, f64::NAN] {
+            let value = if bad.is_nan() {
+                "nan".to_string()
+            } else {
+                format!("{bad:?}")
+            };
+            let e = Vehicle::from_toml_str(&with(range.field, &value)).unwrap_err();
+            assert!(
+                matches!(e, VehicleError::Invalid { field, .. } if field == range.field),
+                "{} = {bad}: {e}",
+                range.field
+            );
+        }
+    }
+    let long = "x".repeat(129);
+    let e = Vehicle::from_toml_str(&with("name", &format!("\"{long}\""))).unwrap_err();
+    assert!(
+        matches!(e, VehicleError::Invalid { field: "name", .. }),
+        "{e}"
+    );
+    assert!(Vehicle::from_toml_str(&with("name", &format!("\"{}\"", &long[1..]))).is_ok());
+}
+
+/// `1e5` as the range text writes it; plain decimals otherwise.
+fn short(v: f64) -> String {
+    if v >= 1e4 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }

@@ -10,6 +10,7 @@ use std::time::Duration;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::PointObstacles;
 use trackplan::model::{ModelKind, Vehicle};
+use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{
     Costs, GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig, SegmentKind,
 };
@@ -314,10 +315,14 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let map = args.setup.source().load()?;
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
     planner.prepare(&map);
-    let result = planner.plan(&map, points, &request);
-    let timed = match (&result, args.profile) {
-        (Ok(r), true) if !r.segments.is_empty() => Some(profile::timed(&args.setup, r, args.dt)?),
-        _ => None,
+    let profiler = match args.profile {
+        true => Some(profile::profiler(&args.setup, &planner, args.dt)?),
+        false => None,
+    };
+    let (result, timed) = match plan_and_time(&planner, &map, points, &request, profiler.as_ref()) {
+        Ok(t) => (Ok(t.plan), t.timed),
+        Err(PipelineError::Plan(e)) => (Err(e), None),
+        Err(e) => return Err(e.to_string().into()),
     };
     if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
         write_poses(file, format, r)?;
@@ -439,32 +444,28 @@ mod profile {
     use crate::cli::outln;
     use serde_json::{json, Value};
     use std::sync::Arc;
-    use trackplan::model::{ModelKind, TurningModel, Vehicle};
-    use trackplan::plan::segment::to_path;
-    use trackplan::plan::PlanResult;
-    use trackplan::profile::{ProfileConfig, Profiler, Reference, SprocketProfile};
+    use trackplan::model::Vehicle;
+    use trackplan::pipeline::Timed;
+    use trackplan::plan::Planner;
+    use trackplan::profile::{ProfileConfig, Profiler};
 
-    /// A profiled plan.
-    pub(super) struct Timed {
-        pub profile: SprocketProfile,
-        pub reference: Vec<Reference>,
-    }
-
-    /// Profiles `plan` with the setup's vehicle and turning model, sampled every `dt` s.
-    pub(super) fn timed(setup: &PlanSetup, plan: &PlanResult, dt: f64) -> Result<Timed, CliError> {
-        let kind: ModelKind = setup.model.parse()?;
+    /// The profiler for `planner`'s turning model and the setup's vehicle, sampling every
+    /// `dt` s.
+    pub(super) fn profiler(
+        setup: &PlanSetup,
+        planner: &Planner,
+        dt: f64,
+    ) -> Result<Profiler, CliError> {
         let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
-        let model = Arc::new(TurningModel::build(kind, &vehicle)?);
         let config = ProfileConfig {
             sample_period: dt,
             ..ProfileConfig::default()
         };
-        let profiler = Profiler::new(model, &vehicle, config)?;
-        let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
-        Ok(Timed {
-            profile: profiler.sprocket_profile(&trajectory)?,
-            reference: trajectory.sample(dt),
-        })
+        Ok(Profiler::new(
+            Arc::new(planner.model().clone()),
+            &vehicle,
+            config,
+        )?)
     }
 
     /// Adds `profile`, `reference`, `stats.duration_s` and `stats.energy_j` to a plan's JSON.

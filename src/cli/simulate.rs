@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use trackplan::control::Variant;
 use trackplan::map::{CollisionChecker, Footprint};
-use trackplan::model::{ModelKind, TurningModel, Vehicle};
-use trackplan::plan::segment::to_path;
+use trackplan::model::Vehicle;
+use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::profile::{ProfileConfig, Profiler};
 use trackplan::sim::{simulate, Perturbations, SimConfig, SimReport};
 
@@ -71,19 +71,22 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let request = args.setup.request(start, goal, yaw_free)?;
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
-    let plan = planner.plan(&map, None, &request)?;
-    if plan.segments.is_empty() {
+    let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
+    let model = Arc::new(planner.model().clone());
+    let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
+    let (plan, timed) = match plan_and_time(&planner, &map, None, &request, Some(&profiler)) {
+        Ok(t) => (t.plan, t.timed),
+        Err(PipelineError::Plan(e)) => return Err(e.into()),
+        Err(e) => return Err(e.to_string().into()),
+    };
+    let Some(timed) = timed else {
         return Err(format!(
             "nothing to simulate: the start is already within {} m of the goal (see --goal-tolerance)",
             super::short(request.tolerance.position)
         )
         .into());
-    }
-    let kind: ModelKind = args.setup.model.parse()?;
-    let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
-    let model = Arc::new(TurningModel::build(kind, &vehicle)?);
-    let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
-    let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
+    };
+    let trajectory = timed.trajectory;
     let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
     let config = SimConfig {
         perturbations,

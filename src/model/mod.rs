@@ -19,4 +19,6 @@ pub use motion::{BodyMotion, SprocketSpeeds};
 pub use physics::{MwdSolver, PhysicsError, Side, SolverOptions, SteadyTurn, WheelForce};
 pub use table::PhysicsTable;
 pub use turning::{ModelError, ModelKind, TurningModel};
-pub use vehicle::{Vehicle, VehicleError, DEFAULT_VEHICLE_TOML};
+pub use vehicle::{
+    FieldRange, Vehicle, VehicleError, DEFAULT_VEHICLE_TOML, FIELD_RANGES, MAX_NAME_CHARS,
+};

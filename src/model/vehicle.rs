@@ -13,6 +13,104 @@ pub(crate) const GRAVITY: f64 = 9.80665;
 /// The largest axle count accepted; more would only slow the solver without changing answers.
 pub(crate) const MAX_AXLES: u32 = 4096;
 
+/// The longest vehicle name (characters).
+pub const MAX_NAME_CHARS: usize = 128;
+
+/// The range one numeric vehicle field may take (inclusive, SI units).
+#[derive(Debug, Clone, Copy)]
+pub struct FieldRange {
+    /// The TOML key (and gRPC `VehicleProfile` field).
+    pub field: &'static str,
+    /// Smallest value accepted.
+    pub min: f64,
+    /// Largest value accepted.
+    pub max: f64,
+    /// The rule in words, with its unit.
+    pub allowed: &'static str,
+    value: fn(&Vehicle) -> f64,
+}
+
+impl FieldRange {
+    /// This field's value in `vehicle`.
+    pub fn value(&self, vehicle: &Vehicle) -> f64 {
+        (self.value)(vehicle)
+    }
+}
+
+/// The one set of limits every vehicle profile is checked against (files, the command line
+/// and the gRPC service alike). The bounds are generous for real robots and keep every
+/// derived quantity finite and every request's work bounded: a 0.01 rad/s² acceleration limit
+/// already makes a 30 m path last minutes.
+pub const FIELD_RANGES: [FieldRange; 9] = [
+    range("gauge", 0.01, 100.0, "must be within [0.01, 100] m", |v| {
+        v.gauge
+    }),
+    range(
+        "contact_length",
+        0.01,
+        100.0,
+        "must be within [0.01, 100] m",
+        |v| v.contact_length,
+    ),
+    range(
+        "sprocket_radius",
+        0.001,
+        10.0,
+        "must be within [0.001, 10] m",
+        |v| v.sprocket_radius,
+    ),
+    range("weight", 0.1, 1e7, "must be within [0.1, 1e7] N", |v| {
+        v.weight
+    }),
+    range("friction", 0.01, 10.0, "must be within [0.01, 10]", |v| {
+        v.friction
+    }),
+    range(
+        "footprint_length",
+        0.01,
+        100.0,
+        "must be within [0.01, 100] m",
+        |v| v.footprint_length,
+    ),
+    range(
+        "footprint_width",
+        0.01,
+        100.0,
+        "must be within [0.01, 100] m",
+        |v| v.footprint_width,
+    ),
+    range(
+        "max_sprocket_speed",
+        0.01,
+        1e4,
+        "must be within [0.01, 1e4] rad/s",
+        |v| v.max_sprocket_speed,
+    ),
+    range(
+        "max_sprocket_accel",
+        0.01,
+        1e5,
+        "must be within [0.01, 1e5] rad/s²",
+        |v| v.max_sprocket_accel,
+    ),
+];
+
+const fn range(
+    field: &'static str,
+    min: f64,
+    max: f64,
+    allowed: &'static str,
+    value: fn(&Vehicle) -> f64,
+) -> FieldRange {
+    FieldRange {
+        field,
+        min,
+        max,
+        allowed,
+        value,
+    }
+}
+
 /// The embedded default profile (Table 1 of the paper), as TOML text.
 pub const DEFAULT_VEHICLE_TOML: &str = include_str!("default_vehicle.toml");
 
@@ -239,23 +337,20 @@ impl Vehicle {
 
     /// Checks every field; the first violation is returned, naming the field.
     pub fn validate(&self) -> Result<(), VehicleError> {
-        let positive = [
-            ("gauge", self.gauge),
-            ("contact_length", self.contact_length),
-            ("sprocket_radius", self.sprocket_radius),
-            ("weight", self.weight),
-            ("friction", self.friction),
-            ("footprint_length", self.footprint_length),
-            ("footprint_width", self.footprint_width),
-            ("max_sprocket_speed", self.max_sprocket_speed),
-            ("max_sprocket_accel", self.max_sprocket_accel),
-        ];
-        for (field, value) in positive {
+        if self.name.chars().count() > MAX_NAME_CHARS {
+            return Err(VehicleError::Invalid {
+                field: "name",
+                value: format!("{} characters", self.name.chars().count()),
+                reason: "must be at most 128 characters",
+            });
+        }
+        for range in &FIELD_RANGES {
+            let value = range.value(self);
             if !value.is_finite() {
-                return Err(invalid(field, value, "must be a finite number"));
+                return Err(invalid(range.field, value, "must be a finite number"));
             }
-            if value <= 0.0 {
-                return Err(invalid(field, value, "must be greater than zero"));
+            if !(range.min..=range.max).contains(&value) {
+                return Err(invalid(range.field, value, range.allowed));
             }
         }
         if self.axles == 0 {

@@ -7,6 +7,9 @@
 //! - `timing.rs`: runs between stops, curvature steps, the sprocket constraints, pivots.
 //! - `trajectory.rs`: the timed path; [`Trajectory::reference`] at any `t`.
 //! - [`sprocket`]: sampled sprocket speeds, torques, power and energy.
+//! - [`Stop`]: the deadline and cancel flag that bound the work of timing one path; with
+//!   [`ProfileConfig::max_samples`] they keep a request's time and memory bounded whatever the
+//!   vehicle's limits make the duration.
 //! - `command.rs`: body `(v, w)` to sprocket speeds through the inverse turning model
 //!   ([`body_to_sprockets`]).
 //!
@@ -14,12 +17,14 @@
 
 pub(crate) mod command;
 pub mod sprocket;
+mod stop;
 pub(crate) mod timing;
 pub mod topp;
 pub(crate) mod trajectory;
 
 pub use command::{body_to_sprockets, saturate};
 pub use sprocket::{SprocketProfile, SprocketSample};
+pub use stop::Stop;
 pub use trajectory::{Reference, Trajectory};
 
 use crate::model::{ModelError, TurningModel, Vehicle};
@@ -28,8 +33,13 @@ use std::sync::Arc;
 use thiserror::Error;
 use timing::Limits;
 
+/// The default largest number of samples in one sampled profile or reference (count): at the
+/// default 20 ms period that is 33 minutes of driving, at the shortest period the service
+/// takes (1 ms) 100 s.
+pub const DEFAULT_MAX_SAMPLES: usize = 100_000;
+
 /// Profile settings. Defaults: 10 % reserve, no lateral limit, 2 cm grid, 0.2 m curvature
-/// averaging window, 20 ms samples.
+/// averaging window, 20 ms samples, at most [`DEFAULT_MAX_SAMPLES`] samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProfileConfig {
     /// Fraction of sprocket speed and acceleration left for the tracking controller
@@ -44,6 +54,10 @@ pub struct ProfileConfig {
     pub curvature_window: f64,
     /// Sample period of [`SprocketProfile`] and sampled references (s, > 0).
     pub sample_period: f64,
+    /// Largest number of samples a sampled profile or reference may have (count, >= 2): a
+    /// trajectory longer than `max_samples * sample_period` is refused with
+    /// [`ProfileError::TooManySamples`] before any sample is computed.
+    pub max_samples: usize,
 }
 
 impl Default for ProfileConfig {
@@ -54,6 +68,7 @@ impl Default for ProfileConfig {
             grid_step: 0.02,
             curvature_window: 0.2,
             sample_period: 0.02,
+            max_samples: DEFAULT_MAX_SAMPLES,
         }
     }
 }
@@ -97,6 +112,9 @@ impl ProfileConfig {
                 return bad(field, value, unit);
             }
         }
+        if self.max_samples < 2 {
+            return bad("max_samples", self.max_samples as f64, "must be at least 2");
+        }
         Ok(())
     }
 }
@@ -125,6 +143,34 @@ pub enum ProfileError {
         field: &'static str,
         /// Its value.
         value: f64,
+    },
+    /// Sampling the trajectory at the requested period would take more samples than allowed.
+    #[error(
+        "the trajectory lasts {duration:.3} s: sampled every {period} s that is {samples} \
+         samples, more than the {limit} allowed (use a period of at least {:.3e} s)",
+        duration / (*limit as f64 - 1.0)
+    )]
+    TooManySamples {
+        /// Trajectory duration (s).
+        duration: f64,
+        /// The requested sample period (s).
+        period: f64,
+        /// Samples that period needs (count).
+        samples: f64,
+        /// [`ProfileConfig::max_samples`] (count).
+        limit: usize,
+    },
+    /// The deadline passed while timing.
+    #[error("the deadline passed while {stage} the path")]
+    DeadlineReached {
+        /// What was running: `timing` or `sampling`.
+        stage: &'static str,
+    },
+    /// The cancel flag was set while timing.
+    #[error("cancelled while {stage} the path")]
+    Cancelled {
+        /// What was running: `timing` or `sampling`.
+        stage: &'static str,
     },
     /// The time-optimal speed is zero somewhere inside a run (should not happen).
     #[error("the speed profile stalls {at:.4} m into a run")]
@@ -177,6 +223,12 @@ impl Profiler {
 
     /// The time-optimal trajectory along `path`: rest at start, end, cusps and pivots.
     pub fn trajectory(&self, path: &Path) -> Result<Trajectory, ProfileError> {
+        self.trajectory_until(path, &Stop::default())
+    }
+
+    /// [`Self::trajectory`], stopping with an error at `stop`'s deadline or cancel flag
+    /// (checked between runs of the path).
+    pub fn trajectory_until(&self, path: &Path, stop: &Stop) -> Result<Trajectory, ProfileError> {
         let keep = 1.0 - self.config.reserve;
         let limits = Limits {
             sprocket_speed: keep * self.vehicle.max_sprocket_speed,
@@ -185,7 +237,7 @@ impl Profiler {
             curvature_window: self.config.curvature_window,
             grid_step: self.config.grid_step,
         };
-        let pieces = timing::time_path(path, &self.model, &limits)?;
+        let pieces = timing::time_path(path, &self.model, &limits, stop)?;
         Ok(Trajectory::new(path.clone(), pieces, self.model.clone()))
     }
 
@@ -195,10 +247,52 @@ impl Profiler {
         &self,
         trajectory: &Trajectory,
     ) -> Result<SprocketProfile, ProfileError> {
-        Ok(SprocketProfile::new(
-            trajectory,
-            &self.vehicle,
-            self.config.sample_period,
-        )?)
+        self.sprocket_profile_until(trajectory, &Stop::default())
+    }
+
+    /// [`Self::sprocket_profile`], refusing more than [`ProfileConfig::max_samples`] samples up
+    /// front and stopping at `stop` (checked every few hundred samples).
+    pub fn sprocket_profile_until(
+        &self,
+        trajectory: &Trajectory,
+        stop: &Stop,
+    ) -> Result<SprocketProfile, ProfileError> {
+        self.check_samples(trajectory)?;
+        SprocketProfile::sampled(trajectory, &self.vehicle, self.config.sample_period, stop)
+    }
+
+    /// The trajectory's references every [`ProfileConfig::sample_period`] from 0, plus the
+    /// end; the same sample limit and stop as [`Self::sprocket_profile_until`].
+    pub fn references(
+        &self,
+        trajectory: &Trajectory,
+        stop: &Stop,
+    ) -> Result<Vec<Reference>, ProfileError> {
+        self.check_samples(trajectory)?;
+        let mut out = Vec::new();
+        for (i, t) in
+            trajectory::sample_times(trajectory.duration(), self.config.sample_period).enumerate()
+        {
+            if i % stop::CHECK_EVERY == 0 {
+                stop.check("sampling")?;
+            }
+            out.push(trajectory.reference(t));
+        }
+        Ok(out)
+    }
+
+    /// Refuses a trajectory that needs more than `max_samples` samples at the period.
+    fn check_samples(&self, trajectory: &Trajectory) -> Result<(), ProfileError> {
+        let (duration, period) = (trajectory.duration(), self.config.sample_period);
+        let samples = (duration / period).floor() + 2.0;
+        if samples > self.config.max_samples as f64 {
+            return Err(ProfileError::TooManySamples {
+                duration,
+                period,
+                samples,
+                limit: self.config.max_samples,
+            });
+        }
+        Ok(())
     }
 }

@@ -14,7 +14,9 @@
 //! **Advanced API**: a [`SprocketProfile`] comes from [`crate::Profiler::sprocket_profile`]; the
 //! module is public for the force helper its tests check.
 
+use super::stop::{Stop, CHECK_EVERY};
 use super::trajectory::{sample_times, Trajectory};
+use super::ProfileError;
 use crate::model::physics::Side;
 use crate::model::{ModelError, MwdSolver, PhysicsError, SprocketSpeeds, TurningModel, Vehicle};
 use serde::Serialize;
@@ -62,17 +64,30 @@ impl SprocketProfile {
         trajectory: &Trajectory,
         vehicle: &Vehicle,
         period: f64,
-    ) -> Result<Self, ModelError> {
+    ) -> Result<Self, ProfileError> {
+        Self::sampled(trajectory, vehicle, period, &Stop::default())
+    }
+
+    /// [`Self::new`], stopping at `stop` (checked every few hundred samples).
+    pub(crate) fn sampled(
+        trajectory: &Trajectory,
+        vehicle: &Vehicle,
+        period: f64,
+        stop: &Stop,
+    ) -> Result<Self, ProfileError> {
         let solver = MwdSolver::new(vehicle);
         let mass = vehicle.mass();
         let inertia =
             mass * (vehicle.footprint_length.powi(2) + vehicle.footprint_width.powi(2)) / 12.0;
         let min_ratio = fitted_min_ratio(trajectory.model());
         let mut samples = Vec::new();
-        for t in sample_times(trajectory.duration(), period) {
+        for (i, t) in sample_times(trajectory.duration(), period).enumerate() {
+            if i % CHECK_EVERY == 0 {
+                stop.check("sampling")?;
+            }
             let r = trajectory.reference(t);
             let s = trajectory.sprockets_of(&r)?;
-            let (fl, fr) = track_forces(&solver, s)?;
+            let (fl, fr) = track_forces(&solver, s).map_err(ModelError::from)?;
             let drive = 0.5 * mass * r.dv;
             let turn = inertia * r.dw / vehicle.gauge;
             let torque_l = vehicle.sprocket_radius * (fl + drive - turn);

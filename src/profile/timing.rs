@@ -32,6 +32,7 @@
 //! `s` inside an interval (true for the ideal and fitted models) that bounds the whole interval.
 //! An optional lateral acceleration limit gives `|kappa| u <= a_lat`.
 
+use super::stop::Stop;
 use super::topp::{self, HalfPlane, ToppProblem};
 use super::ProfileError;
 use crate::model::{SprocketSpeeds, TurningModel};
@@ -135,6 +136,7 @@ pub(crate) fn time_path(
     path: &Path,
     model: &TurningModel,
     limits: &Limits,
+    stop: &Stop,
 ) -> Result<Vec<Piece>, ProfileError> {
     let mut pieces = Vec::new();
     let mut current: Vec<usize> = Vec::new();
@@ -143,6 +145,7 @@ pub(crate) fn time_path(
         match seg.shape {
             Shape::Drive { direction, .. } => {
                 if !current.is_empty() && direction != current_dir {
+                    stop.check("timing")?;
                     pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
                     current.clear();
                 }
@@ -150,6 +153,7 @@ pub(crate) fn time_path(
                 current.push(k);
             }
             Shape::Pivot { angle } => {
+                stop.check("timing")?;
                 if !current.is_empty() {
                     pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
                     current.clear();
@@ -159,6 +163,7 @@ pub(crate) fn time_path(
         }
     }
     if !current.is_empty() {
+        stop.check("timing")?;
         pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
     }
     Ok(pieces)

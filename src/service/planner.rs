@@ -13,10 +13,9 @@ use super::state::{MapEntry, ServiceState, VehicleRecord};
 use super::status::{self, FieldViolation};
 use crate::map::PointObstacles;
 use crate::model::{TurningModel, Vehicle};
-use crate::path::PathError;
-use crate::plan::segment::to_path;
-use crate::plan::{PlanError, PlanResult};
-use crate::profile::{ProfileConfig, ProfileError, Profiler, Reference, SprocketProfile};
+use crate::pipeline::{plan_and_time, PipelineError, TimedPlan};
+use crate::plan::PlanError;
+use crate::profile::{ProfileConfig, Profiler};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -52,51 +51,29 @@ struct Bound {
 }
 
 /// What the worker sends back.
-struct Finished {
-    result: Result<PlanResult, PlanError>,
-    /// The timed profile and references, when asked for and the plan succeeded.
-    timed: Option<Result<Timed, TimingError>>,
-    queue_ms: f64,
-    /// The deadline, not the request, set the budget.
-    deadline_cut: bool,
+enum Finished {
+    /// The pipeline ran.
+    Ran {
+        result: Box<Result<TimedPlan, PipelineError>>,
+        queue_ms: f64,
+        /// The deadline, not the request, set the budget.
+        deadline_cut: bool,
+    },
+    /// The call's deadline had passed (less its margin) when a worker took the job.
+    Expired { queue_ms: f64 },
+    /// The call was cancelled before a worker took the job.
+    Cancelled,
 }
 
-/// A plan's time law, sampled.
-struct Timed {
-    profile: SprocketProfile,
-    reference: Vec<Reference>,
-    period: f64,
-}
-
-/// Why a found plan could not be timed.
-#[derive(Debug, thiserror::Error)]
-enum TimingError {
-    /// The segments do not make a path.
-    #[error(transparent)]
-    Path(#[from] PathError),
-    /// The time parameterisation failed.
-    #[error(transparent)]
-    Profile(#[from] ProfileError),
-}
-
-/// Times `result`'s path with the vehicle's limits through `model`, sampled every `period`.
-fn time_plan(
-    result: &PlanResult,
-    model: &Arc<TurningModel>,
-    vehicle: &Vehicle,
-    period: f64,
-) -> Result<Timed, TimingError> {
+/// The profiler of a request that asks for a profile sampled every `period` (s).
+fn profiler(model: &Arc<TurningModel>, vehicle: &Vehicle, period: f64) -> Result<Profiler, Status> {
     let config = ProfileConfig {
         sample_period: period,
         ..ProfileConfig::default()
     };
-    let profiler = Profiler::new(model.clone(), vehicle, config)?;
-    let trajectory = profiler.trajectory(&to_path(&result.segments)?)?;
-    Ok(Timed {
-        profile: profiler.sprocket_profile(&trajectory)?,
-        reference: trajectory.sample(period),
-        period,
-    })
+    // The period and the vehicle are validated with the request: a failure is the server's.
+    Profiler::new(model.clone(), vehicle, config)
+        .map_err(|e| status::status(Code::Internal, "profile_failed", e.to_string()))
 }
 
 /// The call's deadline from its `grpc-timeout` header.
@@ -174,13 +151,21 @@ async fn execute(
     // stops.
     let _ticket = state.in_flight.register(cancel.clone());
     let planner = bound.vehicle.planner(bound.input.model).clone();
+    let profiler = bound
+        .input
+        .profile_period
+        .map(|p| {
+            profiler(
+                bound.vehicle.model(bound.input.model),
+                &bound.vehicle.vehicle,
+                p,
+            )
+        })
+        .transpose()?;
     let (tx, rx) = oneshot::channel::<Finished>();
     let job = {
         let (state, map, obstacles) = (state.clone(), bound.map.clone(), bound.obstacles.clone());
         let planner = planner.clone();
-        let model = bound.vehicle.model(bound.input.model).clone();
-        let vehicle = bound.vehicle.clone();
-        let period = bound.input.profile_period;
         let mut request = bound.input.request.clone();
         move || {
             let queue_ms = received.elapsed().as_secs_f64() * 1e3;
@@ -191,24 +176,29 @@ async fn execute(
                         deadline_cut = b < request.time_budget;
                         request.time_budget = b;
                     }
-                    None => return, // The backstop answers.
+                    None => {
+                        let _ = tx.send(Finished::Expired { queue_ms });
+                        return;
+                    }
                 }
             }
             if cancel.load(Ordering::Relaxed) {
+                let _ = tx.send(Finished::Cancelled);
                 return;
             }
             request.cancel = Some(cancel);
             request.progress = progress;
             let started = Instant::now();
-            let result = planner.plan(&map.handle, obstacles, &request);
+            let result = plan_and_time(
+                &planner,
+                &map.handle,
+                obstacles,
+                &request,
+                profiler.as_ref(),
+            );
             state.metrics.record_planning(started.elapsed());
-            let timed = match (&result, period) {
-                (Ok(r), Some(p)) => Some(time_plan(r, &model, &vehicle.vehicle, p)),
-                _ => None,
-            };
-            let _ = tx.send(Finished {
-                result,
-                timed,
+            let _ = tx.send(Finished::Ran {
+                result: Box::new(result),
                 queue_ms,
                 deadline_cut,
             });
@@ -220,69 +210,96 @@ async fn execute(
         }
         PoolError::Closed => status::status(Code::Unavailable, "shutting_down", e.to_string()),
     })?;
+    let expired = |d: &Deadline| {
+        status::status(
+            Code::DeadlineExceeded,
+            "deadline_exceeded",
+            format!(
+                "the call's deadline ({:.1} ms after it arrived) came before the plan finished",
+                d.at.duration_since(received).as_secs_f64() * 1e3
+            ),
+        )
+    };
     let finished = match deadline {
         Some(d) => match tokio::time::timeout_at(d.backstop().into(), rx).await {
             Ok(r) => r,
-            Err(_) => {
-                return Err(status::status(
-                    Code::DeadlineExceeded,
-                    "deadline_exceeded",
-                    format!(
-                    "the call's deadline ({:.1} ms after it arrived) came before the plan finished",
-                    d.at.duration_since(received).as_secs_f64() * 1e3
-                ),
-                ))
-            }
+            Err(_) => return Err(expired(&d)),
         },
         None => rx.await,
     };
-    let Ok(finished) = finished else {
-        // The job ended without answering: cancelled before it started, or it panicked.
-        return Err(if state.aborted.load(Ordering::Relaxed) {
-            status::status(
-                Code::Unavailable,
-                "shutting_down",
-                "the server is shutting down",
-            )
-        } else {
-            status::status(Code::Internal, "internal", "the planning worker failed")
-        });
+    let by_server = state.aborted.load(Ordering::Relaxed);
+    let shutting_down = || {
+        status::status(
+            Code::Unavailable,
+            "shutting_down",
+            "the server is shutting down",
+        )
     };
-    match &finished.result {
-        Ok(result) => {
+    let (result, queue_ms, deadline_cut) = match finished {
+        Ok(Finished::Ran {
+            result,
+            queue_ms,
+            deadline_cut,
+        }) => (*result, queue_ms, deadline_cut),
+        Ok(Finished::Expired { queue_ms }) => {
+            let d = deadline.expect("only a call with a deadline expires");
+            let mut status = expired(&d);
+            status.metadata_mut().insert(
+                "trackplan-queue-ms",
+                format!("{queue_ms:.1}").parse().expect("ascii"),
+            );
+            return Err(status);
+        }
+        Ok(Finished::Cancelled) if by_server => return Err(shutting_down()),
+        Ok(Finished::Cancelled) => {
+            return Err(status::status(
+                Code::Cancelled,
+                "cancelled",
+                "the call was cancelled before planning started",
+            ))
+        }
+        // The job ended without answering: it panicked.
+        Err(_) if by_server => return Err(shutting_down()),
+        Err(_) => {
+            return Err(status::status(
+                Code::Internal,
+                "internal",
+                "the planning worker failed",
+            ))
+        }
+    };
+    match result {
+        Ok(timed) => {
             let mut response = convert::plan_response(
                 &bound.input,
                 &bound.map,
                 &bound.vehicle,
                 &planner,
-                result,
-                finished.queue_ms,
+                &timed.plan,
+                queue_ms,
             );
-            match finished.timed {
-                None => {}
-                Some(Ok(t)) => {
-                    response.profile = Some(convert::sprocket_profile_msg(&t.profile, t.period));
-                    response.reference = Some(convert::reference_msg(&t.reference));
-                }
-                // The plan is valid, so a failure to time it is the server's, not the caller's.
-                Some(Err(e)) => {
-                    return Err(status::status(
-                        Code::Internal,
-                        "profile_failed",
-                        format!("the plan was found but could not be timed: {e}"),
-                    ))
-                }
+            if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
+                response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
+                response.reference = Some(convert::reference_msg(&t.reference));
             }
             Ok(response)
         }
-        Err(e @ PlanError::Timeout { .. }) if finished.deadline_cut => Err(status::status(
-            Code::DeadlineExceeded,
-            e.code(),
-            format!("{e}: the search budget was cut to fit the call's deadline"),
-        )),
-        Err(e) => Err(status::from_plan_error(
-            e,
-            state.aborted.load(Ordering::Relaxed),
+        Err(PipelineError::Plan(e @ PlanError::Timeout { .. })) if deadline_cut => {
+            Err(status::status(
+                Code::DeadlineExceeded,
+                e.code(),
+                format!("{e}: the search budget was cut to fit the call's deadline"),
+            ))
+        }
+        Err(PipelineError::Plan(e)) => Err(status::from_plan_error(&e, by_server)),
+        Err(PipelineError::Timing { source, .. }) => {
+            Err(status::from_timing_error(&source, by_server, deadline_cut))
+        }
+        // The plan is valid, so a failure to make its path is the server's, not the caller's.
+        Err(e @ PipelineError::Path(_)) => Err(status::status(
+            Code::Internal,
+            "profile_failed",
+            format!("the plan was found but could not be timed: {e}"),
         )),
     }
 }

@@ -8,6 +8,7 @@
 //! reason from the `trackplan-reason` metadata.
 
 use crate::plan::{PlanError, RequestError};
+use crate::profile::ProfileError;
 use std::collections::HashMap;
 use tonic::metadata::MetadataValue;
 use tonic::{Code, Status};
@@ -103,9 +104,43 @@ pub(crate) fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
         PlanError::InvalidRequest(r) => Some(FieldViolation::new(request_field(r), r.to_string())),
         _ => None,
     };
+    let reason = match e {
+        PlanError::Cancelled { .. } if by_server => "shutting_down",
+        _ => e.code(),
+    };
     match violation {
-        Some(v) => with_details(code, e.code(), e.to_string(), &[v]),
-        None => status(code, e.code(), e.to_string()),
+        Some(v) => with_details(code, reason, e.to_string(), &[v]),
+        None => status(code, reason, e.to_string()),
+    }
+}
+
+/// The status for a plan that was found but not timed. `by_server` as in
+/// [`from_plan_error`]; `deadline_cut` says the call's deadline set the budget.
+pub(crate) fn from_timing_error(e: &ProfileError, by_server: bool, deadline_cut: bool) -> Status {
+    match e {
+        ProfileError::TooManySamples { .. } => with_details(
+            Code::InvalidArgument,
+            "too_many_samples",
+            e.to_string(),
+            &[FieldViolation::new("profile_sample_period", e.to_string())],
+        ),
+        ProfileError::DeadlineReached { .. } => {
+            let why = if deadline_cut {
+                "the budget was cut to fit the call's deadline"
+            } else {
+                "raise time_budget_ms"
+            };
+            status(Code::DeadlineExceeded, "timeout", format!("{e}: {why}"))
+        }
+        ProfileError::Cancelled { .. } if by_server => {
+            status(Code::Unavailable, "shutting_down", e.to_string())
+        }
+        ProfileError::Cancelled { .. } => status(Code::Cancelled, "cancelled", e.to_string()),
+        _ => status(
+            Code::Internal,
+            "profile_failed",
+            format!("the plan was found but could not be timed: {e}"),
+        ),
     }
 }
 
