@@ -47,9 +47,9 @@ pub const FIELD_RANGES: [FieldRange; 9] = [
     }),
     range(
         "contact_length",
-        0.01,
+        1e-4,
         100.0,
-        "must be within [0.01, 100] m",
+        "must be within [0.0001, 100] m",
         |v| v.contact_length,
     ),
     range(
