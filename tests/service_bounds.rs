@@ -45,8 +45,16 @@ async fn absurd_vehicle_limits_and_sample_counts_are_refused_and_leave_the_serve
     let before = rss_bytes();
     let deadline = Duration::from_secs(3);
     for (accel, code, field) in [
-        (1e-6, Code::InvalidArgument, "vehicle.profile.max_sprocket_accel"),
-        (1e-12, Code::InvalidArgument, "vehicle.profile.max_sprocket_accel"),
+        (
+            1e-6,
+            Code::InvalidArgument,
+            "vehicle.profile.max_sprocket_accel",
+        ),
+        (
+            1e-12,
+            Code::InvalidArgument,
+            "vehicle.profile.max_sprocket_accel",
+        ),
         (0.01, Code::InvalidArgument, "profile_sample_period"),
     ] {
         let request = proto::PlanRequest {
@@ -79,7 +87,11 @@ async fn absurd_vehicle_limits_and_sample_counts_are_refused_and_leave_the_serve
         );
     }
     let grown = rss_bytes().saturating_sub(before);
-    assert!(grown < 200 << 20, "resident memory grew by {} MiB", grown >> 20);
+    assert!(
+        grown < 200 << 20,
+        "resident memory grew by {} MiB",
+        grown >> 20
+    );
 }
 
 /// A registered vehicle is checked against the same ranges as an inline one.
@@ -177,4 +189,65 @@ async fn tiny_deadlines_are_deadline_exceeded_never_internal() {
             .collect::<Vec<_>>()
             .join("\n")
     );
+}
+
+/// Slow stream readers: streams with one pose per chunk whose clients read one message and
+/// stop. Chunks are made as the client reads, so each stream holds its plan and a few
+/// chunks, not a million messages.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn slow_stream_readers_hold_a_few_chunks_each() {
+    let server = shared();
+    let mut client = planner(server.addr)
+        .await
+        .max_decoding_message_size(64 << 20);
+    let request = proto::PlanRequest {
+        map_id: "yard".into(),
+        start: Some(support::service::pose(2.0, 2.0, 0.0)),
+        goal: Some(support::service::pose(28.0, 28.0, 0.0)),
+        profile_sample_period: Some(0.001),
+        ..warehouse_request()
+    };
+    // One complete read: how big the whole answer is.
+    let whole = client.plan(request.clone()).await.unwrap().into_inner();
+    let samples = whole.profile.as_ref().unwrap().samples.len();
+    let answer_bytes = prost::Message::encoded_len(&whole);
+    let before = rss_bytes();
+    let mut open = Vec::new();
+    for _ in 0..12 {
+        // A connection each, as separate robots have: unread streams on one connection
+        // would fill its shared flow-control window and stall each other.
+        let mut s = planner(server.addr)
+            .await
+            .plan_stream(proto::PlanStreamRequest {
+                request: Some(request.clone()),
+                poses_per_chunk: 1,
+                progress_interval: Some(prost_types::Duration {
+                    seconds: 3600,
+                    nanos: 0,
+                }),
+            })
+            .await
+            .unwrap()
+            .into_inner();
+        let first = s.message().await.unwrap().unwrap();
+        assert!(matches!(
+            first.event,
+            Some(proto::plan_stream_response::Event::Result(_))
+        ));
+        open.push(s);
+    }
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let grown = rss_bytes().saturating_sub(before);
+    eprintln!(
+        "{samples} samples, {answer_bytes} bytes per answer; 12 stalled streams: {} MiB",
+        grown >> 20
+    );
+    // Each stalled stream may hold its answer (decoded, about 3x its wire size) and a few
+    // chunks; one message per pose, sample and reference would be 60x that.
+    assert!(
+        grown < 12 * 4 * answer_bytes as u64 + (32 << 20),
+        "{} MiB for 12 streams of {answer_bytes} bytes",
+        grown >> 20
+    );
+    drop(open);
 }

@@ -26,6 +26,9 @@ use tonic::{Code, Request, Response, Status};
 /// Default poses per streamed chunk.
 const DEFAULT_POSES_PER_CHUNK: usize = 4096;
 
+/// Messages a stream holds for a slow reader beyond what the transport buffers.
+const STREAM_BUFFER: usize = 4;
+
 /// Default interval between progress messages.
 const DEFAULT_PROGRESS_INTERVAL: Duration = Duration::from_millis(100);
 
@@ -392,7 +395,7 @@ impl proto::planner_server::Planner for PlannerService {
                 "is required",
             )]));
         };
-        let (tx, rx) = mpsc::channel(16);
+        let (tx, rx) = mpsc::channel(STREAM_BUFFER);
         let state = self.state.clone();
         tokio::spawn(async move {
             stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
@@ -510,26 +513,31 @@ async fn stream_plan(
         event: Some(e),
         ..Default::default()
     };
-    let mut messages = Vec::new();
+    // Each chunk is built when the channel has room for it, so a slow reader holds the
+    // plan and a few chunks, whatever the chunk size.
     for (i, part) in poses.chunks(chunk).enumerate() {
-        messages.push(event(Event::Poses(proto::PoseChunk {
+        let message = event(Event::Poses(proto::PoseChunk {
             offset: (i * chunk) as u64,
             poses: part.to_vec(),
-        })));
+        }));
+        if tx.send(Ok(message)).await.is_err() {
+            return;
+        }
     }
     for (i, part) in samples.chunks(chunk).enumerate() {
-        messages.push(event(Event::ProfileSamples(proto::ProfileChunk {
+        let message = event(Event::ProfileSamples(proto::ProfileChunk {
             offset: (i * chunk) as u64,
             samples: part.to_vec(),
-        })));
+        }));
+        if tx.send(Ok(message)).await.is_err() {
+            return;
+        }
     }
     for (i, part) in references.chunks(chunk).enumerate() {
-        messages.push(event(Event::ReferenceSamples(proto::ReferenceChunk {
+        let message = event(Event::ReferenceSamples(proto::ReferenceChunk {
             offset: (i * chunk) as u64,
             samples: part.to_vec(),
-        })));
-    }
-    for message in messages {
+        }));
         if tx.send(Ok(message)).await.is_err() {
             return;
         }

@@ -49,6 +49,9 @@ pub enum ServiceError {
     Task(String),
 }
 
+/// How long the shutdown waits for the planning workers after the transport has closed.
+const WORKER_JOIN_LIMIT: Duration = Duration::from_secs(1);
+
 /// The gRPC names of the trackplan services.
 pub(crate) fn service_names() -> [&'static str; 4] {
     [
@@ -97,8 +100,15 @@ impl RunningServer {
             .await
             .map_err(|e| ServiceError::Task(e.to_string()))?;
         let state = self.state.clone();
-        // Joining the workers blocks; every plan has been answered or cancelled by now.
-        let _ = tokio::task::spawn_blocking(move || state.pool.shutdown()).await;
+        // Every plan has been answered or cancelled by now and stops within milliseconds of
+        // its cancel flag; a worker that does not (a fault) must not keep the process alive.
+        let join = tokio::task::spawn_blocking(move || state.pool.shutdown());
+        if tokio::time::timeout(WORKER_JOIN_LIMIT, join).await.is_err() {
+            tracing::error!(
+                busy = self.state.pool.busy(),
+                "planning workers did not stop after the grace period; exiting without them"
+            );
+        }
         result
     }
 }
