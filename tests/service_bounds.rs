@@ -43,7 +43,8 @@ async fn absurd_vehicle_limits_and_sample_counts_are_refused_and_leave_the_serve
     let server = shared();
     let mut client = planner(server.addr).await;
     let before = rss_bytes();
-    let deadline = Duration::from_secs(3);
+    // Long enough for the slowest accepted profile's planners to be built on a loaded machine.
+    let deadline = Duration::from_secs(10);
     for (accel, code, field) in [
         (
             1e-6,
@@ -142,11 +143,22 @@ async fn vehicles_put_refuses_the_same_absurd_limits() {
 }
 
 /// A client deadline too short to plan in is the client's DEADLINE_EXCEEDED (or, rarely, a
-/// plan), never the server's INTERNAL, on Plan and on PlanStream.
+/// plan), never the server's INTERNAL, on Plan and on PlanStream. (tonic's client may give up
+/// first: its own timer answers CANCELLED "Timeout expired" without the server's word.)
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn tiny_deadlines_are_deadline_exceeded_never_internal() {
     let server = shared();
     let mut client = planner(server.addr).await;
+    let expired = |e: &tonic::Status, ms: u64| {
+        let by_client = e.code() == Code::Cancelled && e.message() == "Timeout expired";
+        // Abandoned calls leave their jobs queued until a worker drops them: a burst of them
+        // may fill the queue, which is the documented overload answer.
+        let overloaded = e.code() == Code::ResourceExhausted;
+        assert!(
+            e.code() == Code::DeadlineExceeded || by_client || overloaded,
+            "{ms} ms: {e:?}"
+        );
+    };
     for ms in 1..=5u64 {
         for _ in 0..10 {
             let timeout = Duration::from_millis(ms);
@@ -155,14 +167,14 @@ async fn tiny_deadlines_are_deadline_exceeded_never_internal() {
                 .await
             {
                 Ok(_) => {}
-                Err(e) => assert_eq!(e.code(), Code::DeadlineExceeded, "{ms} ms: {e:?}"),
+                Err(e) => expired(&e, ms),
             }
             let stream = proto::PlanStreamRequest {
                 request: Some(warehouse_request()),
                 ..Default::default()
             };
             match client.plan_stream(with_timeout(stream, timeout)).await {
-                Err(e) => assert_eq!(e.code(), Code::DeadlineExceeded, "{ms} ms: {e:?}"),
+                Err(e) => expired(&e, ms),
                 Ok(s) => {
                     let mut s = s.into_inner();
                     loop {
@@ -170,7 +182,7 @@ async fn tiny_deadlines_are_deadline_exceeded_never_internal() {
                             Ok(Some(_)) => {}
                             Ok(None) => break,
                             Err(e) => {
-                                assert_eq!(e.code(), Code::DeadlineExceeded, "{ms} ms: {e:?}");
+                                expired(&e, ms);
                                 break;
                             }
                         }
@@ -205,6 +217,10 @@ async fn slow_stream_readers_hold_a_few_chunks_each() {
         start: Some(support::service::pose(2.0, 2.0, 0.0)),
         goal: Some(support::service::pose(28.0, 28.0, 0.0)),
         profile_sample_period: Some(0.001),
+        time_budget: Some(prost_types::Duration {
+            seconds: 10,
+            nanos: 0,
+        }),
         ..warehouse_request()
     };
     // One complete read: how big the whole answer is.
@@ -250,4 +266,148 @@ async fn slow_stream_readers_hold_a_few_chunks_each() {
         grown >> 20
     );
     drop(open);
+}
+
+fn free_grid(width: u32, height: u32) -> proto::OccupancyGrid {
+    proto::OccupancyGrid {
+        width,
+        height,
+        resolution: 0.1,
+        origin: Some(proto::Point2D { x: 0.0, y: 0.0 }),
+        cells: vec![0u8; (width * height) as usize],
+        unknown_is_free: false,
+    }
+}
+
+fn map_put(id: &str, grid: proto::OccupancyGrid) -> proto::MapsPutRequest {
+    proto::MapsPutRequest {
+        map_id: id.into(),
+        grid: Some(grid),
+        if_version: None,
+    }
+}
+
+/// Map count, map cells and vehicle count are quotas: a put beyond one is
+/// RESOURCE_EXHAUSTED naming it, an overwrite within them is fine, and ids that would name
+/// `.`, `..` or hidden files are refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn puts_beyond_a_quota_are_resource_exhausted_naming_it() {
+    use proto::maps_client::MapsClient;
+    use proto::vehicles_client::VehiclesClient;
+    use support::service::{config, TestServer};
+    let probe = TestServer::start(config());
+    let loaded = probe.state.maps();
+    let cells: u64 = loaded
+        .iter()
+        .map(|m| m.handle.grid().width() as u64 * m.handle.grid().height() as u64)
+        .sum();
+    let (maps_now, vehicles_now) = (loaded.len(), probe.state.vehicle_records().len());
+    drop(probe);
+    let server = TestServer::start(trackplan::service::ServiceConfig {
+        max_maps: maps_now + 1,
+        max_map_cells: cells + 20_000,
+        max_vehicles: vehicles_now + 1,
+        ..config()
+    });
+    let channel = support::service::channel(server.addr).await;
+    let mut maps = MapsClient::new(channel.clone());
+    maps.put(map_put("a", free_grid(100, 100))).await.unwrap();
+    let quota = |e: &tonic::Status| {
+        e.metadata()
+            .get("trackplan-quota")
+            .map(|v| v.to_str().unwrap().to_string())
+    };
+    let e = maps.put(map_put("b", free_grid(10, 10))).await.unwrap_err();
+    assert_eq!(e.code(), Code::ResourceExhausted, "{e:?}");
+    assert_eq!(quota(&e).as_deref(), Some("max_maps"), "{e:?}");
+    maps.put(map_put("a", free_grid(100, 150))).await.unwrap();
+    let e = maps
+        .put(map_put("a", free_grid(200, 200)))
+        .await
+        .unwrap_err();
+    assert_eq!(quota(&e).as_deref(), Some("max_map_cells"), "{e:?}");
+    for id in [".", "..", ".hidden"] {
+        let e = maps.put(map_put(id, free_grid(10, 10))).await.unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{id}: {e:?}");
+    }
+    let mut vehicles = VehiclesClient::new(channel);
+    let put = |id: &str| proto::VehiclesPutRequest {
+        vehicle_id: id.into(),
+        profile: Some(profile_msg(&Vehicle::default())),
+    };
+    vehicles.put(put("one")).await.unwrap();
+    let e = vehicles.put(put("two")).await.unwrap_err();
+    assert_eq!(quota(&e).as_deref(), Some("max_vehicles"), "{e:?}");
+    vehicles.put(put("one")).await.unwrap();
+}
+
+/// Echoed caller text is cut to 128 characters: a 10,000-character id gives a short message
+/// that a default grpcio client can receive.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn long_ids_are_cut_in_messages() {
+    let server = shared();
+    let mut client = planner(server.addr).await;
+    let request = proto::PlanRequest {
+        map_id: "m".repeat(10_000),
+        ..warehouse_request()
+    };
+    let e = client.plan(request).await.unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert!(e.message().len() < 600, "{} bytes", e.message().len());
+    assert!(e.message().contains('…'), "{}", e.message());
+    assert_eq!(
+        trackplan::service::status::shown("a\nb\u{1b}[31m"),
+        "a\\nb\\u{1b}[31m"
+    );
+}
+
+/// Set-up work (here inline vehicles never seen before) waits in a bounded queue on its own
+/// thread: beyond it calls are refused at once with RESOURCE_EXHAUSTED, and ordinary plans
+/// keep their usual latency meanwhile.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn inline_vehicle_builds_are_admitted_through_a_bounded_queue() {
+    use support::service::{config, TestServer};
+    let server = TestServer::start(trackplan::service::ServiceConfig {
+        setup_queue: 1,
+        ..config()
+    });
+    let mut calls = Vec::new();
+    for i in 0..6 {
+        let addr = server.addr;
+        calls.push(tokio::spawn(async move {
+            let request = proto::PlanRequest {
+                vehicle: inline(proto::VehicleProfile {
+                    name: format!("distinct {i}"),
+                    weight: 600.0 + i as f64,
+                    ..profile_msg(&Vehicle::default())
+                }),
+                ..warehouse_request()
+            };
+            planner(addr).await.plan(request).await
+        }));
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let mut client = planner(server.addr).await;
+    let sent = Instant::now();
+    client.plan(warehouse_request()).await.unwrap();
+    let ordinary = sent.elapsed();
+    let mut refused = 0;
+    for c in calls {
+        match c.await.unwrap() {
+            Ok(_) => {}
+            Err(e) => {
+                assert_eq!(e.code(), Code::ResourceExhausted, "{e:?}");
+                assert_eq!(
+                    support::service::reason(&e).as_deref(),
+                    Some("setup_overloaded")
+                );
+                refused += 1;
+            }
+        }
+    }
+    // One builds, one waits, the other four are refused.
+    assert!(refused >= 3, "{refused} refused");
+    // One build on one core leaves the other to planning (with every build at once, plans
+    // took seconds).
+    assert!(ordinary < Duration::from_millis(1000), "{ordinary:?}");
 }

@@ -38,6 +38,16 @@ pub struct ServiceConfig {
     pub max_obstacle_points: usize,
     /// Inline vehicle profiles whose planners are kept.
     pub inline_vehicle_cache: usize,
+    /// Set-up jobs (inline vehicle builds, `Fit`, `Maps.Put` and `Vehicles.Put` preparation)
+    /// that may wait for the one set-up worker; one more is refused with RESOURCE_EXHAUSTED.
+    pub setup_queue: usize,
+    /// Most maps served at once; a `Maps.Put` of a new id beyond it is RESOURCE_EXHAUSTED.
+    pub max_maps: usize,
+    /// Most map cells served at once, over all maps (count; about 5 bytes each once
+    /// prepared); a `Maps.Put` beyond it is RESOURCE_EXHAUSTED.
+    pub max_map_cells: u64,
+    /// Most vehicles registered at once (the built-in one included).
+    pub max_vehicles: usize,
     /// After a shutdown signal: how long health reports NOT_SERVING, and new calls are
     /// refused with UNAVAILABLE, before the listener closes (ms), so load balancers notice.
     pub drain_delay_ms: u64,
@@ -64,6 +74,10 @@ impl Default for ServiceConfig {
             max_response_bytes: 64 << 20,
             max_obstacle_points: 100_000,
             inline_vehicle_cache: 8,
+            setup_queue: 4,
+            max_maps: 64,
+            max_map_cells: 200_000_000,
+            max_vehicles: 64,
             drain_delay_ms: 500,
             grace_period_ms: 10_000,
             metrics_addr: None,
@@ -192,6 +206,30 @@ impl ServiceConfig {
             "inline_vehicle_cache",
             self.inline_vehicle_cache.to_string(),
             "1 to 1024",
+        )?;
+        check(
+            self.setup_queue <= 1024,
+            "setup_queue",
+            self.setup_queue.to_string(),
+            "0 to 1024",
+        )?;
+        check(
+            (1..=100_000).contains(&self.max_maps),
+            "max_maps",
+            self.max_maps.to_string(),
+            "1 to 100000",
+        )?;
+        check(
+            (1..=1 << 40).contains(&self.max_map_cells),
+            "max_map_cells",
+            self.max_map_cells.to_string(),
+            "1 to 2^40",
+        )?;
+        check(
+            (1..=100_000).contains(&self.max_vehicles),
+            "max_vehicles",
+            self.max_vehicles.to_string(),
+            "1 to 100000",
         )?;
         check(
             self.drain_delay_ms <= 600_000,

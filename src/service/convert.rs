@@ -95,10 +95,12 @@ fn pose(p: Option<&proto::Pose2D>, field: &str, out: &mut Vec<FieldViolation>) -
     Pose2::new(p.x, p.y, p.yaw)
 }
 
-/// A map id or vehicle id: 1 to 64 characters of `[A-Za-z0-9_.-]`.
+/// A map id or vehicle id: 1 to 64 characters of `[A-Za-z0-9_.-]`, not starting with `.`
+/// (ids name files in the served directories: no `.`, `..` or hidden files).
 pub(crate) fn check_id(id: &str, field: &str) -> Result<(), FieldViolation> {
     let ok = !id.is_empty()
         && id.len() <= 64
+        && !id.starts_with('.')
         && id
             .bytes()
             .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'-'));
@@ -107,7 +109,10 @@ pub(crate) fn check_id(id: &str, field: &str) -> Result<(), FieldViolation> {
     } else {
         Err(FieldViolation::new(
             field,
-            format!("must be 1 to 64 characters of A-Z a-z 0-9 _ . -, got {id:?}"),
+            format!(
+                "must be 1 to 64 characters of A-Z a-z 0-9 _ . -, not starting with `.`, got \"{}\"",
+                super::status::shown(id)
+            ),
         ))
     }
 }
@@ -121,7 +126,10 @@ pub(crate) fn parse_version(s: &str, field: &str) -> Result<u64, FieldViolation>
     }
     Err(FieldViolation::new(
         field,
-        format!("must be 16 hexadecimal digits (as Maps.Get reports), got {s:?}"),
+        format!(
+            "must be 16 hexadecimal digits (as Maps.Get reports), got \"{}\"",
+            super::status::shown(s)
+        ),
     ))
 }
 

@@ -2,7 +2,7 @@
 
 use super::convert;
 use super::proto;
-use super::state::ServiceState;
+use super::state::{PutError, ServiceState};
 use super::status::{self, FieldViolation};
 use crate::map::MapHandle;
 use std::sync::Arc;
@@ -110,20 +110,27 @@ impl proto::maps_server::Maps for MapsService {
         // The distance transform and planner grids take tens of milliseconds on large maps.
         let state = self.state.clone();
         let id = r.map_id.clone();
-        let stored = tokio::task::spawn_blocking(move || {
-            state.put_map(&id, MapHandle::new(grid), if_version)
-        })
-        .await
-        .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?;
-        let entry = stored.map_err(|current| {
-            status::status(
+        let stored = self
+            .state
+            .setup
+            .run(move || state.put_map(&id, MapHandle::new(grid), if_version))
+            .await
+            .map_err(status::setup_refused)?;
+        let entry = stored.map_err(|e| match e {
+            PutError::VersionMismatch(current) => status::status(
                 Code::FailedPrecondition,
                 "map_version_mismatch",
                 match current {
                     Some(v) => format!("map `{}` is at version {v:016x}", r.map_id),
                     None => format!("map `{}` does not exist", r.map_id),
                 },
-            )
+            ),
+            PutError::Quota {
+                quota,
+                limit,
+                requested,
+            } => status::quota_exceeded(quota, limit, requested),
+            PutError::State(e) => status::status(Code::Internal, "internal", e.to_string()),
         })?;
         let prepare_ms = started.elapsed().as_secs_f64() * 1e3;
         tracing::info!(map = %entry.id, version = %entry.version_hex(), prepare_ms, "map put");

@@ -115,15 +115,22 @@ async fn bind(state: &Arc<ServiceState>, input: PlanInput) -> Result<Bound, Stat
                 format!("no vehicle `{id}` on this server (see Vehicles.List)"),
             )
         })?,
-        VehicleChoice::Inline(v) => {
-            let (state, v) = (state.clone(), (**v).clone());
-            tokio::task::spawn_blocking(move || state.inline_vehicle(v))
-                .await
-                .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?
-                .map_err(|e| {
-                    status::invalid(&[FieldViolation::new("vehicle.profile", e.to_string())])
-                })?
-        }
+        VehicleChoice::Inline(v) => match state.cached_inline_vehicle(v) {
+            Some(record) => record,
+            // Building the planners takes a fraction of a second: the set-up worker does it,
+            // and a full set-up queue refuses the call before any of that work starts.
+            None => {
+                let (state2, v) = (state.clone(), (**v).clone());
+                state
+                    .setup
+                    .run(move || state2.inline_vehicle(v))
+                    .await
+                    .map_err(status::setup_refused)?
+                    .map_err(|e| {
+                        status::invalid(&[FieldViolation::new("vehicle.profile", e.to_string())])
+                    })?
+            }
+        },
     };
     let obstacles = if input.obstacles.is_empty() {
         None
@@ -212,6 +219,7 @@ async fn execute(
             status::status(Code::ResourceExhausted, "overloaded", e.to_string())
         }
         PoolError::Closed => status::status(Code::Unavailable, "shutting_down", e.to_string()),
+        PoolError::Lost => status::status(Code::Internal, "internal", e.to_string()),
     })?;
     let expired = |d: &Deadline| {
         status::status(
@@ -352,8 +360,8 @@ fn finish_call(
         .unwrap_or_else(|| "ok".to_string());
     tracing::info!(
         method,
-        request_id = %message.request_id,
-        map = %message.map_id,
+        request_id = %status::shown(&message.request_id),
+        map = %status::shown(&message.map_id),
         outcome = %reason,
         code = ?code,
         planning_ms,

@@ -30,6 +30,9 @@ pub enum PoolError {
     /// The pool is shutting down.
     #[error("the planning pool is shut down")]
     Closed,
+    /// The job ended without a value (it panicked).
+    #[error("the worker failed")]
+    Lost,
 }
 
 /// Counters shared with the workers.
@@ -54,6 +57,11 @@ pub struct WorkerPool {
 impl WorkerPool {
     /// Starts `workers` (>= 1) threads with room for `queue` waiting jobs.
     pub fn new(workers: usize, queue: usize) -> Self {
+        Self::named("trackplan-plan", workers, queue)
+    }
+
+    /// [`Self::new`] with threads named `{name}-{i}`.
+    pub fn named(name: &str, workers: usize, queue: usize) -> Self {
         let workers = workers.max(1);
         let (sender, receiver) = sync_channel::<Job>(queue);
         let receiver = Arc::new(Mutex::new(receiver));
@@ -63,7 +71,7 @@ impl WorkerPool {
                 let receiver = receiver.clone();
                 let load = load.clone();
                 std::thread::Builder::new()
-                    .name(format!("trackplan-plan-{i}"))
+                    .name(format!("{name}-{i}"))
                     .spawn(move || work(&receiver, &load))
                     .expect("spawning a planning thread")
             })
@@ -116,6 +124,19 @@ impl WorkerPool {
     /// Jobs running now.
     pub fn busy(&self) -> usize {
         self.load.busy.load(Ordering::SeqCst)
+    }
+
+    /// Runs `job` on the pool and waits for its value without blocking the async runtime;
+    /// refused at once when the queue is full. [`PoolError::Lost`] when the job panicked.
+    pub async fn run<T: Send + 'static>(
+        &self,
+        job: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, PoolError> {
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        self.try_submit(move || {
+            let _ = tx.send(job());
+        })?;
+        rx.await.map_err(|_| PoolError::Lost)
     }
 
     /// Stops accepting jobs, lets the queued and running ones finish, and joins the threads.

@@ -102,7 +102,10 @@ impl RunningServer {
         let state = self.state.clone();
         // Every plan has been answered or cancelled by now and stops within milliseconds of
         // its cancel flag; a worker that does not (a fault) must not keep the process alive.
-        let join = tokio::task::spawn_blocking(move || state.pool.shutdown());
+        let join = tokio::task::spawn_blocking(move || {
+            state.setup.shutdown();
+            state.pool.shutdown();
+        });
         if tokio::time::timeout(WORKER_JOIN_LIMIT, join).await.is_err() {
             tracing::error!(
                 busy = self.state.pool.busy(),

@@ -56,29 +56,45 @@ pub struct VehicleRecord {
 }
 
 impl VehicleRecord {
-    /// Builds the planners of every turning model, with their heuristic tables.
+    /// Builds the planners of every turning model, with their heuristic tables, one thread
+    /// per model (for start-up, when nothing else runs).
     pub fn build(id: &str, vehicle: Vehicle) -> Result<Self, StateError> {
+        Self::build_on(id, vehicle, true)
+    }
+
+    /// [`Self::build`] on the calling thread only: what the set-up worker does, so a build
+    /// while serving takes one core and leaves the others to planning.
+    pub fn build_here(id: &str, vehicle: Vehicle) -> Result<Self, StateError> {
+        Self::build_on(id, vehicle, false)
+    }
+
+    fn build_on(id: &str, vehicle: Vehicle, parallel: bool) -> Result<Self, StateError> {
         let coefficients = fit(&vehicle, &FitGrid::default())
             .map_err(|e| StateError::Planner(PlannerError::Model(e.into())))?
             .coefficients;
-        let planners = std::thread::scope(|scope| {
-            let handles: Vec<_> = ModelKind::ALL
+        let one = |kind: ModelKind| -> Result<_, PlannerError> {
+            let planner = Planner::new(&vehicle, kind, PlannerConfig::default())?;
+            planner.warm_up();
+            let model = Arc::new(planner.model().clone());
+            Ok((kind, Arc::new(planner), model))
+        };
+        let planners = if parallel {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = ModelKind::ALL
+                    .iter()
+                    .map(|&kind| scope.spawn(move || one(kind)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("planner build does not panic"))
+                    .collect::<Result<Vec<_>, _>>()
+            })?
+        } else {
+            ModelKind::ALL
                 .iter()
-                .map(|&kind| {
-                    let vehicle = &vehicle;
-                    scope.spawn(move || -> Result<_, PlannerError> {
-                        let planner = Planner::new(vehicle, kind, PlannerConfig::default())?;
-                        planner.warm_up();
-                        let model = Arc::new(planner.model().clone());
-                        Ok((kind, Arc::new(planner), model))
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("planner build does not panic"))
-                .collect::<Result<Vec<_>, _>>()
-        })?;
+                .map(|&kind| one(kind))
+                .collect::<Result<Vec<_>, _>>()?
+        };
         Ok(Self {
             id: id.to_string(),
             vehicle,
@@ -132,6 +148,27 @@ pub enum StateError {
         /// Why.
         message: String,
     },
+}
+
+/// Why a put was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PutError {
+    /// The entry is not at the version the caller named (`None`: there is none).
+    #[error("the map is at version {0:?}, not the one named")]
+    VersionMismatch(Option<u64>),
+    /// A quota of the server's configuration would be exceeded.
+    #[error("quota `{quota}` is {limit}; this put would make it {requested}")]
+    Quota {
+        /// The configuration key.
+        quota: &'static str,
+        /// Its value.
+        limit: u64,
+        /// What the put would make it.
+        requested: u64,
+    },
+    /// Building the entry failed.
+    #[error(transparent)]
+    State(#[from] StateError),
 }
 
 /// The cancel flags of running plans, so a shutdown can stop them.
@@ -209,6 +246,9 @@ pub struct ServiceState {
     inline: Mutex<VecDeque<(Vehicle, Arc<VehicleRecord>)>>,
     /// The planning threads.
     pub pool: WorkerPool,
+    /// The one set-up thread: inline vehicle builds, fits and puts wait here, in a bounded
+    /// queue of their own, so they never take a planning thread.
+    pub setup: WorkerPool,
     /// Running plans.
     pub in_flight: Arc<InFlight>,
     /// Set once a shutdown has begun: new calls are refused with UNAVAILABLE.
@@ -259,12 +299,14 @@ impl ServiceState {
             maps.insert(id.to_string(), Arc::new(entry));
         }
         let pool = WorkerPool::new(config.worker_count(), config.queue);
+        let setup = WorkerPool::named("trackplan-setup", 1, config.setup_queue);
         Ok(Self {
             config,
             maps: RwLock::new(maps),
             vehicles: RwLock::new(vehicles),
             inline: Mutex::new(VecDeque::new()),
             pool,
+            setup,
             in_flight: Arc::new(InFlight::default()),
             draining: AtomicBool::new(false),
             aborted: AtomicBool::new(false),
@@ -292,14 +334,22 @@ impl ServiceState {
     }
 
     /// Prepares `handle` for every vehicle, then stores it under `id` (replacing any map
-    /// there) if the current version is `if_version` (`Some(None)`: only if absent).
-    /// Returns the stored entry, or the current version when the condition fails.
+    /// there) if the current version is `if_version` (`Some(None)`: only if absent) and the
+    /// map quotas allow it.
     pub fn put_map(
         &self,
         id: &str,
         handle: MapHandle,
         if_version: Option<Option<u64>>,
-    ) -> Result<Arc<MapEntry>, Option<u64>> {
+    ) -> Result<Arc<MapEntry>, PutError> {
+        let cells = handle.grid().width() as u64 * handle.grid().height() as u64;
+        // Checked before the expensive preparation, and again under the lock.
+        self.check_map_put(
+            &self.maps.read().unwrap_or_else(|e| e.into_inner()),
+            id,
+            cells,
+            if_version,
+        )?;
         for record in self.vehicle_records() {
             record.prepare(&handle);
         }
@@ -309,14 +359,48 @@ impl ServiceState {
             source: "put".to_string(),
         });
         let mut maps = self.maps.write().unwrap_or_else(|e| e.into_inner());
-        let current = maps.get(id).map(|m| m.handle.version());
-        if let Some(expected) = if_version {
-            if expected != current {
-                return Err(current);
-            }
-        }
+        self.check_map_put(&maps, id, cells, if_version)?;
         maps.insert(id.to_string(), entry.clone());
         Ok(entry)
+    }
+
+    /// Whether a map of `cells` may be stored under `id` now.
+    fn check_map_put(
+        &self,
+        maps: &BTreeMap<String, Arc<MapEntry>>,
+        id: &str,
+        cells: u64,
+        if_version: Option<Option<u64>>,
+    ) -> Result<(), PutError> {
+        let current = maps.get(id);
+        if let Some(expected) = if_version {
+            let version = current.map(|m| m.handle.version());
+            if expected != version {
+                return Err(PutError::VersionMismatch(version));
+            }
+        }
+        if current.is_none() && maps.len() >= self.config.max_maps {
+            return Err(PutError::Quota {
+                quota: "max_maps",
+                limit: self.config.max_maps as u64,
+                requested: maps.len() as u64 + 1,
+            });
+        }
+        let grid_cells =
+            |m: &MapEntry| m.handle.grid().width() as u64 * m.handle.grid().height() as u64;
+        let others: u64 = maps
+            .iter()
+            .filter(|(k, _)| k.as_str() != id)
+            .map(|(_, m)| grid_cells(m))
+            .sum();
+        if others + cells > self.config.max_map_cells {
+            return Err(PutError::Quota {
+                quota: "max_map_cells",
+                limit: self.config.max_map_cells,
+                requested: others + cells,
+            });
+        }
+        Ok(())
     }
 
     /// The vehicle with this id.
@@ -339,41 +423,59 @@ impl ServiceState {
     }
 
     /// Builds planners for `vehicle`, prepares every map for them and stores it under `id`.
-    pub fn put_vehicle(
-        &self,
-        id: &str,
-        vehicle: Vehicle,
-    ) -> Result<Arc<VehicleRecord>, StateError> {
-        let record = Arc::new(VehicleRecord::build(id, vehicle)?);
+    pub fn put_vehicle(&self, id: &str, vehicle: Vehicle) -> Result<Arc<VehicleRecord>, PutError> {
+        self.check_vehicle_put(id)?;
+        let record = Arc::new(VehicleRecord::build_here(id, vehicle).map_err(PutError::State)?);
         for map in self.maps() {
             record.prepare(&map.handle);
         }
-        self.vehicles
-            .write()
-            .unwrap_or_else(|e| e.into_inner())
-            .insert(id.to_string(), record.clone());
+        let mut vehicles = self.vehicles.write().unwrap_or_else(|e| e.into_inner());
+        if !vehicles.contains_key(id) && vehicles.len() >= self.config.max_vehicles {
+            return Err(self.vehicle_quota(vehicles.len()));
+        }
+        vehicles.insert(id.to_string(), record.clone());
         Ok(record)
+    }
+
+    fn check_vehicle_put(&self, id: &str) -> Result<(), PutError> {
+        let vehicles = self.vehicles.read().unwrap_or_else(|e| e.into_inner());
+        if !vehicles.contains_key(id) && vehicles.len() >= self.config.max_vehicles {
+            return Err(self.vehicle_quota(vehicles.len()));
+        }
+        Ok(())
+    }
+
+    fn vehicle_quota(&self, now: usize) -> PutError {
+        PutError::Quota {
+            quota: "max_vehicles",
+            limit: self.config.max_vehicles as u64,
+            requested: now as u64 + 1,
+        }
+    }
+
+    /// The record for a profile sent inline, if it is cached (most recently used first).
+    pub fn cached_inline_vehicle(&self, vehicle: &Vehicle) -> Option<Arc<VehicleRecord>> {
+        let mut cache = self.inline.lock().unwrap_or_else(|e| e.into_inner());
+        let pos = cache.iter().position(|(v, _)| v == vehicle)?;
+        let entry = cache.remove(pos).expect("position is in range");
+        let record = entry.1.clone();
+        cache.push_front(entry);
+        Some(record)
     }
 
     /// The record for a profile sent inline, built (and every map prepared for it) on first
     /// use and kept in a small most-recently-used cache.
     pub fn inline_vehicle(&self, vehicle: Vehicle) -> Result<Arc<VehicleRecord>, StateError> {
-        {
-            let mut cache = self.inline.lock().unwrap_or_else(|e| e.into_inner());
-            if let Some(pos) = cache.iter().position(|(v, _)| *v == vehicle) {
-                let entry = cache.remove(pos).expect("position is in range");
-                let record = entry.1.clone();
-                cache.push_front(entry);
-                return Ok(record);
-            }
+        if let Some(record) = self.cached_inline_vehicle(&vehicle) {
+            return Ok(record);
         }
         let started = Instant::now();
-        let record = Arc::new(VehicleRecord::build("inline", vehicle.clone())?);
+        let record = Arc::new(VehicleRecord::build_here("inline", vehicle.clone())?);
         for map in self.maps() {
             record.prepare(&map.handle);
         }
         tracing::info!(
-            vehicle = %vehicle.name,
+            vehicle = %super::status::shown(&vehicle.name),
             build_ms = started.elapsed().as_secs_f64() * 1e3,
             "built planners for an inline vehicle profile"
         );

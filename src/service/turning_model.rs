@@ -91,9 +91,16 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
             max_speed: or(r.max_speed, default.max_speed),
             step: or(r.step, default.step),
         };
+        let field = if !(grid.min_speed.is_finite() && grid.min_speed > 0.0) {
+            "min_speed"
+        } else if !(grid.max_speed.is_finite() && grid.max_speed > grid.min_speed) {
+            "max_speed"
+        } else {
+            "step"
+        };
         let points = grid
             .points()
-            .map_err(|e| status::invalid(&[FieldViolation::new("step", e.to_string())]))?
+            .map_err(|e| status::invalid(&[FieldViolation::new(field, e.to_string())]))?
             .len();
         if points > MAX_FIT_POINTS {
             return Err(status::invalid(&[FieldViolation::new(
@@ -110,9 +117,12 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
                 ),
             )]));
         }
-        let report = tokio::task::spawn_blocking(move || fit(&vehicle, &grid))
+        let report = self
+            .state
+            .setup
+            .run(move || fit(&vehicle, &grid))
             .await
-            .map_err(internal)?
+            .map_err(status::setup_refused)?
             .map_err(|e| status::invalid(&[FieldViolation::new("vehicle", e.to_string())]))?;
         Ok(Response::new(convert::fit_msg(&report)))
     }

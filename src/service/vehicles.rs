@@ -2,7 +2,7 @@
 
 use super::convert;
 use super::proto;
-use super::state::{ServiceState, DEFAULT_VEHICLE_ID};
+use super::state::{PutError, ServiceState, DEFAULT_VEHICLE_ID};
 use super::status::{self, FieldViolation};
 use std::sync::Arc;
 use tonic::{Code, Request, Response, Status};
@@ -85,10 +85,20 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         // Building planners (turning model, heuristic tables) takes a fraction of a second.
         let state = self.state.clone();
         let id = r.vehicle_id.clone();
-        let record = tokio::task::spawn_blocking(move || state.put_vehicle(&id, vehicle))
+        let record = self
+            .state
+            .setup
+            .run(move || state.put_vehicle(&id, vehicle))
             .await
-            .map_err(|e| status::status(Code::Internal, "internal", e.to_string()))?
-            .map_err(|e| status::invalid(&[FieldViolation::new("profile", e.to_string())]))?;
+            .map_err(status::setup_refused)?
+            .map_err(|e| match e {
+                PutError::Quota {
+                    quota,
+                    limit,
+                    requested,
+                } => status::quota_exceeded(quota, limit, requested),
+                e => status::invalid(&[FieldViolation::new("profile", e.to_string())]),
+            })?;
         tracing::info!(vehicle = %record.id, "vehicle put");
         Ok(Response::new(proto::VehiclesPutResponse {
             vehicle: Some(convert::vehicle_entry(&record)),
