@@ -169,6 +169,59 @@ pub fn reason_of(status: &Status) -> Option<String> {
         .map(str::to_string)
 }
 
+/// The status for a set-up job the set-up pool refused or lost.
+pub(crate) fn setup_refused(e: PoolError) -> Status {
+    match e {
+        PoolError::Full { queue, .. } => status(
+            Code::ResourceExhausted,
+            "setup_overloaded",
+            format!(
+                "the set-up worker is busy and {queue} set-up jobs (vehicle builds, fits, puts) \
+                 are waiting; retry later"
+            ),
+        ),
+        PoolError::Closed => status(Code::Unavailable, "shutting_down", e.to_string()),
+        PoolError::Lost => status(Code::Internal, "internal", "the set-up worker failed"),
+    }
+}
+
+/// The status for a put over a quota: RESOURCE_EXHAUSTED naming the quota.
+pub(crate) fn quota_exceeded(quota: &str, limit: u64, requested: u64) -> Status {
+    let mut s = status(
+        Code::ResourceExhausted,
+        "quota_exceeded",
+        format!(
+            "the server's quota `{quota}` is {limit} and this put would make it {requested} \
+             (see `trackplan serve --help`)"
+        ),
+    );
+    if let Ok(v) = quota.parse() {
+        s.metadata_mut().insert("trackplan-quota", v);
+    }
+    s
+}
+
+/// Longest caller-supplied text echoed in a message, metadata or log (characters).
+pub const MAX_ECHO_CHARS: usize = 128;
+
+/// Caller-supplied text as it may be echoed: control characters escaped (so a newline or
+/// an ANSI escape cannot forge a log line) and cut at [`MAX_ECHO_CHARS`] with an ellipsis.
+pub fn shown(text: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in text.chars().enumerate() {
+        if i == MAX_ECHO_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,57 +282,4 @@ mod tests {
             assert_eq!(violations(&s), vec![(field.to_string(), e.to_string())]);
         }
     }
-}
-
-/// The status for a set-up job the set-up pool refused or lost.
-pub(crate) fn setup_refused(e: PoolError) -> Status {
-    match e {
-        PoolError::Full { queue, .. } => status(
-            Code::ResourceExhausted,
-            "setup_overloaded",
-            format!(
-                "the set-up worker is busy and {queue} set-up jobs (vehicle builds, fits, puts) \
-                 are waiting; retry later"
-            ),
-        ),
-        PoolError::Closed => status(Code::Unavailable, "shutting_down", e.to_string()),
-        PoolError::Lost => status(Code::Internal, "internal", "the set-up worker failed"),
-    }
-}
-
-/// The status for a put over a quota: RESOURCE_EXHAUSTED naming the quota.
-pub(crate) fn quota_exceeded(quota: &str, limit: u64, requested: u64) -> Status {
-    let mut s = status(
-        Code::ResourceExhausted,
-        "quota_exceeded",
-        format!(
-            "the server's quota `{quota}` is {limit} and this put would make it {requested} \
-             (see `trackplan serve --help`)"
-        ),
-    );
-    if let Ok(v) = quota.parse() {
-        s.metadata_mut().insert("trackplan-quota", v);
-    }
-    s
-}
-
-/// Longest caller-supplied text echoed in a message, metadata or log (characters).
-pub const MAX_ECHO_CHARS: usize = 128;
-
-/// Caller-supplied text as it may be echoed: control characters escaped (so a newline or
-/// an ANSI escape cannot forge a log line) and cut at [`MAX_ECHO_CHARS`] with an ellipsis.
-pub fn shown(text: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in text.chars().enumerate() {
-        if i == MAX_ECHO_CHARS {
-            out.push('…');
-            break;
-        }
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    out
 }
