@@ -411,3 +411,83 @@ async fn inline_vehicle_builds_are_admitted_through_a_bounded_queue() {
     // took seconds).
     assert!(ordinary < Duration::from_millis(1000), "{ordinary:?}");
 }
+
+/// Two servers on one maps directory, as replicas on a shared volume: a put on one is
+/// written to the directory before it answers and planned on by the other within 2 s; an
+/// overwrite of a shipped map survives a restart, and a map whose files are removed stops
+/// being served.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn puts_are_durable_and_replicas_on_one_directory_converge() {
+    use proto::maps_client::MapsClient;
+    use support::service::{config, maps_copy, TestServer};
+    let dir = maps_copy();
+    let shared_dir = |_: ()| trackplan::service::ServiceConfig {
+        maps_dir: dir.clone(),
+        reload_interval_ms: 200,
+        ..config()
+    };
+    let a = TestServer::start(shared_dir(()));
+    let b = TestServer::start(shared_dir(()));
+    let mut maps_a = MapsClient::new(support::service::channel(a.addr).await);
+    let mut grid = free_grid(200, 100);
+    for j in 40..60 {
+        for i in 90..110 {
+            grid.cells[j * 200 + i] = 1;
+        }
+    }
+    let put = maps_a
+        .put(map_put("fresh", grid.clone()))
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(dir.join("fresh.yaml").is_file() && dir.join("fresh.pgm").is_file());
+    let version = put.info.unwrap().version;
+    let plan_on = |addr| async move {
+        let request = proto::PlanRequest {
+            map_id: "fresh".into(),
+            start: Some(support::service::pose(2.0, 5.0, 0.0)),
+            goal: Some(support::service::pose(18.0, 5.0, 0.0)),
+            ..Default::default()
+        };
+        planner(addr).await.plan(request).await
+    };
+    let started = Instant::now();
+    let seen = loop {
+        match plan_on(b.addr).await {
+            Ok(r) => break r.into_inner(),
+            Err(e) if started.elapsed() < Duration::from_secs(2) => {
+                assert_eq!(e.code(), Code::NotFound, "{e:?}");
+                tokio::time::sleep(Duration::from_millis(50)).await;
+            }
+            Err(e) => panic!("not served by the other replica after 2 s: {e:?}"),
+        }
+    };
+    assert_eq!(
+        seen.map_version, version,
+        "the same content, so the same version"
+    );
+    // The block in the middle is kept: the path goes round it.
+    assert!(seen.stats.unwrap().length > 16.0);
+
+    // Overwrite a shipped map, restart, and it is still the new one.
+    maps_a
+        .put(map_put("warehouse", free_grid(50, 50)))
+        .await
+        .unwrap();
+    drop((a, b));
+    let c = TestServer::start(shared_dir(()));
+    let w = c.state.map("warehouse").unwrap();
+    assert_eq!(
+        (w.handle.grid().width(), w.handle.grid().height()),
+        (50, 50)
+    );
+    assert!(c.state.map("fresh").is_some());
+    // Files removed from the directory: no longer served.
+    std::fs::remove_file(dir.join("fresh.yaml")).unwrap();
+    std::fs::remove_file(dir.join("fresh.pgm")).unwrap();
+    assert!(support::service::wait_until(Duration::from_secs(2), || c
+        .state
+        .map("fresh")
+        .is_none()));
+    let _ = std::fs::remove_dir_all(&dir);
+}

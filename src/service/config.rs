@@ -48,6 +48,9 @@ pub struct ServiceConfig {
     pub max_map_cells: u64,
     /// Most vehicles registered at once (the built-in one included).
     pub max_vehicles: usize,
+    /// How often the maps and vehicles directories are looked at for entries other replicas
+    /// (or people) wrote, changed or removed (ms; 0: never).
+    pub reload_interval_ms: u64,
     /// After a shutdown signal: how long health reports NOT_SERVING, and new calls are
     /// refused with UNAVAILABLE, before the listener closes (ms), so load balancers notice.
     pub drain_delay_ms: u64,
@@ -78,6 +81,7 @@ impl Default for ServiceConfig {
             max_maps: 64,
             max_map_cells: 200_000_000,
             max_vehicles: 64,
+            reload_interval_ms: 1000,
             drain_delay_ms: 500,
             grace_period_ms: 10_000,
             metrics_addr: None,
@@ -230,6 +234,12 @@ impl ServiceConfig {
             "max_vehicles",
             self.max_vehicles.to_string(),
             "1 to 100000",
+        )?;
+        check(
+            self.reload_interval_ms <= 3_600_000,
+            "reload_interval_ms",
+            self.reload_interval_ms.to_string(),
+            "0 (never) to 3600000 ms",
         )?;
         check(
             self.drain_delay_ms <= 600_000,

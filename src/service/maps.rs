@@ -4,6 +4,7 @@ use super::convert;
 use super::proto;
 use super::state::{PutError, ServiceState};
 use super::status::{self, FieldViolation};
+use super::store;
 use crate::map::MapHandle;
 use std::sync::Arc;
 use std::time::Instant;
@@ -28,6 +29,25 @@ fn not_found(id: &str) -> Status {
         "map_not_found",
         format!("no map `{id}` on this server (see Maps.List)"),
     )
+}
+
+/// Stores the map, then writes it to the maps directory before the answer; a write that
+/// fails undoes the put, so what is served is what a restart serves.
+fn put_durably(
+    state: &ServiceState,
+    id: &str,
+    grid: crate::map::OccupancyGrid,
+    if_version: Option<Option<u64>>,
+) -> Result<std::sync::Arc<crate::service::state::MapEntry>, PutError> {
+    let before = state.map(id);
+    let entry = state.put_map(id, MapHandle::new(grid), if_version)?;
+    let dir = &state.config.maps_dir;
+    if let Err(e) = store::persist_map(dir, id, entry.handle.grid()) {
+        state.restore_map(id, before);
+        return Err(PutError::NotDurable(e.to_string()));
+    }
+    state.disk.note_map(dir, id);
+    Ok(entry)
 }
 
 #[tonic::async_trait]
@@ -113,7 +133,7 @@ impl proto::maps_server::Maps for MapsService {
         let stored = self
             .state
             .setup
-            .run(move || state.put_map(&id, MapHandle::new(grid), if_version))
+            .run(move || put_durably(&state, &id, grid, if_version))
             .await
             .map_err(status::setup_refused)?;
         let entry = stored.map_err(|e| match e {
@@ -131,6 +151,11 @@ impl proto::maps_server::Maps for MapsService {
                 requested,
             } => status::quota_exceeded(quota, limit, requested),
             PutError::State(e) => status::status(Code::Internal, "internal", e.to_string()),
+            PutError::NotDurable(e) => status::status(
+                Code::Internal,
+                "not_durable",
+                format!("the map could not be written to the maps directory: {e}"),
+            ),
         })?;
         let prepare_ms = started.elapsed().as_secs_f64() * 1e3;
         tracing::info!(map = %entry.id, version = %entry.version_hex(), prepare_ms, "map put");

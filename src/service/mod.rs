@@ -8,6 +8,8 @@
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
 //! - [`pool`], `deadline.rs`: the bounded planning pool and the deadline arithmetic.
 //! - [`metrics`]: Prometheus counters and histograms.
+//! - `store.rs`: durable puts (atomic writes into the served directories) and the poller
+//!   that loads what changes there, so replicas on one directory converge.
 //! - `config.rs` ([`ServiceConfig`]), `server.rs` ([`start`], [`RunningServer`]): the
 //!   settings, and the wiring that starts and stops it all.
 //!
@@ -25,6 +27,7 @@ pub mod proto;
 pub(crate) mod server;
 pub mod state;
 pub mod status;
+pub(crate) mod store;
 pub(crate) mod turning_model;
 pub(crate) mod vehicles;
 

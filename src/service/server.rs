@@ -161,6 +161,10 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
         None => None,
     };
 
+    if state.config.reload_interval_ms > 0 {
+        let interval = Duration::from_millis(state.config.reload_interval_ms);
+        tokio::spawn(super::store::poll(state.clone(), interval, stopped.clone()));
+    }
     let (health, health_service) = tonic_health::server::health_reporter();
     for name in service_names() {
         health

@@ -11,6 +11,7 @@
 use super::config::ServiceConfig;
 use super::metrics::Metrics;
 use super::pool::WorkerPool;
+use super::store::DiskIndex;
 use crate::map::{LoadOptions, MapError, MapHandle, MapRegistry};
 use crate::model::{fit, FitCoefficients, FitGrid, ModelKind, TurningModel, Vehicle, VehicleError};
 use crate::plan::{Planner, PlannerConfig, PlannerError};
@@ -169,6 +170,9 @@ pub enum PutError {
     /// Building the entry failed.
     #[error(transparent)]
     State(#[from] StateError),
+    /// The entry could not be written to the served directory; the put was undone.
+    #[error("cannot write to the served directory: {0}")]
+    NotDurable(String),
 }
 
 /// The cancel flags of running plans, so a shutdown can stop them.
@@ -257,6 +261,8 @@ pub struct ServiceState {
     pub aborted: AtomicBool,
     /// Counters and histograms.
     pub metrics: Metrics,
+    /// What the served directories held when last looked at.
+    pub(crate) disk: DiskIndex,
 }
 
 impl ServiceState {
@@ -298,6 +304,15 @@ impl ServiceState {
             };
             maps.insert(id.to_string(), Arc::new(entry));
         }
+        let disk = DiskIndex::default();
+        for id in maps.keys() {
+            disk.note_map(&config.maps_dir, id);
+        }
+        if let Some(dir) = &config.vehicles_dir {
+            for id in vehicles.keys().filter(|id| *id != DEFAULT_VEHICLE_ID) {
+                disk.note_vehicle(dir, id);
+            }
+        }
         let pool = WorkerPool::new(config.worker_count(), config.queue);
         let setup = WorkerPool::named("trackplan-setup", 1, config.setup_queue);
         Ok(Self {
@@ -311,6 +326,7 @@ impl ServiceState {
             draining: AtomicBool::new(false),
             aborted: AtomicBool::new(false),
             metrics: Metrics::new(),
+            disk,
         })
     }
 
@@ -362,6 +378,24 @@ impl ServiceState {
         self.check_map_put(&maps, id, cells, if_version)?;
         maps.insert(id.to_string(), entry.clone());
         Ok(entry)
+    }
+
+    /// Stops serving map `id` (plans holding it keep their copy).
+    pub fn remove_map(&self, id: &str) -> Option<Arc<MapEntry>> {
+        self.maps
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(id)
+    }
+
+    /// Serves `entry` under `id` again, or nothing when `None` (undoes a put that could
+    /// not be made durable).
+    pub(crate) fn restore_map(&self, id: &str, entry: Option<Arc<MapEntry>>) {
+        let mut maps = self.maps.write().unwrap_or_else(|e| e.into_inner());
+        match entry {
+            Some(e) => maps.insert(id.to_string(), e),
+            None => maps.remove(id),
+        };
     }
 
     /// Whether a map of `cells` may be stored under `id` now.

@@ -88,7 +88,15 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         let record = self
             .state
             .setup
-            .run(move || state.put_vehicle(&id, vehicle))
+            .run(move || {
+                let record = state.put_vehicle(&id, vehicle)?;
+                if let Some(dir) = &state.config.vehicles_dir {
+                    super::store::persist_vehicle(dir, &id, &record.vehicle)
+                        .map_err(|e| PutError::NotDurable(e.to_string()))?;
+                    state.disk.note_vehicle(dir, &id);
+                }
+                Ok(record)
+            })
             .await
             .map_err(status::setup_refused)?
             .map_err(|e| match e {
@@ -97,6 +105,9 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
                     limit,
                     requested,
                 } => status::quota_exceeded(quota, limit, requested),
+                e @ PutError::NotDurable(_) => {
+                    status::status(Code::Internal, "not_durable", e.to_string())
+                }
                 e => status::invalid(&[FieldViolation::new("profile", e.to_string())]),
             })?;
         tracing::info!(vehicle = %record.id, "vehicle put");

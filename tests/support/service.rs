@@ -3,6 +3,8 @@
 
 use super::maps_dir;
 use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use tonic::transport::Channel;
@@ -10,14 +12,34 @@ use trackplan::service::proto;
 use trackplan::service::proto::planner_client::PlannerClient;
 use trackplan::service::{RunningServer, ServiceConfig, ServiceState};
 
-/// A config serving `maps/` on an ephemeral loopback port.
+/// A config serving a fresh copy of `maps/` on an ephemeral loopback port (puts are
+/// written to the served directory, and the shipped one must stay as shipped).
 pub fn config() -> ServiceConfig {
     ServiceConfig {
         listen: SocketAddr::from(([127, 0, 0, 1], 0)),
-        maps_dir: maps_dir(),
+        maps_dir: maps_copy(),
         drain_delay_ms: 0,
         ..ServiceConfig::default()
     }
+}
+
+/// A new directory holding copies of the shipped maps' files.
+pub fn maps_copy() -> PathBuf {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "trackplan-maps-{}-{}",
+        std::process::id(),
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(maps_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e != "md") {
+            std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    dir
 }
 
 /// A running server and the runtime it runs on.

@@ -1,0 +1,218 @@
+//! Durable puts and shared directories.
+//!
+//! `Maps.Put` and `Vehicles.Put` write their entry into the served directory before they
+//! answer, in the formats the server loads (`<id>.yaml` + `<id>.pgm`, `<id>.toml`): each file
+//! goes to a temporary name, is flushed to disk (`fsync`) and renamed over the old one, so a
+//! reader sees the old file or the new one, never a part. A poller looks at the directories
+//! every [`super::ServiceConfig::reload_interval_ms`] and loads what changed there, so replicas
+//! serving one shared directory converge, and a restart serves what was put.
+//!
+//! A file's signature is its name, length and modification time; an entry is reloaded when
+//! the signatures of the files with its stem change, and dropped when they are gone.
+
+use super::state::ServiceState;
+use crate::map::ros::encode_ros;
+use crate::map::{load_map, LoadOptions, MapHandle, OccupancyGrid};
+use crate::model::Vehicle;
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime};
+
+/// Name, length and modification time of each file with one stem, in name order.
+pub(crate) type Signature = Vec<(String, u64, Option<SystemTime>)>;
+
+/// The signatures of the entries that came from, or were written to, the directories.
+#[derive(Debug, Default)]
+pub(crate) struct DiskIndex {
+    maps: Mutex<HashMap<String, Signature>>,
+    vehicles: Mutex<HashMap<String, Signature>>,
+}
+
+/// Map files by stem: `.yaml`, `.yml` and `.map` name a map (a PGM is read through its YAML).
+const MAP_EXTENSIONS: [&str; 3] = ["yaml", "yml", "map"];
+
+impl DiskIndex {
+    /// Records the current signature of map `id` in `dir`.
+    pub(crate) fn note_map(&self, dir: &Path, id: &str) {
+        let sig = signature(dir, id);
+        lock(&self.maps).insert(id.to_string(), sig);
+    }
+
+    /// Records the current signature of vehicle `id` in `dir`.
+    pub(crate) fn note_vehicle(&self, dir: &Path, id: &str) {
+        let sig = signature(dir, id);
+        lock(&self.vehicles).insert(id.to_string(), sig);
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The signature of the files in `dir` whose stem is `id`.
+fn signature(dir: &Path, id: &str) -> Signature {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.file_stem().and_then(|s| s.to_str()) != Some(id) {
+            continue;
+        }
+        if let Ok(meta) = entry.metadata() {
+            if meta.is_file() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                out.push((name, meta.len(), meta.modified().ok()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Writes `data` to `dir/name` atomically: a temporary file, flushed, renamed over.
+fn write_atomic(dir: &Path, name: &str, data: &[u8]) -> std::io::Result<()> {
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let mut file = std::fs::File::create(&tmp)?;
+    file.write_all(data)?;
+    file.sync_all()?;
+    drop(file);
+    std::fs::rename(&tmp, dir.join(name)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    // The rename itself is durable once the directory is flushed.
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Writes map `id` to `dir` as `<id>.pgm` then `<id>.yaml` (the YAML last, so a poller that
+/// sees it finds its image), and removes other map files with the same stem.
+pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io::Result<()> {
+    let files = encode_ros(grid, &format!("{id}.pgm"));
+    write_atomic(dir, &format!("{id}.pgm"), &files.pgm)?;
+    write_atomic(dir, &format!("{id}.yaml"), files.yaml.as_bytes())?;
+    for ext in ["yml", "map"] {
+        let other = dir.join(format!("{id}.{ext}"));
+        if other.exists() {
+            std::fs::remove_file(other)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes vehicle `id` to `dir` as `<id>.toml`.
+pub(crate) fn persist_vehicle(dir: &Path, id: &str, vehicle: &Vehicle) -> std::io::Result<()> {
+    write_atomic(
+        dir,
+        &format!("{id}.toml"),
+        vehicle.to_toml_string().as_bytes(),
+    )
+}
+
+/// Stems of the files in `dir` with one of `extensions`, mapped to one such path.
+fn entries(dir: &Path, extensions: &[&str]) -> BTreeMap<String, std::path::PathBuf> {
+    let mut out = BTreeMap::new();
+    let Ok(list) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for entry in list.flatten() {
+        let path = entry.path();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .map(str::to_string);
+        if let (Some(ext), Some(stem)) = (ext, stem) {
+            if extensions.contains(&ext.as_str()) && !stem.starts_with('.') && path.is_file() {
+                out.insert(stem, path);
+            }
+        }
+    }
+    out
+}
+
+/// Loads what changed in the maps and vehicles directories since the last look.
+fn rescan(state: &Arc<ServiceState>) {
+    let dir = state.config.maps_dir.clone();
+    let options = LoadOptions {
+        unknown_is_free: state.config.unknown_is_free,
+        ..LoadOptions::default()
+    };
+    let on_disk = entries(&dir, &MAP_EXTENSIONS);
+    for (id, path) in &on_disk {
+        let sig = signature(&dir, id);
+        if lock(&state.disk.maps).get(id) == Some(&sig) {
+            continue;
+        }
+        match load_map(path, &options) {
+            Ok(grid) => match state.put_map(id, MapHandle::new(grid), None) {
+                Ok(entry) => {
+                    tracing::info!(map = %id, version = %entry.version_hex(), "map reloaded from disk")
+                }
+                Err(e) => tracing::warn!(map = %id, error = %e, "map on disk not served"),
+            },
+            // A half-copied file from elsewhere: try again at the next look.
+            Err(e) => {
+                tracing::warn!(map = %id, error = %e, "map on disk does not load");
+                continue;
+            }
+        }
+        lock(&state.disk.maps).insert(id.clone(), sig);
+    }
+    let gone: Vec<String> = lock(&state.disk.maps)
+        .keys()
+        .filter(|id| !on_disk.contains_key(*id))
+        .cloned()
+        .collect();
+    for id in gone {
+        state.remove_map(&id);
+        lock(&state.disk.maps).remove(&id);
+        tracing::info!(map = %id, "map removed from disk: no longer served");
+    }
+    let Some(dir) = state.config.vehicles_dir.clone() else {
+        return;
+    };
+    for (id, path) in entries(&dir, &["toml"]) {
+        let sig = signature(&dir, &id);
+        if lock(&state.disk.vehicles).get(&id) == Some(&sig) || id == super::DEFAULT_VEHICLE_ID {
+            continue;
+        }
+        match Vehicle::from_file(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|v| state.put_vehicle(&id, v).map_err(|e| e.to_string()))
+        {
+            Ok(_) => tracing::info!(vehicle = %id, "vehicle reloaded from disk"),
+            Err(e) => {
+                tracing::warn!(vehicle = %id, error = %e, "vehicle on disk not served");
+                continue;
+            }
+        }
+        lock(&state.disk.vehicles).insert(id, sig);
+    }
+}
+
+/// Looks at the directories every `interval` until `stopped` turns true; the loading runs on
+/// the set-up worker, so it waits its turn like any put.
+pub(crate) async fn poll(
+    state: Arc<ServiceState>,
+    interval: Duration,
+    mut stopped: tokio::sync::watch::Receiver<bool>,
+) {
+    loop {
+        tokio::select! {
+            _ = tokio::time::sleep(interval) => {}
+            _ = stopped.wait_for(|s| *s) => return,
+        }
+        let s = state.clone();
+        // A full set-up queue: look again next time.
+        let _ = state.setup.run(move || rescan(&s)).await;
+    }
+}
