@@ -10,9 +10,11 @@ RUN cargo build --release --locked --bin trackplan
 
 FROM debian:bookworm-slim
 COPY --from=build /src/target/release/trackplan /usr/local/bin/trackplan
-COPY maps /srv/trackplan/maps
+COPY --chown=65532:65532 maps /srv/trackplan/maps
+COPY --chown=65532:65532 vehicles /srv/trackplan/vehicles
 WORKDIR /srv/trackplan
-# An unprivileged user; the service writes nothing to disk.
+# An unprivileged user; it writes only what Maps.Put and Vehicles.Put store into the served
+# directories.
 USER 65532:65532
 EXPOSE 50051 9090
 # Listen on every interface inside the container; the orchestrator decides who can reach it.

@@ -1,8 +1,9 @@
 # trackplan on Kubernetes: replicas behind a headless Service (gRPC keeps one HTTP/2
 # connection per client, so balance per request on the client side — grpc round_robin over
 # the Service's DNS records — or put a proxy such as Envoy in front), gRPC health probes,
-# maps from a read-only shared volume, and a grace period longer than the server's own
-# drain delay plus grace period.
+# maps and vehicles on one shared read-write volume (a put on one replica is written there
+# and loaded by the others within the reload interval), and a grace period longer than the
+# server's own drain delay plus grace period.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -44,10 +45,11 @@ spec:
             periodSeconds: 1
             failureThreshold: 60
           volumeMounts:
-            - {name: maps, mountPath: /srv/trackplan/maps, readOnly: true}
+            - {name: shared, mountPath: /srv/trackplan/maps, subPath: maps}
+            - {name: shared, mountPath: /srv/trackplan/vehicles, subPath: vehicles}
       volumes:
-        - name: maps
-          persistentVolumeClaim: {claimName: trackplan-maps, readOnly: true}
+        - name: shared
+          persistentVolumeClaim: {claimName: trackplan-shared}
 ---
 apiVersion: v1
 kind: Service
@@ -62,8 +64,8 @@ spec:
 apiVersion: v1
 kind: PersistentVolumeClaim
 metadata:
-  name: trackplan-maps
+  name: trackplan-shared
 spec:
-  accessModes: [ReadOnlyMany]
+  accessModes: [ReadWriteMany]
   resources:
     requests: {storage: 1Gi}

@@ -44,10 +44,42 @@ pub struct ServeArgs {
     /// Then how long in-flight plans may run before they are cancelled, ms [default: 10000].
     #[arg(long)]
     pub grace_period_ms: Option<u64>,
+    /// Search budget when a request sets none, ms [default: 1000].
+    #[arg(long)]
+    pub default_budget_ms: Option<u64>,
+    /// Time kept back from a call's deadline for the answer to travel, ms [default: 5].
+    #[arg(long)]
+    pub deadline_margin_ms: Option<u64>,
+    /// Largest response message in bytes [default: 67108864].
+    #[arg(long)]
+    pub max_response_bytes: Option<usize>,
+    /// Most extra obstacle points in one plan request [default: 100000].
+    #[arg(long)]
+    pub max_obstacle_points: Option<usize>,
+    /// Inline vehicle profiles whose planners are kept [default: 8].
+    #[arg(long)]
+    pub inline_vehicle_cache: Option<usize>,
+    /// Set-up jobs (inline vehicle builds, fits, puts) that may wait for the set-up worker
+    /// before RESOURCE_EXHAUSTED [default: 4].
+    #[arg(long)]
+    pub setup_queue: Option<usize>,
+    /// Most maps served at once [default: 64].
+    #[arg(long)]
+    pub max_maps: Option<usize>,
+    /// Most map cells served at once, over all maps [default: 200000000].
+    #[arg(long)]
+    pub max_map_cells: Option<u64>,
+    /// Most vehicles registered at once, the built-in one included [default: 64].
+    #[arg(long)]
+    pub max_vehicles: Option<usize>,
+    /// How often the maps and vehicles directories are looked at for changes, ms; 0 never
+    /// [default: 1000].
+    #[arg(long)]
+    pub reload_interval_ms: Option<u64>,
     /// Treat unknown map cells as free.
     #[arg(long)]
     pub allow_unknown: bool,
-    /// Log format: text or json [default: text].
+    /// Log format: text or json.
     #[arg(long, default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
 }
@@ -69,6 +101,16 @@ impl ServeArgs {
         c.max_budget_ms = self.max_budget_ms.unwrap_or(c.max_budget_ms);
         c.drain_delay_ms = self.drain_delay_ms.unwrap_or(c.drain_delay_ms);
         c.grace_period_ms = self.grace_period_ms.unwrap_or(c.grace_period_ms);
+        c.default_budget_ms = self.default_budget_ms.unwrap_or(c.default_budget_ms);
+        c.deadline_margin_ms = self.deadline_margin_ms.unwrap_or(c.deadline_margin_ms);
+        c.max_response_bytes = self.max_response_bytes.unwrap_or(c.max_response_bytes);
+        c.max_obstacle_points = self.max_obstacle_points.unwrap_or(c.max_obstacle_points);
+        c.inline_vehicle_cache = self.inline_vehicle_cache.unwrap_or(c.inline_vehicle_cache);
+        c.setup_queue = self.setup_queue.unwrap_or(c.setup_queue);
+        c.max_maps = self.max_maps.unwrap_or(c.max_maps);
+        c.max_map_cells = self.max_map_cells.unwrap_or(c.max_map_cells);
+        c.max_vehicles = self.max_vehicles.unwrap_or(c.max_vehicles);
+        c.reload_interval_ms = self.reload_interval_ms.unwrap_or(c.reload_interval_ms);
         c.unknown_is_free |= self.allow_unknown;
         c.validate()?;
         Ok(c)

@@ -15,7 +15,8 @@ pub struct ServiceConfig {
     pub listen: SocketAddr,
     /// Directory of maps served under their file stem (default `maps`).
     pub maps_dir: PathBuf,
-    /// Optional directory of vehicle profiles (`*.toml`), served under their file stem.
+    /// Directory of vehicle profiles (`*.toml`), served under their file stem (default
+    /// `vehicles`; unset: only the built-in vehicle, and `Vehicles.Put` is kept in memory).
     pub vehicles_dir: Option<PathBuf>,
     /// Treat unknown map cells as free when loading the maps directory.
     pub unknown_is_free: bool,
@@ -66,7 +67,7 @@ impl Default for ServiceConfig {
         Self {
             listen: SocketAddr::from(([127, 0, 0, 1], 50051)),
             maps_dir: PathBuf::from(crate::map::registry::DEFAULT_MAP_DIR),
-            vehicles_dir: None,
+            vehicles_dir: Some(PathBuf::from("vehicles")),
             unknown_is_free: false,
             workers: 0,
             queue: 16,

@@ -18,6 +18,7 @@ pub fn config() -> ServiceConfig {
     ServiceConfig {
         listen: SocketAddr::from(([127, 0, 0, 1], 0)),
         maps_dir: maps_copy(),
+        vehicles_dir: None,
         drain_delay_ms: 0,
         ..ServiceConfig::default()
     }
