@@ -229,7 +229,12 @@ fn non_positive_tolerances_are_invalid() {
     ] {
         let mut r = ok_request();
         r.tolerance.position = t;
-        let e = refused(&r, "tolerance.position", shown, "must be finite and > 0 m");
+        let e = refused(
+            &r,
+            "tolerance.position",
+            shown,
+            "must be finite, > 0 and at most 100 m",
+        );
         assert!(matches!(e, RequestError::PositionTolerance { .. }), "{e:?}");
         let mut r = ok_request();
         r.tolerance.yaw = Some(t);
@@ -535,4 +540,37 @@ fn error_codes_are_stable_names() {
             "internal"
         ]
     );
+}
+
+/// Poses beyond the documented bounds (`trackplan::plan::limits`) are refused by the library
+/// itself, naming the end, so every front end refuses the same values.
+#[test]
+fn poses_beyond_the_limits_are_invalid() {
+    use trackplan::plan::limits::{MAX_POSE_COORDINATE, MAX_POSITION_TOLERANCE, MAX_YAW};
+    let far = MAX_POSE_COORDINATE * 1.5;
+    for (start, field) in [(true, "start"), (false, "goal")] {
+        for (x, yaw) in [(far, 0.0), (1.0, MAX_YAW * 2.0)] {
+            let mut r = ok_request();
+            let p = Pose2::new(x, 1.0, yaw);
+            if start {
+                r.start = p;
+            } else {
+                r.goal = p;
+            }
+            match r.validate() {
+                Err(e @ RequestError::PoseOutOfRange { .. }) => {
+                    assert_eq!(e.field().as_deref(), Some(field))
+                }
+                other => panic!("{field} {x} {yaw}: {other:?}"),
+            }
+        }
+    }
+    let mut r = ok_request();
+    r.tolerance.position = MAX_POSITION_TOLERANCE * 2.0;
+    assert!(matches!(
+        r.validate(),
+        Err(RequestError::PositionTolerance { .. })
+    ));
+    r.tolerance.position = MAX_POSITION_TOLERANCE;
+    assert!(r.validate().is_ok());
 }

@@ -9,7 +9,7 @@ use trackplan::map::{
     load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
 use trackplan::model::Vehicle;
-use trackplan::service::convert::MAX_YAW;
+use trackplan::plan::limits::MAX_YAW;
 
 /// Map commands.
 #[derive(Debug, Subcommand)]

@@ -70,6 +70,8 @@ fn name_the_option(e: CliError) -> CliError {
         (Some(PlanError::InvalidRequest(r)), _) => match r {
             RequestError::NonFiniteStart { .. } => Some("--start"),
             RequestError::NonFiniteGoal { .. } => Some("--goal"),
+            RequestError::PoseOutOfRange { field: "start", .. } => Some("--start"),
+            RequestError::PoseOutOfRange { .. } => Some("--goal"),
             RequestError::PositionTolerance { .. } | RequestError::YawTolerance { .. } => {
                 Some("--goal-tolerance")
             }

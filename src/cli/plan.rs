@@ -194,9 +194,11 @@ pub struct PlanArgs {
     /// Also time the path: sprocket profile, tracking references, duration and energy.
     #[arg(long)]
     pub profile: bool,
-    /// Sample period of the profile and references (s).
+    /// Sample period of the profile and references (s, 0.001 to 10, as the service takes).
     #[arg(long, value_name = "S", default_value_t = 0.02, requires = "profile",
-          allow_hyphen_values = true, value_parser = value::positive)]
+          allow_hyphen_values = true,
+          value_parser = value::within(trackplan::profile::MIN_SAMPLE_PERIOD,
+                                       trackplan::profile::MAX_SAMPLE_PERIOD))]
     pub dt: f64,
 }
 

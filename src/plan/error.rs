@@ -124,8 +124,7 @@ pub enum PlanError {
     Internal(#[from] InternalError),
 }
 
-/// Largest [`crate::plan::PlanRequest::safety_margin`] (m).
-pub(crate) const MAX_SAFETY_MARGIN: f64 = 10.0;
+pub(crate) use super::limits::{MAX_POSITION_TOLERANCE, MAX_SAFETY_MARGIN};
 
 /// Lattice cells per map side the search keys can address: a map side must be shorter than
 /// this many [`crate::plan::PlannerConfig::cell`]s.
@@ -161,8 +160,28 @@ pub enum RequestError {
         /// Goal yaw (rad).
         yaw: f64,
     },
+    /// A start or goal coordinate or yaw is beyond [`crate::plan::limits`].
+    #[error(
+        "`{field}` = ({x}, {y}, {yaw}) is out of range: x and y must be within ±{:e} m and yaw \
+         within ±{:e} rad",
+        super::limits::MAX_POSE_COORDINATE,
+        super::limits::MAX_YAW
+    )]
+    PoseOutOfRange {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// x (m).
+        x: f64,
+        /// y (m).
+        y: f64,
+        /// yaw (rad).
+        yaw: f64,
+    },
     /// The position tolerance is not a positive number of metres.
-    #[error("`tolerance.position` = {value} m is out of range: must be finite and > 0 m")]
+    #[error(
+        "`tolerance.position` = {value} m is out of range: must be finite, > 0 and at most \
+         {MAX_POSITION_TOLERANCE} m"
+    )]
     PositionTolerance {
         /// The refused tolerance (m).
         value: f64,
@@ -224,6 +243,7 @@ impl RequestError {
         Some(match self {
             RequestError::NonFiniteStart { .. } => "start".into(),
             RequestError::NonFiniteGoal { .. } => "goal".into(),
+            RequestError::PoseOutOfRange { field, .. } => (*field).into(),
             RequestError::PositionTolerance { .. } => "tolerance.position".into(),
             RequestError::YawTolerance { .. } => "tolerance.yaw".into(),
             RequestError::Cost { field, .. } => format!("costs.{field}"),

@@ -25,6 +25,7 @@ pub(crate) mod budget;
 pub(crate) mod cost;
 pub(crate) mod error;
 pub(crate) mod hybrid;
+pub mod limits;
 pub mod measures;
 pub mod obstacle_heuristic;
 pub(crate) mod planner;

@@ -280,8 +280,20 @@ impl PlanRequest {
                 yaw: g.yaw,
             });
         }
+        for (field, p) in [("start", s), ("goal", g)] {
+            if !super::limits::pose_in_range(p.x, p.y, p.yaw) {
+                return Err(RequestError::PoseOutOfRange {
+                    field,
+                    x: p.x,
+                    y: p.y,
+                    yaw: p.yaw,
+                });
+            }
+        }
         let t = self.tolerance;
-        if !Rule::Positive.admits(t.position) {
+        if !(Rule::Positive.admits(t.position)
+            && t.position <= super::limits::MAX_POSITION_TOLERANCE)
+        {
             return Err(RequestError::PositionTolerance { value: t.position });
         }
         if let Some(value) = t.yaw.filter(|&y| !Rule::Positive.admits(y)) {

@@ -33,6 +33,12 @@ use std::sync::Arc;
 use thiserror::Error;
 use timing::Limits;
 
+/// Shortest sample period the command line and the service accept (s).
+pub const MIN_SAMPLE_PERIOD: f64 = 0.001;
+
+/// Longest sample period the command line and the service accept (s).
+pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
+
 /// The default largest number of samples in one sampled profile or reference (count): at the
 /// default 20 ms period that is 33 minutes of driving, at the shortest period the service
 /// takes (1 ms) 100 s.

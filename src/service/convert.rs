@@ -17,12 +17,8 @@ use crate::plan::{
 use crate::profile::{Reference, SprocketProfile};
 use std::time::Duration;
 
-/// Largest |x|, |y| of a pose or point (m): far beyond any map, small enough to keep
-/// centimetre precision in an f64.
-pub const MAX_COORDINATE: f64 = 1e7;
-
-/// Largest |yaw| accepted (rad); larger values have lost their precision.
-pub const MAX_YAW: f64 = 1e4;
+pub use crate::plan::limits::{MAX_POSE_COORDINATE as MAX_COORDINATE, MAX_YAW};
+use crate::plan::limits::{MAX_POSITION_TOLERANCE, MAX_SAFETY_MARGIN};
 
 /// Longest `request_id` (bytes).
 pub const MAX_REQUEST_ID: usize = 128;
@@ -59,11 +55,7 @@ pub struct PlanInput {
     pub profile_period: Option<f64>,
 }
 
-/// Shortest profile sample period (s).
-pub const MIN_SAMPLE_PERIOD: f64 = 0.001;
-
-/// Longest profile sample period (s).
-pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
+pub use crate::profile::{MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD};
 
 fn finite_coordinate(v: f64) -> bool {
     v.is_finite() && v.abs() <= MAX_COORDINATE
@@ -247,10 +239,13 @@ pub fn plan_input(
     let goal = pose(r.goal.as_ref(), "goal", &mut out);
     let mut tolerance = GoalTolerance::default();
     if let Some(t) = &r.goal_tolerance {
-        if !(t.position.is_finite() && t.position >= 0.0 && t.position <= 100.0) {
+        if !(t.position.is_finite() && t.position >= 0.0 && t.position <= MAX_POSITION_TOLERANCE) {
             out.push(FieldViolation::new(
                 "goal_tolerance.position",
-                format!("must be 0 (default) to 100 m, got {}", t.position),
+                format!(
+                    "must be 0 (default) to {MAX_POSITION_TOLERANCE} m, got {}",
+                    t.position
+                ),
             ));
         } else if t.position > 0.0 {
             tolerance.position = t.position;
@@ -312,10 +307,13 @@ pub fn plan_input(
             break;
         }
     }
-    if !(r.safety_margin.is_finite() && (0.0..=10.0).contains(&r.safety_margin)) {
+    if !(r.safety_margin.is_finite() && (0.0..=MAX_SAFETY_MARGIN).contains(&r.safety_margin)) {
         out.push(FieldViolation::new(
             "safety_margin",
-            format!("must be 0 to 10 m, got {}", r.safety_margin),
+            format!(
+                "must be 0 to {MAX_SAFETY_MARGIN} m, got {}",
+                r.safety_margin
+            ),
         ));
     }
     if let Some(p) = r.profile_sample_period {

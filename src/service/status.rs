@@ -151,6 +151,7 @@ fn request_field(e: &RequestError) -> String {
     match e {
         RequestError::NonFiniteStart { .. } => "start".into(),
         RequestError::NonFiniteGoal { .. } => "goal".into(),
+        RequestError::PoseOutOfRange { field, .. } => (*field).into(),
         RequestError::PositionTolerance { .. } => "goal_tolerance.position".into(),
         RequestError::YawTolerance { .. } => "goal_tolerance.yaw".into(),
         RequestError::SafetyMargin { .. } => "safety_margin".into(),
