@@ -3,9 +3,10 @@
 //! Start the server (`cargo run --release -- serve`), then
 //! `cargo run --release --example plan_client [-- http://127.0.0.1:50051]`.
 
+use std::io::Write;
 use std::time::Instant;
 use trackplan::service::proto::planner_client::PlannerClient;
-use trackplan::service::proto::{PlanRequest, Pose2D};
+use trackplan::service::proto::{PlanRequest, Pose2D, SegmentKind};
 
 #[tokio::main(flavor = "current_thread")]
 async fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -44,7 +45,11 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let round_trip_ms = sent.elapsed().as_secs_f64() * 1e3;
     let stats = response.stats.unwrap_or_default();
-    println!(
+    // `writeln!`, not `println!`: a reader that closes the pipe (`| head -1`) ends the
+    // output quietly instead of a panic.
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
         "map {} version {}: {} segments, {:.2} m, planned in {:.2} ms (queued {:.2} ms), round trip {:.2} ms",
         response.map_id,
         response.map_version,
@@ -57,10 +62,15 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     for s in &response.segments {
         let p = s.start.unwrap_or_default();
         let sp = s.sprockets.unwrap_or_default();
-        println!(
-            "  kind {} from ({:.2}, {:.2}, {:.2}) length {:.3} m curvature {:+.3} 1/m pivot {:+.3} rad sprockets ({:+.2}, {:+.2}) rad/s",
-            s.kind, p.x, p.y, p.yaw, s.length, s.curvature, s.pivot_angle, sp.left, sp.right
+        let kind = SegmentKind::try_from(s.kind).map_or("unknown", |k| k.as_str_name());
+        let written = writeln!(
+            out,
+            "  {kind} from ({:.2}, {:.2}, {:.2}) length {:.3} m curvature {:+.3} 1/m pivot {:+.3} rad sprockets ({:+.2}, {:+.2}) rad/s",
+            p.x, p.y, p.yaw, s.length, s.curvature, s.pivot_angle, sp.left, sp.right
         );
+        if written.is_err() {
+            break;
+        }
     }
     Ok(())
 }
