@@ -491,3 +491,31 @@ async fn puts_are_durable_and_replicas_on_one_directory_converge() {
         .is_none()));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A message the server cannot decode (here a string field sent as a number) is the
+/// caller's INVALID_ARGUMENT, not INTERNAL, and the server goes on.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn undecodable_messages_are_invalid_argument() {
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct WrongWireType {
+        /// `PlanRequest.request_id` is a string: a varint there does not decode.
+        #[prost(uint64, tag = "1")]
+        request_id: u64,
+    }
+    let server = shared();
+    let mut grpc = tonic::client::Grpc::new(support::service::channel(server.addr).await);
+    grpc.ready().await.unwrap();
+    let codec = tonic_prost::ProstCodec::<WrongWireType, proto::PlanResponse>::default();
+    let path = tonic::codegen::http::uri::PathAndQuery::from_static("/trackplan.v1.Planner/Plan");
+    let e = grpc
+        .unary(
+            tonic::Request::new(WrongWireType { request_id: 7 }),
+            path,
+            codec,
+        )
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument, "{e:?}");
+    let mut client = planner(server.addr).await;
+    assert!(client.plan(warehouse_request()).await.is_ok());
+}

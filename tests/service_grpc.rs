@@ -913,10 +913,7 @@ async fn a_request_over_the_size_limit_is_refused_and_the_server_goes_on() {
         })
         .await
         .unwrap_err();
-    assert!(
-        matches!(e.code(), Code::ResourceExhausted | Code::OutOfRange),
-        "{e:?}"
-    );
+    assert_eq!(e.code(), Code::ResourceExhausted, "{e:?}");
     assert!(
         e.message().contains("too large") || e.message().contains("limit"),
         "{e:?}"

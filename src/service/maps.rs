@@ -56,6 +56,7 @@ impl proto::maps_server::Maps for MapsService {
         &self,
         _request: Request<proto::MapsListRequest>,
     ) -> Result<Response<proto::MapsListResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let maps = self
             .state
             .maps()
@@ -69,6 +70,7 @@ impl proto::maps_server::Maps for MapsService {
         &self,
         request: Request<proto::MapsGetRequest>,
     ) -> Result<Response<proto::MapsGetResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         convert::check_id(&r.map_id, "map_id").map_err(|v| status::invalid(&[v]))?;
         let map = self
@@ -88,17 +90,7 @@ impl proto::maps_server::Maps for MapsService {
         request: Request<proto::MapsPutRequest>,
     ) -> Result<Response<proto::MapsPutResponse>, Status> {
         let started = Instant::now();
-        if self
-            .state
-            .draining
-            .load(std::sync::atomic::Ordering::Relaxed)
-        {
-            return Err(status::status(
-                Code::Unavailable,
-                "shutting_down",
-                "the server is shutting down",
-            ));
-        }
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         let mut violations = Vec::new();
         if let Err(v) = convert::check_id(&r.map_id, "map_id") {

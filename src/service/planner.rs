@@ -323,13 +323,7 @@ async fn plan_once(
     deadline: Option<Deadline>,
     progress: Option<Arc<AtomicU64>>,
 ) -> Result<proto::PlanResponse, Status> {
-    if state.draining.load(Ordering::Relaxed) {
-        return Err(status::status(
-            Code::Unavailable,
-            "shutting_down",
-            "the server is shutting down; retry on another replica",
-        ));
-    }
+    status::unless_draining(state)?;
     let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
     let bound = bind(state, input).await?;
     execute(state, &bound, received, deadline, progress).await

@@ -209,6 +209,7 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
         }
     };
     let router = tonic::transport::Server::builder()
+        .layer(super::caller_codes::CallerCodesLayer)
         .add_service(health_service)
         .add_service(reflection_v1)
         .add_service(reflection_v1alpha)

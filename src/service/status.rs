@@ -223,6 +223,18 @@ pub fn shown(text: &str) -> String {
     out
 }
 
+/// UNAVAILABLE once the server is draining: every service refuses new calls alike.
+pub(crate) fn unless_draining(state: &super::state::ServiceState) -> Result<(), Status> {
+    if state.draining.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(status(
+            Code::Unavailable,
+            "shutting_down",
+            "the server is shutting down; retry on another replica",
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -51,6 +51,7 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
         &self,
         request: Request<proto::TurningModelSolveRequest>,
     ) -> Result<Response<proto::TurningModelSolveResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         let vehicle = self.vehicle(r.vehicle.as_ref())?;
         let Some(s) = r.sprockets else {
@@ -82,6 +83,7 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
         &self,
         request: Request<proto::TurningModelFitRequest>,
     ) -> Result<Response<proto::TurningModelFitResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         let vehicle = self.vehicle(r.vehicle.as_ref())?;
         let default = FitGrid::default();

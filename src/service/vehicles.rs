@@ -26,6 +26,7 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         &self,
         _request: Request<proto::VehiclesListRequest>,
     ) -> Result<Response<proto::VehiclesListResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let vehicles = self
             .state
             .vehicle_records()
@@ -39,6 +40,7 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         &self,
         request: Request<proto::VehiclesGetRequest>,
     ) -> Result<Response<proto::VehiclesGetResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         convert::check_id(&r.vehicle_id, "vehicle_id").map_err(|v| status::invalid(&[v]))?;
         let record = self.state.vehicle(&r.vehicle_id).ok_or_else(|| {
@@ -60,6 +62,7 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         &self,
         request: Request<proto::VehiclesPutRequest>,
     ) -> Result<Response<proto::VehiclesPutResponse>, Status> {
+        status::unless_draining(&self.state)?;
         let r = request.into_inner();
         let mut violations = Vec::new();
         if let Err(v) = convert::check_id(&r.vehicle_id, "vehicle_id") {
