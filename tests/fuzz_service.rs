@@ -16,7 +16,7 @@ fn seed() -> Vec<u8> {
         request_id: "seed".into(),
         map_id: "warehouse".into(),
         map_version: Some("006de8a56a471b74".into()),
-        start: pose(2.0, 3.0, 1.5708),
+        start: pose(2.0, 3.0, std::f64::consts::FRAC_PI_2),
         goal: pose(20.0, 16.0, 0.0),
         goal_tolerance: Some(proto::GoalTolerance {
             position: 0.2,
