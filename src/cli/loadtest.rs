@@ -35,19 +35,30 @@ pub struct LoadtestArgs {
     /// Concurrent clients in the main phase [default: one per planning worker].
     #[arg(long)]
     pub clients: Option<usize>,
-    /// Length of the main phase, s.
-    #[arg(long, default_value_t = 10.0)]
-    pub duration_s: f64,
+    /// Length of the main phase, s [default: 10, or 600 with --soak].
+    #[arg(long)]
+    pub duration_s: Option<f64>,
     /// Length of the overload phase (4x the pool's capacity in clients), s; 0 skips it.
     #[arg(long, default_value_t = 3.0)]
     pub overload_s: f64,
     /// Deadline-overshoot probes: calls whose deadline is shorter than their plan needs.
     #[arg(long, default_value_t = 200)]
     pub deadline_probes: usize,
+    /// Soak: a 10-minute main phase (unless --duration-s says otherwise) with half the plans
+    /// timed (20 ms profiles); fails unless resident memory after the first tenth stays
+    /// within 10 %.
+    #[arg(long)]
+    pub soak: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
+
+/// Length of a soak's main phase unless `--duration-s` is given (s).
+const SOAK_S: f64 = 600.0;
+
+/// Largest resident-memory growth a soak accepts after its first tenth (fraction).
+const SOAK_RSS_GROWTH: f64 = 0.10;
 
 fn pose(p: [f64; 3]) -> proto::Pose2D {
     proto::Pose2D {
@@ -89,6 +100,7 @@ fn requests(args: &LoadtestArgs) -> Result<Vec<proto::PlanRequest>, CliError> {
             start: Some(pose(p.start)),
             goal: Some(pose(p.goal)),
             omit_poses: false,
+            profile_sample_period: (args.soak && i % 2 == 1).then_some(0.02),
             ..Default::default()
         })
         .collect())
@@ -331,8 +343,11 @@ async fn deadline_overshoot(
 
 /// Runs `trackplan loadtest`.
 pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
-    if !(args.duration_s.is_finite() && args.duration_s > 0.0 && args.duration_s <= 3600.0) {
-        return Err(format!("--duration-s must be 0 to 3600 s, got {}", args.duration_s).into());
+    let duration_s = args
+        .duration_s
+        .unwrap_or(if args.soak { SOAK_S } else { 10.0 });
+    if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= 3600.0) {
+        return Err(format!("--duration-s must be 0 to 3600 s, got {duration_s}").into());
     }
     if !(args.overload_s.is_finite() && (0.0..=3600.0).contains(&args.overload_s)) {
         return Err(format!("--overload-s must be 0 to 3600 s, got {}", args.overload_s).into());
@@ -358,7 +373,7 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
         let (first_ms, again) = (serial.first_ms, sorted(serial.again_ms));
         let health = sorted(health_floor(addr, 500).await?);
         let clients = args.clients.unwrap_or(workers).max(1);
-        let main = run_phase(addr, &requests, clients, args.duration_s, &mut rss).await?;
+        let main = run_phase(addr, &requests, clients, duration_s, &mut rss).await?;
         let overload = if args.overload_s > 0.0 {
             Some(run_phase(addr, &requests, 4 * capacity, args.overload_s, &mut Vec::new()).await?)
         } else {
@@ -402,14 +417,42 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             "rss_mib_start": rss_first, "rss_mib_end": rss_last,
             "rss_mib_max": rss.iter().map(|r| r.1).fold(f64::NAN, f64::max),
             "rss_mib_quartiles": quartiles,
+            "rss_growth_after_first_tenth": rss_growth(&rss),
         });
         if args.json {
             emit_json(&report)?;
         } else {
             print_report(&report)?;
         }
+        let growth = rss_growth(&rss);
+        if args.soak && !(growth <= SOAK_RSS_GROWTH) {
+            return Err(format!(
+                "soak: resident memory grew {:.1} % after the first tenth (limit {:.0} %)",
+                100.0 * growth,
+                100.0 * SOAK_RSS_GROWTH
+            )
+            .into());
+        }
         Ok(())
     })
+}
+
+/// Growth of resident memory from the end of the first tenth of `rss` (time s, MiB) to its
+/// largest value after that (fraction).
+fn rss_growth(rss: &[(f64, f64)]) -> f64 {
+    let Some(&(end, _)) = rss.last() else {
+        return f64::NAN;
+    };
+    let tenth = rss
+        .iter()
+        .find(|r| r.0 >= 0.1 * end)
+        .map_or(f64::NAN, |r| r.1);
+    let later = rss
+        .iter()
+        .filter(|r| r.0 >= 0.1 * end)
+        .map(|r| r.1)
+        .fold(f64::NAN, f64::max);
+    later / tenth - 1.0
 }
 
 fn print_report(r: &serde_json::Value) -> Result<(), CliError> {
@@ -475,6 +518,10 @@ fn print_report(r: &serde_json::Value) -> Result<(), CliError> {
         f(&q[2]),
         f(&r["rss_mib_end"]),
         f(&r["rss_mib_max"])
+    )?;
+    outln!(
+        "resident memory growth after the first tenth: {:.1} %",
+        100.0 * f(&r["rss_growth_after_first_tenth"])
     )?;
     Ok(())
 }
