@@ -425,7 +425,7 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             print_report(&report)?;
         }
         let growth = rss_growth(&rss);
-        if args.soak && !(growth <= SOAK_RSS_GROWTH) {
+        if args.soak && (growth.is_nan() || growth > SOAK_RSS_GROWTH) {
             return Err(format!(
                 "soak: resident memory grew {:.1} % after the first tenth (limit {:.0} %)",
                 100.0 * growth,
