@@ -161,14 +161,15 @@ fn clearance_at_never_overstates_the_distance_to_a_blocked_square() {
 }
 
 #[test]
-fn point_obstacles_block_without_touching_the_map() {
+fn point_obstacles_block_their_cells_without_touching_the_map() {
     let map = MapHandle::new(grid_with(40, 40, 0.1, &[]));
     let base = support::default_checker(&map);
     let pose = Pose2::new(2.0, 2.0, PI / 6.0);
     assert!(base.pose_free(pose));
-    // A point 1 mm inside the front-left corner, and one 1 mm outside it.
+    // A point 1 mm inside the front-left corner, and one 0.2 m out along the diagonal: its
+    // 0.1 m cell stays clear of the footprint (a cell diagonal is 0.141 m).
     let inside = pose.transform_point(0.399, 0.299);
-    let outside = pose.transform_point(0.401, 0.301);
+    let outside = pose.transform_point(0.4 + 0.2 * 0.8, 0.3 + 0.2 * 0.6);
     let with_in = base
         .clone()
         .with_obstacles(Arc::new(PointObstacles::new(&[inside]).unwrap()));
@@ -178,39 +179,63 @@ fn point_obstacles_block_without_touching_the_map() {
     assert!(!with_in.pose_free(pose));
     assert!(with_out.pose_free(pose));
     assert_eq!(with_in.pose_clearance(pose).0, 0.0);
+    // The clearance is a lower bound on the distance to the point's cell, at most half a
+    // cell plus a cell diagonal below it.
+    let cell = |p: Point2| {
+        let (x0, y0) = ((p.x / 0.1).floor() * 0.1, (p.y / 0.1).floor() * 0.1);
+        (x0, y0, x0 + 0.1, y0 + 0.1)
+    };
+    let sq = cell(outside);
+    let exact = rect_square_distance(&corners(pose, L, W), sq.0, sq.1, sq.2, sq.3);
     let cl = with_out.pose_clearance(pose).0;
-    assert!(cl > 0.0 && cl <= 0.001f64.hypot(0.001) + 1e-9, "{cl}");
+    assert!(exact > 0.0 && cl > 0.0, "{exact} {cl}");
+    assert!(
+        cl <= exact + 1e-9 && cl >= exact - 0.05 - 0.1 * 2f64.sqrt(),
+        "{cl} {exact}"
+    );
+    assert!((with_out.exact_clearance(pose, 10.0).0 - exact).abs() < 1e-9);
     // The static map is untouched and shared.
     assert!(base.pose_free(pose));
     assert!(with_in.map().ptr_eq(&map));
     let far = Point2::new(0.5, 3.5);
-    let expected = map.clearance().clearance_at(far).min(far.distance(inside));
-    assert!((with_in.clearance_at(far).0 - expected).abs() < 1e-12);
+    let sq = cell(inside);
+    let to_cell = Point2::new(far.x.clamp(sq.0, sq.2), far.y.clamp(sq.1, sq.3)).distance(far);
+    let expected = map.clearance().clearance_at(far).min(to_cell);
+    let got = with_in.clearance_at(far).0;
+    assert!(
+        got <= expected + 1e-9 && got >= expected - 0.1 * 2f64.sqrt(),
+        "{got} {expected}"
+    );
 }
 
 #[test]
-fn many_points_match_brute_force() {
+fn many_points_match_brute_force_on_their_cells() {
     let mut rng = SplitMix64::new(5);
-    let pts: Vec<Point2> = (0..400)
+    let pts: Vec<Point2> = (0..30)
         .map(|_| Point2::new(rng.uniform(0.0, 4.0), rng.uniform(0.0, 4.0)))
         .collect();
+    let cells: Vec<(usize, usize)> = pts
+        .iter()
+        .map(|p| ((p.x / 0.1) as usize, (p.y / 0.1) as usize))
+        .collect();
+    let blocked = grid_with(40, 40, 0.1, &cells);
     let c = checker(grid_with(40, 40, 0.1, &[]))
         .with_obstacles(Arc::new(PointObstacles::new(&pts).unwrap()));
+    let mut free = 0;
     for _ in 0..500 {
         let pose = Pose2::new(
             rng.uniform(0.5, 3.5),
             rng.uniform(0.5, 3.5),
             rng.uniform(-PI, PI),
         );
-        let hit = pts.iter().any(|p| {
-            let b = pose.to_body(*p);
-            b.x.abs() <= L / 2.0 && b.y.abs() <= W / 2.0
-        });
-        assert_eq!(
-            c.pose_free(pose),
-            !hit && !brute_collides(c.map().grid(), pose, L, W)
-        );
+        let want = !brute_collides(&blocked, pose, L, W);
+        assert_eq!(c.pose_free(pose), want, "{pose:?}");
+        free += usize::from(want);
     }
+    assert!(
+        free > 50 && free < 450,
+        "{free} of 500 free: both answers are exercised"
+    );
 }
 
 #[test]

@@ -1,34 +1,45 @@
 //! Footprint collision checks at a single pose, against the static map and optional sensor
 //! points.
 //!
+//! A sensor point blocks the map cell that contains it (see [`PointOverlay`]): the points
+//! are rasterised once per request, so checks with them cost what checks without them do.
+//!
 //! Guarantee of [`CollisionChecker::pose_free`]: it returns `false` whenever the closed
-//! footprint rectangle shares a point with a blocked cell's closed square, with the outside
-//! of the grid, or with a sensor point (no false "free"). It returns `true` whenever the
-//! rectangle grown by 1e-9 m on every side touches none of them. Only touching within that
+//! footprint rectangle shares a point with a blocked cell's closed square (a sensor point's
+//! cell included, so with every sensor point), or with the outside of the grid (no false
+//! "free"). It returns `true` whenever the rectangle grown by 1e-9 m on every side touches
+//! none of them. Only touching within that
 //! 1e-9 m band may be reported either way; there is no other conservatism. (The band is
 //! absolute: for maps whose coordinates run to millions of metres, float rounding exceeds it.)
 //!
-//! Most poses are settled in O(1) from the clearance field: free if the centre is farther
+//! Most poses are settled in O(1) from the clearance field (the overlay's, near the points): free if the centre is farther
 //! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
 //! lies inside the inscribed circle. The rest get the exact check: for each cell row the
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
-//! exactly and the row's blocked-cell bits answer whether any cell in it is blocked.
+//! exactly and the row's blocked-cell bits (and the overlay's) answer whether any cell in it
+//! is blocked.
 
 use super::guarantee::LowerBound;
 use super::motion::DEFAULT_SWEEP_STEP;
-use super::{Footprint, MapHandle, PointObstacles, SlipCurve};
+use super::{Footprint, MapHandle, PointObstacles, PointOverlay, SlipCurve};
 use crate::geometry::{fast_floor, Point2, Pose2};
 use std::sync::Arc;
 
 /// Ties within this distance (m) count as contact.
 pub(crate) const CONTACT_EPS: f64 = 1e-9;
 
+/// How far beyond the footprint's circumscribed radius (m) [`CollisionChecker::with_obstacles`]
+/// holds exact clearances around sensor points: room for the default clearance cost's
+/// inflation radius (0.6 m) and the swept checks' skips.
+pub const POINT_REACH_EXTRA: f64 = 1.0;
+
 /// Checks a footprint against one map (and optionally sensor points). Cheap to clone.
 #[derive(Debug, Clone)]
 pub struct CollisionChecker {
     map: MapHandle,
     footprint: Footprint,
-    obstacles: Option<Arc<PointObstacles>>,
+    /// Sensor points rasterised onto `map`; `None` without points.
+    overlay: Option<Arc<PointOverlay>>,
     slip: Option<Arc<SlipCurve>>,
     /// Largest corner travel between exact checks along a swept motion (m).
     sweep_step: f64,
@@ -42,7 +53,7 @@ impl CollisionChecker {
         Self {
             map,
             footprint,
-            obstacles: None,
+            overlay: None,
             slip: None,
             sweep_step: DEFAULT_SWEEP_STEP,
         }
@@ -78,11 +89,48 @@ impl CollisionChecker {
         self.slip.as_deref()
     }
 
-    /// The same checker that also treats `obstacles` as blocked. The static map is shared,
-    /// not copied.
-    pub fn with_obstacles(mut self, obstacles: Arc<PointObstacles>) -> Self {
-        self.obstacles = Some(obstacles);
+    /// The same checker that also treats the map cells holding `obstacles` as blocked: the
+    /// points are rasterised now into a [`PointOverlay`] holding exact clearances within
+    /// [`POINT_REACH_EXTRA`] plus the footprint's circumscribed radius of every point (m). The
+    /// static map is shared, not copied. Several checkers on one map share one overlay with
+    /// [`CollisionChecker::with_overlay`] instead.
+    pub fn with_obstacles(self, obstacles: Arc<PointObstacles>) -> Self {
+        let reach = self.footprint.circumscribed_radius() + POINT_REACH_EXTRA;
+        let overlay = Arc::new(PointOverlay::new(&self.map, obstacles, reach));
+        Self {
+            overlay: Some(overlay),
+            ..self
+        }
+    }
+
+    /// The same checker with sensor points already rasterised onto this checker's map;
+    /// `None` when `overlay` was built on a map of another version.
+    pub fn with_overlay(mut self, overlay: Arc<PointOverlay>) -> Option<Self> {
+        if overlay.map_version() != self.map.version() {
+            return None;
+        }
+        self.overlay = Some(overlay);
+        Some(self)
+    }
+
+    /// [`CollisionChecker::with_overlay`] for an overlay the caller built on this checker's
+    /// map.
+    pub(crate) fn with_own_overlay(mut self, overlay: Arc<PointOverlay>) -> Self {
+        debug_assert_eq!(overlay.map_version(), self.map.version());
+        self.overlay = Some(overlay);
         self
+    }
+
+    /// The sensor points rasterised onto the map, if any.
+    pub fn overlay(&self) -> Option<&Arc<PointOverlay>> {
+        self.overlay.as_ref()
+    }
+
+    /// [`CollisionChecker::clearance_at`] is within a cell diagonal of the true distance
+    /// wherever it reads below this (m): everywhere without sensor points, else the
+    /// overlay's reach (beyond it a reading may stay below the truth by more, never above).
+    pub fn clearance_reach(&self) -> f64 {
+        self.overlay.as_ref().map_or(f64::INFINITY, |o| o.reach())
     }
 
     /// The map.
@@ -97,7 +145,7 @@ impl CollisionChecker {
 
     /// The sensor points, if any.
     pub fn obstacles(&self) -> Option<&Arc<PointObstacles>> {
-        self.obstacles.as_ref()
+        self.overlay.as_ref().map(|o| o.points())
     }
 
     /// True when `p` lies inside the grid's rectangle.
@@ -106,15 +154,15 @@ impl CollisionChecker {
     }
 
     /// A lower bound (m) on the distance from world point `p` to the nearest obstacle
-    /// (blocked cell square, outside of the map, or sensor point); 0 inside an obstacle cell,
-    /// outside the map or for a non-finite point. At most one cell diagonal below the truth
-    /// for map obstacles, exact for sensor points.
+    /// (blocked cell square, a sensor point's cell, or the outside of the map); 0 inside an
+    /// obstacle cell, outside the map or for a non-finite point. At most one cell diagonal
+    /// below the truth wherever it reads below [`CollisionChecker::clearance_reach`].
     #[inline]
     pub fn clearance_at(&self, p: Point2) -> LowerBound {
-        let s = self.map.clearance().clearance_at(p);
-        LowerBound(match &self.obstacles {
-            Some(o) if s > 0.0 => s.min(o.nearest_distance(p)),
-            _ => s,
+        let field = self.map.clearance();
+        LowerBound(match &self.overlay {
+            None => field.clearance_at(p),
+            Some(o) => o.clearance_at(field, p),
         })
     }
 
@@ -136,7 +184,11 @@ impl CollisionChecker {
         let margin = margin.max(0.0);
         let p = pose.position();
         let field = self.map.clearance();
-        let Some(upper) = field.centre_distance_upper(p) else {
+        let upper = match &self.overlay {
+            None => field.centre_distance_upper(p),
+            Some(o) => o.centre_distance_upper(field, p),
+        };
+        let Some(upper) = upper else {
             return false;
         };
         let r_in = self.footprint.inscribed_radius();
@@ -147,14 +199,7 @@ impl CollisionChecker {
         let hl = self.footprint.half_length() + margin;
         let hw = self.footprint.half_width() + margin;
         let r_out = hl.hypot(hw) + CONTACT_EPS;
-        let static_free = field.clearance_at(p) > r_out || !self.static_hit(pose, hl, hw);
-        if !static_free {
-            return false;
-        }
-        match &self.obstacles {
-            None => true,
-            Some(o) => !points_hit(o, pose, hl, hw, r_in),
-        }
+        self.clearance_at(p).0 > r_out || !self.cells_hit(pose, hl, hw)
     }
 
     /// A lower bound (m) on the distance from the footprint rectangle at `pose` to the
@@ -227,8 +272,8 @@ impl CollisionChecker {
     }
 
     /// Exact test of the rectangle with half sides `hl` x `hw` (m) at `pose` against blocked
-    /// cells (outside of the grid is blocked).
-    fn static_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
+    /// cells and sensor point cells (outside of the grid is blocked).
+    fn cells_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
         let grid = self.map.grid();
         let rows = self.map.blocked_rows();
         let res = grid.resolution();
@@ -254,30 +299,17 @@ impl CollisionChecker {
             };
             let i0 = fast_floor((xmin - CONTACT_EPS - o.x) / res) as i64;
             let i1 = fast_floor((xmax + CONTACT_EPS - o.x) / res) as i64;
-            if rows.any_blocked(j, i0, i1) {
+            if rows.any_blocked(j, i0, i1)
+                || self
+                    .overlay
+                    .as_ref()
+                    .is_some_and(|o| o.any_blocked(j, i0, i1))
+            {
                 return true;
             }
         }
         false
     }
-}
-
-/// True when a sensor point lies in the closed rectangle with half sides `hl` x `hw` (m) at
-/// `pose`; `r_in` (m) is a radius inside which any point is a hit.
-fn points_hit(o: &PointObstacles, pose: Pose2, hl: f64, hw: f64, r_in: f64) -> bool {
-    let p = pose.position();
-    let r_out = hl.hypot(hw) + CONTACT_EPS;
-    let nearest = o.nearest_distance(p);
-    if nearest > r_out {
-        return false;
-    }
-    if nearest < r_in {
-        return true;
-    }
-    o.any_within(p, r_out, |q| {
-        let b = pose.to_body(q);
-        b.x.abs() <= hl + CONTACT_EPS && b.y.abs() <= hw + CONTACT_EPS
-    })
 }
 
 /// The x-extent of convex polygon `poly` within the horizontal slab `y0 <= y <= y1`, or

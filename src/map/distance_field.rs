@@ -148,19 +148,42 @@ impl ClearanceField {
     /// At most one cell diagonal below the true value.
     #[inline]
     pub fn clearance_at(&self, p: Point2) -> f64 {
+        match self.locate(p) {
+            Some((i, j)) => self.clearance_from(p, i, j, self.dist[j * self.width + i]),
+            None => 0.0,
+        }
+    }
+
+    /// The cell (column, row) containing world point `p`; `None` outside the grid or for a
+    /// non-finite point.
+    #[inline]
+    pub(crate) fn locate(&self, p: Point2) -> Option<(usize, usize)> {
         let fx = fast_floor((p.x - self.origin.x) / self.resolution);
         let fy = fast_floor((p.y - self.origin.y) / self.resolution);
         // The negated comparison also rejects NaN.
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
-            return 0.0;
+            return None;
         }
-        let (i, j) = (fx as usize, fy as usize);
-        let d = self.dist[j * self.width + i] as f64;
-        let cx = self.origin.x + (fx + 0.5) * self.resolution;
-        let cy = self.origin.y + (fy + 0.5) * self.resolution;
+        Some((fx as usize, fy as usize))
+    }
+
+    /// [`ClearanceField::clearance_at`] for `p` in cell (i, j) whose centre lies `centre`
+    /// metres (rounded down) from the nearest blocked cell centre: `centre` less `p`'s offset
+    /// from the cell centre and half a cell diagonal, at least 0.
+    #[inline]
+    pub(crate) fn clearance_from(&self, p: Point2, i: usize, j: usize, centre: f32) -> f64 {
+        let (cx, cy) = self.centre_of(i, j);
         // sqrt of squares, not hypot: no overflow at map scales and several times faster.
         let off = ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt();
-        (d - off - self.half_diagonal).max(0.0)
+        (centre as f64 - off - self.half_diagonal).max(0.0)
+    }
+
+    #[inline]
+    fn centre_of(&self, i: usize, j: usize) -> (f64, f64) {
+        (
+            self.origin.x + (i as f64 + 0.5) * self.resolution,
+            self.origin.y + (j as f64 + 0.5) * self.resolution,
+        )
     }
 
     /// How far (m) [`ClearanceField::clearance_at`] can fall below 1-Lipschitz: for any
@@ -175,16 +198,17 @@ impl ClearanceField {
     /// centre; `None` outside the grid. Used to prove collisions cheaply.
     #[inline]
     pub(crate) fn centre_distance_upper(&self, p: Point2) -> Option<f64> {
-        let fx = fast_floor((p.x - self.origin.x) / self.resolution);
-        let fy = fast_floor((p.y - self.origin.y) / self.resolution);
-        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
-            return None;
-        }
-        let d = self.dist[fy as usize * self.width + fx as usize] as f64;
-        let cx = self.origin.x + (fx + 0.5) * self.resolution;
-        let cy = self.origin.y + (fy + 0.5) * self.resolution;
+        let (i, j) = self.locate(p)?;
+        Some(self.upper_from(p, i, j, self.dist[j * self.width + i]))
+    }
+
+    /// [`ClearanceField::centre_distance_upper`] for `p` in cell (i, j) whose centre lies
+    /// `centre` metres (rounded down) from the nearest blocked cell centre.
+    #[inline]
+    pub(crate) fn upper_from(&self, p: Point2, i: usize, j: usize, centre: f32) -> f64 {
+        let (cx, cy) = self.centre_of(i, j);
         // The stored value was rounded down by a relative 1e-6; undo that for an upper bound.
-        Some(d * (1.0 + 2e-6) + ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt())
+        centre as f64 * (1.0 + 2e-6) + ((p.x - cx) * (p.x - cx) + (p.y - cy) * (p.y - cy)).sqrt()
     }
 }
 
@@ -238,6 +262,45 @@ fn row_pass(block: &mut [f32], w: usize, res: f64, late: &(dyn Fn() -> bool + Sy
         }
     }
     true
+}
+
+/// Scratch for the lower envelope of parabolas over one row of `n` sites, for distance
+/// transforms other than the map's own (the sensor point overlay's).
+pub(super) struct Envelope {
+    v: Vec<usize>,
+    z: Vec<Break>,
+}
+
+impl Envelope {
+    /// Scratch for rows of up to `n` sites.
+    pub(super) fn new(n: usize) -> Self {
+        Self {
+            v: vec![0; n],
+            z: vec![Break { num: 0, den: 1 }; n],
+        }
+    }
+
+    /// Calls `out(q, d2)` for each site `q` of `f` in order, with `d2` the smallest
+    /// `(q - x)^2 + f[x]` over all sites `x` (exact integers; `f` holds squared column
+    /// distances in cells^2, small enough that `d2` fits an `i64`).
+    pub(super) fn squared_distances(&mut self, f: &[i64], mut out: impl FnMut(usize, i64)) {
+        let n = f.len();
+        if n == 0 {
+            return;
+        }
+        if self.v.len() < n {
+            *self = Self::new(n);
+        }
+        let top = lower_envelope(f, &mut self.v[..n], &mut self.z[..n]);
+        let mut k = 0;
+        for q in 0..n {
+            while k < top && self.z[k + 1].before(q as i64) {
+                k += 1;
+            }
+            let d = q as i64 - self.v[k] as i64;
+            out(q, d * d + f[self.v[k]]);
+        }
+    }
 }
 
 /// Where two parabolas of the envelope cross: `x = num / den` with `den > 0`, kept as a

@@ -1,8 +1,8 @@
 //! Footprint-to-obstacle distances: an exact one for reporting, a cheap estimate for costs.
 //!
 //! [`CollisionChecker::exact_clearance`] is the Euclidean distance from the footprint
-//! rectangle to the nearest blocked cell square (the outside of the map counts as blocked) or
-//! sensor point. Two disjoint convex polygons are nearest at a vertex of one and an edge of
+//! rectangle to the nearest blocked cell square (the outside of the map counts as blocked, and
+//! a sensor point blocks its cell). Two disjoint convex polygons are nearest at a vertex of one and an edge of
 //! the other, so the distance to one square is the smallest of the rectangle's corners to the
 //! square and the square's corners to the rectangle. Only squares that can be nearer than a
 //! known upper bound are visited: the clearance lower bound plus its documented slack.
@@ -40,8 +40,16 @@ impl CollisionChecker {
         }
         let grid = self.map().grid();
         let res = grid.resolution();
-        // `pose_clearance` is at most half a cell plus a cell diagonal below the truth.
-        let reach = (self.pose_clearance(pose).0 + 2.0 * res).min(cap.max(0.0));
+        // `pose_clearance` is at most half a cell plus a cell diagonal below the truth where
+        // its lowest boundary reading is below the checker's clearance reach; beyond that
+        // everything up to `cap` is searched (the outside of the map is nearer than its
+        // diagonal).
+        let lower = self.pose_clearance(pose).0;
+        let (width, height) = grid.extent();
+        let mut reach = cap.max(0.0).min(width.hypot(height));
+        if lower + res < self.clearance_reach() {
+            reach = reach.min(lower + 2.0 * res);
+        }
         let corners = self.footprint().corners(pose);
         let (hl, hw) = (
             self.footprint().half_length(),
@@ -66,15 +74,23 @@ impl CollisionChecker {
         let j0 = fast_floor((ymin - reach - o.y) / res) as i64;
         let j1 = fast_floor((ymax + reach - o.y) / res) as i64;
         let rows = self.map().blocked_rows();
+        let overlay = self.overlay();
+        let points_block =
+            |j: i64, i0: i64, i1: i64| overlay.is_some_and(|o| o.any_blocked(j, i0, i1));
         let (w, h) = (grid.width() as i64, grid.height() as i64);
         for j in j0..=j1 {
             let inside_row = (0..h).contains(&j);
-            if inside_row && i0 >= 0 && i1 < w && !rows.any_blocked(j, i0, i1) {
+            if inside_row
+                && i0 >= 0
+                && i1 < w
+                && !rows.any_blocked(j, i0, i1)
+                && !points_block(j, i0, i1)
+            {
                 continue;
             }
             let y0 = o.y + j as f64 * res;
             for i in i0..=i1 {
-                if !grid.is_blocked(i, j) {
+                if !grid.is_blocked(i, j) && !points_block(j, i, i) {
                     continue;
                 }
                 let x0 = o.x + i as f64 * res;
@@ -94,13 +110,6 @@ impl CollisionChecker {
                 }
                 best = best.min(d);
             }
-        }
-        if let Some(points) = self.obstacles() {
-            let r_out = hl.hypot(hw);
-            points.any_within(pose.position(), r_out + best, |q| {
-                best = best.min(point_box(pose.to_body(q), -hl, hl, -hw, hw));
-                false
-            });
         }
         best
     }

@@ -8,7 +8,7 @@
 //! - `distance_field.rs` (the distance transform, [`ClearanceField`]), `rows.rs` (the blocked
 //!   cell bits, [`BlockedRows`]): per-map derived fields, cached in a [`MapHandle`].
 //! - The one collision and clearance API, [`CollisionChecker`], over [`Footprint`] and
-//!   [`PointObstacles`]: `collision.rs` (pose tests and clearance bounds), `exact_clearance.rs`
+//!   [`PointObstacles`] (rasterised per request into a [`PointOverlay`]): `collision.rs` (pose tests and clearance bounds), `exact_clearance.rs`
 //!   (exact distances), `motion.rs` (the swept check of a start pose and a
 //!   [`crate::geometry::Shape`]) and `fine_sweep.rs` (its fine mode for tight spots).
 //!
@@ -27,6 +27,7 @@ pub(crate) mod load;
 pub(crate) mod motion;
 pub mod movingai;
 pub(crate) mod obstacles;
+pub(crate) mod overlay;
 pub mod pgm;
 pub(crate) mod registry;
 pub mod ros;
@@ -34,7 +35,7 @@ pub(crate) mod rows;
 pub(crate) mod slip;
 pub(crate) mod text;
 
-pub use collision::CollisionChecker;
+pub use collision::{CollisionChecker, POINT_REACH_EXTRA};
 pub use distance_field::ClearanceField;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
@@ -47,6 +48,7 @@ pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
 pub use motion::DEFAULT_SWEEP_STEP;
 pub use obstacles::{ObstacleError, PointObstacles};
+pub use overlay::PointOverlay;
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;
 pub use slip::SlipCurve;

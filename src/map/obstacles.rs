@@ -1,8 +1,12 @@
-//! Dynamic point obstacles from sensors, kept in a k-d tree beside (never inside) the
-//! static map.
+//! Dynamic point obstacles from sensors, kept beside (never inside) the static map.
+//!
+//! Validating a cloud is O(N). Checks do not search the points: a request rasterises them
+//! once onto its map ([`super::PointOverlay`]). The k-d tree behind the nearest-point queries
+//! here is built on the first such query only.
 
 use crate::geometry::Point2;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use std::sync::OnceLock;
 use thiserror::Error;
 
 /// Coordinates beyond this magnitude (m) are rejected: no map is that large and the tree
@@ -32,15 +36,14 @@ pub enum ObstacleError {
         /// y (m).
         y: f64,
     },
-    /// The k-d tree could not be built.
-    #[error("obstacle k-d tree could not be built: {0}")]
-    Build(String),
 }
 
-/// A set of world points (m) treated as zero-size obstacles.
+/// A set of world points (m), each blocking the map cell that contains it in collision
+/// checks (see [`super::PointOverlay`]).
 pub struct PointObstacles {
     points: Vec<[f64; 2]>,
-    tree: Option<ImmutableKdTree<f64, 2>>,
+    /// Built on the first nearest-point query; `None` inside when the set is empty.
+    tree: OnceLock<Option<ImmutableKdTree<f64, 2>>>,
 }
 
 impl std::fmt::Debug for PointObstacles {
@@ -52,7 +55,7 @@ impl std::fmt::Debug for PointObstacles {
 }
 
 impl PointObstacles {
-    /// Builds the tree from world points (m). Empty input gives an empty set.
+    /// Validates world points (m), in O(N). Empty input gives an empty set.
     pub fn new(points: &[Point2]) -> Result<Self, ObstacleError> {
         let mut raw = Vec::with_capacity(points.len());
         for (index, p) in points.iter().enumerate() {
@@ -65,15 +68,23 @@ impl PointObstacles {
             }
             raw.push([x, y]);
         }
-        let tree = if raw.is_empty() {
-            None
-        } else {
-            Some(
-                ImmutableKdTree::new_from_slice(&raw)
-                    .map_err(|e| ObstacleError::Build(format!("{e:?}")))?,
-            )
-        };
-        Ok(Self { points: raw, tree })
+        Ok(Self {
+            points: raw,
+            tree: OnceLock::new(),
+        })
+    }
+
+    /// The k-d tree, built on first call; `None` for an empty set, or if the tree refuses the
+    /// points (the queries then scan them).
+    fn tree(&self) -> Option<&ImmutableKdTree<f64, 2>> {
+        self.tree
+            .get_or_init(|| {
+                if self.points.is_empty() {
+                    return None;
+                }
+                ImmutableKdTree::new_from_slice(&self.points).ok()
+            })
+            .as_ref()
     }
 
     /// Number of points.
@@ -91,11 +102,14 @@ impl PointObstacles {
         self.points.is_empty()
     }
 
-    /// Distance (m) from `p` to the nearest point; infinite when the set is empty.
+    /// Distance (m) from `p` to the nearest point; infinite when the set is empty. The first
+    /// query builds a k-d tree (O(N log N)), which later ones search.
     #[inline]
     pub fn nearest_distance(&self, p: Point2) -> f64 {
-        match &self.tree {
-            None => f64::INFINITY,
+        match self.tree() {
+            None => self
+                .points()
+                .fold(f64::INFINITY, |m, q| m.min(q.distance(p))),
             Some(t) => t
                 .query(&[p.x, p.y])
                 .nearest_one::<SquaredEuclidean<f64>>()
@@ -105,14 +119,19 @@ impl PointObstacles {
         }
     }
 
-    /// True when some point within `radius` (m) of `centre` satisfies `hit`. Allocates nothing.
+    /// True when some point within `radius` (m) of `centre` satisfies `hit`. Allocates nothing
+    /// once the k-d tree is built (by the first query).
     pub fn any_within(
         &self,
         centre: Point2,
         radius: f64,
         mut hit: impl FnMut(Point2) -> bool,
     ) -> bool {
-        let Some(t) = &self.tree else { return false };
+        let Some(t) = self.tree() else {
+            return self
+                .points()
+                .any(|q| q.distance(centre) <= radius && hit(q));
+        };
         let mut found = false;
         t.query(&[centre.x, centre.y])
             .within::<SquaredEuclidean<f64>>(radius * radius)

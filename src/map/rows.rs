@@ -74,16 +74,27 @@ impl BlockedRows {
             return false;
         }
         let row = &self.bits[j as usize * self.words_per_row..][..self.words_per_row];
-        let (i0, i1) = (i0 as usize, i1 as usize);
-        let (w0, w1) = (i0 / 64, i1 / 64);
-        // Bits i0 % 64 and up of the first word, up to i1 % 64 of the last.
-        let low = u64::MAX << (i0 % 64);
-        let high = u64::MAX >> (63 - i1 % 64);
-        if w0 == w1 {
-            return row[w0] & low & high != 0;
-        }
-        row[w0] & low != 0 || row[w1] & high != 0 || row[w0 + 1..w1].iter().any(|&b| b != 0)
+        any_bit(row, i0 as usize, i1 as usize)
     }
+
+    /// True when cell (i, j) blocks; cells outside the grid do.
+    #[inline]
+    pub(crate) fn is_blocked(&self, i: i64, j: i64) -> bool {
+        self.any_blocked(j, i, i)
+    }
+}
+
+/// True when any of bits `i0..=i1` (`i0 <= i1`, both within the row) of `row` is set.
+#[inline]
+pub(crate) fn any_bit(row: &[u64], i0: usize, i1: usize) -> bool {
+    let (w0, w1) = (i0 / 64, i1 / 64);
+    // Bits i0 % 64 and up of the first word, up to i1 % 64 of the last.
+    let low = u64::MAX << (i0 % 64);
+    let high = u64::MAX >> (63 - i1 % 64);
+    if w0 == w1 {
+        return row[w0] & low & high != 0;
+    }
+    row[w0] & low != 0 || row[w1] & high != 0 || row[w0 + 1..w1].iter().any(|&b| b != 0)
 }
 
 #[cfg(test)]

@@ -101,9 +101,14 @@ pub fn min_clearance(checker: &CollisionChecker, poses: &[Pose2]) -> f64 {
         .iter()
         .map(|p| checker.clearance_at(p.position()).0)
         .collect();
-    // clearance_at is at most one cell diagonal (within the slack) below the true distance.
-    let upper =
-        centre.iter().fold(f64::INFINITY, |m, &c| m.min(c)) + slack - footprint.inscribed_radius();
+    // clearance_at is at most one cell diagonal (within the slack) below the true distance
+    // where it reads below the checker's clearance reach; beyond, it bounds nothing above.
+    let lowest = centre.iter().fold(f64::INFINITY, |m, &c| m.min(c));
+    let upper = if lowest < checker.clearance_reach() {
+        lowest + slack - footprint.inscribed_radius()
+    } else {
+        f64::INFINITY
+    };
     let mut bounds: Vec<(f64, Pose2)> = poses
         .iter()
         .zip(&centre)

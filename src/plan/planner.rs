@@ -12,7 +12,7 @@ use super::request::{PlanMode, PlanRequest, PlannerConfig};
 use super::result::PlanResult;
 use super::smooth::SmoothLimits;
 use crate::geometry::{wrap_angle, Pose2};
-use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, SlipCurve};
+use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, PointOverlay, SlipCurve};
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -255,8 +255,9 @@ impl Planner {
         if !prepared {
             stages.prepare = StageReport::since(began, true);
         }
-        let with_points = |c: CollisionChecker| match &obstacles {
-            Some(o) => c.with_obstacles(o.clone()),
+        let overlay = self.overlay(map, obstacles, &request, &budget)?;
+        let with_points = |c: CollisionChecker| match &overlay {
+            Some(o) => c.with_own_overlay(o.clone()),
             None => c,
         };
         let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()))
@@ -265,8 +266,7 @@ impl Planner {
         let margin = usable_margin(&exact, &request);
         let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?))
             .with_slip(self.slip.clone());
-        let (cached, mut distance) =
-            self.goal_field(map, obstacles.as_deref(), &checker, &request)?;
+        let (cached, mut distance) = self.goal_field(map, overlay.as_ref(), &checker, &request)?;
         let began = Instant::now();
         let deadline = aim_search(map, &mut distance, &request, &budget);
         let searched = self.search(&checker, &mut distance, &request, &budget, deadline);
@@ -292,6 +292,34 @@ impl Planner {
         ))
     }
 
+    /// Sensor points rasterised onto `map` once for this request (both checkers and the goal
+    /// field share it); `None` when no point blocks anything the map does not, so the plan
+    /// is the one without them. Exact clearances are held within the reach of every check and
+    /// cost this request makes: the footprint grown by the largest margin, plus the clearance
+    /// cost's inflation radius.
+    fn overlay(
+        &self,
+        map: &MapHandle,
+        obstacles: Option<Arc<PointObstacles>>,
+        request: &PlanRequest,
+        budget: &Budget,
+    ) -> Result<Option<Arc<PointOverlay>>, PlanError> {
+        let Some(points) = obstacles.filter(|o| !o.is_empty()) else {
+            return Ok(None);
+        };
+        let reach = self.footprint.circumscribed_radius()
+            + std::f64::consts::SQRT_2 * request.safety_margin
+            + request.costs.inflation_radius;
+        let overlay = PointOverlay::build_until(map, points, reach, budget.deadline()).ok_or(
+            PlanError::Timeout {
+                elapsed_ms: budget.elapsed_ms(),
+                expansions: 0,
+                closest: None,
+            },
+        )?;
+        Ok((!overlay.is_empty()).then(|| Arc::new(overlay)))
+    }
+
     /// Refuses maps too large for the lattice keys.
     fn check_map_size(&self, map: &MapHandle) -> Result<(), PlanError> {
         let (w, h) = map.grid().extent();
@@ -311,13 +339,13 @@ impl Planner {
     }
 
     /// The 2D distance field to the goal, and the shared cached field it was copied from.
-    /// Sensor points change per request, so their field is neither cached nor shared;
+    /// Sensor points change per request, so a field with them is neither cached nor shared;
     /// otherwise the search runs on a private copy of the cached field, so concurrent plans
     /// to one goal run in parallel.
     fn goal_field(
         &self,
         map: &MapHandle,
-        obstacles: Option<&PointObstacles>,
+        overlay: Option<&Arc<PointOverlay>>,
         checker: &CollisionChecker,
         request: &PlanRequest,
     ) -> Result<(Option<SharedField>, LazyDistance), PlanError> {
@@ -333,9 +361,11 @@ impl Planner {
             x: request.goal.x,
             y: request.goal.y,
         };
-        match obstacles.filter(|o| !o.is_empty()) {
-            Some(points) => {
-                let grid = self.passable_grid(map, radius).with_points(points, radius);
+        match overlay {
+            Some(overlay) => {
+                let grid = self
+                    .passable_grid(map, radius)
+                    .with_overlay(overlay.clone());
                 let field =
                     LazyDistance::with_penalty(Arc::new(grid), request.goal.position(), penalty)
                         .ok_or_else(goal_outside)?;

@@ -52,10 +52,6 @@ fn set_bit(bits: &mut TileBits, k: usize) {
     bits[k >> 6] |= 1 << (k & 63);
 }
 
-fn clear_bit(bits: &mut TileBits, k: usize) {
-    bits[k >> 6] &= !(1 << (k & 63));
-}
-
 /// How a coarse grid is cut into tiles.
 #[derive(Debug, Clone, Copy)]
 struct Tiling {
@@ -94,7 +90,7 @@ mod tests {
     use crate::geometry::Point2;
     use crate::geometry::Pose2;
     use crate::map::{Cell, MapLimits, OccupancyGrid};
-    use crate::map::{MapHandle, PointObstacles};
+    use crate::map::{MapHandle, PointObstacles, PointOverlay};
     use std::time::Instant;
 
     fn open_map(w: usize, h: usize) -> OccupancyGrid {
@@ -281,7 +277,8 @@ mod tests {
         let map = MapHandle::new(open_map(100, 100));
         let base = std::sync::Arc::new(PassableGrid::new(&map, 0.2, 0.3));
         let points = PointObstacles::new(&[Point2::new(5.0, 5.0)]).unwrap();
-        let with = base.with_points(&points, 0.3);
+        let overlay = PointOverlay::new(&map, std::sync::Arc::new(points), 1.0);
+        let with = base.with_overlay(std::sync::Arc::new(overlay));
         let at = base.index_of(Point2::new(5.05, 5.05)).unwrap();
         assert!(base.is_passable(at));
         assert!(!with.is_passable(at));

@@ -1,9 +1,8 @@
 //! Which coarse cells the inscribed disc may occupy, pooled from the map tile by tile.
 
 use super::*;
-use crate::geometry::{fast_floor, Point2};
-use crate::map::{MapHandle, PointObstacles, WeakMapHandle};
-use std::collections::HashMap;
+use crate::geometry::Point2;
+use crate::map::{MapHandle, PointOverlay, WeakMapHandle};
 use std::sync::{Arc, OnceLock};
 
 /// Where a grid's passable bits come from.
@@ -22,10 +21,12 @@ enum Source {
         need: f32,
         tiles: Vec<OnceLock<TileBits>>,
     },
-    /// A grid less the cells sensor points block (per tile: the cells within it).
+    /// A grid with sensor points: tiles the overlay's field box meets are pooled from the
+    /// map's clearance with the overlay's in it (not kept: a search makes each tile once),
+    /// the others are the base grid's.
     Points {
         base: Arc<PassableGrid>,
-        blocked: HashMap<usize, Vec<u16>>,
+        overlay: Arc<PointOverlay>,
     },
 }
 
@@ -82,30 +83,13 @@ impl PassableGrid {
         }
     }
 
-    /// This grid with the cells that sensor `points` make impassable removed: a cell goes
-    /// when all of it lies within `radius` (m) of one point, so no disc of that radius
-    /// centred in the cell can avoid the point (the relaxation stays a relaxation). Costs
-    /// a few cells per point; the tiles themselves stay shared with this grid.
-    pub fn with_points(self: &Arc<Self>, points: &PointObstacles, radius: f64) -> Self {
-        let mut blocked: HashMap<usize, Vec<u16>> = HashMap::new();
-        let reach = (radius / self.cell).ceil() as i64 + 1;
-        for q in points.points() {
-            let ci = fast_floor((q.x - self.origin.x) / self.cell) as i64;
-            let cj = fast_floor((q.y - self.origin.y) / self.cell) as i64;
-            for j in (cj - reach).max(0)..=(cj + reach).min(self.height as i64 - 1) {
-                for i in (ci - reach).max(0)..=(ci + reach).min(self.width as i64 - 1) {
-                    let x0 = self.origin.x + i as f64 * self.cell;
-                    let y0 = self.origin.y + j as f64 * self.cell;
-                    // Farthest corner of the cell from the point.
-                    let dx = (q.x - x0).abs().max((q.x - x0 - self.cell).abs());
-                    let dy = (q.y - y0).abs().max((q.y - y0 - self.cell).abs());
-                    if dx * dx + dy * dy < radius * radius {
-                        let (t, k) = self.tiling.locate(i as usize, j as usize);
-                        blocked.entry(t).or_default().push(k as u16);
-                    }
-                }
-            }
-        }
+    /// This grid with sensor points: a coarse cell is passable when some map cell inside has
+    /// the clearance the disc needs with the points' cells counted as blocked (the rule the
+    /// map's cells follow, read from `overlay`, so the relaxation stays a relaxation). Costs
+    /// nothing now; tiles near the points are pooled when a search first reaches them.
+    /// `overlay` must be of this grid's map version (else the map's tiles are used as they
+    /// are).
+    pub fn with_overlay(self: &Arc<Self>, overlay: Arc<PointOverlay>) -> Self {
         Self {
             origin: self.origin,
             cell: self.cell,
@@ -114,7 +98,7 @@ impl PassableGrid {
             tiling: self.tiling,
             source: Source::Points {
                 base: self.clone(),
-                blocked,
+                overlay,
             },
         }
     }
@@ -179,12 +163,14 @@ impl PassableGrid {
                     None => [0; TILE_CELLS / 64],
                 }
             }
-            Source::Points { base, blocked } => {
-                let mut bits = base.tile(t, map);
-                for &k in blocked.get(&t).into_iter().flatten() {
-                    clear_bit(&mut bits, usize::from(k));
+            Source::Points { base, overlay } => {
+                let held = map.cloned().or_else(|| self.held_map());
+                match &held {
+                    Some(m) if m.version() == overlay.map_version() && self.meets(overlay, t) => {
+                        self.pool(m, self.need(), t)
+                    }
+                    _ => base.tile(t, held.as_ref()),
                 }
-                bits
             }
         }
     }
@@ -197,24 +183,72 @@ impl PassableGrid {
         }
     }
 
+    /// The clearance (m) a map cell needs for its coarse cell to be passable.
+    fn need(&self) -> f32 {
+        match &self.source {
+            Source::Map { need, .. } => *need,
+            Source::Points { base, .. } => base.need(),
+        }
+    }
+
+    /// The map the grid was made from, if some handle still holds it.
+    fn held_map(&self) -> Option<MapHandle> {
+        match &self.source {
+            Source::Map { map, .. } => map.upgrade(),
+            Source::Points { base, .. } => base.held_map(),
+        }
+    }
+
+    /// The sensor points' overlay, if the grid has one.
+    fn overlay(&self) -> Option<&PointOverlay> {
+        match &self.source {
+            Source::Map { .. } => None,
+            Source::Points { overlay, .. } => Some(overlay),
+        }
+    }
+
+    /// The map cells tile `t` covers: columns `i0..i1`, rows `j0..j1`.
+    fn tile_cells(&self, t: usize) -> (usize, usize, usize, usize) {
+        let factor = self.factor();
+        let (x0, y0) = (
+            (t % self.tiling.across) * TILE,
+            (t / self.tiling.across) * TILE,
+        );
+        let (x1, y1) = ((x0 + TILE).min(self.width), (y0 + TILE).min(self.height));
+        (x0 * factor, x1 * factor, y0 * factor, y1 * factor)
+    }
+
+    /// True when the overlay's field box meets tile `t`.
+    fn meets(&self, overlay: &PointOverlay, t: usize) -> bool {
+        let (i0, i1, j0, j1) = self.tile_cells(t);
+        overlay.meets(i0, i1, j0, j1)
+    }
+
     /// Calls `f(k, cells)` for each coarse cell `k` of tile `t` and each map row it covers,
-    /// with that row's clearance-field values (m) inside the cell.
+    /// with that row's clearance-field values (m) inside the cell (the overlay's where it
+    /// holds them).
     fn for_each_pooled(&self, map: &MapHandle, t: usize, mut f: impl FnMut(usize, &[f32])) {
         let factor = self.factor();
         let grid = map.grid();
         let (w, h) = (grid.width(), grid.height());
         let values = map.clearance().values();
-        let (x0, y0) = (
-            (t % self.tiling.across) * TILE,
-            (t / self.tiling.across) * TILE,
-        );
-        let cols = TILE.min(self.width - x0);
-        for j in y0 * factor..((y0 + TILE) * factor).min(h) {
-            let row = &values[j * w..(j + 1) * w];
-            let cy = j / factor - y0;
-            for cx in 0..cols {
-                let i0 = (x0 + cx) * factor;
-                f((cy << TILE_SHIFT) | cx, &row[i0..(i0 + factor).min(w)]);
+        let (i0, i1, j0, j1) = self.tile_cells(t);
+        let (i1, j1) = (i1.min(w), j1.min(h));
+        let overlay = self
+            .overlay()
+            .filter(|o| o.map_version() == map.version() && o.meets(i0, i1, j0, j1));
+        let mut patched = Vec::new();
+        for j in j0..j1 {
+            let mut row = &values[j * w + i0..j * w + i1];
+            if let Some(o) = overlay {
+                patched.clear();
+                patched.extend_from_slice(row);
+                o.patch_row(j, i0, &mut patched);
+                row = &patched;
+            }
+            let cy = (j - j0) / factor;
+            for (cx, cells) in row.chunks(factor).enumerate() {
+                f((cy << TILE_SHIFT) | cx, cells);
             }
         }
     }
@@ -234,8 +268,8 @@ impl PassableGrid {
         clear
     }
 
-    /// Pools tile `t` from the map: a coarse cell is passable when any of its map cells has
-    /// the clearance `need` (m).
+    /// Pools tile `t` from the map (and the overlay, if any): a coarse cell is passable when
+    /// any of its map cells has the clearance `need` (m).
     fn pool(&self, map: &MapHandle, need: f32, t: usize) -> TileBits {
         let mut bits = [0; TILE_CELLS / 64];
         self.for_each_pooled(map, t, |k, cells| {
