@@ -10,6 +10,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 use support::plan::new_planner;
 use trackplan::geometry::{Point2, Pose2};
+use trackplan::map::PointObstacles;
 use trackplan::model::ModelKind;
 use trackplan::plan::obstacle_heuristic::{LazyDistance, PassableGrid};
 use trackplan::plan::shots::candidates;
@@ -39,6 +40,39 @@ fn shipped(c: &mut Criterion) {
             )
         })
     });
+}
+
+/// The README request with sensor points: none, then 1000 and 100,000 points all at (10, 10)
+/// (free floor off the route: one blocked cell) or all off the map at (1000 + 0.001 k, 1000).
+/// Each iteration validates the points and plans, as a request carrying them does.
+fn with_points(c: &mut Criterion) {
+    let planner = new_planner(ModelKind::Fitted);
+    let map = support::plan::shipped("warehouse");
+    let req = PlanRequest::new(
+        Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2),
+        Pose2::new(20.0, 16.0, 0.0),
+    );
+    planner.plan(&map, None, &req).unwrap();
+    let mut group = c.benchmark_group("plan_warehouse_points");
+    group.sample_size(20);
+    group.bench_function("none", |b| {
+        b.iter(|| planner.plan(&map, None, black_box(&req)).unwrap())
+    });
+    for n in [1000, 100_000] {
+        let inside = vec![Point2::new(10.0, 10.0); n];
+        let outside: Vec<Point2> = (0..n)
+            .map(|k| Point2::new(1000.0 + 1e-3 * k as f64, 1000.0))
+            .collect();
+        for (name, cloud) in [("inside", inside), ("outside", outside)] {
+            group.bench_function(format!("{n}_{name}"), |b| {
+                b.iter(|| {
+                    let points = Arc::new(PointObstacles::new(black_box(&cloud)).unwrap());
+                    planner.plan(&map, Some(points), &req).unwrap()
+                })
+            });
+        }
+    }
+    group.finish();
 }
 
 fn nav2(c: &mut Criterion) {
@@ -96,5 +130,5 @@ fn nav2(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, shipped, nav2);
+criterion_group!(benches, shipped, with_points, nav2);
 criterion_main!(benches);
