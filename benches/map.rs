@@ -1,5 +1,5 @@
 //! Map benchmarks: distance transform, single-pose checks (open space and near obstacles),
-//! swept checks and point-cloud builds on the Nav2 2000 x 2000 benchmark map, and loading and
+//! swept checks and sensor point clouds (validation, rasterising) on the Nav2 2000 x 2000 benchmark map, and loading and
 //! preparing a generated 10000 x 10000 map (500 m x 500 m at 5 cm; `large_map_*`, which also
 //! prints the map's bytes per cell). Without the benchmark data the Nav2 group skips with a
 //! note (it fails under `TRACKPLAN_REQUIRE_DATA=1`, as the tests do).
@@ -11,10 +11,11 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::sync::Arc;
 use support::{default_checker, scratch, write, SplitMix64};
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{
-    load_map, ClearanceField, LoadOptions, MapHandle, OccupancyGrid, PointObstacles,
+    load_map, ClearanceField, LoadOptions, MapHandle, OccupancyGrid, PointObstacles, PointOverlay,
 };
 
 /// Up to 1024 poses whose centre clearance (m) lies in `[lo, hi)`, with varied headings.
@@ -81,10 +82,23 @@ fn benches(c: &mut Criterion) {
     let cloud: Vec<Point2> = (0..100_000)
         .map(|_| Point2::new(rng.uniform(0.0, 100.0), rng.uniform(0.0, 100.0)))
         .collect();
-    c.bench_function("point_cloud_build_100k", |b| {
+    c.bench_function("point_cloud_validate_100k", |b| {
         b.iter(|| PointObstacles::new(black_box(&cloud)).unwrap())
     });
-    let obstacles = std::sync::Arc::new(PointObstacles::new(&cloud[..2000]).unwrap());
+    // The worst case: points spread over the whole map rasterise onto all of it.
+    let spread = Arc::new(PointObstacles::new(&cloud).unwrap());
+    c.bench_function("point_overlay_100k_spread_over_the_map", |b| {
+        b.iter(|| PointOverlay::new(&map, black_box(spread.clone()), 1.5))
+    });
+    // The usual case: a sensor's points around the robot, here within 5 m of (50, 50).
+    let local: Vec<Point2> = (0..100_000)
+        .map(|_| Point2::new(rng.uniform(45.0, 55.0), rng.uniform(45.0, 55.0)))
+        .collect();
+    let local = Arc::new(PointObstacles::new(&local).unwrap());
+    c.bench_function("point_overlay_100k_within_5m", |b| {
+        b.iter(|| PointOverlay::new(&map, black_box(local.clone()), 1.5))
+    });
+    let obstacles = Arc::new(PointObstacles::new(&cloud[..2000]).unwrap());
     let with_points = checker.clone().with_obstacles(obstacles);
     c.bench_function("pose_free_open_with_2k_points", |b| {
         b.iter(|| {

@@ -23,7 +23,7 @@
 //! integer arithmetic like the map's own). The field box is at most the whole map: points
 //! spread over all of it cost what preparing the map costs, 4.125 bytes per map cell, which
 //! the map's own size limit ([`super::MapLimits`]) bounds. Points clustered around a robot
-//! cost only their neighbourhood: 100,000 points within 1 m cost about 4 KB and 1 ms.
+//! cost only their neighbourhood: the box of their cells grown by the reach.
 
 use super::distance_field::{Envelope, CHECK_ROWS};
 use super::rows::any_bit;
