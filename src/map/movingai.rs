@@ -81,6 +81,20 @@ pub fn parse_movingai_map(
     if !rest.is_empty() {
         return Err(MapError::parse(path, n, "expected `map` alone on its line"));
     }
+    limits.check(width, height)?;
+    // Each row takes `width` bytes: a header cannot make the reader allocate more cells than
+    // the file could describe.
+    if text.len() < width * height {
+        return Err(MapError::parse(
+            path,
+            n,
+            format!(
+                "the header declares {height} rows of {width} cells, more than the file's {} \
+                 bytes can hold",
+                text.len()
+            ),
+        ));
+    }
     let mut grid = OccupancyGrid::filled(
         width,
         height,

@@ -229,7 +229,10 @@ pub(crate) fn parse_pgm_raster<'a>(
             Pixels::Words(data)
         }
     } else {
-        let mut values = Vec::with_capacity(n);
+        // Every value but the last takes a digit and a separator: a header cannot make the
+        // reader reserve more than the file could hold.
+        let room = bytes.len().saturating_sub(h.pos) / 2 + 1;
+        let mut values = Vec::with_capacity(n.min(room));
         for k in 0..n {
             let line = {
                 h.skip_space_and_comments();

@@ -5,6 +5,7 @@
 //!   maps and scenarios), skipped with a note when absent unless `TRACKPLAN_REQUIRE_DATA=1`.
 //! - [`plan`]: the planner and profiler factories, test maps and an independent path checker.
 //! - [`geometry`]: independent brute-force geometry for the map tests.
+//! - [`fuzz`]: the fuzz tests' mutations, time bound and allocation count.
 //! - `cli` (feature `cli`): running the `trackplan` binary.
 //! - `service` (feature `service`): a real gRPC server in process, clients and test maps.
 //!
@@ -15,6 +16,7 @@
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod data;
+pub mod fuzz;
 pub mod geometry;
 pub mod plan;
 #[cfg(feature = "service")]
