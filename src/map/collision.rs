@@ -121,6 +121,14 @@ impl CollisionChecker {
         self
     }
 
+    /// The same checker without its sensor points.
+    pub(crate) fn without_overlay(&self) -> Self {
+        Self {
+            overlay: None,
+            ..self.clone()
+        }
+    }
+
     /// The sensor points rasterised onto the map, if any.
     pub fn overlay(&self) -> Option<&Arc<PointOverlay>> {
         self.overlay.as_ref()

@@ -41,15 +41,13 @@ impl CollisionChecker {
         let grid = self.map().grid();
         let res = grid.resolution();
         // `pose_clearance` is at most half a cell plus a cell diagonal below the truth where
-        // its lowest boundary reading is below the checker's clearance reach; beyond that
-        // everything up to `cap` is searched (the outside of the map is nearer than its
-        // diagonal).
-        let lower = self.pose_clearance(pose).0;
-        let (width, height) = grid.extent();
-        let mut reach = cap.max(0.0).min(width.hypot(height));
-        if lower + res < self.clearance_reach() {
-            reach = reach.min(lower + 2.0 * res);
+        // its lowest boundary reading is below the checker's clearance reach. Beyond that
+        // the map's obstacles alone, which are no nearer than all of them, bound the truth.
+        let mut lower = self.pose_clearance(pose).0;
+        if lower + res >= self.clearance_reach() {
+            lower = self.without_overlay().pose_clearance(pose).0;
         }
+        let reach = (lower + 2.0 * res).min(cap.max(0.0));
         let corners = self.footprint().corners(pose);
         let (hl, hw) = (
             self.footprint().half_length(),
