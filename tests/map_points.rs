@@ -220,3 +220,33 @@ fn a_hundred_thousand_points_plan_within_the_budget_with_the_same_search() {
     // The budget plus the pipeline's documented slack of about a millisecond, generously.
     assert!(wall < Duration::from_millis(1100), "{wall:?}");
 }
+
+#[test]
+fn the_heuristic_grid_with_points_keeps_every_free_disc_passable() {
+    use trackplan::plan::obstacle_heuristic::PassableGrid;
+    let mut rng = SplitMix64::new(13);
+    let radius = 0.3;
+    let (mut free, mut blocked_cells) = (0, 0);
+    for _ in 0..4 {
+        let (grid, points) = scene(&mut rng, 60);
+        let reference = with_point_cells(&grid, &points);
+        let map = MapHandle::new(grid);
+        let cloud = Arc::new(PointObstacles::new(&points).unwrap());
+        let overlay = Arc::new(PointOverlay::new(&map, cloud, 1.0));
+        let base = Arc::new(PassableGrid::new(&map, 0.2, radius));
+        let with = base.with_overlay(overlay);
+        for _ in 0..400 {
+            let p = Point2::new(rng.uniform(0.0, 4.0), rng.uniform(0.0, 3.0));
+            let index = with.index_of(p).unwrap();
+            // The relaxation: where the disc fits (brute force over every cell), its cell is
+            // passable.
+            if point_distance(&reference, p) >= radius {
+                free += 1;
+                assert!(with.is_passable(index), "{p:?}");
+            }
+            // And the points do close cells the map alone leaves open.
+            blocked_cells += usize::from(base.is_passable(index) && !with.is_passable(index));
+        }
+    }
+    assert!(free > 200 && blocked_cells > 20, "{free} {blocked_cells}");
+}
