@@ -17,7 +17,7 @@ pub(crate) const MAX_OBSTACLE_COORDINATE: f64 = 1e9;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ObstacleError {
     /// A coordinate is NaN or infinite.
-    #[error("obstacle point {index} ({x}, {y}) is not finite")]
+    #[error("obstacle point {index} ({x:?}, {y:?}) is not finite")]
     NonFinite {
         /// Position in the input.
         index: usize,
@@ -27,7 +27,7 @@ pub enum ObstacleError {
         y: f64,
     },
     /// A coordinate is absurdly far away.
-    #[error("obstacle point {index} ({x}, {y}) is farther than 1e9 m from the origin")]
+    #[error("obstacle point {index} ({x:?}, {y:?}) is farther than 1e9 m from the origin")]
     OutOfRange {
         /// Position in the input.
         index: usize,

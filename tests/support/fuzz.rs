@@ -205,12 +205,11 @@ pub fn mutate(seed: &[u8], mutations: &[Mutation]) -> Vec<u8> {
     out
 }
 
-/// An error message is one line of bounded length: it names the problem, it does not echo
-/// the input (a number in full takes up to about 330 bytes).
+/// An error message is one short line: it names the problem, it does not echo the input.
 pub fn assert_one_line(message: &str) {
     assert!(!message.is_empty(), "an empty error message");
     assert!(
-        message.len() <= 2000 && !message.contains('\n'),
+        message.len() <= 600 && !message.contains('\n'),
         "an error message of {} bytes: {message:.200}",
         message.len()
     );
