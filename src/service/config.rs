@@ -15,7 +15,8 @@ pub struct ServiceConfig {
     pub listen: SocketAddr,
     /// Directory of maps served under their file stem (default `maps`).
     pub maps_dir: PathBuf,
-    /// Optional directory of vehicle profiles (`*.toml`), served under their file stem.
+    /// Directory of vehicle profiles (`*.toml`), served under their file stem (default
+    /// `vehicles`; unset: only the built-in vehicle, and `Vehicles.Put` is kept in memory).
     pub vehicles_dir: Option<PathBuf>,
     /// Treat unknown map cells as free when loading the maps directory.
     pub unknown_is_free: bool,
@@ -48,6 +49,9 @@ pub struct ServiceConfig {
     pub max_map_cells: u64,
     /// Most vehicles registered at once (the built-in one included).
     pub max_vehicles: usize,
+    /// How often the maps and vehicles directories are looked at for entries other replicas
+    /// (or people) wrote, changed or removed (ms; 0: never).
+    pub reload_interval_ms: u64,
     /// After a shutdown signal: how long health reports NOT_SERVING, and new calls are
     /// refused with UNAVAILABLE, before the listener closes (ms), so load balancers notice.
     pub drain_delay_ms: u64,
@@ -63,7 +67,7 @@ impl Default for ServiceConfig {
         Self {
             listen: SocketAddr::from(([127, 0, 0, 1], 50051)),
             maps_dir: PathBuf::from(crate::map::registry::DEFAULT_MAP_DIR),
-            vehicles_dir: None,
+            vehicles_dir: Some(PathBuf::from("vehicles")),
             unknown_is_free: false,
             workers: 0,
             queue: 16,
@@ -78,6 +82,7 @@ impl Default for ServiceConfig {
             max_maps: 64,
             max_map_cells: 200_000_000,
             max_vehicles: 64,
+            reload_interval_ms: 1000,
             drain_delay_ms: 500,
             grace_period_ms: 10_000,
             metrics_addr: None,
@@ -230,6 +235,12 @@ impl ServiceConfig {
             "max_vehicles",
             self.max_vehicles.to_string(),
             "1 to 100000",
+        )?;
+        check(
+            self.reload_interval_ms <= 3_600_000,
+            "reload_interval_ms",
+            self.reload_interval_ms.to_string(),
+            "0 (never) to 3600000 ms",
         )?;
         check(
             self.drain_delay_ms <= 600_000,
