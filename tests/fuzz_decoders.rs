@@ -243,7 +243,8 @@ mod service_config {
         let path = scratch_file("fuzz-config", "c.toml", &bytes);
         let run = bounded(move || ServiceConfig::from_file(&path).map(|_| ()));
         if let Err(e) = &run.value {
-            assert_one_line(&e.to_string());
+            // Its TOML errors quote the offending line.
+            support::fuzz::assert_one_line_quoting(&e.to_string(), &bytes);
         }
         Ok(())
     }

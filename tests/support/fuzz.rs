@@ -214,3 +214,19 @@ pub fn assert_one_line(message: &str) {
         message.len()
     );
 }
+
+/// [`assert_one_line`] for a decoder whose messages quote the offending line of its input
+/// (the TOML parser's do): longer by at most that line.
+pub fn assert_one_line_quoting(message: &str, input: &[u8]) {
+    let longest = input
+        .split(|&b| b == b'\n')
+        .map(<[u8]>::len)
+        .max()
+        .unwrap_or(0);
+    assert!(!message.is_empty(), "an empty error message");
+    assert!(
+        message.len() <= 600 + 2 * longest && !message.contains('\n'),
+        "an error message of {} bytes: {message:.200}",
+        message.len()
+    );
+}
