@@ -14,6 +14,7 @@
 //! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
 //! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
 //! - `service` (feature `service`): the gRPC service.
+//! - `viz` (feature `viz`): pictures of maps, plans, profiles and benchmarks as SVG.
 //! - [`tools`]: benchmark and test tooling (reference lengths, map generation, benchmark
 //!   files), not part of the planning API and not re-exported.
 //!
@@ -98,6 +99,8 @@ pub mod profile;
 pub mod service;
 pub mod sim;
 pub mod tools;
+#[cfg(feature = "viz")]
+pub mod viz;
 
 pub use geometry::{Point2, Pose2};
 pub use map::{

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod loadtest;
 pub mod map;
 pub mod model;
+pub mod pictures;
 pub mod plan;
 pub mod serve;
 pub mod simulate;

@@ -1,7 +1,7 @@
 //! `trackplan plan`: one plan on a map file.
 
 use super::map::{parse_pose, MapSource};
-use super::{emit_json, outln, short, value, CliError};
+use super::{emit_json, outln, pictures, short, value, CliError};
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -197,6 +197,13 @@ pub struct PlanArgs {
     #[arg(long, value_name = "S", default_value_t = 0.02, requires = "profile",
           allow_hyphen_values = true, value_parser = value::positive)]
     pub dt: f64,
+    /// Draw the map, the path (coloured by segment kind, dashed in reverse), footprints and
+    /// the least clearance to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Draw the sprocket commands and body speed over time, with the limits, to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub profile_svg: Option<PathBuf>,
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -314,26 +321,35 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let map = args.setup.source().load()?;
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
     planner.prepare(&map);
-    let result = planner.plan(&map, points, &request);
-    let timed = match (&result, args.profile) {
+    let result = planner.plan(&map, points.clone(), &request);
+    let timed = match (&result, args.profile || args.profile_svg.is_some()) {
         (Ok(r), true) if !r.segments.is_empty() => Some(profile::timed(&args.setup, r, args.dt)?),
         _ => None,
     };
     if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
         write_poses(file, format, r)?;
     }
+    if let (Ok(r), Some(file)) = (&result, &args.svg) {
+        let footprint = planner.footprint();
+        let plan = (args.setup.model.as_str(), r);
+        pictures::write_plan_svg(file, &map, footprint, points, (start, goal), plan)?;
+    }
+    if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
+        let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
+        pictures::write_profile_svg(file, &vehicle, &t.profile, &t.reference)?;
+    }
     match (&result, args.json) {
         (Ok(r), true) => {
             let mut value = result_json(r);
             value["already_at_goal"] = json!(r.segments.is_empty());
-            if let Some(t) = &timed {
+            if let Some(t) = timed.as_ref().filter(|_| args.profile) {
                 profile::add_json(&mut value, t);
             }
             emit_json(&value)?;
         }
         (Ok(r), false) => {
             print_text(r, &request)?;
-            if let Some(t) = &timed {
+            if let Some(t) = timed.as_ref().filter(|_| args.profile) {
                 profile::print_text(t)?;
             }
         }

@@ -42,6 +42,9 @@ pub struct SimulateArgs {
     /// Write every simulation step to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Draw the map, the planned path and the simulated robot's trace to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -84,17 +87,22 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let model = Arc::new(TurningModel::build(kind, &vehicle)?);
     let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
     let trajectory = profiler.trajectory(&to_path(&plan.segments)?)?;
-    let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
+    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&vehicle)?);
     let config = SimConfig {
         perturbations,
         seed: args.seed,
         variant,
-        record: args.csv.is_some(),
+        record: args.csv.is_some() || args.svg.is_some(),
         ..SimConfig::default()
     };
     let report = simulate(&trajectory, &vehicle, Some(&checker), &config)?;
     if let Some(file) = &args.csv {
         write_csv(file, &report)?;
+    }
+    if let Some(file) = &args.svg {
+        let trace = super::pictures::simulation_trace(&report);
+        let footprint = checker.footprint();
+        super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }
     if args.json {
         emit_json(&report_json(

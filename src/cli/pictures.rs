@@ -1,0 +1,119 @@
+//! The pictures the commands write (`plan --svg`, `plan --profile-svg`, `simulate --svg`),
+//! drawn by `trackplan::viz`.
+
+use super::CliError;
+use std::path::Path;
+use std::sync::Arc;
+use trackplan::geometry::{Point2, Pose2};
+use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
+use trackplan::model::Vehicle;
+use trackplan::plan::PlanResult;
+use trackplan::profile::{Reference, SprocketProfile};
+use trackplan::sim::SimReport;
+use trackplan::viz::{self, MapPicture, PlanLayer, TraceLayer};
+
+/// How far past the plan's own minimum the clearance point search looks (m): the exact
+/// clearance beyond it is not needed to find the nearest pose.
+const CLEARANCE_SLACK: f64 = 0.05;
+
+/// Writes `svg` to `file`, naming the file on failure.
+pub(crate) fn write(file: &Path, svg: &str) -> Result<(), CliError> {
+    std::fs::write(file, svg).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
+}
+
+/// The map picture of one plan from `start` to `goal`, with its least-clearance pose.
+pub(crate) fn plan_picture<'a>(
+    map: &'a MapHandle,
+    footprint: &'a Footprint,
+    points: Option<Arc<PointObstacles>>,
+    (start, goal): (Pose2, Pose2),
+    plan: &'a PlanResult,
+) -> MapPicture<'a> {
+    let mut checker = CollisionChecker::new(map.clone(), footprint.clone());
+    if let Some(points) = points {
+        checker = checker.with_obstacles(points);
+    }
+    let cap = plan.stats.min_clearance + CLEARANCE_SLACK;
+    let mut picture = MapPicture::new(map.grid(), footprint);
+    picture.start = Some(start);
+    picture.goal = Some(goal);
+    picture.plans.push(PlanLayer {
+        segments: &plan.segments,
+        poses: &plan.poses,
+        min_clearance: viz::min_clearance_point(&checker, &plan.poses, cap),
+    });
+    picture
+}
+
+/// A one-line title for a plan: its length, clearance and planning time.
+pub(crate) fn plan_title(label: &str, plan: &PlanResult) -> String {
+    let s = plan.stats;
+    format!(
+        "{label}{:.2} m, {} segments, {} cusps, {:.2} rad pivoted, min clearance {:.3} m, {:.1} ms",
+        s.length, s.segments, s.cusps, s.pivot_angle, s.min_clearance, s.planning_ms
+    )
+}
+
+/// `plan --svg`: the map, the plan and its clearance.
+pub(crate) fn write_plan_svg(
+    file: &Path,
+    map: &MapHandle,
+    footprint: &Footprint,
+    points: Option<Arc<PointObstacles>>,
+    ends: (Pose2, Pose2),
+    (model, plan): (&str, &PlanResult),
+) -> Result<(), CliError> {
+    let mut picture = plan_picture(map, footprint, points, ends, plan);
+    picture.title = plan_title(&format!("{model} model: "), plan);
+    write(file, &picture.to_svg()?)
+}
+
+/// `plan --profile-svg`: the sprocket commands and body speed with the vehicle's limits.
+pub(crate) fn write_profile_svg(
+    file: &Path,
+    vehicle: &Vehicle,
+    profile: &SprocketProfile,
+    reference: &[Reference],
+) -> Result<(), CliError> {
+    let title = format!(
+        "{:.2} s, peak sprocket {:.2} rad/s (limit {:.2}), {:.0} J",
+        profile.duration, profile.peak_sprocket_speed, vehicle.max_sprocket_speed, profile.energy
+    );
+    write(
+        file,
+        &viz::profile_svg(&title, profile, reference, vehicle)?,
+    )
+}
+
+/// The simulated robot's positions and a title with how well it tracked the path.
+pub(crate) fn simulation_trace(report: &SimReport) -> (Vec<Point2>, String) {
+    let trace = report
+        .samples
+        .iter()
+        .map(|s| Point2::new(s.x, s.y))
+        .collect();
+    let title = format!(
+        "simulated on the MWD physics: max cross-track {:.3} m, final position error {:.3} m",
+        report.max_cross_track_m, report.final_position_error_m
+    );
+    (trace, title)
+}
+
+/// `simulate --svg`: the plan as the reference and the simulated robot's trace over it.
+pub(crate) fn write_simulation_svg(
+    file: &Path,
+    map: &MapHandle,
+    footprint: &Footprint,
+    ends: (Pose2, Pose2),
+    plan: &PlanResult,
+    (trace, title): (Vec<Point2>, String),
+) -> Result<(), CliError> {
+    let mut picture = plan_picture(map, footprint, None, ends, plan);
+    picture.title = title;
+    picture.traces.push(TraceLayer {
+        label: "simulated".into(),
+        points: trace,
+        colour: viz::map_svg::TRACE_COLOUR,
+    });
+    write(file, &picture.to_svg()?)
+}
