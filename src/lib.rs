@@ -14,6 +14,7 @@
 //! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
 //! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
 //! - `service` (feature `service`): the gRPC service.
+//! - `export` (feature `vda5050`): plans as VDA 5050 orders with NURBS trajectories.
 //! - `viz` (feature `viz`): pictures of maps, plans, profiles and benchmarks as SVG.
 //! - [`tools`]: benchmark and test tooling (reference lengths, map generation, benchmark
 //!   files), not part of the planning API and not re-exported.
@@ -89,6 +90,8 @@
 #![warn(missing_docs)]
 
 pub mod control;
+#[cfg(feature = "vda5050")]
+pub mod export;
 pub mod geometry;
 pub mod map;
 pub mod model;

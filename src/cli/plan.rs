@@ -204,6 +204,10 @@ pub struct PlanArgs {
     /// Draw the sprocket commands and body speed over time, with the limits, to FILE (SVG).
     #[arg(long, value_name = "FILE")]
     pub profile_svg: Option<PathBuf>,
+    /// Write the plan as a VDA 5050 2.1 order (JSON) to FILE: nodes, and edges with NURBS
+    /// trajectories and the timed plan's peak speeds.
+    #[arg(long, value_name = "FILE")]
+    pub vda5050: Option<PathBuf>,
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -333,6 +337,9 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         let footprint = planner.footprint();
         let plan = (args.setup.model.as_str(), r);
         pictures::write_plan_svg(file, &map, footprint, points, (start, goal), plan)?;
+    }
+    if let (Ok(r), Some(file)) = (&result, &args.vda5050) {
+        super::export::write_vda5050(file, &args.setup, r)?;
     }
     if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
         let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;

@@ -30,18 +30,28 @@ pub fn bench_maps_root() -> PathBuf {
 /// `relative` (a file or folder) under the benchmark data root, if it exists. When it does
 /// not: prints a skip note and returns `None`, or panics when [`REQUIRE_DATA`] is `1`.
 pub fn bench_data(relative: &str) -> Option<PathBuf> {
-    let path = bench_maps_root().join(relative);
+    found_or_skip(bench_maps_root().join(relative), "benchmark data")
+}
+
+/// `relative` under CI's data copy `<crate>/../shared` (such as `vda5050/...`), if it exists;
+/// absent, like [`bench_data`].
+pub fn shared_data(relative: &str) -> Option<PathBuf> {
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared"));
+    found_or_skip(root.join(relative), "shared data")
+}
+
+fn found_or_skip(path: PathBuf, what: &str) -> Option<PathBuf> {
     if path.exists() {
         return Some(path);
     }
     if std::env::var(REQUIRE_DATA).is_ok_and(|v| v == "1") {
         panic!(
-            "benchmark data {} is missing and {REQUIRE_DATA}=1 requires it",
+            "{what} {} is missing and {REQUIRE_DATA}=1 requires it",
             path.display()
         );
     }
     let note = format!(
-        "note: skipping: benchmark data {} is absent (set {REQUIRE_DATA}=1 to make this a failure)",
+        "note: skipping: {what} {} is absent (set {REQUIRE_DATA}=1 to make this a failure)",
         path.display()
     );
     println!("{note}");
