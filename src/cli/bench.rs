@@ -1,5 +1,7 @@
 //! `trackplan bench`: many plans in one process, with a summary and per-pair rows.
 
+mod artifacts;
+
 use super::map::check_yaw;
 use super::plan::PlanSetup;
 use super::{emit_json, outln, value, CliError};
@@ -43,6 +45,14 @@ pub struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Draw each failed pair, the 5 slowest plans and a histogram of planning times into
+    /// DIR (SVG; created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub svg_dir: Option<PathBuf>,
+    /// Also write the runs in OMPL's benchmark log format to FILE (for
+    /// `ompl_benchmark_statistics` and Planner Arena).
+    #[arg(long, value_name = "FILE")]
+    pub ompl_log: Option<PathBuf>,
 }
 
 /// Per-pair result.
@@ -188,9 +198,16 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut rows = Vec::with_capacity(pairs.len());
+    let (started, mut kept) = (artifacts::Started::now(), Vec::with_capacity(pairs.len()));
     for &(start, goal) in &pairs {
         let request = setup.request(start, goal, false)?;
+        let called = std::time::Instant::now();
         let result = planner.plan(&map, None, &request);
+        kept.push(artifacts::Kept::of(
+            &result,
+            called.elapsed(),
+            args.svg_dir.is_some(),
+        ));
         let reference = if args.no_reference {
             None
         } else {
@@ -228,6 +245,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     if let Some(file) = &args.csv {
         write_csv(file, &rows)?;
     }
+    artifacts::write(&args, &map, &planner, &rows, &kept, started)?;
     let success = rows.iter().filter(|r| r.status == "ok").count() as f64 / rows.len() as f64;
     report(&args, &rows)?;
     match args.min_success {

@@ -8,10 +8,13 @@
 //! - [`generate`]: the maps the project ships in `maps/`, built deterministically.
 //! - [`pairs`]: Nav2 benchmark start/goal pair files (JSON).
 //! - [`scenario`]: MovingAI `.scen` scenario lists.
+//! - [`ompl_log`]: OMPL's benchmark log format, for `ompl_benchmark_statistics` and Planner
+//!   Arena.
 //! - [`rng`]: [`SplitMix64`](rng::SplitMix64), a small seeded generator.
 
 pub mod generate;
 pub mod lower_bound;
+pub mod ompl_log;
 pub mod pairs;
 pub mod rng;
 pub mod scenario;

@@ -53,6 +53,7 @@ pub fn histogram_svg(title: &str, x_desc: &str, values: &[f64]) -> Result<String
             .light_line_style(RGBColor(235, 235, 235))
             .x_desc(x_desc)
             .y_desc("count")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .label_style((FONT, 12))
             .draw()
             .map_err(VizError::drawing)?;
