@@ -85,15 +85,16 @@ pub(crate) fn write_profile_svg(
     )
 }
 
-/// The simulated robot's positions and a title with how well it tracked the path.
-pub(crate) fn simulation_trace(report: &SimReport) -> (Vec<Point2>, String) {
+/// The simulated robot's positions and a title with the planning model and how well the
+/// robot tracked the path.
+pub(crate) fn simulation_trace(report: &SimReport, model: &str) -> (Vec<Point2>, String) {
     let trace = report
         .samples
         .iter()
         .map(|s| Point2::new(s.x, s.y))
         .collect();
     let title = format!(
-        "simulated on the MWD physics: max cross-track {:.3} m, final position error {:.3} m",
+        "{model} model plan on the MWD physics: max cross-track {:.3} m, final error {:.3} m",
         report.max_cross_track_m, report.final_position_error_m
     );
     (trace, title)

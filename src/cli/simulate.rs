@@ -100,7 +100,7 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         write_csv(file, &report)?;
     }
     if let Some(file) = &args.svg {
-        let trace = super::pictures::simulation_trace(&report);
+        let trace = super::pictures::simulation_trace(&report, &args.setup.model);
         let footprint = checker.footprint();
         super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }

@@ -8,7 +8,7 @@
 //! with the map's area.
 //!
 //! A plan is drawn segment by segment, coloured by kind ([`super::kind_colour`]), solid
-//! forward and dashed in reverse; pivots are dots. The footprint outline is drawn about every
+//! forward and dashed in reverse; pivots are rings. The footprint outline is drawn about every
 //! [`MapPicture::outline_every`] metres of travel (at the body heading of the plan's dense
 //! poses, side slip included), at both ends, at every cusp and before and after every pivot.
 
@@ -30,6 +30,8 @@ const BOTTOM_PX: u32 = 44;
 const RIGHT_PX: u32 = 16;
 /// Pixels right of that for the legend.
 const LEGEND_PX: u32 = 140;
+/// The most pixels a block is drawn on a side.
+const MAX_BLOCK_PX: f64 = 20.0;
 /// Sampling step along drives when drawing them (m).
 const DRAW_STEP: f64 = 0.05;
 /// The colour of a simulated robot's trace: black, over the coloured plan.
@@ -133,7 +135,8 @@ impl<'a> MapPicture<'a> {
             });
         }
         let blocks = Blocks::of(self.grid, self.max_side_px.max(1));
-        let (plot_w, plot_h) = (blocks.cols * blocks.px, blocks.rows * blocks.px);
+        let plot_w = (f64::from(blocks.cols) * blocks.px).round() as u32;
+        let plot_h = (f64::from(blocks.rows) * blocks.px).round() as u32;
         let size = (
             plot_w + LEFT_PX + RIGHT_PX + LEGEND_PX,
             plot_h + TITLE_PX + BOTTOM_PX,
@@ -217,6 +220,9 @@ impl<'a> MapPicture<'a> {
                 draw_end(chart, p, colour, name)?;
             }
         }
+        for plan in &self.plans {
+            draw_pivots(chart, plan.segments)?;
+        }
         Ok(())
     }
 
@@ -283,12 +289,13 @@ impl<'a> MapPicture<'a> {
 /// The chart every map element is drawn on.
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// The drawn map's blocks: `k x k` cells each, `px` pixels on a side.
+/// The drawn map's blocks: `k x k` cells each, `px` pixels on a side (at most
+/// [`MAX_BLOCK_PX`], so a small map is not blown up into a few huge cells).
 struct Blocks {
     k: usize,
     cols: u32,
     rows: u32,
-    px: u32,
+    px: f64,
     resolution: f64,
     origin: Point2,
 }
@@ -299,7 +306,7 @@ impl Blocks {
         let k = longest.div_ceil(max_side as usize).max(1);
         let cols = grid.width().div_ceil(k).max(1) as u32;
         let rows = grid.height().div_ceil(k).max(1) as u32;
-        let px = (max_side / cols.max(rows)).clamp(1, 8);
+        let px = (f64::from(max_side) / f64::from(cols.max(rows))).min(MAX_BLOCK_PX);
         Self {
             k,
             cols,
@@ -402,10 +409,7 @@ fn draw_segments(chart: &mut Chart<'_, '_>, segments: &[Segment]) -> Result<(), 
     for s in segments {
         let colour = kind_colour(s.kind());
         if s.is_pivot() {
-            chart
-                .draw_series([Circle::new((s.start.x, s.start.y), 5, colour.filled())])
-                .map_err(VizError::drawing)?;
-            continue;
+            continue; // drawn over the ends by draw_pivots
         }
         let n = (s.length() / DRAW_STEP).ceil().max(1.0) as usize;
         let points: Vec<(f64, f64)> = (0..=n)
@@ -423,6 +427,16 @@ fn draw_segments(chart: &mut Chart<'_, '_>, segments: &[Segment]) -> Result<(), 
                 .map_err(VizError::drawing)?;
         }
     }
+    Ok(())
+}
+
+/// Pivots as rings, so the start and goal dots beneath them stay visible.
+fn draw_pivots(chart: &mut Chart<'_, '_>, segments: &[Segment]) -> Result<(), VizError> {
+    let style = kind_colour(SegmentKind::Pivot).stroke_width(2);
+    let pivots = segments.iter().filter(|s| s.is_pivot());
+    chart
+        .draw_series(pivots.map(|s| Circle::new((s.start.x, s.start.y), 8, style)))
+        .map_err(VizError::drawing)?;
     Ok(())
 }
 
