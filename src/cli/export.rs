@@ -8,16 +8,18 @@ use trackplan::export::{to_vda5050_json, OrderOptions};
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
 use trackplan::plan::segment::to_path;
 use trackplan::plan::PlanResult;
-use trackplan::profile::{ProfileConfig, Profiler};
+use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
 
 /// Writes `plan` as a VDA 5050 order to `file`: the map id is the map file's name without
-/// its extension, and each edge's `maxSpeed` is the timed plan's peak speed there.
+/// its extension, and each edge's `maxSpeed` is the timed plan's peak speed there (the
+/// plan is timed here with the default profile when `timed` is `None`).
 pub(crate) fn write_vda5050(
     file: &Path,
     setup: &PlanSetup,
     plan: &PlanResult,
+    timed: Option<&Trajectory>,
 ) -> Result<(), CliError> {
-    let trajectory = if plan.segments.is_empty() {
+    let trajectory = if timed.is_some() || plan.segments.is_empty() {
         None
     } else {
         let kind: ModelKind = setup.model.parse()?;
@@ -33,7 +35,7 @@ pub(crate) fn write_vda5050(
             .map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned()),
         ..OrderOptions::default()
     };
-    let json = to_vda5050_json(plan, &options, trajectory.as_ref())?;
+    let json = to_vda5050_json(plan, &options, timed.or(trajectory.as_ref()))?;
     std::fs::write(file, json + "\n")
         .map_err(|e| format!("cannot write {}: {e}", file.display()).into())
 }

@@ -7,7 +7,9 @@
 //! **Advanced API**: public for the `trackplan` binary and the service tests; clients read the
 //! reason from the `trackplan-reason` metadata.
 
+use super::pool::PoolError;
 use crate::plan::{PlanError, RequestError};
+use crate::profile::ProfileError;
 use std::collections::HashMap;
 use tonic::metadata::MetadataValue;
 use tonic::{Code, Status};
@@ -103,9 +105,43 @@ pub(crate) fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
         PlanError::InvalidRequest(r) => Some(FieldViolation::new(request_field(r), r.to_string())),
         _ => None,
     };
+    let reason = match e {
+        PlanError::Cancelled { .. } if by_server => "shutting_down",
+        _ => e.code(),
+    };
     match violation {
-        Some(v) => with_details(code, e.code(), e.to_string(), &[v]),
-        None => status(code, e.code(), e.to_string()),
+        Some(v) => with_details(code, reason, e.to_string(), &[v]),
+        None => status(code, reason, e.to_string()),
+    }
+}
+
+/// The status for a plan that was found but not timed. `by_server` as in
+/// [`from_plan_error`]; `deadline_cut` says the call's deadline set the budget.
+pub(crate) fn from_timing_error(e: &ProfileError, by_server: bool, deadline_cut: bool) -> Status {
+    match e {
+        ProfileError::TooManySamples { .. } => with_details(
+            Code::InvalidArgument,
+            "too_many_samples",
+            e.to_string(),
+            &[FieldViolation::new("profile_sample_period", e.to_string())],
+        ),
+        ProfileError::DeadlineReached { .. } => {
+            let why = if deadline_cut {
+                "the budget was cut to fit the call's deadline"
+            } else {
+                "raise time_budget_ms"
+            };
+            status(Code::DeadlineExceeded, "timeout", format!("{e}: {why}"))
+        }
+        ProfileError::Cancelled { .. } if by_server => {
+            status(Code::Unavailable, "shutting_down", e.to_string())
+        }
+        ProfileError::Cancelled { .. } => status(Code::Cancelled, "cancelled", e.to_string()),
+        _ => status(
+            Code::Internal,
+            "profile_failed",
+            format!("the plan was found but could not be timed: {e}"),
+        ),
     }
 }
 
@@ -131,6 +167,59 @@ pub fn reason_of(status: &Status) -> Option<String> {
         .get(REASON_KEY)
         .and_then(|v| v.to_str().ok())
         .map(str::to_string)
+}
+
+/// The status for a set-up job the set-up pool refused or lost.
+pub(crate) fn setup_refused(e: PoolError) -> Status {
+    match e {
+        PoolError::Full { queue, .. } => status(
+            Code::ResourceExhausted,
+            "setup_overloaded",
+            format!(
+                "the set-up worker is busy and {queue} set-up jobs (vehicle builds, fits, puts) \
+                 are waiting; retry later"
+            ),
+        ),
+        PoolError::Closed => status(Code::Unavailable, "shutting_down", e.to_string()),
+        PoolError::Lost => status(Code::Internal, "internal", "the set-up worker failed"),
+    }
+}
+
+/// The status for a put over a quota: RESOURCE_EXHAUSTED naming the quota.
+pub(crate) fn quota_exceeded(quota: &str, limit: u64, requested: u64) -> Status {
+    let mut s = status(
+        Code::ResourceExhausted,
+        "quota_exceeded",
+        format!(
+            "the server's quota `{quota}` is {limit} and this put would make it {requested} \
+             (see `trackplan serve --help`)"
+        ),
+    );
+    if let Ok(v) = quota.parse() {
+        s.metadata_mut().insert("trackplan-quota", v);
+    }
+    s
+}
+
+/// Longest caller-supplied text echoed in a message, metadata or log (characters).
+pub const MAX_ECHO_CHARS: usize = 128;
+
+/// Caller-supplied text as it may be echoed: control characters escaped (so a newline or
+/// an ANSI escape cannot forge a log line) and cut at [`MAX_ECHO_CHARS`] with an ellipsis.
+pub fn shown(text: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in text.chars().enumerate() {
+        if i == MAX_ECHO_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
