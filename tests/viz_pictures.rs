@@ -147,3 +147,41 @@ fn simulate_draws_the_trace_and_a_bad_file_is_one_error_line() {
         "{err}"
     );
 }
+
+#[test]
+fn sensor_points_are_drawn_and_a_failed_plan_still_gets_its_picture() {
+    let dir = support::scratch("viz-points");
+    let map = shipped("warehouse.yaml");
+    let points = support::write(&dir, "points.txt", "10 6.5\n12 6.6\n14 6.7\n");
+    let file = dir.join("points.svg");
+    let mut args = example_plan(&map).to_vec();
+    args.extend([
+        "--points",
+        points.to_str().unwrap(),
+        "--svg",
+        file.to_str().unwrap(),
+    ]);
+    let (code, _, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let picture = std::fs::read_to_string(&file).unwrap();
+    // Filled dots in the sensor points' colour, one per point (the legend's sample is a line).
+    assert_eq!(picture.matches("fill=\"#8C564B\"").count(), 3);
+
+    // The goal inside a rack: no plan, but the picture shows the request and why.
+    let file = dir.join("failed.svg");
+    let args = [
+        "plan",
+        "--map",
+        &map,
+        "--start",
+        "2,3,1.5708",
+        "--goal",
+        "8,17.5,0",
+        "--svg",
+        file.to_str().unwrap(),
+    ];
+    let (code, _, _) = run(&args);
+    assert_ne!(code, 0);
+    let picture = std::fs::read_to_string(&file).unwrap();
+    assert!(is_svg(&picture) && picture.contains("no plan: goal_occupied"));
+}

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
 use trackplan::model::Vehicle;
-use trackplan::plan::PlanResult;
+use trackplan::plan::{PlanError, PlanResult};
 use trackplan::profile::{Reference, SprocketProfile};
 use trackplan::sim::SimReport;
 use trackplan::viz::{self, MapPicture, PlanLayer, TraceLayer};
@@ -30,11 +30,12 @@ pub(crate) fn plan_picture<'a>(
     plan: &'a PlanResult,
 ) -> MapPicture<'a> {
     let mut checker = CollisionChecker::new(map.clone(), footprint.clone());
+    let mut picture = MapPicture::new(map.grid(), footprint);
     if let Some(points) = points {
+        picture.points = points.points().collect();
         checker = checker.with_obstacles(points);
     }
     let cap = plan.stats.min_clearance + CLEARANCE_SLACK;
-    let mut picture = MapPicture::new(map.grid(), footprint);
     picture.start = Some(start);
     picture.goal = Some(goal);
     picture.plans.push(PlanLayer {
@@ -54,17 +55,38 @@ pub(crate) fn plan_title(label: &str, plan: &PlanResult) -> String {
     )
 }
 
-/// `plan --svg`: the map, the plan and its clearance.
+/// The map picture of a request that failed: the start, the goal and `title`.
+pub(crate) fn failure_picture<'a>(
+    map: &'a MapHandle,
+    footprint: &'a Footprint,
+    (start, goal): (Pose2, Pose2),
+    title: String,
+) -> MapPicture<'a> {
+    let mut picture = MapPicture::new(map.grid(), footprint);
+    picture.title = title;
+    picture.start = Some(start);
+    picture.goal = Some(goal);
+    picture
+}
+
+/// `plan --svg`: the map, the plan and its clearance, or for a failed plan the start, the
+/// goal and the error.
 pub(crate) fn write_plan_svg(
     file: &Path,
     map: &MapHandle,
     footprint: &Footprint,
     points: Option<Arc<PointObstacles>>,
     ends: (Pose2, Pose2),
-    (model, plan): (&str, &PlanResult),
+    plan: Result<(&str, &PlanResult), &PlanError>,
 ) -> Result<(), CliError> {
-    let mut picture = plan_picture(map, footprint, points, ends, plan);
-    picture.title = plan_title(&format!("{model} model: "), plan);
+    let picture = match plan {
+        Ok((model, plan)) => {
+            let mut picture = plan_picture(map, footprint, points, ends, plan);
+            picture.title = plan_title(&format!("{model} model: "), plan);
+            picture
+        }
+        Err(e) => failure_picture(map, footprint, ends, format!("no plan: {}", e.code())),
+    };
     write(file, &picture.to_svg()?)
 }
 

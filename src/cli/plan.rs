@@ -340,10 +340,9 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
         write_poses(file, format, r)?;
     }
-    if let (Ok(r), Some(file)) = (&result, &args.svg) {
-        let footprint = planner.footprint();
-        let plan = (args.setup.model.as_str(), r);
-        pictures::write_plan_svg(file, &map, footprint, points, (start, goal), plan)?;
+    if let Some(file) = &args.svg {
+        let plan = result.as_ref().map(|r| (args.setup.model.as_str(), r));
+        pictures::write_plan_svg(file, &map, planner.footprint(), points, (start, goal), plan)?;
     }
     if let (Ok(r), Some(file)) = (&result, &args.vda5050) {
         let trajectory = timed.as_ref().map(|t| &t.trajectory);

@@ -36,6 +36,8 @@ const MAX_BLOCK_PX: f64 = 20.0;
 const DRAW_STEP: f64 = 0.05;
 /// The colour of a simulated robot's trace: black, over the coloured plan.
 pub const TRACE_COLOUR: RGBColor = RGBColor(0, 0, 0);
+/// The colour of sensor points.
+const POINT_COLOUR: RGBColor = RGBColor(140, 86, 75);
 /// Line width of traces (px): thinner than the plan, so the plan shows where they part.
 const TRACE_WIDTH: u32 = 1;
 /// Length of the heading arrows at the start and the goal (m).
@@ -105,6 +107,8 @@ pub struct MapPicture<'a> {
     pub plans: Vec<PlanLayer<'a>>,
     /// Traces, drawn over the plans.
     pub traces: Vec<TraceLayer>,
+    /// Sensor points the plan avoided (m), drawn as small dots.
+    pub points: Vec<Point2>,
     /// Longest side of the drawn map (px); the map is downsampled to fit.
     pub max_side_px: u32,
     /// Travel between footprint outlines (m).
@@ -122,6 +126,7 @@ impl<'a> MapPicture<'a> {
             goal: None,
             plans: Vec::new(),
             traces: Vec::new(),
+            points: Vec::new(),
             max_side_px: 1000,
             outline_every: 1.0,
         }
@@ -196,6 +201,10 @@ impl<'a> MapPicture<'a> {
     }
 
     fn draw_layers(&self, chart: &mut Chart<'_, '_>) -> Result<(), VizError> {
+        let dot = POINT_COLOUR.filled();
+        chart
+            .draw_series(self.points.iter().map(|p| Circle::new((p.x, p.y), 2, dot)))
+            .map_err(VizError::drawing)?;
         for plan in &self.plans {
             self.draw_outlines(chart, plan)?;
             draw_segments(chart, plan.segments)?;
@@ -234,6 +243,9 @@ impl<'a> MapPicture<'a> {
             .iter()
             .map(|t| (t.label.clone(), t.colour.stroke_width(TRACE_WIDTH), false))
             .collect();
+        if !self.points.is_empty() {
+            entries.push(("sensor points".into(), POINT_COLOUR.stroke_width(3), false));
+        }
         if !self.plans.is_empty() {
             let kinds = [
                 SegmentKind::Line,

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant, SystemTime};
 use trackplan::map::MapHandle;
 use trackplan::plan::{PlanError, PlanResult, Planner};
 use trackplan::tools::ompl_log::{EnumType, ExperimentLog, PlannerLog, PropertyType, Value};
-use trackplan::viz::{histogram_svg, MapPicture};
+use trackplan::viz::histogram_svg;
 
 /// How many of the slowest plans get a picture.
 pub(super) const SLOWEST: usize = 5;
@@ -93,10 +93,8 @@ fn write_pictures(
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let footprint = planner.footprint();
     for (i, r) in rows.iter().enumerate().filter(|(_, r)| r.status != "ok") {
-        let mut picture = MapPicture::new(map.grid(), footprint);
-        picture.title = format!("pair {i}: {}", r.status);
-        picture.start = Some(r.start);
-        picture.goal = Some(r.goal);
+        let title = format!("pair {i}: {}", r.status);
+        let picture = pictures::failure_picture(map, footprint, (r.start, r.goal), title);
         pictures::write(
             &dir.join(format!("failed_pair_{i}.svg")),
             &picture.to_svg()?,
