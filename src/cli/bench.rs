@@ -198,16 +198,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut rows = Vec::with_capacity(pairs.len());
-    let (started, mut kept) = (artifacts::Started::now(), Vec::with_capacity(pairs.len()));
+    let started = artifacts::Started::now();
+    let mut record = artifacts::Record::new(args.svg_dir.is_some());
     for &(start, goal) in &pairs {
         let request = setup.request(start, goal, false)?;
         let called = std::time::Instant::now();
         let result = planner.plan(&map, None, &request);
-        kept.push(artifacts::Kept::of(
-            &result,
-            called.elapsed(),
-            args.svg_dir.is_some(),
-        ));
+        record.push(&result, called.elapsed());
         let reference = if args.no_reference {
             None
         } else {
@@ -245,7 +242,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     if let Some(file) = &args.csv {
         write_csv(file, &rows)?;
     }
-    artifacts::write(&args, &map, &planner, &rows, &kept, started)?;
+    artifacts::write(&args, &map, &planner, &rows, &record, started)?;
     let success = rows.iter().filter(|r| r.status == "ok").count() as f64 / rows.len() as f64;
     report(&args, &rows)?;
     match args.min_success {

@@ -43,22 +43,38 @@ impl Started {
     }
 }
 
-/// What one plan leaves beyond its row: its wall time, and the plan when pictures want it.
-pub(super) struct Kept {
-    wall_s: f64,
-    plan: Option<PlanResult>,
+/// What the plans leave beyond their rows: each call's wall time, and the slowest plans
+/// when pictures are wanted (only those, so a long bench does not keep every plan).
+pub(super) struct Record {
+    wall_s: Vec<f64>,
+    slowest: Vec<(usize, PlanResult)>,
+    pictures: bool,
 }
 
-impl Kept {
-    /// Keeps `result`'s plan if `pictures` are to be drawn; `wall` is the call's time.
-    pub(super) fn of(
-        result: &Result<PlanResult, PlanError>,
-        wall: Duration,
-        pictures: bool,
-    ) -> Self {
+impl Record {
+    /// An empty record; `pictures` keeps the slowest plans.
+    pub(super) fn new(pictures: bool) -> Self {
         Self {
-            wall_s: wall.as_secs_f64(),
-            plan: result.as_ref().ok().filter(|_| pictures).cloned(),
+            wall_s: Vec::new(),
+            slowest: Vec::new(),
+            pictures,
+        }
+    }
+
+    /// Records the next pair's `result`, whose call took `wall`.
+    pub(super) fn push(&mut self, result: &Result<PlanResult, PlanError>, wall: Duration) {
+        let index = self.wall_s.len();
+        self.wall_s.push(wall.as_secs_f64());
+        let Some(plan) = result.as_ref().ok().filter(|_| self.pictures) else {
+            return;
+        };
+        let ms = plan.stats.planning_ms;
+        let at = self
+            .slowest
+            .partition_point(|(_, p)| p.stats.planning_ms >= ms);
+        if at < SLOWEST {
+            self.slowest.insert(at, (index, plan.clone()));
+            self.slowest.truncate(SLOWEST);
         }
     }
 }
@@ -69,14 +85,14 @@ pub(super) fn write(
     map: &MapHandle,
     planner: &Planner,
     rows: &[Row],
-    kept: &[Kept],
+    record: &Record,
     started: Started,
 ) -> Result<(), CliError> {
     if let Some(dir) = &args.svg_dir {
-        write_pictures(dir, map, planner, rows, kept)?;
+        write_pictures(dir, map, planner, rows, record)?;
     }
     if let Some(file) = &args.ompl_log {
-        let log = ompl_log(args, rows, kept, &started);
+        let log = ompl_log(args, rows, record, &started);
         let text = log.to_log_string()?;
         std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     }
@@ -88,7 +104,7 @@ fn write_pictures(
     map: &MapHandle,
     planner: &Planner,
     rows: &[Row],
-    kept: &[Kept],
+    record: &Record,
 ) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let footprint = planner.footprint();
@@ -100,14 +116,8 @@ fn write_pictures(
             &picture.to_svg()?,
         )?;
     }
-    let mut ok: Vec<(usize, &PlanResult)> = kept
-        .iter()
-        .enumerate()
-        .filter_map(|(i, k)| k.plan.as_ref().map(|p| (i, p)))
-        .collect();
-    ok.sort_by(|a, b| b.1.stats.planning_ms.total_cmp(&a.1.stats.planning_ms));
-    for (rank, &(i, plan)) in ok.iter().take(SLOWEST).enumerate() {
-        let ends = (rows[i].start, rows[i].goal);
+    for (rank, (i, plan)) in record.slowest.iter().enumerate() {
+        let ends = (rows[*i].start, rows[*i].goal);
         let mut picture = pictures::plan_picture(map, footprint, None, ends, plan);
         picture.title = pictures::plan_title(&format!("pair {i}: "), plan);
         let name = format!("slowest_{}_pair_{i}.svg", rank + 1);
@@ -144,7 +154,7 @@ fn token(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join("_")
 }
 
-fn ompl_log(args: &BenchArgs, rows: &[Row], kept: &[Kept], started: &Started) -> ExperimentLog {
+fn ompl_log(args: &BenchArgs, rows: &[Row], record: &Record, started: &Started) -> ExperimentLog {
     let s = &args.setup;
     let map = s
         .map
@@ -196,8 +206,8 @@ fn ompl_log(args: &BenchArgs, rows: &[Row], kept: &[Kept], started: &Started) ->
                 .collect(),
             runs: rows
                 .iter()
-                .zip(kept)
-                .map(|(r, k)| run_values(r, k))
+                .zip(&record.wall_s)
+                .map(|(r, &wall)| run_values(r, wall))
                 .collect(),
         }],
     }
@@ -220,13 +230,13 @@ const RUN_PROPERTIES: [(&str, PropertyType); 10] = [
 /// One run: time (s; the planner's own for a plan, the call's wall time for a failure),
 /// whether and how it ended, and the plan's measures (length m, bending energy 1/m as
 /// smoothness, exact footprint clearance m, segments, cusps, pivoted rad, 2D reference m).
-fn run_values(r: &Row, k: &Kept) -> Vec<Value> {
+fn run_values(r: &Row, wall_s: f64) -> Vec<Value> {
     let real = |x: Option<f64>| x.map_or(Value::Missing, Value::Real);
     let solved = r.status == "ok";
     let time = if solved {
         r.planning_ms / 1000.0
     } else {
-        k.wall_s
+        wall_s
     };
     let status = STATUSES.iter().position(|&s| s == r.status);
     let h = r.shape;
