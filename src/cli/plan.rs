@@ -1,7 +1,7 @@
 //! `trackplan plan`: one plan on a map file.
 
 use super::map::{parse_pose, MapSource};
-use super::{emit_json, outln, short, value, CliError};
+use super::{emit_json, outln, pictures, short, value, CliError};
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -200,6 +200,17 @@ pub struct PlanArgs {
           value_parser = value::within(trackplan::profile::MIN_SAMPLE_PERIOD,
                                        trackplan::profile::MAX_SAMPLE_PERIOD))]
     pub dt: f64,
+    /// Draw the map, the path (coloured by segment kind, dashed in reverse), footprints and
+    /// the least clearance to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Draw the sprocket commands and body speed over time, with the limits, to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub profile_svg: Option<PathBuf>,
+    /// Write the plan as a VDA 5050 2.1 order (JSON) to FILE: nodes, and edges with NURBS
+    /// trajectories and the timed plan's peak speeds.
+    #[arg(long, value_name = "FILE")]
+    pub vda5050: Option<PathBuf>,
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -317,30 +328,44 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let map = args.setup.source().load()?;
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
     planner.prepare(&map);
-    let profiler = match args.profile {
+    let profiler = match args.profile || args.profile_svg.is_some() {
         true => Some(profile::profiler(&args.setup, &planner, args.dt)?),
         false => None,
     };
-    let (result, timed) = match plan_and_time(&planner, &map, points, &request, profiler.as_ref()) {
-        Ok(t) => (Ok(t.plan), t.timed),
-        Err(PipelineError::Plan(e)) => (Err(e), None),
-        Err(e) => return Err(e.to_string().into()),
-    };
+    let obstacles = points.clone();
+    let (result, timed) =
+        match plan_and_time(&planner, &map, obstacles, &request, profiler.as_ref()) {
+            Ok(t) => (Ok(t.plan), t.timed),
+            Err(PipelineError::Plan(e)) => (Err(e), None),
+            Err(e) => return Err(e.to_string().into()),
+        };
     if let (Ok(r), Some(file), Some(format)) = (&result, &args.out, out_format) {
         write_poses(file, format, r)?;
+    }
+    if let Some(file) = &args.svg {
+        let plan = result.as_ref().map(|r| (args.setup.model.as_str(), r));
+        pictures::write_plan_svg(file, &map, planner.footprint(), points, (start, goal), plan)?;
+    }
+    if let (Ok(r), Some(file)) = (&result, &args.vda5050) {
+        let trajectory = timed.as_ref().map(|t| &t.trajectory);
+        super::export::write_vda5050(file, &args.setup, r, trajectory)?;
+    }
+    if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
+        let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
+        pictures::write_profile_svg(file, &vehicle, &t.profile, &t.reference)?;
     }
     match (&result, args.json) {
         (Ok(r), true) => {
             let mut value = result_json(r);
             value["already_at_goal"] = json!(r.segments.is_empty());
-            if let Some(t) = &timed {
+            if let Some(t) = timed.as_ref().filter(|_| args.profile) {
                 profile::add_json(&mut value, t);
             }
             emit_json(&value)?;
         }
         (Ok(r), false) => {
             print_text(r, &request)?;
-            if let Some(t) = &timed {
+            if let Some(t) = timed.as_ref().filter(|_| args.profile) {
                 profile::print_text(t)?;
             }
         }

@@ -42,6 +42,9 @@ pub struct SimulateArgs {
     /// Write every simulation step to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Draw the map, the planned path and the simulated robot's trace to FILE (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -87,17 +90,22 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         .into());
     };
     let trajectory = timed.trajectory;
-    let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
+    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&vehicle)?);
     let config = SimConfig {
         perturbations,
         seed: args.seed,
         variant,
-        record: args.csv.is_some(),
+        record: args.csv.is_some() || args.svg.is_some(),
         ..SimConfig::default()
     };
     let report = simulate(&trajectory, &vehicle, Some(&checker), &config)?;
     if let Some(file) = &args.csv {
         write_csv(file, &report)?;
+    }
+    if let Some(file) = &args.svg {
+        let trace = super::pictures::simulation_trace(&report, &args.setup.model);
+        let footprint = checker.footprint();
+        super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }
     if args.json {
         emit_json(&report_json(
