@@ -60,6 +60,18 @@ fn a_bad_file_fails_the_registry_naming_it() {
     assert!(e.to_string().contains("broken.map:5:"), "{e}");
 }
 
+/// A PGM that no YAML names is not served (it has no resolution or origin) and is reported;
+/// the images the YAMLs name are not.
+#[test]
+fn a_pgm_no_yaml_names_is_reported_not_served() {
+    let d = corridor_and("unpaired", "stray.pgm", "P2\n1 1\n255\n254\n");
+    let reg = MapRegistry::load_dir(&d, &LoadOptions::default()).unwrap();
+    assert_eq!(reg.ids().collect::<Vec<_>>(), ["corridor"]);
+    assert_eq!(reg.unpaired_images(), [d.join("stray.pgm")]);
+    let shipped = MapRegistry::load_dir(maps_dir(), &LoadOptions::default()).unwrap();
+    assert!(shipped.unpaired_images().is_empty());
+}
+
 #[test]
 fn duplicate_ids_are_an_error() {
     let d = corridor_and(

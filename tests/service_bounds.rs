@@ -519,3 +519,26 @@ async fn undecodable_messages_are_invalid_argument() {
     let mut client = planner(server.addr).await;
     assert!(client.plan(warehouse_request()).await.is_ok());
 }
+
+/// `/metrics` counts the calls of every service, not only the planner's.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn metrics_count_every_service() {
+    use proto::maps_client::MapsClient;
+    use proto::turning_model_client::TurningModelClient;
+    let server = shared();
+    let channel = support::service::channel(server.addr).await;
+    MapsClient::new(channel.clone())
+        .list(proto::MapsListRequest::default())
+        .await
+        .unwrap();
+    let e = TurningModelClient::new(channel)
+        .solve(proto::TurningModelSolveRequest::default())
+        .await;
+    let body = server.state.metrics.encode(0, 0, 0);
+    assert!(body.contains("method=\"Maps.List\",code=\"Ok\""), "{body}");
+    let code = e.map_or_else(|s| format!("{:?}", s.code()), |_| "Ok".to_string());
+    assert!(
+        body.contains(&format!("method=\"TurningModel.Solve\",code=\"{code}\"")),
+        "{body}"
+    );
+}

@@ -12,6 +12,7 @@ pub const DEFAULT_MAP_DIR: &str = "maps";
 #[derive(Debug, Clone, Default)]
 pub struct MapRegistry {
     maps: BTreeMap<String, (PathBuf, MapHandle)>,
+    unpaired: Vec<PathBuf>,
 }
 
 impl MapRegistry {
@@ -21,7 +22,7 @@ impl MapRegistry {
     pub fn load_dir(dir: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, MapError> {
         let dir = dir.as_ref();
         let entries = std::fs::read_dir(dir).map_err(|e| MapError::io(dir, &e))?;
-        let mut paths = Vec::new();
+        let (mut paths, mut images) = (Vec::new(), Vec::new());
         for entry in entries {
             let path = entry.map_err(|e| MapError::io(dir, &e))?.path();
             let ext = path
@@ -30,9 +31,12 @@ impl MapRegistry {
                 .map(str::to_ascii_lowercase);
             if matches!(ext.as_deref(), Some("yaml" | "yml" | "map")) && path.is_file() {
                 paths.push(path);
+            } else if matches!(ext.as_deref(), Some("pgm")) && path.is_file() {
+                images.push(path);
             }
         }
         paths.sort();
+        images.sort();
         let mut registry = Self::default();
         for path in paths {
             let id = path
@@ -50,6 +54,23 @@ impl MapRegistry {
             let handle = MapHandle::new(load_map(&path, options)?);
             registry.maps.insert(id, (path, handle));
         }
+        // A PGM no YAML names carries no resolution or origin: report it rather than guess.
+        let yaml_texts: Vec<String> = registry
+            .maps
+            .values()
+            .filter(|(p, _)| p.extension().is_some_and(|e| e != "map"))
+            .filter_map(|(p, _)| std::fs::read_to_string(p).ok())
+            .collect();
+        registry.unpaired = images
+            .into_iter()
+            .filter(|image| {
+                let name = image
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or_default();
+                !yaml_texts.iter().any(|t| t.contains(name))
+            })
+            .collect();
         Ok(registry)
     }
 
@@ -61,6 +82,12 @@ impl MapRegistry {
     /// The map with this id, only if its version matches.
     pub fn get_version(&self, id: &str, version: u64) -> Option<&MapHandle> {
         self.get(id).filter(|h| h.version() == version)
+    }
+
+    /// PGM images in the directory that no map file names (they carry no resolution or
+    /// origin, so they are not served), in name order.
+    pub fn unpaired_images(&self) -> &[PathBuf] {
+        &self.unpaired
     }
 
     /// Ids in sorted order.

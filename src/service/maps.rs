@@ -50,9 +50,8 @@ fn put_durably(
     Ok(entry)
 }
 
-#[tonic::async_trait]
-impl proto::maps_server::Maps for MapsService {
-    async fn list(
+impl MapsService {
+    async fn list_call(
         &self,
         _request: Request<proto::MapsListRequest>,
     ) -> Result<Response<proto::MapsListResponse>, Status> {
@@ -66,7 +65,7 @@ impl proto::maps_server::Maps for MapsService {
         Ok(Response::new(proto::MapsListResponse { maps }))
     }
 
-    async fn get(
+    async fn get_call(
         &self,
         request: Request<proto::MapsGetRequest>,
     ) -> Result<Response<proto::MapsGetResponse>, Status> {
@@ -85,7 +84,7 @@ impl proto::maps_server::Maps for MapsService {
         }))
     }
 
-    async fn put(
+    async fn put_call(
         &self,
         request: Request<proto::MapsPutRequest>,
     ) -> Result<Response<proto::MapsPutResponse>, Status> {
@@ -155,5 +154,44 @@ impl proto::maps_server::Maps for MapsService {
             info: Some(convert::map_info(&entry)),
             prepare_ms,
         }))
+    }
+}
+
+#[tonic::async_trait]
+impl proto::maps_server::Maps for MapsService {
+    async fn list(
+        &self,
+        request: Request<proto::MapsListRequest>,
+    ) -> Result<Response<proto::MapsListResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.list_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Maps.List", started, &outcome);
+        outcome
+    }
+
+    async fn get(
+        &self,
+        request: Request<proto::MapsGetRequest>,
+    ) -> Result<Response<proto::MapsGetResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.get_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Maps.Get", started, &outcome);
+        outcome
+    }
+
+    async fn put(
+        &self,
+        request: Request<proto::MapsPutRequest>,
+    ) -> Result<Response<proto::MapsPutResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.put_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Maps.Put", started, &outcome);
+        outcome
     }
 }

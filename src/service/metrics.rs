@@ -108,6 +108,19 @@ impl Metrics {
             .observe(elapsed.as_secs_f64());
     }
 
+    /// Counts one answered call by its outcome, timed from `started`.
+    pub(crate) fn record_outcome<T>(
+        &self,
+        method: &str,
+        started: std::time::Instant,
+        outcome: &Result<T, tonic::Status>,
+    ) {
+        let code = outcome
+            .as_ref()
+            .map_or_else(tonic::Status::code, |_| tonic::Code::Ok);
+        self.record_call(method, code, started.elapsed());
+    }
+
     /// Records a worker's planning time.
     pub fn record_planning(&self, elapsed: Duration) {
         self.planning.observe(elapsed.as_secs_f64());

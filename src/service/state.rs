@@ -288,6 +288,13 @@ impl ServiceState {
             ..LoadOptions::default()
         };
         let registry = MapRegistry::load_dir(&config.maps_dir, &options)?;
+        for image in registry.unpaired_images() {
+            tracing::warn!(
+                image = %image.display(),
+                "not served: no map YAML in the directory names this image (a PGM carries no \
+                 resolution or origin; add a YAML beside it, see docs/maps.md)"
+            );
+        }
         let mut maps = BTreeMap::new();
         for (id, path, handle) in registry.iter() {
             for record in vehicles.values() {

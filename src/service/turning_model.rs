@@ -6,6 +6,7 @@ use super::state::ServiceState;
 use super::status::{self, FieldViolation};
 use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
 use std::sync::Arc;
+use std::time::Instant;
 use tonic::{Code, Request, Response, Status};
 
 /// Largest number of sweep points a Fit call may ask for (about a second of solving).
@@ -45,9 +46,8 @@ fn internal(e: impl std::fmt::Display) -> Status {
     status::status(Code::Internal, "internal", e.to_string())
 }
 
-#[tonic::async_trait]
-impl proto::turning_model_server::TurningModel for TurningModelService {
-    async fn solve(
+impl TurningModelService {
+    async fn solve_call(
         &self,
         request: Request<proto::TurningModelSolveRequest>,
     ) -> Result<Response<proto::TurningModelSolveResponse>, Status> {
@@ -79,7 +79,7 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
         Ok(Response::new(convert::solve_msg(&turn)))
     }
 
-    async fn fit(
+    async fn fit_call(
         &self,
         request: Request<proto::TurningModelFitRequest>,
     ) -> Result<Response<proto::TurningModelFitResponse>, Status> {
@@ -127,5 +127,32 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
             .map_err(status::setup_refused)?
             .map_err(|e| status::invalid(&[FieldViolation::new("vehicle", e.to_string())]))?;
         Ok(Response::new(convert::fit_msg(&report)))
+    }
+}
+
+#[tonic::async_trait]
+impl proto::turning_model_server::TurningModel for TurningModelService {
+    async fn solve(
+        &self,
+        request: Request<proto::TurningModelSolveRequest>,
+    ) -> Result<Response<proto::TurningModelSolveResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.solve_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("TurningModel.Solve", started, &outcome);
+        outcome
+    }
+
+    async fn fit(
+        &self,
+        request: Request<proto::TurningModelFitRequest>,
+    ) -> Result<Response<proto::TurningModelFitResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.fit_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("TurningModel.Fit", started, &outcome);
+        outcome
     }
 }

@@ -5,6 +5,7 @@ use super::proto;
 use super::state::{PutError, ServiceState, DEFAULT_VEHICLE_ID};
 use super::status::{self, FieldViolation};
 use std::sync::Arc;
+use std::time::Instant;
 use tonic::{Code, Request, Response, Status};
 
 /// The Vehicles service.
@@ -20,9 +21,8 @@ impl VehiclesService {
     }
 }
 
-#[tonic::async_trait]
-impl proto::vehicles_server::Vehicles for VehiclesService {
-    async fn list(
+impl VehiclesService {
+    async fn list_call(
         &self,
         _request: Request<proto::VehiclesListRequest>,
     ) -> Result<Response<proto::VehiclesListResponse>, Status> {
@@ -36,7 +36,7 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         Ok(Response::new(proto::VehiclesListResponse { vehicles }))
     }
 
-    async fn get(
+    async fn get_call(
         &self,
         request: Request<proto::VehiclesGetRequest>,
     ) -> Result<Response<proto::VehiclesGetResponse>, Status> {
@@ -58,7 +58,7 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         }))
     }
 
-    async fn put(
+    async fn put_call(
         &self,
         request: Request<proto::VehiclesPutRequest>,
     ) -> Result<Response<proto::VehiclesPutResponse>, Status> {
@@ -117,5 +117,44 @@ impl proto::vehicles_server::Vehicles for VehiclesService {
         Ok(Response::new(proto::VehiclesPutResponse {
             vehicle: Some(convert::vehicle_entry(&record)),
         }))
+    }
+}
+
+#[tonic::async_trait]
+impl proto::vehicles_server::Vehicles for VehiclesService {
+    async fn list(
+        &self,
+        request: Request<proto::VehiclesListRequest>,
+    ) -> Result<Response<proto::VehiclesListResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.list_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Vehicles.List", started, &outcome);
+        outcome
+    }
+
+    async fn get(
+        &self,
+        request: Request<proto::VehiclesGetRequest>,
+    ) -> Result<Response<proto::VehiclesGetResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.get_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Vehicles.Get", started, &outcome);
+        outcome
+    }
+
+    async fn put(
+        &self,
+        request: Request<proto::VehiclesPutRequest>,
+    ) -> Result<Response<proto::VehiclesPutResponse>, Status> {
+        let started = Instant::now();
+        let outcome = self.put_call(request).await;
+        self.state
+            .metrics
+            .record_outcome("Vehicles.Put", started, &outcome);
+        outcome
     }
 }
