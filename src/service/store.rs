@@ -8,7 +8,8 @@
 //! serving one shared directory converge, and a restart serves what was put.
 //!
 //! A file's signature is its name, length and modification time; an entry is reloaded when
-//! the signatures of the files with its stem change, and dropped when they are gone.
+//! the signatures of the files with its stem change; a map is dropped when its files are gone
+//! (a vehicle stays until a restart: plans may name it).
 
 use super::state::ServiceState;
 use crate::map::ros::encode_ros;
