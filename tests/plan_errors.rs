@@ -540,6 +540,8 @@ fn error_codes_are_stable_names() {
             "internal"
         ]
     );
+    // The published list is exactly the codes the variants give.
+    assert_eq!(codes, trackplan::PlanError::CODES);
 }
 
 /// Poses beyond the documented bounds (`trackplan::plan::limits`) are refused by the library

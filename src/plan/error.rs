@@ -315,6 +315,19 @@ pub enum InternalError {
 }
 
 impl PlanError {
+    /// Every [`Self::code`], in the order of the variants.
+    pub const CODES: [&'static str; 9] = [
+        "invalid_request",
+        "start_outside_map",
+        "goal_outside_map",
+        "start_occupied",
+        "goal_occupied",
+        "no_valid_path",
+        "timeout",
+        "cancelled",
+        "internal",
+    ];
+
     /// A stable snake-case code for JSON and gRPC mapping.
     pub fn code(&self) -> &'static str {
         match self {

@@ -63,7 +63,7 @@ enum Finished {
         deadline_cut: bool,
     },
     /// The call's deadline had passed (less its margin) when a worker took the job.
-    Expired { queue_ms: f64 },
+    Expired,
     /// The call was cancelled before a worker took the job.
     Cancelled,
 }
@@ -187,7 +187,7 @@ async fn execute(
                         request.time_budget = b;
                     }
                     None => {
-                        let _ = tx.send(Finished::Expired { queue_ms });
+                        let _ = tx.send(Finished::Expired);
                         return;
                     }
                 }
@@ -252,14 +252,10 @@ async fn execute(
             queue_ms,
             deadline_cut,
         }) => (*result, queue_ms, deadline_cut),
-        Ok(Finished::Expired { queue_ms }) => {
-            let d = deadline.expect("only a call with a deadline expires");
-            let mut status = expired(&d);
-            status.metadata_mut().insert(
-                "trackplan-queue-ms",
-                format!("{queue_ms:.1}").parse().expect("ascii"),
-            );
-            return Err(status);
+        Ok(Finished::Expired) => {
+            return Err(expired(
+                &deadline.expect("only a call with a deadline expires"),
+            ))
         }
         Ok(Finished::Cancelled) if by_server => return Err(shutting_down()),
         Ok(Finished::Cancelled) => {
@@ -511,37 +507,39 @@ async fn stream_plan(
     if tx.send(Ok(header)).await.is_err() {
         return;
     }
-    let event = |e: Event| proto::PlanStreamResponse {
-        event: Some(e),
-        ..Default::default()
-    };
-    // Each chunk is built when the channel has room for it, so a slow reader holds the
-    // plan and a few chunks, whatever the chunk size.
-    for (i, part) in poses.chunks(chunk).enumerate() {
-        let message = event(Event::Poses(proto::PoseChunk {
-            offset: (i * chunk) as u64,
-            poses: part.to_vec(),
-        }));
+    let sent = send_chunks(&tx, &poses, chunk, |offset, poses| {
+        Event::Poses(proto::PoseChunk { offset, poses })
+    })
+    .await
+        && send_chunks(&tx, &samples, chunk, |offset, samples| {
+            Event::ProfileSamples(proto::ProfileChunk { offset, samples })
+        })
+        .await;
+    if sent {
+        send_chunks(&tx, &references, chunk, |offset, samples| {
+            Event::ReferenceSamples(proto::ReferenceChunk { offset, samples })
+        })
+        .await;
+    }
+}
+
+/// Sends `items` in chunks of `chunk`, each built when the channel has room for it, so a slow
+/// reader holds the plan and a few chunks whatever the chunk size; false once the reader is
+/// gone.
+async fn send_chunks<T: Clone>(
+    tx: &mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
+    items: &[T],
+    chunk: usize,
+    event: impl Fn(u64, Vec<T>) -> proto::plan_stream_response::Event,
+) -> bool {
+    for (i, part) in items.chunks(chunk).enumerate() {
+        let message = proto::PlanStreamResponse {
+            event: Some(event((i * chunk) as u64, part.to_vec())),
+            ..Default::default()
+        };
         if tx.send(Ok(message)).await.is_err() {
-            return;
+            return false;
         }
     }
-    for (i, part) in samples.chunks(chunk).enumerate() {
-        let message = event(Event::ProfileSamples(proto::ProfileChunk {
-            offset: (i * chunk) as u64,
-            samples: part.to_vec(),
-        }));
-        if tx.send(Ok(message)).await.is_err() {
-            return;
-        }
-    }
-    for (i, part) in references.chunks(chunk).enumerate() {
-        let message = event(Event::ReferenceSamples(proto::ReferenceChunk {
-            offset: (i * chunk) as u64,
-            samples: part.to_vec(),
-        }));
-        if tx.send(Ok(message)).await.is_err() {
-            return;
-        }
-    }
+    true
 }

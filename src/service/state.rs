@@ -465,33 +465,42 @@ impl ServiceState {
 
     /// Builds planners for `vehicle`, prepares every map for them and stores it under `id`.
     pub fn put_vehicle(&self, id: &str, vehicle: Vehicle) -> Result<Arc<VehicleRecord>, PutError> {
-        self.check_vehicle_put(id)?;
+        // Checked before the expensive build, and again under the lock.
+        self.check_vehicle_put(&self.vehicles.read().unwrap_or_else(|e| e.into_inner()), id)?;
         let record = Arc::new(VehicleRecord::build_here(id, vehicle).map_err(PutError::State)?);
         for map in self.maps() {
             record.prepare(&map.handle);
         }
         let mut vehicles = self.vehicles.write().unwrap_or_else(|e| e.into_inner());
-        if !vehicles.contains_key(id) && vehicles.len() >= self.config.max_vehicles {
-            return Err(self.vehicle_quota(vehicles.len()));
-        }
+        self.check_vehicle_put(&vehicles, id)?;
         vehicles.insert(id.to_string(), record.clone());
         Ok(record)
     }
 
-    fn check_vehicle_put(&self, id: &str) -> Result<(), PutError> {
-        let vehicles = self.vehicles.read().unwrap_or_else(|e| e.into_inner());
-        if !vehicles.contains_key(id) && vehicles.len() >= self.config.max_vehicles {
-            return Err(self.vehicle_quota(vehicles.len()));
-        }
-        Ok(())
+    /// Serves `record` under `id` again, or nothing when `None` (undoes a put that could
+    /// not be made durable).
+    pub(crate) fn restore_vehicle(&self, id: &str, record: Option<Arc<VehicleRecord>>) {
+        let mut vehicles = self.vehicles.write().unwrap_or_else(|e| e.into_inner());
+        match record {
+            Some(r) => vehicles.insert(id.to_string(), r),
+            None => vehicles.remove(id),
+        };
     }
 
-    fn vehicle_quota(&self, now: usize) -> PutError {
-        PutError::Quota {
-            quota: "max_vehicles",
-            limit: self.config.max_vehicles as u64,
-            requested: now as u64 + 1,
+    /// Whether a vehicle may be stored under `id` now.
+    fn check_vehicle_put(
+        &self,
+        vehicles: &BTreeMap<String, Arc<VehicleRecord>>,
+        id: &str,
+    ) -> Result<(), PutError> {
+        if !vehicles.contains_key(id) && vehicles.len() >= self.config.max_vehicles {
+            return Err(PutError::Quota {
+                quota: "max_vehicles",
+                limit: self.config.max_vehicles as u64,
+                requested: vehicles.len() as u64 + 1,
+            });
         }
+        Ok(())
     }
 
     /// The record for a profile sent inline, if it is cached (most recently used first).

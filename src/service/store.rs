@@ -17,7 +17,7 @@ use crate::map::{load_map, LoadOptions, MapHandle, OccupancyGrid};
 use crate::model::Vehicle;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, SystemTime};
 
@@ -52,26 +52,71 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The signature of the files in `dir` whose stem is `id`.
-fn signature(dir: &Path, id: &str) -> Signature {
-    let mut out = Vec::new();
+/// The files of one stem in a directory.
+#[derive(Debug, Default)]
+struct Stem {
+    /// Their signature.
+    signature: Signature,
+    /// Each file's path, by lowercase extension.
+    paths: Vec<(String, PathBuf)>,
+}
+
+impl Stem {
+    /// The first of its files with one of `extensions`.
+    fn path_with(&self, extensions: &[&str]) -> Option<&PathBuf> {
+        self.paths
+            .iter()
+            .find(|(ext, _)| extensions.contains(&ext.as_str()))
+            .map(|(_, p)| p)
+    }
+}
+
+/// The regular files in `dir` grouped by stem (hidden ones left out), from one listing.
+fn listing(dir: &Path) -> BTreeMap<String, Stem> {
+    let mut out: BTreeMap<String, Stem> = BTreeMap::new();
     let Ok(entries) = std::fs::read_dir(dir) else {
         return out;
     };
     for entry in entries.flatten() {
         let path = entry.path();
-        if path.file_stem().and_then(|s| s.to_str()) != Some(id) {
+        let Some(stem) = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .map(str::to_string)
+        else {
+            continue;
+        };
+        let Ok(meta) = entry.metadata() else {
+            continue;
+        };
+        if stem.starts_with('.') || !meta.is_file() {
             continue;
         }
-        if let Ok(meta) = entry.metadata() {
-            if meta.is_file() {
-                let name = entry.file_name().to_string_lossy().into_owned();
-                out.push((name, meta.len(), meta.modified().ok()));
-            }
-        }
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let files = out.entry(stem).or_default();
+        files
+            .signature
+            .push((name, meta.len(), meta.modified().ok()));
+        files.paths.push((ext, path));
     }
-    out.sort();
+    for files in out.values_mut() {
+        files.signature.sort();
+        files.paths.sort();
+    }
     out
+}
+
+/// The signature of the files in `dir` whose stem is `id`.
+fn signature(dir: &Path, id: &str) -> Signature {
+    listing(dir)
+        .remove(id)
+        .map(|s| s.signature)
+        .unwrap_or_default()
 }
 
 /// Writes `data` to `dir/name` atomically: a temporary file, flushed, renamed over.
@@ -115,31 +160,6 @@ pub(crate) fn persist_vehicle(dir: &Path, id: &str, vehicle: &Vehicle) -> std::i
     )
 }
 
-/// Stems of the files in `dir` with one of `extensions`, mapped to one such path.
-fn entries(dir: &Path, extensions: &[&str]) -> BTreeMap<String, std::path::PathBuf> {
-    let mut out = BTreeMap::new();
-    let Ok(list) = std::fs::read_dir(dir) else {
-        return out;
-    };
-    for entry in list.flatten() {
-        let path = entry.path();
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        let stem = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .map(str::to_string);
-        if let (Some(ext), Some(stem)) = (ext, stem) {
-            if extensions.contains(&ext.as_str()) && !stem.starts_with('.') && path.is_file() {
-                out.insert(stem, path);
-            }
-        }
-    }
-    out
-}
-
 /// Loads what changed in the maps and vehicles directories since the last look.
 fn rescan(state: &Arc<ServiceState>) {
     let dir = state.config.maps_dir.clone();
@@ -147,10 +167,16 @@ fn rescan(state: &Arc<ServiceState>) {
         unknown_is_free: state.config.unknown_is_free,
         ..LoadOptions::default()
     };
-    let on_disk = entries(&dir, &MAP_EXTENSIONS);
-    for (id, path) in &on_disk {
-        let sig = signature(&dir, id);
-        if lock(&state.disk.maps).get(id) == Some(&sig) {
+    let on_disk: BTreeMap<String, Stem> = listing(&dir)
+        .into_iter()
+        .filter(|(_, s)| s.path_with(&MAP_EXTENSIONS).is_some())
+        .collect();
+    for (id, stem) in &on_disk {
+        let (sig, path) = (
+            &stem.signature,
+            stem.path_with(&MAP_EXTENSIONS).expect("kept"),
+        );
+        if lock(&state.disk.maps).get(id) == Some(sig) {
             continue;
         }
         match load_map(path, &options) {
@@ -166,7 +192,7 @@ fn rescan(state: &Arc<ServiceState>) {
                 continue;
             }
         }
-        lock(&state.disk.maps).insert(id.clone(), sig);
+        lock(&state.disk.maps).insert(id.clone(), sig.clone());
     }
     let gone: Vec<String> = lock(&state.disk.maps)
         .keys()
@@ -181,8 +207,11 @@ fn rescan(state: &Arc<ServiceState>) {
     let Some(dir) = state.config.vehicles_dir.clone() else {
         return;
     };
-    for (id, path) in entries(&dir, &["toml"]) {
-        let sig = signature(&dir, &id);
+    for (id, stem) in listing(&dir) {
+        let Some(path) = stem.path_with(&["toml"]).cloned() else {
+            continue;
+        };
+        let sig = stem.signature;
         if lock(&state.disk.vehicles).get(&id) == Some(&sig) || id == super::DEFAULT_VEHICLE_ID {
             continue;
         }

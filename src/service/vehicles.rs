@@ -92,10 +92,14 @@ impl VehiclesService {
             .state
             .setup
             .run(move || {
+                let before = state.vehicle(&id);
                 let record = state.put_vehicle(&id, vehicle)?;
                 if let Some(dir) = &state.config.vehicles_dir {
-                    super::store::persist_vehicle(dir, &id, &record.vehicle)
-                        .map_err(|e| PutError::NotDurable(e.to_string()))?;
+                    // A write that fails undoes the put, as for maps.
+                    if let Err(e) = super::store::persist_vehicle(dir, &id, &record.vehicle) {
+                        state.restore_vehicle(&id, before);
+                        return Err(PutError::NotDurable(e.to_string()));
+                    }
                     state.disk.note_vehicle(dir, &id);
                 }
                 Ok(record)

@@ -14,18 +14,9 @@ use trackplan::viz::histogram_svg;
 pub(super) const SLOWEST: usize = 5;
 
 /// The values of the log's `status` enum: success, then the planner's error codes.
-const STATUSES: [&str; 10] = [
-    "ok",
-    "invalid_request",
-    "start_outside_map",
-    "goal_outside_map",
-    "start_occupied",
-    "goal_occupied",
-    "no_valid_path",
-    "timeout",
-    "cancelled",
-    "internal",
-];
+fn statuses() -> impl Iterator<Item = &'static str> {
+    std::iter::once("ok").chain(trackplan::PlanError::CODES)
+}
 
 /// When the bench started, for the log's date and total time.
 pub(super) struct Started {
@@ -192,7 +183,7 @@ fn ompl_log(args: &BenchArgs, rows: &[Row], record: &Record, started: &Started) 
         total_time_s: started.clock.elapsed().as_secs_f64(),
         enums: vec![EnumType {
             name: "status".into(),
-            values: STATUSES.iter().map(|v| v.to_string()).collect(),
+            values: statuses().map(str::to_string).collect(),
         }],
         planners: vec![PlannerLog {
             name: token(&format!("trackplan_{}_{}", s.model, s.mode)),
@@ -238,7 +229,7 @@ fn run_values(r: &Row, wall_s: f64) -> Vec<Value> {
     } else {
         wall_s
     };
-    let status = STATUSES.iter().position(|&s| s == r.status);
+    let status = statuses().position(|s| s == r.status);
     let h = r.shape;
     vec![
         Value::Real(time),
