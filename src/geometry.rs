@@ -139,6 +139,10 @@ const GAUSS_LEGENDRE_6: [(f64, f64); 6] = [
     (0.932_469_514_203_152, 0.171_324_492_379_170_4),
 ];
 
+/// Largest |x|, |y| of a pose or obstacle point the library accepts (m): far beyond any map,
+/// small enough to keep centimetre precision in an f64.
+pub const MAX_WORLD_COORDINATE: f64 = 1e7;
+
 /// `v.floor()` without a library call: baseline x86-64 has no rounding instruction, so
 /// `f64::floor` is a function call, and the collision checks floor several times per pose.
 /// Exact for `|v| < 2^52`; other values (and NaN) come back unchanged or as `v as i64`.

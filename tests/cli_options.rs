@@ -194,6 +194,45 @@ fn sensor_points_from_a_file_block_the_plan_and_bad_lines_name_file_and_line() {
 }
 
 #[test]
+fn points_files_are_bounded_by_the_request_limits() {
+    let map = shipped("warehouse.yaml");
+    let plan = example_plan(&map);
+    let d = scratch("options-points-limits");
+    let limit = trackplan::plan::limits::DEFAULT_MAX_OBSTACLE_POINTS;
+    // One point over the count limit, all far from the path: refused at the extra line.
+    let many: String = (0..=limit)
+        .map(|i| format!("29.5 {}\n", 19.5 - 1e-6 * i as f64))
+        .collect();
+    let many = write(&d, "many.txt", many);
+    let mut args = plan.to_vec();
+    args.extend(["--points", many.to_str().unwrap()]);
+    let err = refused(&args);
+    assert!(
+        err.contains(&format!(
+            "{}:{}: more than {limit} points",
+            many.display(),
+            limit + 1
+        )),
+        "{err}"
+    );
+    // Exactly the limit is read and planned around.
+    let full: String = (0..limit)
+        .map(|i| format!("29.5 {}\n", 19.5 - 1e-6 * i as f64))
+        .collect();
+    let full = write(&d, "full.txt", full);
+    let mut args = plan.to_vec();
+    args.extend(["--points", full.to_str().unwrap(), "--json"]);
+    assert_eq!(ok_json(&args)["status"], "ok");
+    // A coordinate beyond the pose bound is refused on its line, as the service refuses it.
+    let far = write(&d, "far.txt", "1 2\n2e7 3\n");
+    let mut args = plan.to_vec();
+    args.extend(["--points", far.to_str().unwrap()]);
+    let err = refused(&args);
+    assert!(err.contains(&format!("{}:2:", far.display())), "{err}");
+    assert!(err.contains("1e7"), "{err}");
+}
+
+#[test]
 fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     let map = shipped("warehouse.yaml");
     let d = scratch("options-out");

@@ -67,7 +67,7 @@ proptest! {
         // The map and its fields are built before the count starts.
         map();
         let bad = points.iter().position(|p| {
-            !(p.x.is_finite() && p.y.is_finite()) || p.x.abs() > 1e9 || p.y.abs() > 1e9
+            !(p.x.is_finite() && p.y.is_finite()) || p.x.abs() > 1e7 || p.y.abs() > 1e7
         });
         let run = bounded(move || {
             let cloud = PointObstacles::new(&points).map_err(|e| e.to_string())?;
@@ -257,7 +257,7 @@ mod points_file {
 
     /// The points file's format, read independently: `x y` or `x,y` per line, blank lines
     /// and `#` comments skipped, a first line of two non-numbers taken as a header; every
-    /// point finite and within 1e9 m.
+    /// point finite and within 1e7 m.
     fn acceptable(text: &str) -> bool {
         let mut first = true;
         for line in text.lines() {
@@ -277,7 +277,7 @@ mod points_file {
             }
             let ok = fields.len() == 2
                 && numbers.len() == 2
-                && numbers.iter().all(|v| v.is_finite() && v.abs() <= 1e9);
+                && numbers.iter().all(|v| v.is_finite() && v.abs() <= 1e7);
             if !ok {
                 return false;
             }

@@ -12,7 +12,8 @@ use trackplan::map::PointObstacles;
 use trackplan::model::{ModelKind, Vehicle};
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{
-    Costs, GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig, SegmentKind,
+    limits, Costs, GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig,
+    SegmentKind,
 };
 
 /// What `plan`, `bench` and `simulate` share: the map, the vehicle and model, the mode, the
@@ -265,17 +266,37 @@ fn write_poses(file: &Path, format: PoseFormat, r: &PlanResult) -> Result<(), Cl
     std::fs::write(file, text).map_err(|e| format!("cannot write {}: {e}", file.display()).into())
 }
 
+/// Largest points file read (bytes): room for the point limit with comments.
+const MAX_POINTS_FILE_BYTES: u64 = 64 << 20;
+
 /// Reads sensor points: `x y` or `x,y` per line; blank lines and `#` comments are skipped,
-/// and a first line that is not two numbers is taken as a CSV header. Errors name file:line.
+/// and a first line that is not two numbers is taken as a CSV header. At most
+/// [`limits::DEFAULT_MAX_OBSTACLE_POINTS`] points, each within
+/// [`limits::MAX_POSE_COORDINATE`], from a file of at most 64 MiB. Errors name file:line.
 pub(crate) fn read_points(file: &Path) -> Result<Vec<Point2>, CliError> {
-    let text = std::fs::read(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
-    let text = String::from_utf8(text).map_err(|e| {
+    use std::io::Read;
+    let cannot = |e: std::io::Error| format!("cannot read {}: {e}", file.display());
+    let mut bytes = Vec::new();
+    std::fs::File::open(file)
+        .map_err(cannot)?
+        .take(MAX_POINTS_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > MAX_POINTS_FILE_BYTES {
+        return Err(format!(
+            "{}: larger than the 64 MiB a points file may be",
+            file.display()
+        )
+        .into());
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
         format!(
             "{}: not a text file (invalid UTF-8 at byte {})",
             file.display(),
             e.utf8_error().valid_up_to()
         )
     })?;
+    let in_range = |v: f64| v.is_finite() && v.abs() <= limits::MAX_POSE_COORDINATE;
     let mut points = Vec::new();
     let mut seen_line = false;
     for (i, line) in text.lines().enumerate() {
@@ -291,16 +312,27 @@ pub(crate) fn read_points(file: &Path) -> Result<Vec<Point2>, CliError> {
         let first = !seen_line;
         seen_line = true;
         match numbers {
-            Some(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => {
+            Some(v) if v.len() == 2 && v.iter().all(|&x| in_range(x)) => {
+                if points.len() == limits::DEFAULT_MAX_OBSTACLE_POINTS {
+                    return Err(format!(
+                        "{}:{}: more than {} points",
+                        file.display(),
+                        i + 1,
+                        limits::DEFAULT_MAX_OBSTACLE_POINTS
+                    )
+                    .into());
+                }
                 points.push(Point2::new(v[0], v[1]));
             }
             None if first && fields.len() == 2 => {} // a CSV header such as `x,y`
             _ => {
                 let shown: String = line.chars().take(40).collect();
                 return Err(format!(
-                    "{}:{}: expected two finite numbers `x y` (m), got `{shown}`",
+                    "{}:{}: expected two numbers `x y` (m), each finite and within \
+                     {:e} m, got `{shown}`",
                     file.display(),
-                    i + 1
+                    i + 1,
+                    limits::MAX_POSE_COORDINATE
                 )
                 .into());
             }

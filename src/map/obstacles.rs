@@ -9,9 +9,9 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use std::sync::OnceLock;
 use thiserror::Error;
 
-/// Coordinates beyond this magnitude (m) are rejected: no map is that large and the tree
-/// reserves the largest float values.
-pub(crate) const MAX_OBSTACLE_COORDINATE: f64 = 1e9;
+// Coordinates beyond this magnitude (m) are rejected: no map is that large and the tree
+// reserves the largest float values.
+use crate::geometry::MAX_WORLD_COORDINATE as MAX_OBSTACLE_COORDINATE;
 
 /// Why a point cloud was rejected.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -27,7 +27,7 @@ pub enum ObstacleError {
         y: f64,
     },
     /// A coordinate is absurdly far away.
-    #[error("obstacle point {index} ({x:?}, {y:?}) is farther than 1e9 m from the origin")]
+    #[error("obstacle point {index} ({x:?}, {y:?}) is farther than 1e7 m from the origin")]
     OutOfRange {
         /// Position in the input.
         index: usize,

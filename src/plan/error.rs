@@ -255,14 +255,15 @@ impl RequestError {
     }
 }
 
-/// A [`crate::plan::PlannerConfig`] field out of range: which field, its value and what is
-/// allowed. See [`crate::plan::PlannerConfig::validate`].
-#[derive(Debug, Clone, Copy, PartialEq, Error)]
+/// A configuration refused: planner tunables ([`crate::plan::PlannerConfig::validate`]) or the
+/// service's settings (`trackplan::service::ServiceConfig`, its TOML file and flags). One type,
+/// so the library, the service and the CLI name a bad setting the same way.
+#[derive(Debug, Clone, PartialEq, Error)]
 pub enum ConfigError {
     /// A real-valued field out of range.
     #[error("`{field}` = {value} is out of range: must be {allowed}")]
     Number {
-        /// The field.
+        /// The field (the TOML key; a flag is the key with dashes).
         field: &'static str,
         /// The refused value (in the field's unit).
         value: f64,
@@ -272,10 +273,10 @@ pub enum ConfigError {
     /// A count out of range.
     #[error("`{field}` = {value} is out of range: must be {allowed}")]
     Count {
-        /// The field.
+        /// The field (the TOML key; a flag is the key with dashes).
         field: &'static str,
         /// The refused value.
-        value: usize,
+        value: u64,
         /// What the field allows.
         allowed: &'static str,
     },
@@ -291,14 +292,31 @@ pub enum ConfigError {
         /// The config's heading bins.
         yaw_bins: usize,
     },
+    /// A config file could not be read.
+    #[error("cannot read config {path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// A config file is not valid TOML for its settings.
+    #[error("config {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What is wrong, with its line.
+        message: String,
+    },
 }
 
 impl ConfigError {
-    /// The [`crate::plan::PlannerConfig`] field at fault.
-    pub fn field(&self) -> &'static str {
+    /// The field at fault, or `None` when the file as a whole was refused.
+    pub fn field(&self) -> Option<&'static str> {
         match self {
-            ConfigError::Number { field, .. } | ConfigError::Count { field, .. } => field,
-            ConfigError::PivotBins { .. } => "pivot_bins",
+            ConfigError::Number { field, .. } | ConfigError::Count { field, .. } => Some(field),
+            ConfigError::PivotBins { .. } => Some("pivot_bins"),
+            ConfigError::Io { .. } | ConfigError::Parse { .. } => None,
         }
     }
 }

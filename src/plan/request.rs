@@ -374,7 +374,7 @@ impl PlannerConfig {
             if !(lo..=hi).contains(&value) {
                 return Err(ConfigError::Count {
                     field,
-                    value,
+                    value: value as u64,
                     allowed,
                 });
             }

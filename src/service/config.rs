@@ -1,10 +1,10 @@
 //! The service's settings: defaults, an optional TOML file, validation.
 
+use crate::plan::ConfigError;
 use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-use thiserror::Error;
 
 /// Everything `trackplan serve` can be told. Every field has a default; a TOML file may set
 /// any subset (unknown keys are refused), and command-line flags override the file.
@@ -76,7 +76,7 @@ impl Default for ServiceConfig {
             deadline_margin_ms: 5,
             max_request_bytes: 64 << 20,
             max_response_bytes: 64 << 20,
-            max_obstacle_points: 100_000,
+            max_obstacle_points: crate::plan::limits::DEFAULT_MAX_OBSTACLE_POINTS,
             inline_vehicle_cache: 8,
             setup_queue: 4,
             max_maps: 64,
@@ -88,37 +88,6 @@ impl Default for ServiceConfig {
             metrics_addr: None,
         }
     }
-}
-
-/// Why a service configuration was refused.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("cannot read config {path}: {message}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The operating system's reason.
-        message: String,
-    },
-    /// The file is not valid TOML for this config.
-    #[error("config {path}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// What is wrong, with its line.
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("config field `{field}` = {value} is invalid: {reason}")]
-    Invalid {
-        /// The TOML key (and flag name without `--`, underscores as dashes).
-        field: &'static str,
-        /// The value given.
-        value: String,
-        /// What is allowed.
-        reason: &'static str,
-    },
 }
 
 impl ServiceConfig {
@@ -145,113 +114,108 @@ impl ServiceConfig {
         fn check(
             ok: bool,
             field: &'static str,
-            value: String,
-            reason: &'static str,
+            value: impl TryInto<u64>,
+            allowed: &'static str,
         ) -> Result<(), ConfigError> {
             if ok {
                 Ok(())
             } else {
-                Err(ConfigError::Invalid {
+                Err(ConfigError::Count {
                     field,
-                    value,
-                    reason,
+                    value: value.try_into().unwrap_or(u64::MAX),
+                    allowed,
                 })
             }
         }
         check(
             self.workers <= 1024,
             "workers",
-            self.workers.to_string(),
+            self.workers,
             "0 (one per core) to 1024",
         )?;
-        check(
-            self.queue <= 100_000,
-            "queue",
-            self.queue.to_string(),
-            "0 to 100000",
-        )?;
+        check(self.queue <= 100_000, "queue", self.queue, "0 to 100000")?;
         check(
             (1..=3_600_000).contains(&self.max_budget_ms),
             "max_budget_ms",
-            self.max_budget_ms.to_string(),
+            self.max_budget_ms,
             "1 to 3600000 ms",
         )?;
         check(
             self.default_budget_ms >= 1 && self.default_budget_ms <= self.max_budget_ms,
             "default_budget_ms",
-            self.default_budget_ms.to_string(),
+            self.default_budget_ms,
             "1 ms to max_budget_ms",
         )?;
         check(
             self.deadline_margin_ms <= 10_000,
             "deadline_margin_ms",
-            self.deadline_margin_ms.to_string(),
+            self.deadline_margin_ms,
             "0 to 10000 ms",
         )?;
         check(
             (1024..=1 << 30).contains(&self.max_request_bytes),
             "max_request_bytes",
-            self.max_request_bytes.to_string(),
+            self.max_request_bytes,
             "1 KiB to 1 GiB",
         )?;
         check(
             (1024..=1 << 30).contains(&self.max_response_bytes),
             "max_response_bytes",
-            self.max_response_bytes.to_string(),
+            self.max_response_bytes,
             "1 KiB to 1 GiB",
         )?;
         check(
             self.max_obstacle_points <= 10_000_000,
             "max_obstacle_points",
-            self.max_obstacle_points.to_string(),
+            self.max_obstacle_points,
             "0 to 10000000",
         )?;
         check(
             (1..=1024).contains(&self.inline_vehicle_cache),
             "inline_vehicle_cache",
-            self.inline_vehicle_cache.to_string(),
+            self.inline_vehicle_cache,
             "1 to 1024",
         )?;
         check(
             self.setup_queue <= 1024,
             "setup_queue",
-            self.setup_queue.to_string(),
+            self.setup_queue,
             "0 to 1024",
         )?;
         check(
             (1..=100_000).contains(&self.max_maps),
             "max_maps",
-            self.max_maps.to_string(),
+            self.max_maps,
             "1 to 100000",
         )?;
         check(
             (1..=1 << 40).contains(&self.max_map_cells),
             "max_map_cells",
-            self.max_map_cells.to_string(),
+            self.max_map_cells,
             "1 to 2^40",
         )?;
         check(
             (1..=100_000).contains(&self.max_vehicles),
             "max_vehicles",
-            self.max_vehicles.to_string(),
+            self.max_vehicles,
             "1 to 100000",
         )?;
         check(
             self.reload_interval_ms <= 3_600_000,
             "reload_interval_ms",
-            self.reload_interval_ms.to_string(),
+            self.reload_interval_ms,
             "0 (never) to 3600000 ms",
         )?;
         check(
             self.drain_delay_ms <= 600_000,
             "drain_delay_ms",
-            self.drain_delay_ms.to_string(),
+            self.drain_delay_ms,
             "0 to 600000 ms",
         )?;
         check(
             self.grace_period_ms <= 600_000,
             "grace_period_ms",
-            self.grace_period_ms.to_string(),
+            self.grace_period_ms,
             "0 to 600000 ms",
         )?;
         Ok(())

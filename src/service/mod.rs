@@ -32,6 +32,6 @@ pub(crate) mod store;
 pub(crate) mod turning_model;
 pub(crate) mod vehicles;
 
-pub use config::{ConfigError, ServiceConfig};
+pub use config::ServiceConfig;
 pub use server::{start, start_with_state, RunningServer, ServiceError};
 pub use state::{ServiceState, DEFAULT_VEHICLE_ID};

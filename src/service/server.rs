@@ -3,13 +3,14 @@
 //! delay, then the listener closes and in-flight plans have the grace period to finish before
 //! they are cancelled.
 
-use super::config::{ConfigError, ServiceConfig};
+use super::config::ServiceConfig;
 use super::maps::MapsService;
 use super::planner::PlannerService;
 use super::proto;
 use super::state::{ServiceState, StateError};
 use super::turning_model::TurningModelService;
 use super::vehicles::VehiclesService;
+use crate::plan::ConfigError;
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
