@@ -481,7 +481,7 @@ fn bad_planner_configs_are_rejected_by_field() {
             format!("{:?}", c.validate()),
             format!("{:?}", Err::<(), _>(e))
         );
-        assert_eq!(e.field(), field);
+        assert_eq!(e.field(), Some(field));
         let msg = PlannerError::Config(e).to_string();
         assert!(msg.starts_with("invalid planner config: "), "{msg}");
         for part in [&format!("`{field}`"), shown, allowed] {
