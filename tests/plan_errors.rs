@@ -479,7 +479,7 @@ fn bad_planner_configs_are_rejected_by_field() {
         };
         assert_eq!(
             format!("{:?}", c.validate()),
-            format!("{:?}", Err::<(), _>(e))
+            format!("{:?}", Err::<(), _>(e.clone()))
         );
         assert_eq!(e.field(), Some(field));
         let msg = PlannerError::Config(e).to_string();
