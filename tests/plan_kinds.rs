@@ -35,13 +35,20 @@ fn assert_exact_kinds(segments: &[Segment]) -> (usize, usize) {
 }
 
 #[test]
-fn the_warehouse_example_has_lines_and_arcs() {
+fn the_warehouse_example_has_few_segments_with_lines_and_arcs() {
     let map = shipped("warehouse");
     let request = PlanRequest::new(Pose2::new(2.0, 3.0, FRAC_PI_2), Pose2::new(20.0, 16.0, 0.0));
     let plan = planner().plan(&map, None, &request).unwrap();
     assert_valid(&map, &request, &plan);
     let (lines, arcs) = assert_exact_kinds(&plan.segments);
     assert!(lines >= 1 && arcs >= 1, "{:?}", plan.segments);
+    // Three turns and the lines between them: each turn one clothoid-arc-clothoid at most.
+    assert!(
+        plan.segments.len() <= 12,
+        "{} segments: {:?}",
+        plan.segments.len(),
+        plan.segments
+    );
 }
 
 #[test]

@@ -194,33 +194,62 @@ impl<'a> CostModel<'a> {
         }
     }
 
+    /// The clearance term of one segment (m) and its least clearance sample (m, capped at
+    /// the inflation radius; infinite when the term is disabled or `seg` is a pivot).
+    pub fn clearance_cost_and_least(&self, seg: &Segment) -> (f64, f64) {
+        let (mut total, mut least) = (0.0, f64::INFINITY);
+        self.samples(seg, |c, piece| {
+            total += self.clearance_penalty(c) * piece;
+            least = least.min(c);
+            true
+        });
+        (total, least)
+    }
+
     /// The clearance term, unless a sample's clearance is below `floor` (m) or the term
     /// passes `cap` (m).
     fn clearance_term(&self, seg: &Segment, floor: f64, cap: f64) -> Priced {
+        let mut total = 0.0;
+        let mut verdict = None;
+        self.samples(seg, |c, piece| {
+            if c < floor {
+                verdict = Some(Priced::BelowFloor);
+                return false;
+            }
+            total += self.clearance_penalty(c) * piece;
+            if total > cap {
+                verdict = Some(Priced::OverCap);
+                return false;
+            }
+            true
+        });
+        verdict.unwrap_or(Priced::Cost(total))
+    }
+
+    /// Visits the clearance samples of `seg`, every [`CLEARANCE_STEP`] or less: each sample's
+    /// clearance estimate (m, capped at the inflation radius) and the length it stands for
+    /// (m), until `visit` says stop. None for pivots or when the term is disabled.
+    fn samples(&self, seg: &Segment, mut visit: impl FnMut(f64, f64) -> bool) {
         if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
-            return Priced::Cost(0.0);
+            return;
         }
         let shape = seg.shape;
         let n = (seg.length() / CLEARANCE_STEP).ceil().max(1.0);
         let piece = seg.length() / n;
         let radius = self.costs.inflation_radius;
-        let mut total = 0.0;
         let mut k = 0.0;
         while k < n {
             let pose = self
                 .checker
                 .footprint_pose(seg.start, &shape, (k + 0.5) * piece);
-            let c = self.checker.clearance_estimate_within(pose, radius).0;
-            if c < floor {
-                return Priced::BelowFloor;
-            }
-            total += self.clearance_penalty(c) * piece;
-            if total > cap {
-                return Priced::OverCap;
+            if !visit(
+                self.checker.clearance_estimate_within(pose, radius).0,
+                piece,
+            ) {
+                return;
             }
             k += 1.0;
         }
-        Priced::Cost(total)
     }
 }
 

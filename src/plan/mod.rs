@@ -39,6 +39,7 @@ pub mod segment;
 pub mod shots;
 pub(crate) mod smooth;
 pub(crate) mod tight;
+pub(crate) mod turns;
 
 pub use budget::{StageOutcome, StageReport, Stages};
 pub use error::{Approach, ConfigError, InternalError, NoPathReason, PlanError, RequestError};

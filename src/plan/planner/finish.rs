@@ -15,6 +15,7 @@ use crate::plan::request::PlanRequest;
 use crate::plan::result::{PlanResult, PlanStats};
 use crate::plan::segment::{merge, Segment};
 use crate::plan::smooth::{smooth, SmoothLimits};
+use crate::plan::turns::{fit_turns, GoalSlack};
 use std::time::Instant;
 
 /// Largest curvature step (1/m) between drives in one direction that counts as continuous.
@@ -35,6 +36,8 @@ struct Smoothing<'a> {
     checker: &'a CollisionChecker,
     model: &'a CostModel<'a>,
     limits: SmoothLimits,
+    /// Where the path's end may land when a turn is fitted.
+    goal: Option<GoalSlack>,
     stages: &'a mut Stages,
 }
 
@@ -47,6 +50,14 @@ impl Smoothing<'_> {
         }
         let began = Instant::now();
         let (smoothed, done) = smooth(segments, self.checker, self.model, self.limits, deadline);
+        let smoothed = fit_turns(
+            smoothed,
+            self.checker,
+            self.model,
+            self.limits,
+            self.goal,
+            deadline,
+        );
         self.stages.smooth = add(self.stages.smooth, StageReport::since(began, done));
         let began = Instant::now();
         let mut verdict = Some(true);
@@ -127,6 +138,7 @@ impl Planner {
             checker,
             model: &model,
             limits: self.smooth_limits,
+            goal: Some(GoalSlack::new(request.goal, request.tolerance)),
             stages,
         };
         let smoothed = smoothing.run(&best, deadline(&best));
