@@ -53,6 +53,8 @@ pub struct PlanInput {
     pub omit_poses: bool,
     /// Sample period of the profile and reference (s), when asked for.
     pub profile_period: Option<f64>,
+    /// Add the plan as a VDA 5050 order.
+    pub vda5050_order: bool,
 }
 
 pub use crate::profile::{MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD};
@@ -342,6 +344,7 @@ pub fn plan_input(
         obstacles,
         omit_poses: r.omit_poses,
         profile_period: r.profile_sample_period,
+        vda5050_order: r.vda5050_order,
     })
 }
 
@@ -502,6 +505,7 @@ pub(crate) fn plan_response(
         } else {
             result.path_yaw.clone()
         },
+        vda5050_order_json: String::new(),
     }
 }
 

@@ -11,10 +11,11 @@ use super::pool::PoolError;
 use super::proto;
 use super::state::{MapEntry, ServiceState, VehicleRecord};
 use super::status::{self, FieldViolation};
+use crate::export::{to_vda5050_order, OrderOptions};
 use crate::map::PointObstacles;
 use crate::model::{TurningModel, Vehicle};
 use crate::pipeline::{plan_and_time, PipelineError, TimedPlan};
-use crate::plan::PlanError;
+use crate::plan::{PlanError, Planner};
 use crate::profile::{ProfileConfig, Profiler};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -46,11 +47,28 @@ impl PlannerService {
 }
 
 /// A plan bound to what it runs on.
-struct Bound {
-    input: PlanInput,
-    map: Arc<MapEntry>,
-    vehicle: Arc<VehicleRecord>,
-    obstacles: Option<Arc<PointObstacles>>,
+pub(crate) struct Bound {
+    /// The validated request.
+    pub(crate) input: PlanInput,
+    /// The map entry the plan started with (later puts do not change it).
+    pub(crate) map: Arc<MapEntry>,
+    /// The vehicle and its planners.
+    pub(crate) vehicle: Arc<VehicleRecord>,
+    /// The request's extra obstacle points, if any.
+    pub(crate) obstacles: Option<Arc<PointObstacles>>,
+}
+
+/// A request the pool planned (and timed, when asked), with what it ran on: the gRPC answer
+/// and the viewer's page are both made from this.
+pub(crate) struct Planned {
+    /// The request and what it was bound to.
+    pub(crate) bound: Bound,
+    /// The planner that ran it.
+    pub(crate) planner: Arc<Planner>,
+    /// The plan and its time law.
+    pub(crate) timed: TimedPlan,
+    /// Time the request waited for a worker (ms).
+    pub(crate) queue_ms: f64,
 }
 
 /// What the worker sends back.
@@ -148,22 +166,29 @@ async fn bind(state: &Arc<ServiceState>, input: PlanInput) -> Result<Bound, Stat
     })
 }
 
-/// Runs a bound plan on the pool and waits for it, within the deadline.
+/// The sample period (s) a bound plan is timed at: the requested profile's, or for a VDA 5050
+/// order alone (whose edges need the timed speeds) the default profile's.
+fn timing_period(input: &PlanInput) -> Option<f64> {
+    input.profile_period.or(input
+        .vda5050_order
+        .then_some(ProfileConfig::default().sample_period))
+}
+
+/// Runs a bound plan on the pool and waits for it, within the deadline; gives the planner
+/// that ran it, the plan and the time it queued (ms).
 async fn execute(
     state: &Arc<ServiceState>,
     bound: &Bound,
     received: Instant,
     deadline: Option<Deadline>,
     progress: Option<Arc<AtomicU64>>,
-) -> Result<proto::PlanResponse, Status> {
+) -> Result<(Arc<Planner>, TimedPlan, f64), Status> {
     let cancel = Arc::new(AtomicBool::new(false));
     // Dropped when this future is (the client went away) or returns: either way the search
     // stops.
     let _ticket = state.in_flight.register(cancel.clone());
     let planner = bound.vehicle.planner(bound.input.model).clone();
-    let profiler = bound
-        .input
-        .profile_period
+    let profiler = timing_period(&bound.input)
         .map(|p| {
             profiler(
                 bound.vehicle.model(bound.input.model),
@@ -276,21 +301,7 @@ async fn execute(
         }
     };
     match result {
-        Ok(timed) => {
-            let mut response = convert::plan_response(
-                &bound.input,
-                &bound.map,
-                &bound.vehicle,
-                &planner,
-                &timed.plan,
-                queue_ms,
-            );
-            if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
-                response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
-                response.reference = Some(convert::reference_msg(&t.reference));
-            }
-            Ok(response)
-        }
+        Ok(timed) => Ok((planner, timed, queue_ms)),
         Err(PipelineError::Plan(e @ PlanError::Timeout { .. })) if deadline_cut => {
             Err(status::status(
                 Code::DeadlineExceeded,
@@ -311,7 +322,80 @@ async fn execute(
     }
 }
 
-/// Validates, binds and runs one plan request.
+/// Validates, binds and runs one plan request: the one way a plan request is served, over
+/// gRPC or from the viewer. `received` is when the call arrived; `deadline` the caller's.
+pub(crate) async fn plan_request(
+    state: &Arc<ServiceState>,
+    message: &proto::PlanRequest,
+    received: Instant,
+    deadline: Option<Deadline>,
+    progress: Option<Arc<AtomicU64>>,
+) -> Result<Planned, Status> {
+    status::unless_draining(state)?;
+    let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
+    let bound = bind(state, input).await?;
+    let (planner, timed, queue_ms) = execute(state, &bound, received, deadline, progress).await?;
+    Ok(Planned {
+        bound,
+        planner,
+        timed,
+        queue_ms,
+    })
+}
+
+/// The gRPC answer to a planned request.
+fn response(planned: &Planned) -> Result<proto::PlanResponse, Status> {
+    let Planned {
+        bound,
+        planner,
+        timed,
+        queue_ms,
+    } = planned;
+    let mut response = convert::plan_response(
+        &bound.input,
+        &bound.map,
+        &bound.vehicle,
+        planner,
+        &timed.plan,
+        *queue_ms,
+    );
+    if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
+        response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
+        response.reference = Some(convert::reference_msg(&t.reference));
+    }
+    if bound.input.vda5050_order {
+        response.vda5050_order_json = vda5050_order_json(planned)?;
+    }
+    Ok(response)
+}
+
+/// The plan as a VDA 5050 order on the map's id, named by the request id.
+fn vda5050_order_json(planned: &Planned) -> Result<String, Status> {
+    let input = &planned.bound.input;
+    let options = OrderOptions {
+        map_id: planned.bound.map.id.clone(),
+        order_id: if input.request_id.is_empty() {
+            OrderOptions::default().order_id
+        } else {
+            input.request_id.clone()
+        },
+        ..OrderOptions::default()
+    };
+    let trajectory = planned.timed.timed.as_ref().map(|t| &t.trajectory);
+    // A valid plan always has an order: failing to write one is the server's fault.
+    let failed = |e: String| {
+        status::status(
+            Code::Internal,
+            "internal",
+            format!("the plan was found but could not be written as a VDA 5050 order: {e}"),
+        )
+    };
+    let order = to_vda5050_order(&planned.timed.plan, &options, trajectory)
+        .map_err(|e| failed(e.to_string()))?;
+    serde_json::to_string(&order).map_err(|e| failed(e.to_string()))
+}
+
+/// Validates, binds and runs one plan request and makes its gRPC answer.
 async fn plan_once(
     state: &Arc<ServiceState>,
     message: &proto::PlanRequest,
@@ -319,10 +403,7 @@ async fn plan_once(
     deadline: Option<Deadline>,
     progress: Option<Arc<AtomicU64>>,
 ) -> Result<proto::PlanResponse, Status> {
-    status::unless_draining(state)?;
-    let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
-    let bound = bind(state, input).await?;
-    execute(state, &bound, received, deadline, progress).await
+    response(&plan_request(state, message, received, deadline, progress).await?)
 }
 
 /// Logs and counts an answered call.
@@ -333,18 +414,28 @@ fn finish_call(
     received: Instant,
     outcome: &Result<proto::PlanResponse, Status>,
 ) {
-    let elapsed = received.elapsed();
-    let code = outcome.as_ref().map_or_else(Status::code, |_| Code::Ok);
-    state.metrics.record_call(method, code, elapsed);
-    let (planning_ms, queue_ms) = match outcome {
-        Ok(r) => r
-            .stats
+    let times = outcome.as_ref().map(|r| {
+        r.stats
             .as_ref()
-            .map_or((0.0, 0.0), |s| (s.planning_ms, s.queue_ms)),
-        Err(_) => (0.0, 0.0),
-    };
+            .map_or((0.0, 0.0), |s| (s.planning_ms, s.queue_ms))
+    });
+    record_call(state, method, message, received, times);
+}
+
+/// Logs and counts an answered plan call of `method`: `outcome` is the planning and queue
+/// times (ms) of an answer, or the status of a refusal.
+pub(crate) fn record_call(
+    state: &ServiceState,
+    method: &str,
+    message: &proto::PlanRequest,
+    received: Instant,
+    outcome: Result<(f64, f64), &Status>,
+) {
+    let elapsed = received.elapsed();
+    let code = outcome.map_or_else(Status::code, |_| Code::Ok);
+    state.metrics.record_call(method, code, elapsed);
+    let (planning_ms, queue_ms) = outcome.unwrap_or((0.0, 0.0));
     let reason = outcome
-        .as_ref()
         .err()
         .and_then(status::reason_of)
         .unwrap_or_else(|| "ok".to_string());
