@@ -10,7 +10,7 @@ use trackplan::model::Vehicle;
 use trackplan::plan::{PlanError, PlanResult};
 use trackplan::profile::{Reference, SprocketProfile};
 use trackplan::sim::SimReport;
-use trackplan::viz::{self, MapPicture, PlanLayer, TraceLayer};
+use trackplan::viz::{self, MapPicture, TraceLayer};
 
 /// How far past the plan's own minimum the clearance point search looks (m): the exact
 /// clearance beyond it is not needed to find the nearest pose.
@@ -26,24 +26,23 @@ pub(crate) fn plan_picture<'a>(
     map: &'a MapHandle,
     footprint: &'a Footprint,
     points: Option<Arc<PointObstacles>>,
-    (start, goal): (Pose2, Pose2),
+    ends: (Pose2, Pose2),
     plan: &'a PlanResult,
 ) -> MapPicture<'a> {
     let mut checker = CollisionChecker::new(map.clone(), footprint.clone());
-    let mut picture = MapPicture::new(map.grid(), footprint);
+    let mut shown = Vec::new();
     if let Some(points) = points {
-        picture.points = points.points().collect();
+        shown = points.points().collect();
         checker = checker.with_obstacles(points);
     }
-    let cap = plan.stats.min_clearance + CLEARANCE_SLACK;
-    picture.start = Some(start);
-    picture.goal = Some(goal);
-    picture.plans.push(PlanLayer {
-        segments: &plan.segments,
-        poses: &plan.poses,
-        min_clearance: viz::min_clearance_point(&checker, &plan.poses, cap),
-    });
-    picture
+    viz::plan_picture(
+        (map.grid(), &checker),
+        footprint,
+        shown,
+        ends,
+        plan,
+        CLEARANCE_SLACK,
+    )
 }
 
 /// A one-line title for a plan: its length, clearance and planning time.

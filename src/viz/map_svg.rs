@@ -11,11 +11,14 @@
 //! forward and dashed in reverse; pivots are rings. The footprint outline is drawn about every
 //! [`MapPicture::outline_every`] metres of travel (at the body heading of the plan's dense
 //! poses, side slip included), at both ends, at every cusp and before and after every pivot.
+//!
+//! [`MapPicture::frame`] says where the map lies in the picture's pixels, so a page showing
+//! the SVG can turn clicks into world coordinates.
 
 use super::{kind_colour, kind_name, VizError, FONT};
 use crate::geometry::{Point2, Pose2};
 use crate::map::{CollisionChecker, Footprint, OccupancyGrid};
-use crate::plan::{Segment, SegmentKind};
+use crate::plan::{PlanResult, Segment, SegmentKind};
 use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -90,6 +93,79 @@ pub struct TraceLayer {
     pub colour: RGBColor,
 }
 
+/// Where a picture's map lies in its pixels, so a page that shows the SVG can turn a click
+/// into world coordinates. Pixels count from the picture's top-left corner, x right and y
+/// down; the world's y is up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlotFrame {
+    /// The whole picture's width (px).
+    pub width_px: u32,
+    /// The whole picture's height (px).
+    pub height_px: u32,
+    /// The map area's left edge (px).
+    pub left_px: u32,
+    /// The map area's top edge (px).
+    pub top_px: u32,
+    /// The map area's width (px).
+    pub plot_width_px: u32,
+    /// The map area's height (px).
+    pub plot_height_px: u32,
+    /// The world x at the map area's left edge (m).
+    pub x_min: f64,
+    /// The world x at its right edge (m).
+    pub x_max: f64,
+    /// The world y at its bottom edge (m).
+    pub y_min: f64,
+    /// The world y at its top edge (m).
+    pub y_max: f64,
+}
+
+impl PlotFrame {
+    /// The pixel (x right, y down) where the world point `p` (m) is drawn.
+    pub fn to_px(&self, p: Point2) -> (f64, f64) {
+        let u = (p.x - self.x_min) / (self.x_max - self.x_min);
+        let v = (self.y_max - p.y) / (self.y_max - self.y_min);
+        (
+            f64::from(self.left_px) + u * f64::from(self.plot_width_px),
+            f64::from(self.top_px) + v * f64::from(self.plot_height_px),
+        )
+    }
+
+    /// The world point (m) drawn at the pixel `(x, y)` (x right, y down).
+    pub fn to_world(&self, (x, y): (f64, f64)) -> Point2 {
+        let u = (x - f64::from(self.left_px)) / f64::from(self.plot_width_px.max(1));
+        let v = (y - f64::from(self.top_px)) / f64::from(self.plot_height_px.max(1));
+        Point2::new(
+            self.x_min + u * (self.x_max - self.x_min),
+            self.y_max - v * (self.y_max - self.y_min),
+        )
+    }
+}
+
+/// The map picture of one plan on `grid` from `start` to `goal`: the plan with its
+/// footprints and the pose of least clearance (by `checker`, the plan's own with its sensor
+/// points, searched up to the plan's `min_clearance + slack` m), and the sensor points the
+/// plan avoided.
+pub fn plan_picture<'a>(
+    (grid, checker): (&'a OccupancyGrid, &CollisionChecker),
+    footprint: &'a Footprint,
+    points: Vec<Point2>,
+    (start, goal): (Pose2, Pose2),
+    plan: &'a PlanResult,
+    slack: f64,
+) -> MapPicture<'a> {
+    let mut picture = MapPicture::new(grid, footprint);
+    picture.points = points;
+    picture.start = Some(start);
+    picture.goal = Some(goal);
+    picture.plans.push(PlanLayer {
+        segments: &plan.segments,
+        poses: &plan.poses,
+        min_clearance: min_clearance_point(checker, &plan.poses, plan.stats.min_clearance + slack),
+    });
+    picture
+}
+
 /// What one map picture shows.
 #[derive(Debug, Clone)]
 pub struct MapPicture<'a> {
@@ -132,6 +208,26 @@ impl<'a> MapPicture<'a> {
         }
     }
 
+    /// Where [`Self::to_svg`] draws the map in its pixels.
+    pub fn frame(&self) -> PlotFrame {
+        let blocks = Blocks::of(self.grid, self.max_side_px.max(1));
+        let plot_w = (f64::from(blocks.cols) * blocks.px).round() as u32;
+        let plot_h = (f64::from(blocks.rows) * blocks.px).round() as u32;
+        let (x0, y0) = (self.grid.origin().x, self.grid.origin().y);
+        PlotFrame {
+            width_px: plot_w + LEFT_PX + RIGHT_PX + LEGEND_PX,
+            height_px: plot_h + TITLE_PX + BOTTOM_PX,
+            left_px: LEFT_PX,
+            top_px: TITLE_PX,
+            plot_width_px: plot_w,
+            plot_height_px: plot_h,
+            x_min: x0,
+            x_max: x0 + blocks.width_m(),
+            y_min: y0,
+            y_max: y0 + blocks.height_m(),
+        }
+    }
+
     /// The picture as an SVG document.
     pub fn to_svg(&self) -> Result<String, VizError> {
         if !(self.outline_every.is_finite() && self.outline_every > 0.0) {
@@ -140,12 +236,8 @@ impl<'a> MapPicture<'a> {
             });
         }
         let blocks = Blocks::of(self.grid, self.max_side_px.max(1));
-        let plot_w = (f64::from(blocks.cols) * blocks.px).round() as u32;
-        let plot_h = (f64::from(blocks.rows) * blocks.px).round() as u32;
-        let size = (
-            plot_w + LEFT_PX + RIGHT_PX + LEGEND_PX,
-            plot_h + TITLE_PX + BOTTOM_PX,
-        );
+        let frame = self.frame();
+        let size = (frame.width_px, frame.height_px);
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
@@ -159,8 +251,7 @@ impl<'a> MapPicture<'a> {
             .map_err(VizError::drawing)?;
             let (body, legend) = body.split_horizontally(size.0 - LEGEND_PX);
             draw_legend(&legend, &self.legend())?;
-            let (x0, y0) = (self.grid.origin().x, self.grid.origin().y);
-            let (x1, y1) = (x0 + blocks.width_m(), y0 + blocks.height_m());
+            let (x0, x1, y0, y1) = (frame.x_min, frame.x_max, frame.y_min, frame.y_max);
             let mut chart = ChartBuilder::on(&body)
                 .margin_right(RIGHT_PX)
                 .x_label_area_size(BOTTOM_PX)
@@ -522,6 +613,43 @@ mod tests {
         let ((x0, y0), (x1, y1)) = runs[0];
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(close(x0, 0.30) && close(x1, 0.45) && close(y0, 0.0) && close(y1, 0.15));
+    }
+
+    #[test]
+    fn the_frame_puts_a_pose_where_the_picture_draws_it() {
+        let grid = OccupancyGrid::filled(
+            300,
+            200,
+            0.05,
+            Pose2::new(-2.0, 1.0, 0.0),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        let footprint = Footprint::from_vehicle(&crate::model::Vehicle::default()).unwrap();
+        let mut picture = MapPicture::new(&grid, &footprint);
+        let start = Pose2::new(3.0, 7.5, 0.0);
+        picture.start = Some(start);
+        let svg = picture.to_svg().unwrap();
+        let frame = picture.frame();
+        assert!(svg.contains(&format!(
+            "width=\"{}\" height=\"{}\"",
+            frame.width_px, frame.height_px
+        )));
+        // The start dot: the only filled circle of radius 5.
+        let dot = svg.find("r=\"5\"").expect("the start dot");
+        let tag = &svg[svg[..dot].rfind('<').unwrap()..dot];
+        let number = |name: &str| -> f64 {
+            let from = tag.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+            tag[from..from + tag[from..].find('"').unwrap()]
+                .parse()
+                .unwrap()
+        };
+        let (px, py) = frame.to_px(start.position());
+        assert!((number("cx") - px).abs() <= 1.0, "{tag} vs {px}");
+        assert!((number("cy") - py).abs() <= 1.0, "{tag} vs {py}");
+        let back = frame.to_world((px, py));
+        assert!(back.distance(start.position()) < 1e-9);
     }
 
     #[test]

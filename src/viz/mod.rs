@@ -12,7 +12,9 @@ pub mod map_svg;
 pub mod profile_svg;
 
 pub use histogram_svg::histogram_svg;
-pub use map_svg::{min_clearance_point, ClearancePoint, MapPicture, PlanLayer, TraceLayer};
+pub use map_svg::{
+    min_clearance_point, plan_picture, ClearancePoint, MapPicture, PlanLayer, PlotFrame, TraceLayer,
+};
 pub use profile_svg::profile_svg;
 
 use crate::plan::SegmentKind;
