@@ -180,9 +180,9 @@ async fn shutdown_turns_health_off_refuses_new_calls_and_cancels_after_the_grace
 async fn metrics_count_calls_by_method_and_code() {
     use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let mut config = config();
-    config.metrics_addr = Some(std::net::SocketAddr::from(([127, 0, 0, 1], 0)));
+    config.http_addr = Some(std::net::SocketAddr::from(([127, 0, 0, 1], 0)));
     let server = TestServer::start(config);
-    let metrics = server.metrics_addr.expect("metrics enabled");
+    let metrics = server.http_addr.expect("metrics enabled");
     let mut client = planner(server.addr).await;
     client.plan(warehouse_request()).await.unwrap();
     client.plan(warehouse_request()).await.unwrap();
@@ -229,12 +229,17 @@ async fn metrics_count_calls_by_method_and_code() {
 }
 
 #[test]
-fn the_shipped_example_config_is_the_defaults_plus_metrics() {
+fn the_shipped_example_config_is_the_defaults_plus_the_http_listener() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/trackplan.toml");
     let parsed = trackplan::service::ServiceConfig::from_file(&path).unwrap();
     let expected = trackplan::service::ServiceConfig {
-        metrics_addr: Some(std::net::SocketAddr::from(([127, 0, 0, 1], 9090))),
+        http_addr: Some(std::net::SocketAddr::from(([127, 0, 0, 1], 9090))),
         ..trackplan::service::ServiceConfig::default()
     };
+    assert_eq!(parsed, expected);
+    // The key's name from when the listener served only /metrics still sets it.
+    let dir = support::scratch("metrics-addr-key");
+    let old = support::write(&dir, "old.toml", "metrics_addr = \"127.0.0.1:9090\"\n");
+    let parsed = trackplan::service::ServiceConfig::from_file(&old).unwrap();
     assert_eq!(parsed, expected);
 }

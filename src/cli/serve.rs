@@ -28,9 +28,10 @@ pub struct ServeArgs {
     /// Plans that may wait for a worker before RESOURCE_EXHAUSTED [default: 16].
     #[arg(long)]
     pub queue: Option<usize>,
-    /// Prometheus `/metrics` address, e.g. 127.0.0.1:9090 [default: off].
-    #[arg(long)]
-    pub metrics_addr: Option<SocketAddr>,
+    /// HTTP address for the browser viewer (`/`) and Prometheus metrics (`/metrics`), e.g.
+    /// 127.0.0.1:9090 [default: off].
+    #[arg(long, visible_alias = "metrics-addr")]
+    pub http_addr: Option<SocketAddr>,
     /// Largest request message in bytes [default: 67108864].
     #[arg(long)]
     pub max_request_bytes: Option<usize>,
@@ -96,7 +97,7 @@ impl ServeArgs {
         c.vehicles_dir = self.vehicles.clone().or(c.vehicles_dir);
         c.workers = self.workers.unwrap_or(c.workers);
         c.queue = self.queue.unwrap_or(c.queue);
-        c.metrics_addr = self.metrics_addr.or(c.metrics_addr);
+        c.http_addr = self.http_addr.or(c.http_addr);
         c.max_request_bytes = self.max_request_bytes.unwrap_or(c.max_request_bytes);
         c.max_budget_ms = self.max_budget_ms.unwrap_or(c.max_budget_ms);
         c.drain_delay_ms = self.drain_delay_ms.unwrap_or(c.drain_delay_ms);
@@ -200,21 +201,29 @@ fn announce(server: &service::RunningServer, took: std::time::Duration) -> Resul
     for v in state.vehicle_records() {
         outln!("  vehicle {:<8} {}", v.id, v.vehicle.name)?;
     }
-    if let Some(at) = server.metrics_addr() {
+    if let Some(at) = server.http_addr() {
         outln!("  metrics {}", trackplan::service::metrics::describe(at))?;
+        outln!(
+            "  viewer  http://{at}/?map={}&start=2,3,1.5708&goal=20,16,0",
+            example_map(state)
+        )?;
     }
-    // The README's example route is on the shipped warehouse map.
-    let example_map = match state.map("warehouse") {
-        Some(m) => m.id.clone(),
-        None => state
-            .maps()
-            .first()
-            .map_or_else(|| "MAP".into(), |m| m.id.clone()),
-    };
+    let example_map = example_map(state);
     outln!("try:")?;
     outln!(
         "  grpcurl -plaintext -d '{{\"map_id\": \"{example_map}\", \"start\": {{\"x\": 2, \"y\": 3, \"yaw\": 1.5708}}, \"goal\": {{\"x\": 20, \"y\": 16}}, \"omit_poses\": true}}' {addr} trackplan.v1.Planner/Plan"
     )?;
     outln!("stop with Ctrl-C (or SIGTERM)")?;
     Ok(())
+}
+
+/// The map of the README's example route (the shipped warehouse), or the first served one.
+fn example_map(state: &trackplan::service::ServiceState) -> String {
+    match state.map("warehouse") {
+        Some(m) => m.id.clone(),
+        None => state
+            .maps()
+            .first()
+            .map_or_else(|| "MAP".into(), |m| m.id.clone()),
+    }
 }

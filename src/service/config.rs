@@ -58,8 +58,12 @@ pub struct ServiceConfig {
     /// How long in-flight plans may run after the listener closes before they are cancelled
     /// (ms).
     pub grace_period_ms: u64,
-    /// Prometheus metrics endpoint (`/metrics` over HTTP); off when unset.
-    pub metrics_addr: Option<SocketAddr>,
+    /// The HTTP listener (off when unset): Prometheus metrics on `/metrics` and the browser
+    /// viewer on `/`. The key `metrics_addr` is read as this one.
+    #[serde(alias = "metrics_addr")]
+    pub http_addr: Option<SocketAddr>,
+    /// Largest body of an HTTP request (bytes); a larger one is refused with 413.
+    pub max_http_body_bytes: usize,
 }
 
 impl Default for ServiceConfig {
@@ -85,7 +89,8 @@ impl Default for ServiceConfig {
             reload_interval_ms: 1000,
             drain_delay_ms: 500,
             grace_period_ms: 10_000,
-            metrics_addr: None,
+            http_addr: None,
+            max_http_body_bytes: 64 << 10,
         }
     }
 }
@@ -247,6 +252,12 @@ impl ServiceConfig {
             "drain_delay_ms",
             self.drain_delay_ms.to_string(),
             "0 to 600000 ms",
+        )?;
+        check(
+            (64..=1 << 30).contains(&self.max_http_body_bytes),
+            "max_http_body_bytes",
+            self.max_http_body_bytes.to_string(),
+            "64 bytes to 1 GiB",
         )?;
         check(
             self.grace_period_ms <= 600_000,

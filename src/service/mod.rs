@@ -10,6 +10,7 @@
 //! - [`metrics`]: Prometheus counters and histograms.
 //! - `store.rs`: durable puts (atomic writes into the served directories) and the poller
 //!   that loads what changes there, so replicas on one directory converge.
+//! - [`viewer`]: the browser viewer on the HTTP listener, planning through the same path.
 //! - `config.rs` ([`ServiceConfig`]), `server.rs` ([`start`], [`RunningServer`]): the
 //!   settings, and the wiring that starts and stops it all.
 //!
@@ -31,6 +32,7 @@ pub mod status;
 pub(crate) mod store;
 pub(crate) mod turning_model;
 pub(crate) mod vehicles;
+pub mod viewer;
 
 pub use config::{ConfigError, ServiceConfig};
 pub use server::{start, start_with_state, RunningServer, ServiceError};

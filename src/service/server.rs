@@ -1,7 +1,7 @@
 //! Wires the gRPC services, health and reflection onto a listener, and shuts them down:
 //! on the signal, health turns NOT_SERVING and new calls get UNAVAILABLE for the drain
 //! delay, then the listener closes and in-flight plans have the grace period to finish before
-//! they are cancelled.
+//! they are cancelled. The optional HTTP listener serves `/metrics` and the browser viewer.
 
 use super::config::{ConfigError, ServiceConfig};
 use super::maps::MapsService;
@@ -66,7 +66,7 @@ pub(crate) fn service_names() -> [&'static str; 4] {
 #[derive(Debug)]
 pub struct RunningServer {
     addr: SocketAddr,
-    metrics_addr: Option<SocketAddr>,
+    http_addr: Option<SocketAddr>,
     state: Arc<ServiceState>,
     stop: watch::Sender<bool>,
     task: JoinHandle<Result<(), ServiceError>>,
@@ -78,9 +78,14 @@ impl RunningServer {
         self.addr
     }
 
-    /// Where `/metrics` listens, if enabled.
+    /// Where the HTTP listener (`/metrics` and the viewer) listens, if enabled.
+    pub fn http_addr(&self) -> Option<SocketAddr> {
+        self.http_addr
+    }
+
+    /// [`Self::http_addr`], under the name it had when it served only `/metrics`.
     pub fn metrics_addr(&self) -> Option<SocketAddr> {
-        self.metrics_addr
+        self.http_addr
     }
 
     /// The shared state (maps, vehicles, pool).
@@ -143,7 +148,7 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
         message: e.to_string(),
     })?;
     let (stop, stopped) = watch::channel(false);
-    let metrics_addr = match state.config.metrics_addr {
+    let http_addr = match state.config.http_addr {
         Some(at) => {
             let listener = bind(at).await?;
             let bound = listener.local_addr().unwrap_or(at);
@@ -152,8 +157,8 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
                 let signal = async move {
                     let _ = stopped.wait_for(|s| *s).await;
                 };
-                if let Err(e) = serve_metrics(listener, state, signal).await {
-                    tracing::error!(error = %e, "metrics endpoint failed");
+                if let Err(e) = serve_http(listener, state, signal).await {
+                    tracing::error!(error = %e, "HTTP listener failed");
                 }
             });
             Some(bound)
@@ -232,7 +237,7 @@ pub async fn start_with_state(state: Arc<ServiceState>) -> Result<RunningServer,
     });
     Ok(RunningServer {
         addr,
-        metrics_addr,
+        http_addr,
         state,
         stop,
         task,
@@ -273,33 +278,36 @@ async fn drain(state: &Arc<ServiceState>, health: &tonic_health::server::HealthR
     });
 }
 
-/// Serves `/metrics` on `listener` until `shutdown` resolves.
-async fn serve_metrics(
+/// Serves `/metrics` and the viewer on `listener` until `shutdown` resolves.
+async fn serve_http(
     listener: tokio::net::TcpListener,
     state: Arc<super::state::ServiceState>,
     shutdown: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     use axum::routing::get;
-    let app = axum::Router::new().route(
-        "/metrics",
-        get(move || {
-            let state = state.clone();
-            async move {
-                let body = state.metrics.encode(
-                    state.pool.queued(),
-                    state.pool.busy(),
-                    state.in_flight.len(),
-                );
-                (
-                    [(
-                        axum::http::header::CONTENT_TYPE,
-                        "application/openmetrics-text; version=1.0.0; charset=utf-8",
-                    )],
-                    body,
-                )
-            }
-        }),
-    );
+    let viewer = super::viewer::routes(state.clone());
+    let app = axum::Router::new()
+        .route(
+            "/metrics",
+            get(move || {
+                let state = state.clone();
+                async move {
+                    let body = state.metrics.encode(
+                        state.pool.queued(),
+                        state.pool.busy(),
+                        state.in_flight.len(),
+                    );
+                    (
+                        [(
+                            axum::http::header::CONTENT_TYPE,
+                            "application/openmetrics-text; version=1.0.0; charset=utf-8",
+                        )],
+                        body,
+                    )
+                }
+            }),
+        )
+        .merge(viewer);
     axum::serve(listener, app)
         .with_graceful_shutdown(shutdown)
         .await

@@ -7,12 +7,15 @@
 //! - [`geometry`]: independent brute-force geometry for the map tests.
 //! - [`fuzz`]: the fuzz tests' mutations, time bound and allocation count.
 //! - `cli` (feature `cli`): running the `trackplan` binary.
-//! - `service` (feature `service`): a real gRPC server in process, clients and test maps.
+//! - `service` (feature `service`): a real gRPC server in process, clients, an HTTP client
+//!   and test maps; `browser`: a headless Chromium for the viewer.
 //!
 //! Here: the one random generator ([`SplitMix64`], the crate's), scratch directories, the
 //! shipped maps' paths and the default vehicle's collision checker.
 #![allow(dead_code)]
 
+#[cfg(feature = "service")]
+pub mod browser;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod data;

@@ -49,8 +49,8 @@ pub struct TestServer {
     pub addr: SocketAddr,
     /// Its shared state.
     pub state: Arc<ServiceState>,
-    /// Where `/metrics` listens, if enabled.
-    pub metrics_addr: Option<SocketAddr>,
+    /// Where the HTTP listener (`/metrics`, the viewer) listens, if enabled.
+    pub http_addr: Option<SocketAddr>,
     server: Option<RunningServer>,
     runtime: Option<tokio::runtime::Runtime>,
 }
@@ -71,13 +71,13 @@ impl TestServer {
         .join()
         .unwrap();
         let addr = server.local_addr();
-        let metrics_addr = server.metrics_addr();
+        let http_addr = server.http_addr();
         let state = server.state().clone();
         let handle = trackplan::map::MapHandle::new(trap_grid());
         state.put_map("trap", handle, None).unwrap();
         Self {
             addr,
-            metrics_addr,
+            http_addr,
             state,
             server: Some(server),
             runtime: Some(runtime),
@@ -217,4 +217,71 @@ pub fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
 /// The reason metadata of a status (set by the server, never by the client library).
 pub fn reason(status: &tonic::Status) -> Option<String> {
     trackplan::service::status::reason_of(status)
+}
+
+/// An HTTP/1.1 answer: the status code, the headers (names in lower case) and the body.
+pub struct HttpAnswer {
+    /// The status code.
+    pub status: u16,
+    /// The headers, names in lower case.
+    pub headers: Vec<(String, String)>,
+    /// The body.
+    pub body: String,
+}
+
+impl HttpAnswer {
+    /// The body as JSON.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::from_str(&self.body).unwrap_or_else(|e| panic!("{e}: {}", self.body))
+    }
+
+    /// A header's value.
+    pub fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// Sends `method path` with `body` (if any) to `addr` over a fresh connection and reads the
+/// whole answer (the server closes the connection after it).
+pub async fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&[u8]>) -> HttpAnswer {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let mut request =
+        format!("{method} {path} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n");
+    if let Some(b) = body {
+        request += &format!(
+            "Content-Type: application/json\r\nContent-Length: {}\r\n",
+            b.len()
+        );
+    }
+    request += "\r\n";
+    stream.write_all(request.as_bytes()).await.unwrap();
+    if let Some(b) = body {
+        // A server that refuses a large body may close before reading all of it.
+        let _ = stream.write_all(b).await;
+    }
+    let mut raw = Vec::new();
+    let _ = stream.read_to_end(&mut raw).await;
+    let text = String::from_utf8(raw).unwrap();
+    let (head, body) = text
+        .split_once("\r\n\r\n")
+        .unwrap_or_else(|| panic!("no HTTP answer: {text:?}"));
+    let mut lines = head.lines();
+    let status = lines
+        .next()
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|c| c.parse().ok())
+        .unwrap_or_else(|| panic!("no status line: {head}"));
+    let headers = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(n, v)| (n.trim().to_ascii_lowercase(), v.trim().to_string()))
+        .collect();
+    HttpAnswer {
+        status,
+        headers,
+        body: body.to_string(),
+    }
 }
