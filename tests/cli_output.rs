@@ -62,3 +62,53 @@ fn a_closed_pipe_ends_without_a_word_on_stderr() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Runs `trackplan args...` with stdout and stderr on a pseudo-terminal (through util-linux
+/// `script`); `None` when `script` is not installed.
+fn run_on_a_terminal(args: &[&str]) -> Option<String> {
+    let command = std::iter::once(env!("CARGO_BIN_EXE_trackplan"))
+        .chain(args.iter().copied())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let out = Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::null())
+        .output()
+        .ok()?;
+    assert!(out.status.success(), "{command}: {out:?}");
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn progress_shows_on_a_terminal_only_and_never_under_quiet() {
+    let map = shipped("warehouse.yaml");
+    // Piped stderr is not a terminal: no spinner, no control characters.
+    for args in [vec!["model", "fit"], example_plan(&map).to_vec()] {
+        let out = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}");
+        assert!(
+            out.stderr.is_empty(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // Building the planner's tables takes a few tenths of a second, several spinner ticks.
+    let plan = example_plan(&map);
+    let Some(shown) = run_on_a_terminal(&plan) else {
+        println!("note: skipping the terminal half: util-linux `script` is not installed");
+        return;
+    };
+    assert!(shown.contains("building the planner's tables"), "{shown}");
+    // --quiet is global: before or after the command.
+    let before = [&["--quiet"][..], &plan[..]].concat();
+    let after = [&plan[..], &["--quiet"][..]].concat();
+    for args in [before, after] {
+        let quiet = run_on_a_terminal(&args).unwrap();
+        assert!(!quiet.contains("building the planner's tables"), "{quiet}");
+        assert!(quiet.contains("segments"), "{quiet}");
+    }
+}

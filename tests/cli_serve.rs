@@ -139,3 +139,57 @@ fn serve_announces_its_address_plans_and_stops_on_sigterm() {
     assert!(stderr.contains("shutting down"), "{stderr}");
     assert!(stderr.contains("stopped"), "{stderr}");
 }
+
+#[test]
+fn serve_json_announces_one_object_and_the_metrics_addr_alias_starts_the_viewer() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trackplan"))
+        .args([
+            "serve",
+            "--listen",
+            "127.0.0.1:0",
+            "--metrics-addr",
+            "127.0.0.1:0",
+            "--drain-delay-ms",
+            "0",
+            "--json",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    let announced: serde_json::Value = serde_json::from_str(&first).unwrap();
+    let grpc: std::net::SocketAddr = announced["grpc"].as_str().unwrap().parse().unwrap();
+    assert_ne!(grpc.port(), 0);
+    let http: std::net::SocketAddr = announced["http"].as_str().unwrap().parse().unwrap();
+    assert_eq!(announced["viewer"], format!("http://{http}/"));
+    assert_eq!(announced["metrics"], format!("http://{http}/metrics"));
+    let maps: Vec<&str> = announced["maps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(maps, ["corridor", "warehouse", "yard"]);
+    // The one JSON line is all stdout says.
+    let page = {
+        use std::io::{Read, Write};
+        let mut stream = std::net::TcpStream::connect(http).unwrap();
+        stream
+            .write_all(b"GET / HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")
+            .unwrap();
+        let mut page = String::new();
+        stream.read_to_string(&mut page).unwrap();
+        page
+    };
+    assert!(page.starts_with("HTTP/1.1 200"), "{page}");
+    assert!(page.contains("trackplan viewer"), "{page}");
+    // SAFETY: sending a signal to our own child process.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+    assert!(child.wait().unwrap().success());
+    assert!(lines.next().is_none(), "more than one line on stdout");
+}

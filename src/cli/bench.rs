@@ -4,9 +4,9 @@ mod artifacts;
 
 use super::map::check_yaw;
 use super::plan::PlanSetup;
+use super::progress;
 use super::{emit_json, outln, value, CliError};
 use clap::{ArgGroup, Args};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
@@ -189,14 +189,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let map = source.finish(&base)?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     let planner = setup.planner()?;
-    planner.prepare(&map);
+    progress::during("preparing the map", || planner.prepare(&map));
     let checker = CollisionChecker::new(map.clone(), planner.footprint().clone());
 
-    let bar = ProgressBar::new(pairs.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} plans, {elapsed} elapsed")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = progress::bar(pairs.len() as u64, "plans");
     let mut rows = Vec::with_capacity(pairs.len());
     let started = artifacts::Started::now();
     let mut record = artifacts::Record::new(args.svg_dir.is_some());

@@ -362,27 +362,36 @@ pub fn run(args: LoadtestArgs) -> Result<(), CliError> {
             maps_dir: args.maps.clone(),
             ..ServiceConfig::default()
         };
+        let spinner = super::progress::spinner("starting the server");
         let server = service::start(config).await?;
         let addr = server.local_addr();
         let workers = server.state().pool.workers();
         let capacity = workers + server.state().pool.queue_capacity();
         let mut rss = Vec::new();
 
+        spinner.set_message("timing each request in process and over gRPC");
         let serial = added_latency(addr, &server, &requests, 3).await?;
         let (local, added, overhead) = (serial.local_ms, serial.added_ms, serial.overhead_ms);
         let (first_ms, again) = (serial.first_ms, sorted(serial.again_ms));
+        spinner.set_message("health calls (the transport's floor)");
         let health = sorted(health_floor(addr, 500).await?);
         let clients = args.clients.unwrap_or(workers).max(1);
+        spinner.set_message(format!("main phase: {clients} clients for {duration_s} s"));
         let main = run_phase(addr, &requests, clients, duration_s, &mut rss).await?;
         let overload = if args.overload_s > 0.0 {
-            Some(run_phase(addr, &requests, 4 * capacity, args.overload_s, &mut Vec::new()).await?)
+            let overload_s = args.overload_s;
+            spinner.set_message(format!("overload phase: {} clients for {overload_s} s", 4 * capacity));
+            Some(run_phase(addr, &requests, 4 * capacity, overload_s, &mut Vec::new()).await?)
         } else {
             None
         };
+        spinner.set_message("calls with deadlines shorter than their plans");
         let (late, server_answered) =
             deadline_overshoot(addr, &requests, &local, args.deadline_probes).await?;
+        spinner.set_message("shutting the server down");
         server.begin_shutdown();
         server.wait().await?;
+        spinner.finish_and_clear();
 
         let (local, added, late) = (sorted(local), sorted(added), sorted(late));
         let overhead = sorted(overhead);

@@ -8,6 +8,7 @@ pub mod map;
 pub mod model;
 pub mod pictures;
 pub mod plan;
+pub mod progress;
 pub mod serve;
 pub mod simulate;
 
@@ -24,6 +25,9 @@ pub type CliError = Box<dyn std::error::Error + Send + Sync>;
     about = "Motion planning for tracked robots with a fitted turning model"
 )]
 pub struct Cli {
+    /// No progress bars or spinners on stderr (they are drawn only on a terminal anyway).
+    #[arg(long, short = 'q', global = true)]
+    pub quiet: bool,
     /// The command to run.
     #[command(subcommand)]
     pub command: Command,
@@ -52,6 +56,7 @@ pub enum Command {
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
+    progress::set_quiet(cli.quiet);
     match cli.command {
         Command::Serve(args) => serve::run(args),
         Command::Loadtest(args) => loadtest::run(args),

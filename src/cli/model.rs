@@ -148,7 +148,9 @@ fn solve(wl: f64, wr: f64, vehicle: Option<PathBuf>, as_json: bool) -> Result<()
 
 fn run_fit(vehicle: Option<PathBuf>, grid: FitGrid, as_json: bool) -> Result<(), CliError> {
     let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
-    let report = fit(&vehicle, &grid)?;
+    let report = super::progress::during("fitting the turning model to the physics", || {
+        fit(&vehicle, &grid)
+    })?;
     let c = report.coefficients;
     if as_json {
         emit_json(&json!({

@@ -136,9 +136,14 @@ impl PlanSetup {
     pub(crate) fn planner(&self) -> Result<Planner, CliError> {
         let kind: ModelKind = self.model.parse()?;
         let vehicle = Vehicle::load_or_default(self.vehicle.as_deref())?;
-        let planner = Planner::new(&vehicle, kind, self.config())?;
-        planner.warm_up();
-        Ok(planner)
+        super::progress::during(
+            "building the planner's tables",
+            || -> Result<_, CliError> {
+                let planner = Planner::new(&vehicle, kind, self.config())?;
+                planner.warm_up();
+                Ok(planner)
+            },
+        )
     }
 
     /// A request from `start` to `goal` in the chosen mode, budget and tolerance;
@@ -327,7 +332,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
-    planner.prepare(&map);
+    super::progress::during("preparing the map", || planner.prepare(&map));
     let profiler = match args.profile || args.profile_svg.is_some() {
         true => Some(profile::profiler(&args.setup, &planner, args.dt)?),
         false => None,

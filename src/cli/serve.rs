@@ -35,6 +35,9 @@ pub struct ServeArgs {
     /// Largest request message in bytes [default: 67108864].
     #[arg(long)]
     pub max_request_bytes: Option<usize>,
+    /// Largest body of an HTTP request to the viewer in bytes [default: 65536].
+    #[arg(long)]
+    pub max_http_body_bytes: Option<usize>,
     /// Largest search budget a request may ask for, ms [default: 30000].
     #[arg(long)]
     pub max_budget_ms: Option<u64>,
@@ -83,6 +86,9 @@ pub struct ServeArgs {
     /// Log format: text or json.
     #[arg(long, default_value = "text", value_parser = ["text", "json"])]
     pub log_format: String,
+    /// Announce what is served as one JSON line on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 impl ServeArgs {
@@ -99,6 +105,7 @@ impl ServeArgs {
         c.queue = self.queue.unwrap_or(c.queue);
         c.http_addr = self.http_addr.or(c.http_addr);
         c.max_request_bytes = self.max_request_bytes.unwrap_or(c.max_request_bytes);
+        c.max_http_body_bytes = self.max_http_body_bytes.unwrap_or(c.max_http_body_bytes);
         c.max_budget_ms = self.max_budget_ms.unwrap_or(c.max_budget_ms);
         c.drain_delay_ms = self.drain_delay_ms.unwrap_or(c.drain_delay_ms);
         c.grace_period_ms = self.grace_period_ms.unwrap_or(c.grace_period_ms);
@@ -167,13 +174,59 @@ pub fn run(args: ServeArgs) -> Result<(), CliError> {
     runtime.block_on(async move {
         let started = std::time::Instant::now();
         let server = service::start(config).await?;
-        announce(&server, started.elapsed())?;
+        if args.json {
+            announce_json(&server, started.elapsed())?;
+        } else {
+            announce(&server, started.elapsed())?;
+        }
         shutdown_signal().await;
         server.begin_shutdown();
         server.wait().await?;
         tracing::info!("stopped");
         Ok(())
     })
+}
+
+/// Prints what is served as one JSON object: `grpc` and `http` addresses (`http`, `metrics`
+/// and `viewer` null without `--http-addr`), `ready_s` (s), `workers`, `queue`, `maps` (id,
+/// cells, `resolution_m`, version) and `vehicles` (id, name).
+fn announce_json(
+    server: &service::RunningServer,
+    took: std::time::Duration,
+) -> Result<(), CliError> {
+    let state = server.state();
+    let http = server.http_addr();
+    let maps: Vec<serde_json::Value> = state
+        .maps()
+        .iter()
+        .map(|m| {
+            let g = m.handle.grid();
+            serde_json::json!({
+                "id": m.id,
+                "width_cells": g.width(),
+                "height_cells": g.height(),
+                "resolution_m": g.resolution(),
+                "version": m.version_hex(),
+            })
+        })
+        .collect();
+    let vehicles: Vec<serde_json::Value> = state
+        .vehicle_records()
+        .iter()
+        .map(|v| serde_json::json!({"id": v.id, "name": v.vehicle.name}))
+        .collect();
+    super::emit_json(&serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "grpc": server.local_addr().to_string(),
+        "http": http.map(|a| a.to_string()),
+        "metrics": http.map(trackplan::service::metrics::describe),
+        "viewer": http.map(|a| format!("http://{a}/")),
+        "ready_s": took.as_secs_f64(),
+        "workers": state.pool.workers(),
+        "queue": state.pool.queue_capacity(),
+        "maps": maps,
+        "vehicles": vehicles,
+    }))
 }
 
 /// Prints what is served and a call to paste.
