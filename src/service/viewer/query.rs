@@ -79,11 +79,9 @@ pub(crate) fn pairs_from_query(query: &str) -> Result<Vec<(String, String)>, Fie
         .collect()
 }
 
-/// The key-value pairs of a JSON object whose values are strings or numbers.
+/// The key-value pairs of a JSON object whose values are strings or numbers (the body's size
+/// is bounded where it is read).
 pub(crate) fn pairs_from_json(body: &[u8]) -> Result<Vec<(String, String)>, FieldViolation> {
-    if body.len() > MAX_QUERY_BYTES {
-        return Err(too_long(body.len()));
-    }
     let value: serde_json::Value = serde_json::from_slice(body)
         .map_err(|e| FieldViolation::new("body", format!("is not JSON: {e}")))?;
     let serde_json::Value::Object(object) = value else {
@@ -277,8 +275,8 @@ mod tests {
     }
 
     #[test]
-    fn the_readme_link_is_the_readme_request() {
-        let r = parse("map=warehouse&start=2,3,1.5708&goal=20%2C16%2C0&model=ideal&budget_ms=500")
+    fn a_link_is_the_request_it_spells() {
+        let r = parse("map=warehouse&start=2,3,1.25&goal=20%2C16%2C0&model=ideal&budget_ms=500")
             .unwrap();
         let m = r.message;
         assert_eq!(m.map_id, "warehouse");
@@ -287,7 +285,7 @@ mod tests {
             Some(proto::Pose2D {
                 x: 2.0,
                 y: 3.0,
-                yaw: 1.5708
+                yaw: 1.25
             })
         );
         assert_eq!(
