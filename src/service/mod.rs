@@ -2,7 +2,8 @@
 //! the standard health and reflection services.
 //!
 //! - [`proto`]: the generated messages, clients and servers.
-//! - `planner.rs`, `turning_model.rs`, `maps.rs`, `vehicles.rs`: one file per gRPC service.
+//! - `planner.rs` (with `stream.rs` for PlanStream), `turning_model.rs`, `maps.rs`,
+//!   `vehicles.rs`: one file per gRPC service.
 //! - [`convert`]: proto <-> library types, with field-by-field validation.
 //! - [`status`]: errors as gRPC statuses with machine-readable reasons.
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
@@ -30,6 +31,7 @@ pub(crate) mod server;
 pub mod state;
 pub mod status;
 pub(crate) mod store;
+pub(crate) mod stream;
 pub(crate) mod turning_model;
 pub(crate) mod vehicles;
 pub mod viewer;

@@ -1,4 +1,4 @@
-//! `trackplan.v1.Planner`: Plan and PlanStream.
+//! `trackplan.v1.Planner`: Plan and PlanStream (whose streaming is `stream.rs`).
 //!
 //! A call is validated, bound to the map entry and planner it starts with, and handed to the
 //! bounded worker pool. The call's deadline cuts the search budget; a backstop answers
@@ -11,6 +11,7 @@ use super::pool::PoolError;
 use super::proto;
 use super::state::{MapEntry, ServiceState, VehicleRecord};
 use super::status::{self, FieldViolation};
+use super::stream;
 use crate::export::{to_vda5050_order, OrderOptions};
 use crate::map::PointObstacles;
 use crate::model::{TurningModel, Vehicle};
@@ -23,15 +24,6 @@ use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, oneshot};
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Code, Request, Response, Status};
-
-/// Default poses per streamed chunk.
-const DEFAULT_POSES_PER_CHUNK: usize = 4096;
-
-/// Messages a stream holds for a slow reader beyond what the transport buffers.
-const STREAM_BUFFER: usize = 4;
-
-/// Default interval between progress messages.
-const DEFAULT_PROGRESS_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The Planner service.
 #[derive(Debug, Clone)]
@@ -396,7 +388,7 @@ fn vda5050_order_json(planned: &Planned) -> Result<String, Status> {
 }
 
 /// Validates, binds and runs one plan request and makes its gRPC answer.
-async fn plan_once(
+pub(crate) async fn plan_once(
     state: &Arc<ServiceState>,
     message: &proto::PlanRequest,
     received: Instant,
@@ -407,7 +399,7 @@ async fn plan_once(
 }
 
 /// Logs and counts an answered call.
-fn finish_call(
+pub(crate) fn finish_call(
     state: &ServiceState,
     method: &str,
     message: &proto::PlanRequest,
@@ -477,160 +469,18 @@ impl proto::planner_server::Planner for PlannerService {
         let margin = Duration::from_millis(self.state.config.deadline_margin_ms);
         let deadline = deadline_of(&request, received, margin);
         let message = request.into_inner();
-        let (chunk, interval) = stream_settings(&message)?;
+        let (chunk, interval) = stream::stream_settings(&message)?;
         let Some(plan) = message.request else {
             return Err(status::invalid(&[FieldViolation::new(
                 "request",
                 "is required",
             )]));
         };
-        let (tx, rx) = mpsc::channel(STREAM_BUFFER);
+        let (tx, rx) = mpsc::channel(stream::STREAM_BUFFER);
         let state = self.state.clone();
         tokio::spawn(async move {
-            stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
+            stream::stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
         });
         Ok(Response::new(ReceiverStream::new(rx)))
     }
-}
-
-/// Poses per chunk and the progress interval of a stream request.
-fn stream_settings(m: &proto::PlanStreamRequest) -> Result<(usize, Duration), Status> {
-    let chunk = match m.poses_per_chunk {
-        0 => DEFAULT_POSES_PER_CHUNK,
-        n if n <= 1_000_000 => n as usize,
-        n => {
-            return Err(status::invalid(&[FieldViolation::new(
-                "poses_per_chunk",
-                format!("must be 0 (default 4096) to 1000000, got {n}"),
-            )]))
-        }
-    };
-    let interval = match &m.progress_interval {
-        None => DEFAULT_PROGRESS_INTERVAL,
-        Some(d) => {
-            let valid = d.seconds >= 0 && (0..1_000_000_000).contains(&d.nanos);
-            let value = Duration::new(
-                d.seconds.max(0) as u64,
-                d.nanos.clamp(0, 999_999_999) as u32,
-            );
-            if valid && value.is_zero() {
-                DEFAULT_PROGRESS_INTERVAL
-            } else if valid
-                && (Duration::from_millis(10)..=Duration::from_secs(3600)).contains(&value)
-            {
-                value
-            } else {
-                return Err(status::invalid(&[FieldViolation::new(
-                    "progress_interval",
-                    format!(
-                        "must be unset, zero (default 100 ms) or 10 ms to 1 h, got {} s {} ns",
-                        d.seconds, d.nanos
-                    ),
-                )]));
-            }
-        }
-    };
-    Ok((chunk, interval))
-}
-
-/// Runs a streamed plan: progress until the plan ends, then the result and its pose chunks.
-/// Returning early (the client went away) drops the plan future, which cancels the search.
-async fn stream_plan(
-    state: Arc<ServiceState>,
-    plan: proto::PlanRequest,
-    received: Instant,
-    deadline: Option<Deadline>,
-    chunk: usize,
-    interval: Duration,
-    tx: mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
-) {
-    use proto::plan_stream_response::Event;
-    let progress = Arc::new(AtomicU64::new(0));
-    let outcome = {
-        let run = plan_once(&state, &plan, received, deadline, Some(progress.clone()));
-        tokio::pin!(run);
-        let mut ticker = tokio::time::interval_at(tokio::time::Instant::now() + interval, interval);
-        loop {
-            tokio::select! {
-                outcome = &mut run => break outcome,
-                _ = ticker.tick() => {
-                    let event = Event::Progress(proto::PlanProgress {
-                        elapsed_ms: received.elapsed().as_secs_f64() * 1e3,
-                        expansions: progress.load(Ordering::Relaxed),
-                    });
-                    let message = proto::PlanStreamResponse {
-                        event: Some(event),
-                        ..Default::default()
-                    };
-                    if tx.send(Ok(message)).await.is_err() {
-                        return;
-                    }
-                }
-                _ = tx.closed() => return,
-            }
-        }
-    };
-    finish_call(&state, "PlanStream", &plan, received, &outcome);
-    let mut response = match outcome {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = tx.send(Err(e)).await;
-            return;
-        }
-    };
-    let poses = std::mem::take(&mut response.poses);
-    let samples = response
-        .profile
-        .as_mut()
-        .map(|p| std::mem::take(&mut p.samples))
-        .unwrap_or_default();
-    let references = response
-        .reference
-        .as_mut()
-        .map(|r| std::mem::take(&mut r.samples))
-        .unwrap_or_default();
-    let header = proto::PlanStreamResponse {
-        event: Some(Event::Result(response)),
-        pose_count: poses.len() as u64,
-        profile_sample_count: samples.len() as u64,
-        reference_sample_count: references.len() as u64,
-    };
-    if tx.send(Ok(header)).await.is_err() {
-        return;
-    }
-    let sent = send_chunks(&tx, &poses, chunk, |offset, poses| {
-        Event::Poses(proto::PoseChunk { offset, poses })
-    })
-    .await
-        && send_chunks(&tx, &samples, chunk, |offset, samples| {
-            Event::ProfileSamples(proto::ProfileChunk { offset, samples })
-        })
-        .await;
-    if sent {
-        send_chunks(&tx, &references, chunk, |offset, samples| {
-            Event::ReferenceSamples(proto::ReferenceChunk { offset, samples })
-        })
-        .await;
-    }
-}
-
-/// Sends `items` in chunks of `chunk`, each built when the channel has room for it, so a slow
-/// reader holds the plan and a few chunks whatever the chunk size; false once the reader is
-/// gone.
-async fn send_chunks<T: Clone>(
-    tx: &mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
-    items: &[T],
-    chunk: usize,
-    event: impl Fn(u64, Vec<T>) -> proto::plan_stream_response::Event,
-) -> bool {
-    for (i, part) in items.chunks(chunk).enumerate() {
-        let message = proto::PlanStreamResponse {
-            event: Some(event((i * chunk) as u64, part.to_vec())),
-            ..Default::default()
-        };
-        if tx.send(Ok(message)).await.is_err() {
-            return false;
-        }
-    }
-    true
 }

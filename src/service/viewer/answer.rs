@@ -7,9 +7,10 @@
 
 use super::super::planner::Planned;
 use super::super::state::{MapEntry, ServiceState, VehicleRecord};
-use super::super::status::{self, FieldViolation};
+use super::super::status;
 use super::query::query_field;
 use crate::map::{CollisionChecker, Footprint};
+use crate::plan::PlanResult;
 use crate::viz::{self, MapPicture, PlotFrame};
 use axum::http::StatusCode;
 use serde_json::{json, Value};
@@ -185,8 +186,8 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
     let Planned {
         bound,
         timed,
-        queue_ms,
         planner,
+        ..
     } = planned;
     let plan = &timed.plan;
     let model = bound.input.model.to_string();
@@ -226,8 +227,41 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
         }
         None => None,
     };
-    let segments: Vec<Value> = plan
-        .segments
+    Ok(json!({
+        "map": {"id": bound.map.id, "version": bound.map.version_hex()},
+        "vehicle": {"id": bound.vehicle.id, "name": bound.vehicle.vehicle.name},
+        "model": model,
+        "min_turn_radius_m": planner.min_radius(),
+        "stats": stats_json(planned),
+        "segments": segments_json(plan),
+        "svg": svg,
+        "frame": frame_json(&picture.frame()),
+        "profile_svg": profile_svg,
+    }))
+}
+
+/// A plan's numbers: lengths m, times s (planning and queueing ms), angles rad, energy J.
+fn stats_json(planned: &Planned) -> Value {
+    let s = &planned.timed.plan.stats;
+    let timed = planned.timed.timed.as_ref();
+    json!({
+        "length_m": s.length,
+        "reverse_length_m": s.reverse_length,
+        "duration_s": timed.map(|t| t.profile.duration),
+        "min_clearance_m": s.min_clearance,
+        "peak_sprocket_speed_rad_s": timed.map(|t| t.profile.peak_sprocket_speed),
+        "energy_j": timed.map(|t| t.profile.energy),
+        "cusps": s.cusps,
+        "pivot_angle_rad": s.pivot_angle,
+        "segments": s.segments,
+        "planning_ms": s.planning_ms,
+        "queue_ms": planned.queue_ms,
+    })
+}
+
+/// Each segment's kind, length (m), direction and pivot angle (rad).
+fn segments_json(plan: &PlanResult) -> Vec<Value> {
+    plan.segments
         .iter()
         .map(|g| {
             json!({
@@ -237,33 +271,5 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
                 "pivot_angle_rad": if g.is_pivot() { g.heading_change() } else { 0.0 },
             })
         })
-        .collect();
-    Ok(json!({
-        "map": {"id": bound.map.id, "version": bound.map.version_hex()},
-        "vehicle": {"id": bound.vehicle.id, "name": bound.vehicle.vehicle.name},
-        "model": model,
-        "min_turn_radius_m": planner.min_radius(),
-        "stats": {
-            "length_m": s.length,
-            "reverse_length_m": s.reverse_length,
-            "duration_s": timed.timed.as_ref().map(|t| t.profile.duration),
-            "min_clearance_m": s.min_clearance,
-            "peak_sprocket_speed_rad_s": timed.timed.as_ref().map(|t| t.profile.peak_sprocket_speed),
-            "energy_j": timed.timed.as_ref().map(|t| t.profile.energy),
-            "cusps": s.cusps,
-            "pivot_angle_rad": s.pivot_angle,
-            "segments": s.segments,
-            "planning_ms": s.planning_ms,
-            "queue_ms": queue_ms,
-        },
-        "segments": segments,
-        "svg": svg,
-        "frame": frame_json(&picture.frame()),
-        "profile_svg": profile_svg,
-    }))
-}
-
-/// INVALID_ARGUMENT for the viewer's own syntax checks, in the service's form.
-pub(crate) fn invalid(violations: &[FieldViolation]) -> Status {
-    status::invalid(violations)
+        .collect()
 }

@@ -21,7 +21,7 @@ pub use query::VIEWER_SAMPLE_PERIOD;
 use super::deadline::Deadline;
 use super::planner::{plan_request, record_call};
 use super::state::ServiceState;
-use super::status::FieldViolation;
+use super::status::{self, FieldViolation};
 use axum::body::Body;
 use axum::extract::{Request, State};
 use axum::http::{header, Method, StatusCode};
@@ -113,33 +113,33 @@ async fn maps(State(state): State<Arc<ServiceState>>) -> Response {
 async fn map(State(state): State<Arc<ServiceState>>, request: Request) -> Response {
     let pairs = match query::pairs_from_query(request.uri().query().unwrap_or("")) {
         Ok(p) => p,
-        Err(v) => return status_reply(&answer::invalid(&[v])),
+        Err(v) => return status_reply(&status::invalid(&[v])),
     };
     let get = |key: &str| pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone());
     let Some(map_id) = get("map") else {
-        return status_reply(&answer::invalid(&[FieldViolation::new(
+        return status_reply(&status::invalid(&[FieldViolation::new(
             "map",
             "is required",
         )]));
     };
     let vehicle_id = get("vehicle").unwrap_or_else(|| super::DEFAULT_VEHICLE_ID.into());
     let Some(map) = state.map(&map_id) else {
-        return status_reply(&super::status::status(
+        return status_reply(&status::status(
             Code::NotFound,
             "map_not_found",
             format!(
                 "no map `{}` on this server (see /api/maps)",
-                super::status::shown(&map_id)
+                status::shown(&map_id)
             ),
         ));
     };
     let Some(vehicle) = state.vehicle(&vehicle_id) else {
-        return status_reply(&super::status::status(
+        return status_reply(&status::status(
             Code::NotFound,
             "vehicle_not_found",
             format!(
                 "no vehicle `{}` on this server (see /api/maps)",
-                super::status::shown(&vehicle_id)
+                status::shown(&vehicle_id)
             ),
         ));
     };
@@ -151,7 +151,7 @@ async fn map(State(state): State<Arc<ServiceState>>, request: Request) -> Respon
 }
 
 fn drawing_lost(e: tokio::task::JoinError) -> Status {
-    super::status::status(
+    status::status(
         Code::Internal,
         "internal",
         format!("drawing the picture failed: {e}"),
@@ -184,7 +184,7 @@ async fn request_pairs(
         ));
     }
     if request.method() != Method::POST {
-        return query::pairs_from_query(&query).map_err(|v| status_reply(&answer::invalid(&[v])));
+        return query::pairs_from_query(&query).map_err(|v| status_reply(&status::invalid(&[v])));
     }
     let limit = state.config.max_http_body_bytes;
     let too_large = || {
@@ -212,7 +212,7 @@ async fn request_pairs(
     let bytes = axum::body::to_bytes(body, limit)
         .await
         .map_err(|_| too_large())?;
-    query::pairs_from_json(&bytes).map_err(|v| status_reply(&answer::invalid(&[v])))
+    query::pairs_from_json(&bytes).map_err(|v| status_reply(&status::invalid(&[v])))
 }
 
 /// `GET` or `POST /api/plan`: one plan through the service's planning path, answered with its
@@ -225,7 +225,7 @@ async fn plan(State(state): State<Arc<ServiceState>>, request: Request) -> Respo
     };
     let viewer = match query::plan_request(&pairs) {
         Ok(r) => r,
-        Err(v) => return status_reply(&answer::invalid(&v)),
+        Err(v) => return status_reply(&status::invalid(&v)),
     };
     let margin = Duration::from_millis(state.config.deadline_margin_ms);
     let deadline = viewer.deadline.map(|t| Deadline::new(received, t, margin));

@@ -132,17 +132,7 @@ fn percent_decode(text: &str) -> Option<String> {
 pub(crate) fn plan_request(
     pairs: &[(String, String)],
 ) -> Result<ViewerRequest, Vec<FieldViolation>> {
-    let mut errors = Vec::new();
-    for (k, (key, _)) in pairs.iter().enumerate() {
-        if !KEYS.contains(&key.as_str()) {
-            errors.push(FieldViolation::new(
-                key.clone(),
-                format!("is not a viewer key (they are {})", KEYS.join(", ")),
-            ));
-        } else if pairs[..k].iter().any(|(earlier, _)| earlier == key) {
-            errors.push(FieldViolation::new(key.clone(), "is given more than once"));
-        }
-    }
+    let mut errors = key_errors(pairs);
     let get = |key: &str| pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v.trim());
     let mut message = proto::PlanRequest {
         request_id: REQUEST_ID.into(),
@@ -157,15 +147,53 @@ pub(crate) fn plan_request(
             "is required (a map id, see /api/maps)",
         )),
     }
-    let mut any_yaw = false;
+    read_ends(&get, &mut message, &mut errors);
+    if let Some(id) = get("vehicle") {
+        message.vehicle = Some(proto::VehicleSelector {
+            vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId(id.to_string())),
+        });
+    }
+    read_choices(&get, &mut message, &mut errors);
+    let deadline = read_numbers(&get, &mut message, &mut errors);
+    if errors.is_empty() {
+        Ok(ViewerRequest { message, deadline })
+    } else {
+        Err(errors)
+    }
+}
+
+/// The pairs' unknown and repeated keys.
+fn key_errors(pairs: &[(String, String)]) -> Vec<FieldViolation> {
+    let mut errors = Vec::new();
+    for (k, (key, _)) in pairs.iter().enumerate() {
+        if !KEYS.contains(&key.as_str()) {
+            errors.push(FieldViolation::new(
+                key.clone(),
+                format!("is not a viewer key (they are {})", KEYS.join(", ")),
+            ));
+        } else if pairs[..k].iter().any(|(earlier, _)| earlier == key) {
+            errors.push(FieldViolation::new(key.clone(), "is given more than once"));
+        }
+    }
+    errors
+}
+
+/// `start` and `goal` (both required) into `message`.
+fn read_ends<'a>(
+    get: &impl Fn(&str) -> Option<&'a str>,
+    message: &mut proto::PlanRequest,
+    errors: &mut Vec<FieldViolation>,
+) {
     for key in ["start", "goal"] {
         match get(key).map(|text| pose(text, key == "goal")) {
-            Some(Ok((p, any))) => {
-                if key == "start" {
-                    message.start = Some(p);
-                } else {
-                    message.goal = Some(p);
-                    any_yaw = any;
+            Some(Ok((p, _))) if key == "start" => message.start = Some(p),
+            Some(Ok((p, any_yaw))) => {
+                message.goal = Some(p);
+                if any_yaw {
+                    message.goal_tolerance = Some(proto::GoalTolerance {
+                        any_yaw: true,
+                        ..Default::default()
+                    });
                 }
             }
             Some(Err(e)) => errors.push(FieldViolation::new(key, e)),
@@ -175,17 +203,14 @@ pub(crate) fn plan_request(
             )),
         }
     }
-    if any_yaw {
-        message.goal_tolerance = Some(proto::GoalTolerance {
-            any_yaw: true,
-            ..Default::default()
-        });
-    }
-    if let Some(id) = get("vehicle") {
-        message.vehicle = Some(proto::VehicleSelector {
-            vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId(id.to_string())),
-        });
-    }
+}
+
+/// `model` and `mode`, by name, into `message`.
+fn read_choices<'a>(
+    get: &impl Fn(&str) -> Option<&'a str>,
+    message: &mut proto::PlanRequest,
+    errors: &mut Vec<FieldViolation>,
+) {
     let choices = [
         ("model", ["fitted", "physics", "ideal"]),
         ("mode", ["tracked", "forward", "reverse"]),
@@ -202,6 +227,14 @@ pub(crate) fn plan_request(
             )),
         }
     }
+}
+
+/// `budget_ms` and `safety_margin` into `message`; gives the deadline `deadline_ms` sets.
+fn read_numbers<'a>(
+    get: &impl Fn(&str) -> Option<&'a str>,
+    message: &mut proto::PlanRequest,
+    errors: &mut Vec<FieldViolation>,
+) -> Option<Duration> {
     let mut whole_ms = |key: &str| -> Option<Duration> {
         let text = get(key)?;
         match text.parse::<u64>() {
@@ -232,11 +265,7 @@ pub(crate) fn plan_request(
     if deadline.is_some_and(|d| d.is_zero()) {
         errors.push(FieldViolation::new("deadline_ms", "must be at least 1 ms"));
     }
-    if errors.is_empty() {
-        Ok(ViewerRequest { message, deadline })
-    } else {
-        Err(errors)
-    }
+    deadline
 }
 
 /// A pose `x,y,yaw` (m, m, rad); for a goal, `x,y,any` accepts any heading (the flag).
