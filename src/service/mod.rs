@@ -2,7 +2,8 @@
 //! the standard health and reflection services.
 //!
 //! - [`proto`]: the generated messages, clients and servers.
-//! - `planner.rs`, `turning_model.rs`, `maps.rs`, `vehicles.rs`: one file per gRPC service.
+//! - `planner.rs` (with `stream.rs` for PlanStream), `turning_model.rs`, `maps.rs`,
+//!   `vehicles.rs`: one file per gRPC service.
 //! - [`convert`]: proto <-> library types, with field-by-field validation.
 //! - [`status`]: errors as gRPC statuses with machine-readable reasons.
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
@@ -10,6 +11,7 @@
 //! - [`metrics`]: Prometheus counters and histograms.
 //! - `store.rs`: durable puts (atomic writes into the served directories) and the poller
 //!   that loads what changes there, so replicas on one directory converge.
+//! - [`viewer`]: the browser viewer on the HTTP listener, planning through the same path.
 //! - `config.rs` ([`ServiceConfig`]), `server.rs` ([`start`], [`RunningServer`]): the
 //!   settings, and the wiring that starts and stops it all.
 //!
@@ -29,8 +31,10 @@ pub(crate) mod server;
 pub mod state;
 pub mod status;
 pub(crate) mod store;
+pub(crate) mod stream;
 pub(crate) mod turning_model;
 pub(crate) mod vehicles;
+pub mod viewer;
 
 pub use config::ServiceConfig;
 pub use server::{start, start_with_state, RunningServer, ServiceError};

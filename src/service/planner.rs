@@ -1,4 +1,4 @@
-//! `trackplan.v1.Planner`: Plan and PlanStream.
+//! `trackplan.v1.Planner`: Plan and PlanStream (whose streaming is `stream.rs`).
 //!
 //! A call is validated, bound to the map entry and planner it starts with, and handed to the
 //! bounded worker pool. The call's deadline cuts the search budget; a backstop answers
@@ -11,10 +11,12 @@ use super::pool::PoolError;
 use super::proto;
 use super::state::{MapEntry, ServiceState, VehicleRecord};
 use super::status::{self, FieldViolation};
+use super::stream;
+use crate::export::{to_vda5050_order, OrderOptions};
 use crate::map::PointObstacles;
 use crate::model::{TurningModel, Vehicle};
 use crate::pipeline::{plan_and_time, PipelineError, TimedPlan};
-use crate::plan::PlanError;
+use crate::plan::{PlanError, Planner};
 use crate::profile::{ProfileConfig, Profiler};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -22,15 +24,6 @@ use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, oneshot};
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::{Code, Request, Response, Status};
-
-/// Default poses per streamed chunk.
-const DEFAULT_POSES_PER_CHUNK: usize = 4096;
-
-/// Messages a stream holds for a slow reader beyond what the transport buffers.
-const STREAM_BUFFER: usize = 4;
-
-/// Default interval between progress messages.
-const DEFAULT_PROGRESS_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The Planner service.
 #[derive(Debug, Clone)]
@@ -46,11 +39,28 @@ impl PlannerService {
 }
 
 /// A plan bound to what it runs on.
-struct Bound {
-    input: PlanInput,
-    map: Arc<MapEntry>,
-    vehicle: Arc<VehicleRecord>,
-    obstacles: Option<Arc<PointObstacles>>,
+pub(crate) struct Bound {
+    /// The validated request.
+    pub(crate) input: PlanInput,
+    /// The map entry the plan started with (later puts do not change it).
+    pub(crate) map: Arc<MapEntry>,
+    /// The vehicle and its planners.
+    pub(crate) vehicle: Arc<VehicleRecord>,
+    /// The request's extra obstacle points, if any.
+    pub(crate) obstacles: Option<Arc<PointObstacles>>,
+}
+
+/// A request the pool planned (and timed, when asked), with what it ran on: the gRPC answer
+/// and the viewer's page are both made from this.
+pub(crate) struct Planned {
+    /// The request and what it was bound to.
+    pub(crate) bound: Bound,
+    /// The planner that ran it.
+    pub(crate) planner: Arc<Planner>,
+    /// The plan and its time law.
+    pub(crate) timed: TimedPlan,
+    /// Time the request waited for a worker (ms).
+    pub(crate) queue_ms: f64,
 }
 
 /// What the worker sends back.
@@ -148,22 +158,29 @@ async fn bind(state: &Arc<ServiceState>, input: PlanInput) -> Result<Bound, Stat
     })
 }
 
-/// Runs a bound plan on the pool and waits for it, within the deadline.
+/// The sample period (s) a bound plan is timed at: the requested profile's, or for a VDA 5050
+/// order alone (whose edges need the timed speeds) the default profile's.
+fn timing_period(input: &PlanInput) -> Option<f64> {
+    input.profile_period.or(input
+        .vda5050_order
+        .then_some(ProfileConfig::default().sample_period))
+}
+
+/// Runs a bound plan on the pool and waits for it, within the deadline; gives the planner
+/// that ran it, the plan and the time it queued (ms).
 async fn execute(
     state: &Arc<ServiceState>,
     bound: &Bound,
     received: Instant,
     deadline: Option<Deadline>,
     progress: Option<Arc<AtomicU64>>,
-) -> Result<proto::PlanResponse, Status> {
+) -> Result<(Arc<Planner>, TimedPlan, f64), Status> {
     let cancel = Arc::new(AtomicBool::new(false));
     // Dropped when this future is (the client went away) or returns: either way the search
     // stops.
     let _ticket = state.in_flight.register(cancel.clone());
     let planner = bound.vehicle.planner(bound.input.model).clone();
-    let profiler = bound
-        .input
-        .profile_period
+    let profiler = timing_period(&bound.input)
         .map(|p| {
             profiler(
                 bound.vehicle.model(bound.input.model),
@@ -276,21 +293,7 @@ async fn execute(
         }
     };
     match result {
-        Ok(timed) => {
-            let mut response = convert::plan_response(
-                &bound.input,
-                &bound.map,
-                &bound.vehicle,
-                &planner,
-                &timed.plan,
-                queue_ms,
-            );
-            if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
-                response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
-                response.reference = Some(convert::reference_msg(&t.reference));
-            }
-            Ok(response)
-        }
+        Ok(timed) => Ok((planner, timed, queue_ms)),
         Err(PipelineError::Plan(e @ PlanError::Timeout { .. })) if deadline_cut => {
             Err(status::status(
                 Code::DeadlineExceeded,
@@ -311,40 +314,120 @@ async fn execute(
     }
 }
 
-/// Validates, binds and runs one plan request.
-async fn plan_once(
+/// Validates, binds and runs one plan request: the one way a plan request is served, over
+/// gRPC or from the viewer. `received` is when the call arrived; `deadline` the caller's.
+pub(crate) async fn plan_request(
+    state: &Arc<ServiceState>,
+    message: &proto::PlanRequest,
+    received: Instant,
+    deadline: Option<Deadline>,
+    progress: Option<Arc<AtomicU64>>,
+) -> Result<Planned, Status> {
+    status::unless_draining(state)?;
+    let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
+    let bound = bind(state, input).await?;
+    let (planner, timed, queue_ms) = execute(state, &bound, received, deadline, progress).await?;
+    Ok(Planned {
+        bound,
+        planner,
+        timed,
+        queue_ms,
+    })
+}
+
+/// The gRPC answer to a planned request.
+fn response(planned: &Planned) -> Result<proto::PlanResponse, Status> {
+    let Planned {
+        bound,
+        planner,
+        timed,
+        queue_ms,
+    } = planned;
+    let mut response = convert::plan_response(
+        &bound.input,
+        &bound.map,
+        &bound.vehicle,
+        planner,
+        &timed.plan,
+        *queue_ms,
+    );
+    if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
+        response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
+        response.reference = Some(convert::reference_msg(&t.reference));
+    }
+    if bound.input.vda5050_order {
+        response.vda5050_order_json = vda5050_order_json(planned)?;
+    }
+    Ok(response)
+}
+
+/// The plan as a VDA 5050 order on the map's id, named by the request id.
+fn vda5050_order_json(planned: &Planned) -> Result<String, Status> {
+    let input = &planned.bound.input;
+    let options = OrderOptions {
+        map_id: planned.bound.map.id.clone(),
+        order_id: if input.request_id.is_empty() {
+            OrderOptions::default().order_id
+        } else {
+            input.request_id.clone()
+        },
+        ..OrderOptions::default()
+    };
+    let trajectory = planned.timed.timed.as_ref().map(|t| &t.trajectory);
+    // A valid plan always has an order: failing to write one is the server's fault.
+    let failed = |e: String| {
+        status::status(
+            Code::Internal,
+            "internal",
+            format!("the plan was found but could not be written as a VDA 5050 order: {e}"),
+        )
+    };
+    let order = to_vda5050_order(&planned.timed.plan, &options, trajectory)
+        .map_err(|e| failed(e.to_string()))?;
+    serde_json::to_string(&order).map_err(|e| failed(e.to_string()))
+}
+
+/// Validates, binds and runs one plan request and makes its gRPC answer.
+pub(crate) async fn plan_once(
     state: &Arc<ServiceState>,
     message: &proto::PlanRequest,
     received: Instant,
     deadline: Option<Deadline>,
     progress: Option<Arc<AtomicU64>>,
 ) -> Result<proto::PlanResponse, Status> {
-    status::unless_draining(state)?;
-    let input = convert::plan_input(message, &state.config).map_err(|v| status::invalid(&v))?;
-    let bound = bind(state, input).await?;
-    execute(state, &bound, received, deadline, progress).await
+    response(&plan_request(state, message, received, deadline, progress).await?)
 }
 
 /// Logs and counts an answered call.
-fn finish_call(
+pub(crate) fn finish_call(
     state: &ServiceState,
     method: &str,
     message: &proto::PlanRequest,
     received: Instant,
     outcome: &Result<proto::PlanResponse, Status>,
 ) {
-    let elapsed = received.elapsed();
-    let code = outcome.as_ref().map_or_else(Status::code, |_| Code::Ok);
-    state.metrics.record_call(method, code, elapsed);
-    let (planning_ms, queue_ms) = match outcome {
-        Ok(r) => r
-            .stats
+    let times = outcome.as_ref().map(|r| {
+        r.stats
             .as_ref()
-            .map_or((0.0, 0.0), |s| (s.planning_ms, s.queue_ms)),
-        Err(_) => (0.0, 0.0),
-    };
+            .map_or((0.0, 0.0), |s| (s.planning_ms, s.queue_ms))
+    });
+    record_call(state, method, message, received, times);
+}
+
+/// Logs and counts an answered plan call of `method`: `outcome` is the planning and queue
+/// times (ms) of an answer, or the status of a refusal.
+pub(crate) fn record_call(
+    state: &ServiceState,
+    method: &str,
+    message: &proto::PlanRequest,
+    received: Instant,
+    outcome: Result<(f64, f64), &Status>,
+) {
+    let elapsed = received.elapsed();
+    let code = outcome.map_or_else(Status::code, |_| Code::Ok);
+    state.metrics.record_call(method, code, elapsed);
+    let (planning_ms, queue_ms) = outcome.unwrap_or((0.0, 0.0));
     let reason = outcome
-        .as_ref()
         .err()
         .and_then(status::reason_of)
         .unwrap_or_else(|| "ok".to_string());
@@ -386,160 +469,18 @@ impl proto::planner_server::Planner for PlannerService {
         let margin = Duration::from_millis(self.state.config.deadline_margin_ms);
         let deadline = deadline_of(&request, received, margin);
         let message = request.into_inner();
-        let (chunk, interval) = stream_settings(&message)?;
+        let (chunk, interval) = stream::stream_settings(&message)?;
         let Some(plan) = message.request else {
             return Err(status::invalid(&[FieldViolation::new(
                 "request",
                 "is required",
             )]));
         };
-        let (tx, rx) = mpsc::channel(STREAM_BUFFER);
+        let (tx, rx) = mpsc::channel(stream::STREAM_BUFFER);
         let state = self.state.clone();
         tokio::spawn(async move {
-            stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
+            stream::stream_plan(state, plan, received, deadline, chunk, interval, tx).await;
         });
         Ok(Response::new(ReceiverStream::new(rx)))
     }
-}
-
-/// Poses per chunk and the progress interval of a stream request.
-fn stream_settings(m: &proto::PlanStreamRequest) -> Result<(usize, Duration), Status> {
-    let chunk = match m.poses_per_chunk {
-        0 => DEFAULT_POSES_PER_CHUNK,
-        n if n <= 1_000_000 => n as usize,
-        n => {
-            return Err(status::invalid(&[FieldViolation::new(
-                "poses_per_chunk",
-                format!("must be 0 (default 4096) to 1000000, got {n}"),
-            )]))
-        }
-    };
-    let interval = match &m.progress_interval {
-        None => DEFAULT_PROGRESS_INTERVAL,
-        Some(d) => {
-            let valid = d.seconds >= 0 && (0..1_000_000_000).contains(&d.nanos);
-            let value = Duration::new(
-                d.seconds.max(0) as u64,
-                d.nanos.clamp(0, 999_999_999) as u32,
-            );
-            if valid && value.is_zero() {
-                DEFAULT_PROGRESS_INTERVAL
-            } else if valid
-                && (Duration::from_millis(10)..=Duration::from_secs(3600)).contains(&value)
-            {
-                value
-            } else {
-                return Err(status::invalid(&[FieldViolation::new(
-                    "progress_interval",
-                    format!(
-                        "must be unset, zero (default 100 ms) or 10 ms to 1 h, got {} s {} ns",
-                        d.seconds, d.nanos
-                    ),
-                )]));
-            }
-        }
-    };
-    Ok((chunk, interval))
-}
-
-/// Runs a streamed plan: progress until the plan ends, then the result and its pose chunks.
-/// Returning early (the client went away) drops the plan future, which cancels the search.
-async fn stream_plan(
-    state: Arc<ServiceState>,
-    plan: proto::PlanRequest,
-    received: Instant,
-    deadline: Option<Deadline>,
-    chunk: usize,
-    interval: Duration,
-    tx: mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
-) {
-    use proto::plan_stream_response::Event;
-    let progress = Arc::new(AtomicU64::new(0));
-    let outcome = {
-        let run = plan_once(&state, &plan, received, deadline, Some(progress.clone()));
-        tokio::pin!(run);
-        let mut ticker = tokio::time::interval_at(tokio::time::Instant::now() + interval, interval);
-        loop {
-            tokio::select! {
-                outcome = &mut run => break outcome,
-                _ = ticker.tick() => {
-                    let event = Event::Progress(proto::PlanProgress {
-                        elapsed_ms: received.elapsed().as_secs_f64() * 1e3,
-                        expansions: progress.load(Ordering::Relaxed),
-                    });
-                    let message = proto::PlanStreamResponse {
-                        event: Some(event),
-                        ..Default::default()
-                    };
-                    if tx.send(Ok(message)).await.is_err() {
-                        return;
-                    }
-                }
-                _ = tx.closed() => return,
-            }
-        }
-    };
-    finish_call(&state, "PlanStream", &plan, received, &outcome);
-    let mut response = match outcome {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = tx.send(Err(e)).await;
-            return;
-        }
-    };
-    let poses = std::mem::take(&mut response.poses);
-    let samples = response
-        .profile
-        .as_mut()
-        .map(|p| std::mem::take(&mut p.samples))
-        .unwrap_or_default();
-    let references = response
-        .reference
-        .as_mut()
-        .map(|r| std::mem::take(&mut r.samples))
-        .unwrap_or_default();
-    let header = proto::PlanStreamResponse {
-        event: Some(Event::Result(response)),
-        pose_count: poses.len() as u64,
-        profile_sample_count: samples.len() as u64,
-        reference_sample_count: references.len() as u64,
-    };
-    if tx.send(Ok(header)).await.is_err() {
-        return;
-    }
-    let sent = send_chunks(&tx, &poses, chunk, |offset, poses| {
-        Event::Poses(proto::PoseChunk { offset, poses })
-    })
-    .await
-        && send_chunks(&tx, &samples, chunk, |offset, samples| {
-            Event::ProfileSamples(proto::ProfileChunk { offset, samples })
-        })
-        .await;
-    if sent {
-        send_chunks(&tx, &references, chunk, |offset, samples| {
-            Event::ReferenceSamples(proto::ReferenceChunk { offset, samples })
-        })
-        .await;
-    }
-}
-
-/// Sends `items` in chunks of `chunk`, each built when the channel has room for it, so a slow
-/// reader holds the plan and a few chunks whatever the chunk size; false once the reader is
-/// gone.
-async fn send_chunks<T: Clone>(
-    tx: &mpsc::Sender<Result<proto::PlanStreamResponse, Status>>,
-    items: &[T],
-    chunk: usize,
-    event: impl Fn(u64, Vec<T>) -> proto::plan_stream_response::Event,
-) -> bool {
-    for (i, part) in items.chunks(chunk).enumerate() {
-        let message = proto::PlanStreamResponse {
-            event: Some(event((i * chunk) as u64, part.to_vec())),
-            ..Default::default()
-        };
-        if tx.send(Ok(message)).await.is_err() {
-            return false;
-        }
-    }
-    true
 }
