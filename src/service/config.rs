@@ -220,7 +220,7 @@ impl ServiceConfig {
         check(
             (64..=1 << 30).contains(&self.max_http_body_bytes),
             "max_http_body_bytes",
-            self.max_http_body_bytes.to_string(),
+            self.max_http_body_bytes,
             "64 bytes to 1 GiB",
         )?;
         check(
