@@ -275,7 +275,10 @@ fn out_writes_the_dense_poses_as_csv_or_json_from_start_to_goal() {
     let end = from_json.last().unwrap();
     let (x, y) = (end["x"].as_f64().unwrap(), end["y"].as_f64().unwrap());
     // The turn fitting may end the path within a quarter of the goal tolerance (0.1 m).
-    assert!((x - 20.0).hypot(y - 16.0) <= 0.025 + 1e-9, "ends at ({x}, {y})");
+    assert!(
+        (x - 20.0).hypot(y - 16.0) <= 0.025 + 1e-9,
+        "ends at ({x}, {y})"
+    );
     assert_eq!(from_csv[0], [2.0, 3.0, TYPED_NORTH]);
     let last = from_csv.last().unwrap();
     assert!(((last[0] - 20.0).powi(2) + (last[1] - 16.0).powi(2)).sqrt() <= 0.1 + 1e-9);

@@ -20,13 +20,13 @@ use serde::Serialize;
 use std::time::{Duration, Instant};
 
 /// The reserve for building the result: a fixed part (s) ...
-const RESERVE_FIXED: f64 = 0.3e-3;
+const RESERVE_FIXED: f64 = crate::plan::tuning::TUNING.reserve_fixed;
 
 /// ... and a part per metre of path (s/m).
-const RESERVE_PER_METRE: f64 = 4e-6;
+const RESERVE_PER_METRE: f64 = crate::plan::tuning::TUNING.reserve_per_metre;
 
 /// The search's reserve is at most this fraction of the budget.
-const SEARCH_RESERVE_CAP: f64 = 0.1;
+const SEARCH_RESERVE_CAP: f64 = crate::plan::tuning::TUNING.search_reserve_cap;
 
 /// The time a plan may take, from when it started.
 #[derive(Debug, Clone, Copy)]

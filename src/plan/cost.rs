@@ -31,12 +31,13 @@ use super::segment::Segment;
 use crate::map::CollisionChecker;
 
 /// Curvatures closer to zero than this (1/m) have no turn direction: for the turn-change
-/// penalty and for [`crate::plan::measures::sign_changes`].
-pub const SIGN_DEADBAND: f64 = 1e-3;
+/// penalty and for [`crate::plan::measures::sign_changes`]
+/// ([`crate::plan::Tuning::sign_deadband`]).
+pub const SIGN_DEADBAND: f64 = crate::plan::tuning::TUNING.sign_deadband;
 
-/// Longest piece of a drive priced at one clearance sample (m): one sample per search
-/// primitive (0.29 m by default), a few per shot or smoothed segment.
-pub const CLEARANCE_STEP: f64 = 0.3;
+/// Longest piece of a drive priced at one clearance sample (m):
+/// [`crate::plan::Tuning::clearance_step`].
+pub const CLEARANCE_STEP: f64 = crate::plan::tuning::TUNING.clearance_step;
 
 /// How a path arrives at the motion being priced: what the costs of direction and turn
 /// changes depend on.

@@ -32,9 +32,8 @@ pub(crate) struct State {
     pub fine: u8,
 }
 
-/// Most fine motions in a row: enough to pivot and back out of a pocket, few enough that the
-/// fine lattice around a tight spot stays small (each fine state takes about 30 fine checks).
-pub(crate) const MAX_FINE_DEPTH: u8 = 4;
+/// Most fine motions in a row: [`crate::plan::Tuning::max_fine_depth`].
+pub(crate) const MAX_FINE_DEPTH: u8 = crate::plan::tuning::TUNING.max_fine_depth;
 
 /// How a state was reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,16 +47,14 @@ pub(crate) enum Move {
     Refine,
 }
 
-/// How much closer than its ends a shot may pass an obstacle without the cost bound (m).
-const SHOT_FLOOR_SLACK: f64 = 0.05;
+/// See [`crate::plan::Tuning::shot_floor_slack`] (m).
+const SHOT_FLOOR_SLACK: f64 = crate::plan::tuning::TUNING.shot_floor_slack;
 
-/// What an analytic shot may cost beyond `heuristic_weight` times the heuristic (m): the
-/// curve table's lookup is coarse near the goal.
-const SHOT_COST_SLACK: f64 = 0.5;
+/// See [`crate::plan::Tuning::shot_cost_slack`] (m).
+const SHOT_COST_SLACK: f64 = crate::plan::tuning::TUNING.shot_cost_slack;
 
-/// Cost of [`Move::Refine`] (m): dead ends are refined only when the search has nothing much
-/// cheaper to do (about one primitive's length).
-const REFINE_COST: f64 = 0.3;
+/// Cost of [`Move::Refine`] (m): [`crate::plan::Tuning::refine_cost`].
+const REFINE_COST: f64 = crate::plan::tuning::TUNING.refine_cost;
 
 /// Everything one search needs; borrowed from the planner for one request.
 pub(crate) struct HybridProblem<'a> {

@@ -39,6 +39,7 @@ pub mod segment;
 pub mod shots;
 pub(crate) mod smooth;
 pub(crate) mod tight;
+pub mod tuning;
 pub(crate) mod turns;
 
 pub use budget::{StageOutcome, StageReport, Stages};
@@ -47,3 +48,4 @@ pub use planner::{Planner, PlannerError};
 pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode};
 pub use result::{PlanResult, PlanStats};
 pub use segment::{Segment, SegmentKind};
+pub use tuning::{Tuning, TUNING};

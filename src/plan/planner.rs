@@ -32,11 +32,11 @@ type PassableKey = (u64, u64);
 /// (map version, disc radius bits, goal cell, clearance pricing bits).
 type FieldKey = (u64, u64, usize, [u64; 4]);
 
-/// How many goal distance fields to keep per planner.
-const DISTANCE_CACHE: usize = 16;
+/// How many goal distance fields to keep per planner: [`crate::plan::Tuning::distance_cache`].
+const DISTANCE_CACHE: usize = crate::plan::tuning::TUNING.distance_cache;
 
-/// How many passable grids (one per map version and footprint radius) to keep per planner.
-const PASSABLE_CACHE: usize = 16;
+/// How many passable grids to keep per planner: [`crate::plan::Tuning::passable_cache`].
+const PASSABLE_CACHE: usize = crate::plan::tuning::TUNING.passable_cache;
 
 /// Plans for one vehicle and turning model.
 pub struct Planner {

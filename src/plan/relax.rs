@@ -16,11 +16,11 @@ use super::segment::{merge, Segment};
 use crate::geometry::Pose2;
 use std::collections::HashSet;
 
-/// Heading offsets tried at a joint (rad): up to about two lattice bins either way.
-const TURNS: [f64; 8] = [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2];
+/// Heading offsets tried at a joint (rad): [`crate::plan::Tuning::relax_turns`].
+const TURNS: [f64; 8] = crate::plan::tuning::TUNING.relax_turns;
 
-/// Passes over the joints; a pass that moves none ends early.
-const PASSES: usize = 3;
+/// Passes over the joints: [`crate::plan::Tuning::relax_passes`].
+const PASSES: usize = crate::plan::tuning::TUNING.relax_passes;
 
 /// `segments` with their joints relaxed (see the module docs). A joint is a segment start
 /// equal, bit for bit, to one of `anchors` (the poses of the search's own chain, where every

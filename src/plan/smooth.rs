@@ -41,26 +41,25 @@ use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
 use std::time::Instant;
 
-/// Shortest drive piece the smoother emits (m).
-pub const MIN_PIECE: f64 = 0.05;
+/// Shortest drive piece the smoother emits (m): [`crate::plan::Tuning::min_piece`].
+pub const MIN_PIECE: f64 = crate::plan::tuning::TUNING.min_piece;
 
-/// Pivots turning less than this (rad, 0.5 degrees) are folded into a neighbouring run.
-pub const MIN_PIVOT: f64 = 0.5 * std::f64::consts::PI / 180.0;
+/// Pivots turning less than this (rad) are folded into a neighbouring run:
+/// [`crate::plan::Tuning::min_pivot`].
+pub const MIN_PIVOT: f64 = crate::plan::tuning::TUNING.min_pivot;
 
-/// Curvature differences (1/m) the smoother treats as none: a knot this close to zero is a
-/// line's, and knots this close to each other bound one arc. 0.005 1/m is a 200 m radius,
-/// whose sagitta over a 5 m piece is 1.6 cm.
-pub const KIND_TOLERANCE: f64 = 0.005;
+/// Curvature differences (1/m) the smoother treats as none:
+/// [`crate::plan::Tuning::kind_tolerance`].
+pub const KIND_TOLERANCE: f64 = crate::plan::tuning::TUNING.kind_tolerance;
 
-/// The narrowest window tried (m).
-pub const LAST_WINDOW: f64 = 0.1;
+/// The narrowest window tried (m): [`crate::plan::Tuning::last_window`].
+pub const LAST_WINDOW: f64 = crate::plan::tuning::TUNING.last_window;
 
-/// A smoothed section may cost this fraction more than the one it replaces: smoothness is
-/// worth a little length or clearance cost, not a lot.
-const COST_SLACK: f64 = 0.03;
+/// What a smoothed section may cost more: [`crate::plan::Tuning::smooth_cost_slack`].
+const COST_SLACK: f64 = crate::plan::tuning::TUNING.smooth_cost_slack;
 
-/// Length (m) over which a folded pivot's heading change is spread.
-const FOLD_LENGTH: f64 = 0.1;
+/// Length (m) a folded pivot is spread over: [`crate::plan::Tuning::fold_length`].
+const FOLD_LENGTH: f64 = crate::plan::tuning::TUNING.fold_length;
 
 /// What the smoother needs to know of the vehicle.
 #[derive(Debug, Clone, Copy)]

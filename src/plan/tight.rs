@@ -31,8 +31,9 @@ use crate::map::CollisionChecker;
 use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
-/// Fine lattice cells per lattice cell side, and fine heading bins per lattice bin.
-const REFINE: f64 = 4.0;
+/// Fine lattice cells per lattice cell side, and fine heading bins per lattice bin:
+/// [`crate::plan::Tuning::fine_refine`].
+const REFINE: f64 = crate::plan::tuning::TUNING.fine_refine;
 
 /// The fine lattice and the fine motions of one request.
 #[derive(Debug, Clone)]
@@ -186,8 +187,9 @@ pub(crate) struct GoalTarget {
     pub then: Option<Segment>,
 }
 
-/// Longest straight slide into a tight goal that [`goal_targets`] considers (m).
-const MAX_SLIDE: f64 = 2.0;
+/// Longest straight slide into a tight goal that [`goal_targets`] considers (m):
+/// [`crate::plan::Tuning::max_goal_slide`].
+const MAX_SLIDE: f64 = crate::plan::tuning::TUNING.max_goal_slide;
 
 /// Where shots may end for `goal` (with `tolerance`): the goal itself first, then, when the
 /// goal is tight, up to three poses inside the tolerance with the most room (a shot to a pose

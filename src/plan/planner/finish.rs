@@ -18,8 +18,9 @@ use crate::plan::smooth::{smooth, SmoothLimits};
 use crate::plan::turns::{fit_turns, GoalSlack};
 use std::time::Instant;
 
-/// Largest curvature step (1/m) between drives in one direction that counts as continuous.
-const STEP_TOLERANCE: f64 = 0.01;
+/// Largest curvature step (1/m) between drives in one direction that counts as continuous:
+/// [`crate::plan::Tuning::step_tolerance`].
+const STEP_TOLERANCE: f64 = crate::plan::tuning::TUNING.step_tolerance;
 
 /// True when no curvature step between drives exceeds [`STEP_TOLERANCE`].
 fn continuous(segments: &[Segment]) -> bool {

@@ -46,9 +46,8 @@ mod shapes;
 #[cfg(test)]
 mod tests;
 
-/// A fitted turn's core may cost this fraction more than the core it replaces: one arc per
-/// turn is worth a little, not a lot.
-const COST_SLACK: f64 = 0.03;
+/// What a fitted turn's core may cost more: [`crate::plan::Tuning::turn_cost_slack`].
+const COST_SLACK: f64 = crate::plan::tuning::TUNING.turn_cost_slack;
 
 /// Shortest line (m) that bounds a turn.
 const MIN_LINE: f64 = 2.0 * MIN_PIECE;
@@ -63,17 +62,17 @@ const SCAN: usize = 8;
 /// Heading changes (rad) below this are not turns to fit.
 const MIN_TURN: f64 = 1e-6;
 
-/// A fitted turn's clearance estimate may fall this far (m) below the least of the stretch it
-/// replaces (capped at the inflation radius, where the clearance cost stops caring).
-const CLEARANCE_GIVE: f64 = 0.01;
+/// How far (m) a fitted turn's clearance samples may fall below the stretch's least:
+/// [`crate::plan::Tuning::turn_clearance_give`].
+const CLEARANCE_GIVE: f64 = crate::plan::tuning::TUNING.turn_clearance_give;
 
 /// Turns whose start slides along a line less than this per metre of end error (|sin D|)
 /// are left alone.
 const MIN_SLIDE_GAIN: f64 = 0.1;
 
-/// The share of the goal tolerance a fitted last turn may use: the end may move this far from
-/// where the search put it (at most a quarter of the tolerance from the goal).
-pub(crate) const GOAL_SLACK: f64 = 0.25;
+/// The share of the goal tolerance a fitted last turn may use:
+/// [`crate::plan::Tuning::goal_slack`].
+pub(crate) const GOAL_SLACK: f64 = crate::plan::tuning::TUNING.goal_slack;
 
 /// Where the path's end may land (the goal, within a share of its tolerance).
 #[derive(Debug, Clone, Copy)]
