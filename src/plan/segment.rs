@@ -57,6 +57,15 @@ impl Serialize for Segment {
 }
 
 impl Segment {
+    /// A segment of `shape` from `start`, its sprocket command not yet assigned.
+    pub fn new(start: Pose2, shape: Shape) -> Self {
+        Self {
+            start,
+            shape,
+            sprockets: SprocketSpeeds::default(),
+        }
+    }
+
     /// A driving segment of `length` (m) along signed `curvature` (1/m), forward when
     /// `direction >= 0`, else in reverse: a line when `curvature == 0`, else an arc.
     pub fn drive(start: Pose2, length: f64, curvature: f64, direction: i8) -> Self {

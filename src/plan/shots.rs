@@ -52,7 +52,7 @@ pub fn candidates(
     for c in curves {
         let segs: Vec<Segment> = c
             .segments_with_start(from)
-            .map(|(start, s)| Segment::drive(start, s.length, s.curvature(radius), s.direction))
+            .map(|(start, s)| Segment::new(start, s.shape(radius)))
             .collect();
         out.push((geometric_cost(&segs, costs, Arrival::REST), segs));
     }

@@ -12,7 +12,7 @@
 //!   the heading clockwise (yaw decreases) while the vehicle backs along the same left circle
 //!   it would drive forward, exactly as in Reeds & Shepp (1990) and OMPL.
 
-use crate::geometry::{wrap_angle, Pose2};
+use crate::geometry::{wrap_angle, Direction, Pose2, Shape};
 use std::fmt;
 
 /// Steering of one segment: which way the vehicle's wheel (or track difference) points.
@@ -78,11 +78,19 @@ impl CurveSegment {
         f64::from(self.direction) * self.curvature(radius) * self.length
     }
 
+    /// The letter as the one motion vocabulary's shape: a line, or an arc of `radius` m.
+    pub fn shape(&self, radius: f64) -> Shape {
+        Shape::arc(
+            self.length,
+            self.curvature(radius),
+            Direction::of(f64::from(self.direction)),
+        )
+    }
+
     /// The pose after travelling `s` metres (clamped to `[0, length]`) from `start` on a
-    /// circle of `radius` metres, by the one integrator ([`Pose2::advance`], closed form).
+    /// circle of `radius` metres: [`Shape::pose_at`] of [`Self::shape`].
     pub fn pose_at(&self, start: Pose2, radius: f64, s: f64) -> Pose2 {
-        let s = s.clamp(0.0, self.length);
-        start.advance(self.curvature(radius), 0.0, f64::from(self.direction) * s)
+        self.shape(radius).pose_at(start, s.clamp(0.0, self.length))
     }
 
     /// The pose at the end of the segment.
