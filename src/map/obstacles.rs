@@ -27,7 +27,7 @@ pub enum ObstacleError {
         y: f64,
     },
     /// A coordinate is absurdly far away.
-    #[error("obstacle point {index} ({x:?}, {y:?}) is farther than 1e7 m from the origin")]
+    #[error("obstacle point {index} ({x:?}, {y:?}) has a coordinate beyond ±1e7 m")]
     OutOfRange {
         /// Position in the input.
         index: usize,

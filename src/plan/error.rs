@@ -263,7 +263,7 @@ pub enum ConfigError {
     /// A real-valued field out of range.
     #[error("`{field}` = {value} is out of range: must be {allowed}")]
     Number {
-        /// The field (the TOML key; a flag is the key with dashes).
+        /// The field (the config's key or struct field).
         field: &'static str,
         /// The refused value (in the field's unit).
         value: f64,
@@ -273,7 +273,7 @@ pub enum ConfigError {
     /// A count out of range.
     #[error("`{field}` = {value} is out of range: must be {allowed}")]
     Count {
-        /// The field (the TOML key; a flag is the key with dashes).
+        /// The field (the config's key or struct field).
         field: &'static str,
         /// The refused value.
         value: u64,

@@ -51,14 +51,20 @@ impl Smoothing<'_> {
         }
         let began = Instant::now();
         let (smoothed, done) = smooth(segments, self.checker, self.model, self.limits, deadline);
+        // Turn fitting gets half of what is left, so the verify stage keeps its time.
+        let fitting = deadline.map(|d| {
+            let now = Instant::now();
+            now + d.saturating_duration_since(now) / 2
+        });
         let smoothed = fit_turns(
             smoothed,
             self.checker,
             self.model,
             self.limits,
             self.goal,
-            deadline,
+            fitting,
         );
+        let done = done && !past(deadline);
         self.stages.smooth = add(self.stages.smooth, StageReport::since(began, done));
         let began = Instant::now();
         let mut verdict = Some(true);
@@ -195,8 +201,8 @@ impl Planner {
         };
         let path_yaw: Vec<f64> = samples.iter().map(|p| p.pose.yaw).collect();
         let last = samples.len().saturating_sub(1);
-        // The first and last poses are at rest, where there is no side slip: they are the
-        // request's start and goal.
+        // The first and last poses are at rest, where there is no side slip: the request's
+        // start, and the end within the goal tolerance.
         let poses: Vec<Pose2> = samples
             .iter()
             .enumerate()

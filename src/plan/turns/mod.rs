@@ -24,13 +24,15 @@
 //! `sigma` runs from a quarter of the sharpness of the smoother's widest window (whose ramps
 //! are drivable at top speed) to eight times it, softest first; the first sharpness with a
 //! kept candidate gives the fit, its cheapest candidate. A candidate is kept when it is within
-//! the curvature cap, has no piece shorter than [`super::smooth::MIN_PIECE`], adds no
+//! the curvature cap, has no piece shorter than [`super::smooth::MIN_PIECE`] (less 10 % for
+//! round-off), joins the path in pose and curvature, adds no
 //! curvature sign change, is collision free (the fine swept check), keeps every clearance
 //! sample within [`CLEARANCE_GIVE`] of the stretch's least, and costs at most [`COST_SLACK`]
 //! more under the one cost model. Costs compare the *cores*: the turn and the line pieces
 //! where old and new differ (outside them both follow the same lines). Turns already as short
-//! as their fit without a curvature step, turns near a half turn (whose start cannot slide to
-//! fix the end) and runs without a line stay as the smoother left them.
+//! as their fit without a curvature step, turns near no net turn or a half turn (whose start
+//! cannot slide to fix the end), stretches that follow a clothoid rather than a line and runs
+//! without a line stay as the smoother left them.
 
 use super::budget::past;
 use super::cost::{geometric_cost, Arrival, CostModel, Priced};
@@ -66,8 +68,8 @@ const MIN_TURN: f64 = 1e-6;
 /// [`crate::plan::Tuning::turn_clearance_give`].
 const CLEARANCE_GIVE: f64 = crate::plan::tuning::TUNING.turn_clearance_give;
 
-/// Turns whose start slides along a line less than this per metre of end error (|sin D|)
-/// are left alone.
+/// Turns between lines whose end moves less than this (m) per metre the start slides along
+/// the line before (`|sin D|`: near no net turn or a half turn) are left alone.
 const MIN_SLIDE_GAIN: f64 = 0.1;
 
 /// The share of the goal tolerance a fitted last turn may use:
@@ -145,6 +147,12 @@ pub(crate) fn fit_turns(
         while j < segments.len() && same_run(&segments[j]) && !line(&segments[j]) {
             j += 1;
         }
+        // A stretch follows a line of its run or starts the run (at rest); one that follows
+        // another drive (a fitted turn's clothoid before a line too short to bound it) stays.
+        if i > 0 && same_run(&segments[i - 1]) && !line(&segments[i - 1]) {
+            i = j;
+            continue;
+        }
         let before = (i > 0 && same_run(&segments[i - 1])).then(|| i - 1);
         let after = (j < segments.len() && same_run(&segments[j])).then_some(j);
         // A stretch already as short as its fit, without a curvature step, stays.
@@ -171,10 +179,13 @@ pub(crate) fn fit_turns(
         match fit {
             Some((from, to, new)) => {
                 let n = new.len();
+                let lands_on_line = new.last().is_some_and(line);
                 segments.splice(from..to, new);
                 rechain(&mut segments, from + n);
-                // Continue at the fitted turn's last piece (the line it lands on, if any).
-                i = from + n - 1;
+                // Continue at the line the fitted turn lands on (the next turn's line
+                // before), or after it.
+                i = from + n - usize::from(lands_on_line);
+                debug_assert!(i > from || n == 1 && lands_on_line);
             }
             None => i = j,
         }
@@ -334,7 +345,15 @@ impl Fitter<'_> {
         let shaped = f.window.iter().all(|s| {
             s.length() >= MIN_PIECE * 0.9 && s.curvature().abs().max(s.curvature_end().abs()) <= cap
         });
-        if !lands || !shaped || sign_changes(&f.window) > against.signs {
+        // Every piece starts where the one before ends, at its curvature (the first may start
+        // at any curvature only at the run's start, where the vehicle is at rest).
+        let joined = f.window.windows(2).all(|w| {
+            let (e, b) = (w[0].end(), w[1].start);
+            (e.x - b.x).hypot(e.y - b.y) < 1e-9
+                && crate::geometry::angle_diff(e.yaw, b.yaw).abs() < 1e-9
+                && (w[0].curvature_end() - w[1].curvature()).abs() < 1e-9
+        });
+        if !lands || !shaped || !joined || sign_changes(&f.window) > against.signs {
             return None;
         }
         // The old core: the dropped line pieces around the stretch.

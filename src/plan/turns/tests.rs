@@ -172,3 +172,87 @@ fn a_wiggle_at_the_goal_becomes_the_line_when_the_goal_slack_allows() {
     };
     assert_eq!(fitted(&old, Some(far)).len(), 4);
 }
+
+/// Segments from `start` of `(length, curvature)` pieces driven in `direction`.
+fn path_in(start: Pose2, pieces: &[(f64, f64)], direction: i8) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::new();
+    for &(length, kappa) in pieces {
+        let from = out.last().map_or(start, Segment::end);
+        out.push(Segment::drive(from, length, kappa, direction));
+    }
+    out
+}
+
+#[test]
+fn a_reversed_staircase_turn_is_fitted_like_the_forward_one() {
+    // The same staircase driven backwards: the fit lands on the same end pose, continuous,
+    // and its pieces have the forward fit's lengths (reversing mirrors the motion, not the
+    // shapes' lengths or curvatures).
+    let stairs = [
+        (5.0, 0.0),
+        (0.5, 0.6),
+        (0.8085, 1.2),
+        (0.5, 0.6),
+        (5.0, 0.0),
+    ];
+    let start = Pose2::new(17.0, 10.0, 0.0);
+    let old = path_in(start, &stairs, -1);
+    let new = fitted(&old, None);
+    assert!(new.len() < old.len() + 1 && new.len() >= 4, "{new:?}");
+    assert!(new.iter().all(|s| s.direction() == -1));
+    assert_continuous(&new);
+    assert!(same_pose(
+        new[new.len() - 1].end(),
+        old[old.len() - 1].end(),
+        1e-6
+    ));
+    let forward = fitted(&path_in(Pose2::new(3.0, 3.0, 0.0), &stairs, 1), None);
+    assert_eq!(forward.len(), new.len());
+    for (f, r) in forward.iter().zip(&new) {
+        assert!((f.length() - r.length()).abs() < 1e-9, "{f:?} vs {r:?}");
+        assert!((f.curvature() - r.curvature()).abs() < 1e-9);
+    }
+}
+
+/// Continuous `(length, curvature, curvature_end)` pieces from `start`.
+fn pieces(start: Pose2, pieces: &[(f64, f64, f64)]) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::new();
+    for &(length, k0, k1) in pieces {
+        let from = out.last().map_or(start, Segment::end);
+        out.push(Segment::transition(from, length, k0, k1, 1));
+    }
+    out
+}
+
+#[test]
+fn turns_around_short_lines_stay_joined_and_continuous() {
+    // Two continuous two-level left turns (0.69 rad each) with `gap` m of straight between
+    // them: the first turn's fit shortens the straight, often below a line that bounds a
+    // turn; the path stays continuous in pose and curvature and ends where it did.
+    let turn = [
+        (0.4, 0.0, 0.6),
+        (0.3, 0.6, 0.6),
+        (0.3, 0.6, 1.2),
+        (0.2, 1.2, 1.2),
+        (0.5, 1.2, 0.0),
+    ];
+    for gap in (0..30).map(|k| 0.1 + 0.02 * k as f64) {
+        let mut spec = vec![(5.0, 0.0, 0.0)];
+        spec.extend(turn);
+        spec.push((gap, 0.0, 0.0));
+        spec.extend(turn);
+        spec.push((5.0, 0.0, 0.0));
+        let old = pieces(Pose2::new(3.0, 3.0, 0.0), &spec);
+        let new = fitted(&old, None);
+        assert_continuous(&new);
+        assert!(same_pose(new[0].start, old[0].start, 1e-12));
+        assert!(
+            same_pose(new[new.len() - 1].end(), old[old.len() - 1].end(), 1e-6),
+            "gap {gap}"
+        );
+        let turned: f64 = new.iter().map(Segment::heading_change).sum();
+        let was: f64 = old.iter().map(Segment::heading_change).sum();
+        assert!((turned - was).abs() < 1e-9, "gap {gap}");
+        assert!(new.len() < old.len(), "gap {gap}: nothing fitted");
+    }
+}
