@@ -395,3 +395,63 @@ fn timing_stops_at_the_deadline_and_on_cancel() {
         traj.sample(p.config().sample_period).len()
     );
 }
+
+#[test]
+fn at_rest_every_command_is_zero_and_the_reference_is_the_planned_pose() {
+    let p = profiler(ModelKind::Fitted);
+    // A tight forward arc, a cusp into a reverse arc, a pivot, then a line: four rest
+    // instants besides the ends.
+    let shapes = [
+        Shape::arc(2.0, 1.2, Direction::Forward),
+        Shape::arc(1.0, -0.8, Direction::Reverse),
+        Shape::Pivot { angle: 1.0 },
+        Shape::arc(1.5, 0.0, Direction::Forward),
+    ];
+    let pth = path(&shapes);
+    let traj = p.trajectory(&pth).unwrap();
+    for (t, planned) in [(0.0, pth.start()), (traj.duration(), pth.end())] {
+        let r = traj.reference(t);
+        assert_eq!((r.v, r.w, r.side_slip), (0.0, 0.0, 0.0), "at {t}");
+        assert_eq!(r.pose.yaw, planned.yaw, "at {t}");
+        let s = traj.sprockets(t).unwrap();
+        assert_eq!((s.left, s.right), (0.0, 0.0), "at {t}");
+    }
+    // The cusp: where the reference moves from the first segment to the second (found to
+    // 1e-12 s), the vehicle is at rest at the first segment's end, heading as planned; the
+    // yaw rate is only the side slip's growth as the reverse run starts.
+    let (mut lo, mut hi) = (0.0, traj.duration());
+    while hi - lo > 1e-12 {
+        let mid = 0.5 * (lo + hi);
+        if traj.reference(mid).segment == 0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let r = traj.reference(hi);
+    let joint = pth.segments()[1].start;
+    assert!(r.v.abs() < 1e-6 && r.w.abs() < 0.01, "{r:?}");
+    assert!(angle_diff(r.pose.yaw, joint.yaw).abs() < 1e-6, "{r:?}");
+    assert!(traj.sprockets(hi).unwrap().max_abs() < 0.1);
+}
+
+#[test]
+fn the_readme_plan_starts_and_ends_with_zero_commands_at_the_planned_poses() {
+    use trackplan::plan::PlanRequest;
+    use trackplan::to_path;
+    let map = support::plan::shipped("warehouse");
+    let start = Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2);
+    let request = PlanRequest::new(start, Pose2::new(20.0, 16.0, 0.0));
+    let plan = support::plan::planner().plan(&map, None, &request).unwrap();
+    let pth = to_path(&plan.segments).unwrap();
+    let traj = profiler(ModelKind::Fitted).trajectory(&pth).unwrap();
+    let samples = traj.sample(0.02);
+    let (first, last) = (samples[0], samples[samples.len() - 1]);
+    assert_eq!(first.pose.yaw, start.yaw);
+    assert_eq!(last.pose.yaw, pth.end().yaw);
+    for r in [first, last] {
+        assert_eq!((r.v, r.w), (0.0, 0.0));
+        let s = traj.sprockets_of(&r).unwrap();
+        assert_eq!((s.left, s.right), (0.0, 0.0));
+    }
+}

@@ -21,6 +21,10 @@ pub fn body_to_sprockets(
     v: f64,
     w: f64,
 ) -> Result<SprocketSpeeds, ModelError> {
+    // Standing still is no command at all, not the inverse's round-off.
+    if v == 0.0 && w == 0.0 {
+        return Ok(SprocketSpeeds::new(0.0, 0.0));
+    }
     match within_limit(model, v, w) {
         Ok(s) => Ok(s),
         Err(ModelError::SprocketLimit { .. }) | Err(ModelError::NoInverse { .. }) => {

@@ -18,7 +18,10 @@
 //! `(alpha(t + h) - alpha(t - h)) / 2h` is bounded: the typical jump at the tightest arcs
 //! (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is spread over enough time to
 //! fit mostly within the 10 % acceleration reserve, and the tangent still turns by exactly the
-//! right total; the lag costs a few millimetres of lateral offset. `alpha` is computed once
+//! right total; the lag costs a few millimetres of lateral offset. Near a rest instant (the
+//! ends of a drive: start, end, cusps, pivots) the window shrinks to stay inside the drive,
+//! so at rest the slip is the steady one at zero speed, zero: the reference heading is the
+//! planned pose and the commands are exactly zero there. `alpha` is computed once
 //! per TOPP grid point and interpolated linearly in time (with its running integral), so a
 //! reference costs a few binary searches.
 
@@ -32,6 +35,9 @@ use std::sync::Arc;
 
 /// Half-width `h` of the side-slip moving average (s).
 const SLIP_WINDOW: f64 = 0.5;
+
+/// Time step (s) of the side slip's numerical derivatives.
+const SLIP_STEP: f64 = 1e-3;
 
 /// What a tracking controller needs at one instant (docs/profile-control.md: `x_r, y_r,
 /// theta_r, v_r, w_r` and, for a dynamic layer, `v_r'`, `w_r'`).
@@ -58,7 +64,7 @@ pub struct Reference {
     /// Distance travelled along the path from its start (m).
     pub travelled: f64,
     /// Side-slip angle between path tangent and reference heading (rad): the model's steady
-    /// `alpha`, averaged over 1 s (see the module notes).
+    /// `alpha`, averaged over up to 1 s within the drive, zero at rest (see the module notes).
     pub side_slip: f64,
 }
 
@@ -202,18 +208,22 @@ impl Trajectory {
     pub fn reference(&self, t: f64) -> Reference {
         let t = t.clamp(0.0, self.duration);
         let k = self.kinematics(t);
-        let h = SLIP_WINDOW;
-        let (ahead, behind) = (self.slip.at(t + h), self.slip.at(t - h));
-        let a0 = (ahead.2 - behind.2) / (2.0 * h);
-        let d_alpha = (ahead.0 - behind.0) / (2.0 * h);
-        let dd_alpha = (ahead.1 - behind.1) / (2.0 * h);
+        let (a0, d_alpha, dd_alpha) = self.side_slip(t);
         let dir = k.direction.map_or(0.0, Direction::sign);
         let cos = a0.cos();
+        // At a piece's ends the vehicle stands: no speed and no yaw rate, not round-off.
+        let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let moving = t > self.starts[i] && t < self.starts[i] + self.pieces[i].duration();
+        let (v, w) = if moving {
+            (dir * k.speed * cos, k.yaw_rate + d_alpha)
+        } else {
+            (0.0, 0.0)
+        };
         Reference {
             t,
             pose: Pose2::new(k.pose.x, k.pose.y, wrap_angle(k.pose.yaw + a0)),
-            v: dir * k.speed * cos,
-            w: k.yaw_rate + d_alpha,
+            v,
+            w,
             dv: dir * k.accel * cos,
             dw: k.yaw_accel + dd_alpha,
             curvature: k.kappa,
@@ -241,6 +251,43 @@ impl Trajectory {
         sample_times(self.duration, period)
             .map(|t| self.reference(t))
             .collect()
+    }
+
+    /// The side slip the reference turns by at `t` and its first two time derivatives
+    /// `(alpha_bar, d alpha_bar / dt, d² alpha_bar / dt²)`: the steady slip averaged over
+    /// `t +- h`, `h` being [`SLIP_WINDOW`] shrunk so the window stays inside the piece
+    /// driven at `t`. At a rest instant (the ends of a drive: start, end, cusps, pivots)
+    /// the window closes, so the slip there is the steady one at zero speed, zero, and the
+    /// reference turns the vehicle neither away from the planned pose nor on the spot.
+    fn side_slip(&self, t: f64) -> (f64, f64, f64) {
+        let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
+        if !matches!(self.pieces[i], Piece::Drive(_)) {
+            return (0.0, 0.0, 0.0);
+        }
+        let (t0, t1) = (self.starts[i], self.starts[i] + self.pieces[i].duration());
+        let average = |t: f64| {
+            let t = t.clamp(t0, t1);
+            let h = SLIP_WINDOW.min(t - t0).min(t1 - t);
+            if h <= 0.0 {
+                return 0.0;
+            }
+            (self.slip.at(t + h).2 - self.slip.at(t - h).2) / (2.0 * h)
+        };
+        let a0 = average(t);
+        if t <= t0 || t >= t1 {
+            return (0.0, 0.0, 0.0);
+        }
+        // Derivatives by central differences inside the piece (one-sided at its ends).
+        let step = SLIP_STEP.min(0.5 * (t1 - t0));
+        let (before, after) = ((t - step).max(t0), (t + step).min(t1));
+        let (ab, aa) = (average(before), average(after));
+        let d_alpha = (aa - ab) / (after - before);
+        let dd_alpha = if after - t > 0.0 && t - before > 0.0 {
+            2.0 * ((aa - a0) / (after - t) - (a0 - ab) / (t - before)) / (after - before)
+        } else {
+            0.0
+        };
+        (a0, d_alpha, dd_alpha)
     }
 
     fn kinematics(&self, t: f64) -> Kinematics {
