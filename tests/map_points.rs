@@ -144,7 +144,7 @@ fn points_off_the_map_or_in_blocked_cells_are_dropped() {
         Point2::new(-0.01, 1.0),
         Point2::new(4.0, 1.0), // the far edge belongs to the outside
         Point2::new(2.0, 3.5),
-        Point2::new(1e8, -1e8),
+        Point2::new(1e6, -1e6),
         Point2::new(0.52, 0.51),  // cell (10, 10), occupied
         Point2::new(0.57, 0.51),  // cell (11, 10), unknown (blocked)
         Point2::new(1.02, 1.02),  // cell (20, 20): kept

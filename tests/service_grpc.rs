@@ -1021,11 +1021,9 @@ async fn a_sample_period_adds_a_sprocket_profile_and_references_within_the_vehic
             );
         }
     }
-    // No forward motion at either end. (The reference heading carries the side slip averaged
-    // over 1 s, so the ends keep a slow counter-rotation of a few hundredths of a rad/s.)
+    // At rest at both ends: no command at all.
     for s in [&samples[0], samples.last().unwrap()] {
-        assert!((s.left + s.right).abs() < 1e-6, "{s:?}");
-        assert!((s.left - s.right).abs() < 0.1, "{s:?}");
+        assert_eq!((s.left, s.right), (0.0, 0.0), "{s:?}");
     }
     // The reference starts at the start and ends at the path's end, at the same instants.
     let refs = &reference.samples;

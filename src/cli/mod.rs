@@ -36,7 +36,7 @@ pub struct Cli {
 /// The command groups.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Serve the gRPC API (maps from `maps/`, the default vehicle) until Ctrl-C.
+    /// Serve the gRPC API (maps from `maps/`, vehicles from `vehicles/`) until Ctrl-C.
     Serve(serve::ServeArgs),
     /// Plan a path on a map.
     Plan(plan::PlanArgs),

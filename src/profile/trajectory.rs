@@ -18,10 +18,10 @@
 //! `(alpha(t + h) - alpha(t - h)) / 2h` is bounded: the typical jump at the tightest arcs
 //! (0.1 rad/s of yaw rate, 1.6 rad/s of sprocket difference) is spread over enough time to
 //! fit mostly within the 10 % acceleration reserve, and the tangent still turns by exactly the
-//! right total; the lag costs a few millimetres of lateral offset. Near a rest instant (the
-//! ends of a drive: start, end, cusps, pivots) the window shrinks to stay inside the drive,
-//! so at rest the slip is the steady one at zero speed, zero: the reference heading is the
-//! planned pose and the commands are exactly zero there. `alpha` is computed once
+//! right total; the lag costs a few millimetres of lateral offset. The average is faded in
+//! and out over `h` from each end of a drive by a smoothstep, so at rest (start, end, cusps,
+//! pivots) the slip and its rate are zero: the reference heading is the planned pose and the
+//! commands are exactly zero there, and they grow without a jump. `alpha` is computed once
 //! per TOPP grid point and interpolated linearly in time (with its running integral), so a
 //! reference costs a few binary searches.
 
@@ -35,9 +35,6 @@ use std::sync::Arc;
 
 /// Half-width `h` of the side-slip moving average (s).
 const SLIP_WINDOW: f64 = 0.5;
-
-/// Time step (s) of the side slip's numerical derivatives.
-const SLIP_STEP: f64 = 1e-3;
 
 /// What a tracking controller needs at one instant (docs/profile-control.md: `x_r, y_r,
 /// theta_r, v_r, w_r` and, for a dynamic layer, `v_r'`, `w_r'`).
@@ -64,7 +61,7 @@ pub struct Reference {
     /// Distance travelled along the path from its start (m).
     pub travelled: f64,
     /// Side-slip angle between path tangent and reference heading (rad): the model's steady
-    /// `alpha`, averaged over up to 1 s within the drive, zero at rest (see the module notes).
+    /// `alpha`, averaged over 1 s and faded to zero at rest (see the module notes).
     pub side_slip: f64,
 }
 
@@ -255,39 +252,50 @@ impl Trajectory {
 
     /// The side slip the reference turns by at `t` and its first two time derivatives
     /// `(alpha_bar, d alpha_bar / dt, d² alpha_bar / dt²)`: the steady slip averaged over
-    /// `t +- h`, `h` being [`SLIP_WINDOW`] shrunk so the window stays inside the piece
-    /// driven at `t`. At a rest instant (the ends of a drive: start, end, cusps, pivots)
-    /// the window closes, so the slip there is the steady one at zero speed, zero, and the
-    /// reference turns the vehicle neither away from the planned pose nor on the spot.
+    /// `t +- h` ([`SLIP_WINDOW`]), faded in and out over `h` from each end of the drive
+    /// with a smoothstep `beta`, so at a rest instant (start, end, cusps, pivots) the slip,
+    /// its rate and so the yaw-rate command are zero and the reference heading is the
+    /// planned pose, with no jump in the commands as the drive starts.
     fn side_slip(&self, t: f64) -> (f64, f64, f64) {
         let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
         if !matches!(self.pieces[i], Piece::Drive(_)) {
             return (0.0, 0.0, 0.0);
         }
         let (t0, t1) = (self.starts[i], self.starts[i] + self.pieces[i].duration());
-        let average = |t: f64| {
-            let t = t.clamp(t0, t1);
-            let h = SLIP_WINDOW.min(t - t0).min(t1 - t);
-            if h <= 0.0 {
-                return 0.0;
-            }
-            (self.slip.at(t + h).2 - self.slip.at(t - h).2) / (2.0 * h)
-        };
-        let a0 = average(t);
         if t <= t0 || t >= t1 {
             return (0.0, 0.0, 0.0);
         }
-        // Derivatives by central differences inside the piece (one-sided at its ends).
-        let step = SLIP_STEP.min(0.5 * (t1 - t0));
-        let (before, after) = ((t - step).max(t0), (t + step).min(t1));
-        let (ab, aa) = (average(before), average(after));
-        let d_alpha = (aa - ab) / (after - before);
-        let dd_alpha = if after - t > 0.0 && t - before > 0.0 {
-            2.0 * ((aa - a0) / (after - t) - (a0 - ab) / (t - before)) / (after - before)
-        } else {
-            0.0
+        let h = SLIP_WINDOW;
+        let (ahead, behind) = (self.slip.at(t + h), self.slip.at(t - h));
+        let average = (ahead.2 - behind.2) / (2.0 * h);
+        let rate = (ahead.0 - behind.0) / (2.0 * h);
+        let rate_dot = (ahead.1 - behind.1) / (2.0 * h);
+        // beta = s((t - t0) / h) s((t1 - t) / h) with s(x) = 3x² - 2x³ on [0, 1].
+        let step = |x: f64| {
+            let x = x.clamp(0.0, 1.0);
+            (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x), 6.0 - 12.0 * x)
         };
-        (a0, d_alpha, dd_alpha)
+        let (s0, d0, dd0) = step((t - t0) / h);
+        let (s1, d1, dd1) = step((t1 - t) / h);
+        let inside = |x: f64| (0.0..1.0).contains(&x);
+        let (d0, dd0) = if inside((t - t0) / h) {
+            (d0 / h, dd0 / (h * h))
+        } else {
+            (0.0, 0.0)
+        };
+        let (d1, dd1) = if inside((t1 - t) / h) {
+            (-d1 / h, dd1 / (h * h))
+        } else {
+            (0.0, 0.0)
+        };
+        let beta = s0 * s1;
+        let beta_dot = d0 * s1 + s0 * d1;
+        let beta_ddot = dd0 * s1 + 2.0 * d0 * d1 + s0 * dd1;
+        (
+            beta * average,
+            beta_dot * average + beta * rate,
+            beta_ddot * average + 2.0 * beta_dot * rate + beta * rate_dot,
+        )
     }
 
     fn kinematics(&self, t: f64) -> Kinematics {
