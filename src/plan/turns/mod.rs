@@ -45,6 +45,7 @@ use crate::map::CollisionChecker;
 use std::time::Instant;
 
 mod shapes;
+use shapes::TurnShape;
 #[cfg(test)]
 mod tests;
 
@@ -311,10 +312,16 @@ impl Fitter<'_> {
             if past(self.deadline) {
                 return None;
             }
+            let shape = TurnShape {
+                turn: magnitude,
+                sign,
+                sigma,
+                direction,
+            };
             let fits = match place {
-                Place::Between(..) => self.between(old, magnitude, sign, sigma, direction),
-                Place::First(_) => self.first(old, magnitude, sign, sigma, direction),
-                Place::Last(_) => self.last(old, magnitude, sign, sigma, direction),
+                Place::Between(..) => self.between(old, shape),
+                Place::First(_) => self.first(old, shape),
+                Place::Last(_) => self.last(old, shape),
             };
             let mut ranked: Vec<Ranked> = fits
                 .into_iter()

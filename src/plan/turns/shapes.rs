@@ -86,16 +86,28 @@ fn fit(
     })
 }
 
+/// What every candidate of one turn shares.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TurnShape {
+    /// The heading change to make (rad, > 0).
+    pub turn: f64,
+    /// The curvature sign that makes it in `direction`.
+    pub sign: f64,
+    /// The clothoids' sharpness (1/m²).
+    pub sigma: f64,
+    /// Forward (1) or reverse (-1).
+    pub direction: i8,
+}
+
 impl Fitter<'_> {
     /// Clothoid-arc-clothoid candidates between the first and last segment of `old` (lines).
-    pub(super) fn between(
-        &self,
-        old: &[Segment],
-        turn: f64,
-        sign: f64,
-        sigma: f64,
-        dir: i8,
-    ) -> Vec<Fit> {
+    pub(super) fn between(&self, old: &[Segment], shape: TurnShape) -> Vec<Fit> {
+        let TurnShape {
+            turn,
+            sign,
+            sigma,
+            direction: dir,
+        } = shape;
         let (line_a, line_b) = (old[0], old[old.len() - 1]);
         let (t0, t1) = (travel_dir(&line_a), travel_dir(&line_b));
         let n1 = Point2::new(-t1.y, t1.x);
@@ -136,14 +148,13 @@ impl Fitter<'_> {
     /// to `k1` (an arc when equal) then a clothoid of sharpness `sigma` to zero, `k0` at least
     /// `k1`; the lengths give the heading change, and `k0` is found for each `k1` so the end
     /// lands on the line, which then starts there.
-    pub(super) fn first(
-        &self,
-        old: &[Segment],
-        turn: f64,
-        sign: f64,
-        sigma: f64,
-        dir: i8,
-    ) -> Vec<Fit> {
+    pub(super) fn first(&self, old: &[Segment], shape: TurnShape) -> Vec<Fit> {
+        let TurnShape {
+            turn,
+            sign,
+            sigma,
+            direction: dir,
+        } = shape;
         let start = old[0].start;
         let line_b = old[old.len() - 1];
         let t1 = travel_dir(&line_b);
@@ -158,18 +169,7 @@ impl Fitter<'_> {
         let ends = |k0: f64, k1: f64| chain(start, &pieces(k0, k1), dir).last().map(Segment::end);
         let miss = |k0: f64, k1: f64| ends(k0, k1).map(|e| dot(n1, minus(e, p1)));
         let top = kmax.min((2.0 * turn * sigma).sqrt());
-        let mut found: Vec<(f64, f64)> = roots(|k| miss(k, k), grid(top))
-            .into_iter()
-            .map(|k| (k, k))
-            .collect();
-        for k1 in grid(top).step_by(4) {
-            let tighter = (0..=SCAN).map(|g| k1 + (kmax - k1) * g as f64 / SCAN as f64);
-            found.extend(
-                roots(|k0| miss(k0, k1), tighter)
-                    .into_iter()
-                    .map(|k0| (k0, k1)),
-            );
-        }
+        let (found, _) = landings(|tight, soft| miss(tight, soft), top, kmax);
         found
             .into_iter()
             .filter_map(|(k0, k1)| {
@@ -188,14 +188,13 @@ impl Fitter<'_> {
     /// clothoid of sharpness `sigma` from zero to `k1`, then a piece from `k1` to `k2` (an
     /// arc when equal), `k2` at least `k1`. Near the path's end, also candidates that miss
     /// the end within the goal slack, and the line alone.
-    pub(super) fn last(
-        &self,
-        old: &[Segment],
-        turn: f64,
-        sign: f64,
-        sigma: f64,
-        dir: i8,
-    ) -> Vec<Fit> {
+    pub(super) fn last(&self, old: &[Segment], shape: TurnShape) -> Vec<Fit> {
+        let TurnShape {
+            turn,
+            sign,
+            sigma,
+            direction: dir,
+        } = shape;
         let line_a = old[0];
         let goal = old[old.len() - 1].end();
         let t0 = travel_dir(&line_a);
@@ -228,16 +227,11 @@ impl Fitter<'_> {
         let reach = |k1: f64, k2: f64| chain(p0, &pieces(k1, k2), dir).last().map(Segment::end);
         let miss = |k1: f64, k2: f64| reach(k1, k2).map(|e| dot(n0, minus(e, goal)));
         let top = kmax.min((2.0 * turn * sigma).sqrt());
-        let (arcs, scan) = roots_and_scan(|k| miss(k, k), grid(top));
-        let mut found: Vec<(f64, f64)> = arcs.into_iter().map(|k| (k, k)).collect();
-        for k1 in grid(top).step_by(4) {
-            let tighter = (0..=SCAN).map(|g| k1 + (kmax - k1) * g as f64 / SCAN as f64);
-            found.extend(
-                roots(|k2| miss(k1, k2), tighter)
-                    .into_iter()
-                    .map(|k2| (k1, k2)),
-            );
-        }
+        let (landed, scan) = landings(|tight, soft| miss(soft, tight), top, kmax);
+        let mut found: Vec<(f64, f64)> = landed
+            .into_iter()
+            .map(|(tight, soft)| (soft, tight))
+            .collect();
         if let Some(slack) = self.goal {
             // Ending near the goal: every scanned arc whose miss the slack covers.
             found.extend(
@@ -258,6 +252,29 @@ impl Fitter<'_> {
         }));
         out
     }
+}
+
+/// The curvature pairs `(tight, soft)` (1/m) of a two-piece turn end that land: `miss(tight,
+/// soft)` (m) is the lateral miss of the turn whose clothoid reaches `soft` and whose other
+/// piece runs between `soft` and `tight`. First the arcs (`tight = soft`, over the [`GRID`]
+/// up to `top`) where the miss crosses zero, then for every fourth grid curvature `soft` the
+/// `tight` in `[soft, kmax]` where it does; with the scanned arcs and their misses.
+fn landings(
+    miss: impl Fn(f64, f64) -> Option<f64>,
+    top: f64,
+    kmax: f64,
+) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let (arcs, scan) = roots_and_scan(|k| miss(k, k), grid(top));
+    let mut found: Vec<(f64, f64)> = arcs.into_iter().map(|k| (k, k)).collect();
+    for soft in grid(top).step_by(4) {
+        let tighter = (0..=SCAN).map(|g| soft + (kmax - soft) * g as f64 / SCAN as f64);
+        found.extend(
+            roots(|tight| miss(tight, soft), tighter)
+                .into_iter()
+                .map(|tight| (tight, soft)),
+        );
+    }
+    (found, scan)
 }
 
 /// [`GRID`] curvatures from `top` (1/m) down to `top / 64`, evenly in log.
