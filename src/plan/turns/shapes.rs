@@ -169,7 +169,7 @@ impl Fitter<'_> {
         let ends = |k0: f64, k1: f64| chain(start, &pieces(k0, k1), dir).last().map(Segment::end);
         let miss = |k0: f64, k1: f64| ends(k0, k1).map(|e| dot(n1, minus(e, p1)));
         let top = kmax.min((2.0 * turn * sigma).sqrt());
-        let (found, _) = landings(|tight, soft| miss(tight, soft), top, kmax);
+        let (found, _) = landings(miss, top, kmax);
         found
             .into_iter()
             .filter_map(|(k0, k1)| {
@@ -254,16 +254,15 @@ impl Fitter<'_> {
     }
 }
 
+/// Two numbers: a curvature pair (1/m), or a curvature and its miss (1/m, m).
+type Pair = (f64, f64);
+
 /// The curvature pairs `(tight, soft)` (1/m) of a two-piece turn end that land: `miss(tight,
 /// soft)` (m) is the lateral miss of the turn whose clothoid reaches `soft` and whose other
 /// piece runs between `soft` and `tight`. First the arcs (`tight = soft`, over the [`GRID`]
 /// up to `top`) where the miss crosses zero, then for every fourth grid curvature `soft` the
 /// `tight` in `[soft, kmax]` where it does; with the scanned arcs and their misses.
-fn landings(
-    miss: impl Fn(f64, f64) -> Option<f64>,
-    top: f64,
-    kmax: f64,
-) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn landings(miss: impl Fn(f64, f64) -> Option<f64>, top: f64, kmax: f64) -> (Vec<Pair>, Vec<Pair>) {
     let (arcs, scan) = roots_and_scan(|k| miss(k, k), grid(top));
     let mut found: Vec<(f64, f64)> = arcs.into_iter().map(|k| (k, k)).collect();
     for soft in grid(top).step_by(4) {
