@@ -80,18 +80,6 @@ fn hand_made() -> PlanResult {
     }
 }
 
-fn validator() -> Option<jsonschema::Validator> {
-    let file = support::data::shared_data("vda5050/order-2.1.0.schema.json")?;
-    let schema: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
-    Some(
-        jsonschema::options()
-            .should_validate_formats(true)
-            .build(&schema)
-            .unwrap(),
-    )
-}
-
 fn assert_schema_valid(validator: &jsonschema::Validator, order: &Order) {
     let value = serde_json::to_value(order).unwrap();
     let errors: Vec<String> = validator
@@ -103,7 +91,9 @@ fn assert_schema_valid(validator: &jsonschema::Validator, order: &Order) {
 
 #[test]
 fn orders_are_valid_vda5050_2_1_orders() {
-    let Some(validator) = validator() else { return };
+    let Some(validator) = support::data::vda5050_validator() else {
+        return;
+    };
     let speed = profiler(ModelKind::Fitted);
     for plan in plans() {
         let trajectory = speed.trajectory(&to_path(&plan.segments).unwrap()).unwrap();

@@ -7,18 +7,6 @@ mod support;
 use support::service::*;
 use trackplan::service::proto;
 
-fn validator() -> Option<jsonschema::Validator> {
-    let file = support::data::shared_data("vda5050/order-2.1.0.schema.json")?;
-    let schema: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
-    Some(
-        jsonschema::options()
-            .should_validate_formats(true)
-            .build(&schema)
-            .unwrap(),
-    )
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_plan_asked_with_its_order_carries_a_valid_vda5050_order_of_that_plan() {
     let mut client = planner(shared().addr).await;
@@ -31,7 +19,7 @@ async fn a_plan_asked_with_its_order_carries_a_valid_vda5050_order_of_that_plan(
     let answer = client.plan(asked).await.unwrap().into_inner();
     assert!(answer.profile.is_none() && answer.reference.is_none());
     let order: serde_json::Value = serde_json::from_str(&answer.vda5050_order_json).unwrap();
-    if let Some(validator) = validator() {
+    if let Some(validator) = support::data::vda5050_validator() {
         let errors: Vec<String> = validator
             .iter_errors(&order)
             .map(|e| format!("{e} at {}", e.instance_path()))

@@ -49,3 +49,24 @@ pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, Un
 pub use result::{PlanResult, PlanStats};
 pub use segment::{Segment, SegmentKind};
 pub use tuning::{Tuning, TUNING};
+
+/// Maps the planner's unit tests share.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, CollisionChecker, Footprint, MapHandle, MapLimits, OccupancyGrid};
+
+    /// An open 20 m x 20 m map of 0.1 m cells, checked with a 0.8 m x 0.6 m footprint.
+    pub(crate) fn open_checker() -> CollisionChecker {
+        let g = OccupancyGrid::filled(
+            200,
+            200,
+            0.1,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap())
+    }
+}

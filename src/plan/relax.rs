@@ -118,7 +118,6 @@ fn split_at_anchors(segments: &[Segment], anchors: &[Pose2]) -> Vec<Vec<Segment>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::map::{Cell, CollisionChecker, Footprint, MapHandle, MapLimits, OccupancyGrid};
     use crate::plan::cost::CostModel;
     use crate::plan::measures::sign_changes;
     use crate::plan::request::{Costs, PlanMode};
@@ -130,16 +129,7 @@ mod tests {
         // that still has heading 0 to (14, 5) heading 0.4: each shot is the cheapest there
         // is between its fixed ends, the first is an S-bend (a left turn and a right turn
         // back, to reach the sideways joint at the same heading).
-        let g = OccupancyGrid::filled(
-            200,
-            200,
-            0.1,
-            Pose2::default(),
-            Cell::Free,
-            MapLimits::default(),
-        )
-        .unwrap();
-        let checker = CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap());
+        let checker = crate::plan::fixtures::open_checker();
         let costs = Costs::default();
         let model = CostModel::new(&costs, &checker);
         let ctx = ShotContext {

@@ -61,29 +61,27 @@ fn headless(browser: &Path) -> Command {
 
 /// The DOM of `url` after its script has run.
 pub fn dump_dom(browser: &Path, url: &str) -> String {
-    let out = headless(browser)
-        .arg("--dump-dom")
-        .arg(url)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    let mut command = headless(browser);
+    command.arg("--dump-dom").arg(url);
+    String::from_utf8(succeeded(command).stdout).unwrap()
 }
 
 /// A screenshot of `url` after its script has run, written to `file` (PNG).
 pub fn screenshot(browser: &Path, url: &str, file: &Path) {
-    let out = headless(browser)
+    let mut command = headless(browser);
+    command
         .arg(format!("--screenshot={}", file.display()))
-        .arg(url)
-        .output()
-        .unwrap();
+        .arg(url);
+    succeeded(command);
+}
+
+/// What `command` printed; it must succeed (its stderr is the failure message).
+fn succeeded(mut command: Command) -> std::process::Output {
+    let out = command.output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    out
 }

@@ -134,3 +134,17 @@ pub fn movingai_scenarios(name: &str) -> Option<(Vec<Scenario>, OccupancyGrid)> 
         .expect("the scenario's map loads");
     Some((scen, grid))
 }
+
+/// The VDA 5050 2.1 order schema (`vda5050/order-2.1.0.schema.json` in the shared data) as a
+/// validator that checks formats too; `None` (with a note) when the data is absent.
+pub fn vda5050_validator() -> Option<jsonschema::Validator> {
+    let file = shared_data("vda5050/order-2.1.0.schema.json")?;
+    let schema: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    Some(
+        jsonschema::options()
+            .should_validate_formats(true)
+            .build(&schema)
+            .unwrap(),
+    )
+}

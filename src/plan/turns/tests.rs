@@ -1,7 +1,6 @@
 //! Turn fitting on hand-made runs: shapes, symmetry, ends at rest and the goal slack.
 
 use super::*;
-use crate::map::{Cell, Footprint, MapHandle, MapLimits, OccupancyGrid};
 use crate::plan::request::{Costs, GoalTolerance};
 use std::f64::consts::FRAC_PI_2;
 
@@ -9,20 +8,6 @@ const LIMITS: SmoothLimits = SmoothLimits {
     max_curvature: 2.0,
     window_per_curvature: 0.8,
 };
-
-/// An open 20 m x 20 m map.
-fn open_checker() -> CollisionChecker {
-    let g = OccupancyGrid::filled(
-        200,
-        200,
-        0.1,
-        Pose2::default(),
-        Cell::Free,
-        MapLimits::default(),
-    )
-    .unwrap();
-    CollisionChecker::new(MapHandle::new(g), Footprint::new(0.8, 0.6).unwrap())
-}
 
 /// Segments from `start` of `(length, curvature)` pieces, lines and arcs.
 fn path(start: Pose2, pieces: &[(f64, f64)]) -> Vec<Segment> {
@@ -35,7 +20,7 @@ fn path(start: Pose2, pieces: &[(f64, f64)]) -> Vec<Segment> {
 }
 
 fn fitted(segs: &[Segment], goal: Option<GoalSlack>) -> Vec<Segment> {
-    let checker = open_checker();
+    let checker = crate::plan::fixtures::open_checker();
     let costs = Costs::default();
     let model = CostModel::new(&costs, &checker);
     fit_turns(segs.to_vec(), &checker, &model, LIMITS, goal, None)
