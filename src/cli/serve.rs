@@ -141,25 +141,33 @@ fn init_logs(format: &str) {
     }
 }
 
-/// Resolves on SIGTERM or Ctrl-C.
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// Resolves on SIGTERM or Ctrl-C. On Unix both handlers are installed when this is called,
+/// not when the future is first polled: a signal that comes while the server announces
+/// itself is caught, never the default action.
+fn shutdown_signal() -> impl std::future::Future<Output = ()> {
     #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        let term = signal(SignalKind::terminate()).ok();
+        let interrupt = signal(SignalKind::interrupt()).ok();
+        async move {
+            let wait = |s: Option<tokio::signal::unix::Signal>| async move {
+                match s {
+                    Some(mut s) => {
+                        s.recv().await;
+                    }
+                    None => std::future::pending::<()>().await,
+                }
+            };
+            tokio::select! {
+                _ = wait(term) => {},
+                _ = wait(interrupt) => {},
             }
-            Err(_) => std::future::pending::<()>().await,
         }
-    };
+    }
     #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
+    async {
+        let _ = tokio::signal::ctrl_c().await;
     }
 }
 
@@ -173,13 +181,14 @@ pub fn run(args: ServeArgs) -> Result<(), CliError> {
         .build()?;
     runtime.block_on(async move {
         let started = std::time::Instant::now();
+        let stop = shutdown_signal();
         let server = service::start(config).await?;
         if args.json {
             announce_json(&server, started.elapsed())?;
         } else {
             announce(&server, started.elapsed())?;
         }
-        shutdown_signal().await;
+        stop.await;
         server.begin_shutdown();
         server.wait().await?;
         tracing::info!("stopped");
