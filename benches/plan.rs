@@ -12,9 +12,11 @@ use support::plan::new_planner;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::PointObstacles;
 use trackplan::model::ModelKind;
+use trackplan::pipeline::plan_and_time;
 use trackplan::plan::obstacle_heuristic::{LazyDistance, PassableGrid};
 use trackplan::plan::shots::candidates;
 use trackplan::plan::{Costs, PlanMode, PlanRequest};
+use trackplan::profile::Trajectory;
 
 fn shipped(c: &mut Criterion) {
     let planner = new_planner(ModelKind::Fitted);
@@ -130,5 +132,69 @@ fn nav2(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, shipped, with_points, nav2);
+/// Replanning while driving: on the first 10 Nav2 `100by100_20` pairs, a plan from the state
+/// 1 m along each pair's timed plan (its pose, planned speed and curvature) to the same goal,
+/// against the cold plan from the pair's start (every cached goal field dropped first, as for
+/// a goal the planner has not seen).
+fn replans(c: &mut Criterion) {
+    let Some(nav2) = support::data::nav2(20) else {
+        return;
+    };
+    let map = nav2.map;
+    let planner = new_planner(ModelKind::Fitted);
+    planner.prepare(&map);
+    let profiler = support::plan::profiler(ModelKind::Fitted);
+    let mut cold = Vec::new();
+    let mut again = Vec::new();
+    for &(start, goal) in nav2.pairs.iter().take(10) {
+        let request = PlanRequest::new(start, goal);
+        let Ok(t) = plan_and_time(&planner, &map, None, &request, Some(&profiler)) else {
+            continue;
+        };
+        let Some(timed) = t.timed else {
+            continue;
+        };
+        let at = time_at_travel(&timed.trajectory, 1.0);
+        let state = timed.trajectory.state_at(at);
+        let mut replan = request.clone();
+        replan.start = state.pose;
+        replan.start_state = state.motion;
+        cold.push(request);
+        again.push(replan);
+    }
+    let mut group = c.benchmark_group("replan_nav2_20");
+    group.sample_size(10);
+    group.bench_function("cold_first_10_pairs", |b| {
+        b.iter(|| {
+            for r in &cold {
+                planner.forget_goal_fields();
+                black_box(planner.plan(&map, None, r).ok());
+            }
+        })
+    });
+    group.bench_function("replan_1m_along_first_10_pairs", |b| {
+        b.iter(|| {
+            for r in &again {
+                black_box(planner.plan(&map, None, r).ok());
+            }
+        })
+    });
+    group.finish();
+}
+
+/// The time (s) at which `trajectory` has travelled `distance` (m), by bisection.
+fn time_at_travel(trajectory: &Trajectory, distance: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, trajectory.duration());
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if trajectory.state_at(mid).travelled < distance {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+criterion_group!(benches, shipped, with_points, nav2, replans);
 criterion_main!(benches);

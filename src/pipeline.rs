@@ -10,7 +10,7 @@
 //! its profile take a few milliseconds of a one-second budget (see `docs/benchmarks.md`).
 
 use crate::map::{MapHandle, PointObstacles};
-use crate::path::PathError;
+use crate::path::{MotionState, PathError};
 use crate::plan::segment::to_path;
 use crate::plan::{PlanError, PlanRequest, PlanResult, Planner};
 use crate::profile::{ProfileError, Profiler, Reference, SprocketProfile, Stop, Trajectory};
@@ -86,7 +86,7 @@ pub fn plan_and_time(
         request.cancel.clone(),
     );
     let path = to_path(&plan.segments)?;
-    match time(profiler, &path, &stop) {
+    match time(profiler, &path, request.start_state, &stop) {
         Ok(timed) => Ok(TimedPlan {
             plan,
             timed: Some(timed),
@@ -98,8 +98,120 @@ pub fn plan_and_time(
     }
 }
 
-fn time(profiler: &Profiler, path: &crate::path::Path, stop: &Stop) -> Result<Timed, ProfileError> {
-    let trajectory = profiler.trajectory_until(path, stop)?;
+/// Times `segments` (a plan's, or the stopping path of [`PlanError::CannotStop`]) from
+/// `start`, within `stop`.
+pub fn time_segments(
+    profiler: &Profiler,
+    segments: &[crate::plan::Segment],
+    start: MotionState,
+    stop: &Stop,
+) -> Result<Timed, PipelineError> {
+    let path = to_path(segments)?;
+    time(profiler, &path, start, stop).map_err(|source| PipelineError::Timing {
+        source,
+        plan: Box::default(),
+    })
+}
+
+/// A replan from a moving robot: `request` from `pose` in `motion`, avoiding `points` (sensor
+/// points, world frame), timed by `profiler`. When the robot cannot stop before an obstacle
+/// ([`PlanError::CannotStop`]) the answer is its stopping trajectory ([`time_stopping`]), so
+/// a caller that follows every answer brakes at once. `None` when the robot is already at
+/// the goal.
+pub fn replan(
+    planner: &Planner,
+    map: &MapHandle,
+    profiler: &Profiler,
+    request: &PlanRequest,
+    (pose, motion): (crate::geometry::Pose2, MotionState),
+    points: &[crate::geometry::Point2],
+) -> Result<Option<Trajectory>, PipelineError> {
+    let mut again = request.clone();
+    again.start = pose;
+    again.start_state = motion;
+    let obstacles = if points.is_empty() {
+        None
+    } else {
+        let points = PointObstacles::new(points)
+            .map_err(|e| PlanError::Internal(crate::plan::InternalError::Obstacles(e)))?;
+        Some(Arc::new(points))
+    };
+    match plan_and_time(planner, map, obstacles, &again, Some(profiler)) {
+        Ok(t) => Ok(t.timed.map(|t| t.trajectory)),
+        Err(PipelineError::Plan(PlanError::CannotStop { stopping, .. })) => {
+            let stop = Stop::new(
+                Instant::now().checked_add(request.time_budget),
+                request.cancel.clone(),
+            );
+            Ok(Some(
+                time_stopping(profiler, &stopping, motion, &stop)?.trajectory,
+            ))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Times the stopping path of [`PlanError::CannotStop`] from `start` so that the vehicle
+/// brakes at once: the shortest prefix of `segments` the profile can stop on (to 1 mm, by
+/// bisection), which the time-optimal law can only drive by braking all the way. Errors when
+/// not even the whole path is long enough.
+pub fn time_stopping(
+    profiler: &Profiler,
+    segments: &[crate::plan::Segment],
+    start: MotionState,
+    stop: &Stop,
+) -> Result<Timed, PipelineError> {
+    let total: f64 = segments.iter().map(|s| s.length()).sum();
+    let mut best = time_segments(profiler, segments, start, stop)?;
+    let (mut short, mut long) = (0.0, total);
+    while long - short > 1e-3 {
+        stop.check("timing")
+            .map_err(|source| PipelineError::Timing {
+                source,
+                plan: Box::default(),
+            })?;
+        let mid = 0.5 * (short + long);
+        match time_segments(profiler, &prefix(segments, mid), start, stop) {
+            Ok(timed) => {
+                best = timed;
+                long = mid;
+            }
+            Err(_) => short = mid,
+        }
+    }
+    Ok(best)
+}
+
+/// The first `length` (m) of the drives `segments`.
+fn prefix(segments: &[crate::plan::Segment], length: f64) -> Vec<crate::plan::Segment> {
+    let mut out = Vec::new();
+    let mut left = length;
+    for s in segments {
+        if left <= 1e-9 {
+            break;
+        }
+        if s.length() <= left {
+            out.push(*s);
+            left -= s.length();
+            continue;
+        }
+        let (k0, k1) = (s.curvature(), s.curvature_end());
+        let k = k0 + (k1 - k0) * left / s.length();
+        let mut cut = crate::plan::Segment::transition(s.start, left, k0, k, s.direction());
+        cut.sprockets = s.sprockets;
+        out.push(cut);
+        break;
+    }
+    out
+}
+
+fn time(
+    profiler: &Profiler,
+    path: &crate::path::Path,
+    start: MotionState,
+    stop: &Stop,
+) -> Result<Timed, ProfileError> {
+    let trajectory = profiler.trajectory_from(path, start, stop)?;
     let profile = profiler.sprocket_profile_until(&trajectory, stop)?;
     let reference = profiler.references(&trajectory, stop)?;
     Ok(Timed {

@@ -521,6 +521,13 @@ fn error_codes_are_stable_names() {
         }
         .code(),
         PlanError::Cancelled { expansions: 0 }.code(),
+        PlanError::CannotStop {
+            speed: 1.0,
+            stopping_distance: 1.0,
+            free_distance: 0.5,
+            stopping: Vec::new(),
+        }
+        .code(),
         PlanError::Internal(trackplan::plan::InternalError::Model(
             trackplan::model::ModelError::UnknownKind("x".into()),
         ))
@@ -537,6 +544,7 @@ fn error_codes_are_stable_names() {
             "no_valid_path",
             "timeout",
             "cancelled",
+            "cannot_stop",
             "internal"
         ]
     );

@@ -1072,3 +1072,78 @@ async fn a_sample_period_adds_a_sprocket_profile_and_references_within_the_vehic
     assert_eq!(&got_samples, samples);
     assert_eq!(&got_refs, refs);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_moving_start_is_planned_from_its_speed_and_curvature_or_its_sprockets() {
+    let server = shared();
+    let mut client = planner(server.addr).await;
+    let moving = |state: proto::StartState| proto::PlanRequest {
+        start_state: Some(state),
+        profile_sample_period: Some(0.02),
+        ..warehouse_request()
+    };
+    // From speed and curvature: the path begins on them and the reference at that speed.
+    let r = client
+        .plan(moving(proto::StartState {
+            speed: 0.5,
+            curvature: -0.3,
+            sprockets: None,
+        }))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(r.segments[0].curvature, -0.3);
+    assert!(!r.segments[0].reverse);
+    let first = r.reference.unwrap().samples[0];
+    assert!((first.path_speed - 0.5).abs() < 1e-9, "{first:?}");
+    assert!((first.curvature + 0.3).abs() < 1e-9);
+    // From sprocket speeds: the motion the fitted model predicts for them.
+    let model = trackplan::TurningModel::build(ModelKind::Fitted, &Vehicle::default()).unwrap();
+    let tracks = trackplan::SprocketSpeeds::new(8.0, 10.0);
+    let expect = trackplan::path::MotionState::from_sprockets(&model, tracks).unwrap();
+    let r = client
+        .plan(moving(proto::StartState {
+            sprockets: Some(proto::SprocketSpeeds {
+                left: 8.0,
+                right: 10.0,
+            }),
+            ..Default::default()
+        }))
+        .await
+        .unwrap()
+        .into_inner();
+    let first = r.reference.unwrap().samples[0];
+    assert!((first.path_speed - expect.speed).abs() < 1e-9, "{first:?}");
+    assert!((first.curvature - expect.curvature).abs() < 1e-9);
+    // The start faces a wall 0.6 m ahead: at 0.9 m/s every way on collides before a stop.
+    let e = client
+        .plan(moving(proto::StartState {
+            speed: 0.9,
+            ..Default::default()
+        }))
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::FailedPrecondition);
+    assert_eq!(reason(&e).as_deref(), Some("cannot_stop"));
+    // A state no vehicle can be in names the field.
+    let e = client
+        .plan(moving(proto::StartState {
+            speed: 30.0,
+            ..Default::default()
+        }))
+        .await
+        .unwrap_err();
+    assert_eq!(e.code(), Code::InvalidArgument);
+    assert_eq!(bad_fields(&e), ["start_state"]);
+    let e = client
+        .plan(moving(proto::StartState {
+            sprockets: Some(proto::SprocketSpeeds {
+                left: f64::NAN,
+                right: 1.0,
+            }),
+            ..Default::default()
+        }))
+        .await
+        .unwrap_err();
+    assert_eq!(bad_fields(&e), ["start_state.sprockets"]);
+}

@@ -84,6 +84,7 @@ fn name_the_option(e: CliError) -> CliError {
             }
             RequestError::SafetyMargin { .. } => Some("--safety-margin"),
             RequestError::ZeroTimeBudget => Some("--time-budget-ms"),
+            RequestError::StartState { .. } => Some("--start-speed, --start-curvature"),
             RequestError::MapTooLarge { .. } => Some("--map with --lattice-cell"),
             RequestError::Cost { .. } | RequestError::ZeroExpansions => None,
         },

@@ -10,10 +10,11 @@ use std::time::Duration;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::PointObstacles;
 use trackplan::model::{ModelKind, Vehicle};
+use trackplan::path::MotionState;
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{
-    limits, Costs, GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, PlannerConfig,
-    SegmentKind,
+    limits, Costs, GoalTolerance, PlanError, PlanMode, PlanRequest, PlanResult, Planner,
+    PlannerConfig, SegmentKind,
 };
 
 /// What `plan`, `bench` and `simulate` share: the map, the vehicle and model, the mode, the
@@ -187,6 +188,25 @@ pub struct PlanArgs {
     /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
     #[arg(long, allow_hyphen_values = true)]
     pub goal: String,
+    /// Plan from a moving start: signed speed along the path at `--start` (m/s, negative
+    /// reversing; 0 is at rest). The plan continues the motion until the vehicle could stop,
+    /// and its profile starts at this speed.
+    #[arg(
+        long,
+        value_name = "V",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub start_speed: f64,
+    /// The path curvature the moving start is on (1/m, left positive).
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        requires = "start_speed"
+    )]
+    pub start_curvature: f64,
     /// Sensor points to avoid: `x y` (m) per line, or CSV with an `x,y` header.
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
@@ -350,7 +370,11 @@ pub(crate) fn read_points(file: &Path) -> Result<Vec<Point2>, CliError> {
 pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let start = parse_pose(&args.start)?;
     let (goal, yaw_free) = parse_goal(&args.goal)?;
-    let request = args.setup.request(start, goal, yaw_free)?;
+    let mut request = args.setup.request(start, goal, yaw_free)?;
+    request.start_state = MotionState {
+        speed: args.start_speed,
+        curvature: args.start_curvature,
+    };
     let out_format = args.out.as_deref().map(pose_format).transpose()?;
     let points = match &args.points {
         Some(file) => {
@@ -407,7 +431,11 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
             }
         }
         (Err(e), true) => {
-            emit_json(&json!({"status": e.code(), "message": e.to_string()}))?;
+            let mut value = json!({"status": e.code(), "message": e.to_string()});
+            if let PlanError::CannotStop { stopping, .. } = e {
+                value["stopping"] = json!(stopping);
+            }
+            emit_json(&value)?;
         }
         (Err(_), false) => {}
     }

@@ -10,11 +10,15 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use trackplan::control::Variant;
+use trackplan::geometry::{Point2, MAX_WORLD_COORDINATE};
 use trackplan::map::{CollisionChecker, Footprint};
 use trackplan::model::Vehicle;
-use trackplan::pipeline::{plan_and_time, PipelineError};
-use trackplan::profile::{ProfileConfig, Profiler};
-use trackplan::sim::{simulate, Perturbations, SimConfig, SimReport};
+use trackplan::pipeline::{self, plan_and_time, PipelineError};
+use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
+use trackplan::sim::{
+    outline_points, simulate, simulate_replanning, AppearingDisc, Perturbations, ReplanConfig,
+    ReplanQuery, SimConfig, SimReport,
+};
 
 /// Arguments of `trackplan simulate`.
 #[derive(Debug, Args)]
@@ -45,10 +49,55 @@ pub struct SimulateArgs {
     /// Draw the map, the planned path and the simulated robot's trace to FILE (SVG).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// A disc obstacle `T,X,Y,R` that appears at time `T` (s) at `(X, Y)` (m) with radius `R`
+    /// (m), unknown to the first plan; repeatable. The simulation then replans around it.
+    #[arg(long = "obstacle", value_name = "T,X,Y,R", allow_hyphen_values = true)]
+    pub obstacles: Vec<String>,
+    /// How often the followed trajectory is checked against the obstacles seen, and replanned
+    /// when one blocks it (Hz, with --obstacle).
+    #[arg(long, value_name = "H", default_value_t = 5.0,
+          value_parser = super::value::within(0.1, 1000.0))]
+    pub replan_hz: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
+
+/// Parses `T,X,Y,R`.
+fn parse_obstacle(text: &str) -> Result<AppearingDisc, CliError> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--obstacle `{text}`: expected T,X,Y,R (s, m, m, m)"))?;
+    match v[..] {
+        [at, x, y, radius]
+            if at.is_finite()
+                && at >= 0.0
+                && x.is_finite()
+                && y.is_finite()
+                && x.abs() <= MAX_WORLD_COORDINATE
+                && y.abs() <= MAX_WORLD_COORDINATE
+                && radius.is_finite()
+                && radius > 0.0
+                && radius <= MAX_DISC_RADIUS =>
+        {
+            Ok(AppearingDisc {
+                at,
+                centre: Point2::new(x, y),
+                radius,
+            })
+        }
+        _ => Err(format!(
+            "--obstacle `{text}`: expected T,X,Y,R with T >= 0 s, X and Y finite metres within \
+             ±{MAX_WORLD_COORDINATE:e} and 0 < R <= {MAX_DISC_RADIUS} m"
+        )
+        .into()),
+    }
+}
+
+/// The largest obstacle disc `--obstacle` takes (m): its outline is a few hundred points.
+const MAX_DISC_RADIUS: f64 = 10.0;
 
 fn parse_variant(s: &str) -> Result<Variant, CliError> {
     Ok(match s {
@@ -98,7 +147,46 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         record: args.csv.is_some() || args.svg.is_some(),
         ..SimConfig::default()
     };
-    let report = simulate(&trajectory, &vehicle, Some(&checker), &config)?;
+    let discs: Vec<AppearingDisc> = args
+        .obstacles
+        .iter()
+        .map(|o| parse_obstacle(o))
+        .collect::<Result<_, _>>()?;
+    let (report, replans) = if discs.is_empty() {
+        (
+            simulate(&trajectory, &vehicle, Some(&checker), &config)?,
+            None,
+        )
+    } else {
+        let config_replan = ReplanConfig {
+            rate_hz: args.replan_hz,
+            discs,
+            min_latency: MIN_LATENCY,
+            goal: (goal.position(), request.tolerance.position + GOAL_SLACK),
+        };
+        let mut replanner = |q: &ReplanQuery| -> Result<Trajectory, String> {
+            let points = outline_points(q.discs);
+            pipeline::replan(
+                &planner,
+                &map,
+                &profiler,
+                &request,
+                (q.pose, q.motion),
+                &points,
+            )
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| "already at the goal".to_string())
+        };
+        let (report, replans) = simulate_replanning(
+            trajectory.clone(),
+            &vehicle,
+            Some(&checker),
+            &config,
+            &config_replan,
+            &mut replanner,
+        )?;
+        (report, Some(replans))
+    };
     if let Some(file) = &args.csv {
         write_csv(file, &report)?;
     }
@@ -108,16 +196,45 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }
     if args.json {
-        emit_json(&report_json(
-            &report,
-            trajectory.duration(),
-            plan.stats.length,
-        ))?;
+        let mut value = report_json(&report, trajectory.duration(), plan.stats.length);
+        if let Some(r) = &replans {
+            value["collision_free"] =
+                json!(report.collision_free.map(|c| c && r.clear_of_obstacles));
+            value["replans"] = json!(r.replans);
+            value["replans_spliced"] = json!(r.spliced);
+            value["replans_dropped"] = json!(r.dropped);
+            value["replan_ms_max"] = json!(r.replan_ms_max);
+            value["min_speed_after_obstacle_mps"] = json!(r.min_speed_after_obstacle_mps);
+            value["reached_goal"] = json!(r.reached_goal);
+            value["replan_error"] = json!(r.first_error);
+        }
+        emit_json(&value)?;
     } else {
         print_text(&report, trajectory.duration(), plan.stats.length)?;
+        if let Some(r) = &replans {
+            outln!(
+                "replans: {} ({} spliced, {} dropped), longest {:.1} ms; lowest speed in the 3 s \
+                 after the first obstacle {}; clear of the obstacles: {}; reached the goal: {}",
+                r.replans,
+                r.spliced,
+                r.dropped,
+                r.replan_ms_max,
+                r.min_speed_after_obstacle_mps
+                    .map_or("-".to_string(), |v| format!("{v:.3} m/s")),
+                r.clear_of_obstacles,
+                r.reached_goal
+            )?;
+        }
     }
     Ok(())
 }
+
+/// The least latency a replan is made for (s): a plan from the state 50 ms ahead.
+const MIN_LATENCY: f64 = 0.05;
+
+/// How far (m) beyond the goal tolerance the robot may come to rest and still have reached
+/// the goal: the tracking error at rest.
+const GOAL_SLACK: f64 = 0.05;
 
 /// The documented JSON form of a simulation.
 pub fn report_json(r: &SimReport, duration: f64, length: f64) -> serde_json::Value {

@@ -10,6 +10,68 @@ pub use crate::geometry::{Direction, Shape};
 use serde::Serialize;
 use thiserror::Error;
 
+/// How the vehicle moves at one instant, along its path: what a plan may start from and what
+/// a timed trajectory reports at any time. At rest (the default) both are zero.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct MotionState {
+    /// Signed speed along the path (m/s): positive driving forward, negative in reverse.
+    pub speed: f64,
+    /// Signed curvature of the path being driven (1/m, left positive).
+    pub curvature: f64,
+}
+
+impl MotionState {
+    /// At rest.
+    pub const REST: MotionState = MotionState {
+        speed: 0.0,
+        curvature: 0.0,
+    };
+
+    /// True when the speed is not zero.
+    pub fn is_moving(&self) -> bool {
+        self.speed != 0.0
+    }
+
+    /// The motion the turning model predicts for sprocket speeds `sprockets` (rad/s): the path
+    /// speed `|v|` signed by the body's forward speed, and the curvature `w_z / |v|`. Zero
+    /// sprocket speeds are rest; a pivot (yaw without travel) is refused, since a plan cannot
+    /// start in one.
+    pub fn from_sprockets(
+        model: &crate::model::TurningModel,
+        sprockets: crate::model::SprocketSpeeds,
+    ) -> Result<Self, crate::model::ModelError> {
+        if sprockets.left == 0.0 && sprockets.right == 0.0 {
+            return Ok(Self::REST);
+        }
+        let m = model.forward(sprockets)?;
+        let speed = m
+            .forward_speed
+            .hypot(m.lateral_speed)
+            .copysign(m.forward_speed);
+        if speed.abs() < 1e-9 {
+            return Err(crate::model::ModelError::NonFinite {
+                what: "curvature of a turn in place",
+                value: f64::INFINITY,
+            });
+        }
+        Ok(Self {
+            speed,
+            curvature: m.yaw_rate / speed.abs(),
+        })
+    }
+
+    /// The direction of travel; `None` at rest.
+    pub fn direction(&self) -> Option<Direction> {
+        if self.speed > 0.0 {
+            Some(Direction::Forward)
+        } else if self.speed < 0.0 {
+            Some(Direction::Reverse)
+        } else {
+            None
+        }
+    }
+}
+
 /// A shape placed in the world: where it starts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PathSegment {

@@ -52,6 +52,10 @@ pub struct Arrival {
     /// as a turn once driving resumes, so pivots at the start and the goal, where the vehicle
     /// is at rest anyway, owe no turn change, and a pivot in the middle cannot dodge one.
     pub pivot: i8,
+    /// True before the first motion of a path the vehicle enters moving (the search after a
+    /// lead-in): a pivot there makes it stop, which costs `cusp_penalty` like a direction
+    /// switch does, so the search drives on where it can.
+    pub moving: bool,
 }
 
 impl Arrival {
@@ -60,7 +64,27 @@ impl Arrival {
         direction: 0,
         turn: 0,
         pivot: 0,
+        moving: false,
     };
+
+    /// Entering in `direction` (+1 forward, -1 reverse) on `curvature` (1/m), still moving.
+    pub fn moving(direction: i8, curvature: f64) -> Arrival {
+        let turn = if curvature.abs() >= SIGN_DEADBAND {
+            if curvature > 0.0 {
+                1
+            } else {
+                -1
+            }
+        } else {
+            0
+        };
+        Arrival {
+            direction,
+            turn,
+            pivot: 0,
+            moving: true,
+        }
+    }
 
     /// How the path arrives after driving `segs` from here.
     pub fn after(self, segs: &[Segment]) -> Arrival {
@@ -83,6 +107,7 @@ impl Arrival {
             if seen >= drives_with_turn {
                 break;
             }
+            at.moving = false;
             if s.is_pivot() {
                 if s.length() >= SIGN_DEADBAND {
                     at.pivot = if s.heading_change() > 0.0 { 1 } else { -1 };
@@ -293,11 +318,17 @@ pub fn bending(k0: f64, k1: f64, length: f64) -> f64 {
 pub fn geometric_cost(segs: &[Segment], costs: &Costs, before: Arrival) -> f64 {
     let mut total = costs.turn_change_penalty * before.turn_changes(segs) as f64;
     let mut direction = before.direction;
+    let mut moving = before.moving;
     for s in segs {
         if s.is_pivot() {
             total += costs.pivot_per_radian * s.length();
+            if moving {
+                total += costs.cusp_penalty;
+            }
+            moving = false;
             continue;
         }
+        moving = false;
         total += if s.direction() < 0 {
             costs.reverse_multiplier * s.length()
         } else {
@@ -386,7 +417,7 @@ mod tests {
         let from = |turn| Arrival {
             direction: 1,
             turn,
-            pivot: 0,
+            ..Arrival::REST
         };
         let cost = geometric_cost(&s_bend, &c, from(-1));
         assert!((cost - plain - 2.0 * c.turn_change_penalty).abs() < 1e-12);
@@ -420,5 +451,27 @@ mod tests {
         // Where a rest of the path begins: the pending pivot and the first turn count.
         assert_eq!(pending.changes_into(&[straight, after_p, right]), 2);
         assert_eq!(from(1).changes_into(&[straight, after_p, right]), 0);
+    }
+
+    #[test]
+    fn a_pivot_or_cusp_before_the_first_motion_of_a_moving_start_costs_a_stop() {
+        let c = Costs::default();
+        let at = Pose2::default();
+        let pivot = Segment::pivot(at, 0.5);
+        let line = Segment::drive(at, 1.0, 0.0, 1);
+        let back = Segment::drive(at, 1.0, 0.0, -1);
+        let moving = Arrival::moving(1, 0.0);
+        // A pivot first: its angle and a stop.
+        let rest = geometric_cost(&[pivot], &c, Arrival::REST);
+        assert!((rest - 0.5 * c.pivot_per_radian).abs() < 1e-12);
+        let cost = geometric_cost(&[pivot], &c, moving);
+        assert!((cost - rest - c.cusp_penalty).abs() < 1e-12);
+        // Backing up first: the reverse metre and the direction switch.
+        let cost = geometric_cost(&[back], &c, moving);
+        assert!((cost - c.reverse_multiplier - c.cusp_penalty).abs() < 1e-12);
+        // Driving on first, then a pivot: no stop owed for the start.
+        let cost = geometric_cost(&[line, pivot], &c, moving);
+        assert!((cost - 1.0 - 0.5 * c.pivot_per_radian).abs() < 1e-12);
+        assert!(!moving.after(&[line]).moving);
     }
 }

@@ -119,6 +119,24 @@ pub enum PlanError {
         /// Expansions made.
         expansions: usize,
     },
+    /// The vehicle is moving and every way of continuing its motion collides before it can
+    /// stop: an obstacle is closer than the stopping distance. `stopping` is the best
+    /// stopping path there is (the candidate that stays free longest), for the caller to
+    /// time and brake along.
+    #[error(
+        "cannot stop in time: from {speed:.3} m/s the vehicle needs {stopping_distance:.3} m \
+         and every way on collides within {free_distance:.3} m"
+    )]
+    CannotStop {
+        /// Start speed (m/s, signed).
+        speed: f64,
+        /// Length of the shortest lead-in that stops (m).
+        stopping_distance: f64,
+        /// How far the best stopping path stays free (m).
+        free_distance: f64,
+        /// The best stopping path: a clothoid and an arc or line from the start.
+        stopping: Vec<super::segment::Segment>,
+    },
     /// The planner failed on a valid request: a bug, not the caller's fault.
     #[error("internal planner failure: {0}")]
     Internal(#[from] InternalError),
@@ -195,6 +213,16 @@ pub enum RequestError {
         /// The refused tolerance (rad).
         value: f64,
     },
+    /// The start state is not one the vehicle can be in for this request.
+    #[error("`start_state` = {speed} m/s on curvature {curvature} 1/m is refused: {reason}")]
+    StartState {
+        /// Signed speed (m/s).
+        speed: f64,
+        /// Curvature (1/m).
+        curvature: f64,
+        /// Why.
+        reason: &'static str,
+    },
     /// A cost is out of its range.
     #[error("`costs.{field}` = {value} is out of range: must be {allowed}")]
     Cost {
@@ -250,6 +278,7 @@ impl RequestError {
             RequestError::SafetyMargin { .. } => "safety_margin".into(),
             RequestError::ZeroTimeBudget => "time_budget".into(),
             RequestError::ZeroExpansions => "max_expansions".into(),
+            RequestError::StartState { .. } => "start_state".into(),
             RequestError::MapTooLarge { .. } => return None,
         })
     }
@@ -330,11 +359,14 @@ pub enum InternalError {
     /// The footprint grown by the safety margin was refused.
     #[error("the footprint grown by the safety margin was refused: {0}")]
     Footprint(#[from] crate::map::FootprintError),
+    /// Obstacle points made by the caller's own code (a replan's) were refused.
+    #[error("obstacle points were refused: {0}")]
+    Obstacles(#[from] crate::map::ObstacleError),
 }
 
 impl PlanError {
     /// Every [`Self::code`], in the order of the variants.
-    pub const CODES: [&'static str; 9] = [
+    pub const CODES: [&'static str; 10] = [
         "invalid_request",
         "start_outside_map",
         "goal_outside_map",
@@ -343,6 +375,7 @@ impl PlanError {
         "no_valid_path",
         "timeout",
         "cancelled",
+        "cannot_stop",
         "internal",
     ];
 
@@ -357,6 +390,7 @@ impl PlanError {
             PlanError::NoValidPath { .. } => "no_valid_path",
             PlanError::Timeout { .. } => "timeout",
             PlanError::Cancelled { .. } => "cancelled",
+            PlanError::CannotStop { .. } => "cannot_stop",
             PlanError::Internal(_) => "internal",
         }
     }

@@ -139,7 +139,7 @@ impl<'a> HybridProblem<'a> {
     pub(crate) fn start(&self) -> State {
         State {
             pose: self.request.start,
-            arrival: Arrival::REST,
+            arrival: start_arrival(self.request),
             fine: u8::from(FineMoves::is_tight(self.checker, self.request.start)),
         }
     }
@@ -451,5 +451,14 @@ impl SearchProblem for HybridProblem<'_> {
             return Some(Stop::Budget);
         }
         None
+    }
+}
+
+/// How a search from `request.start` arrives there: at rest, or still moving along its start
+/// state after a lead-in.
+pub(crate) fn start_arrival(request: &PlanRequest) -> Arrival {
+    match request.start_state.direction() {
+        Some(d) => Arrival::moving(d.sign() as i8, request.start_state.curvature),
+        None => Arrival::REST,
     }
 }

@@ -6,6 +6,8 @@
 //!   [`PlannerConfig`]) and comes out ([`PlanResult`], [`PlanError`], [`Segment`]).
 //! - `cost.rs`: the one cost model (length, reverse, cusps, pivots, bending, turn changes,
 //!   clearance).
+//! - `lead_in.rs`: how a plan from a moving start begins (continuing the motion until the
+//!   vehicle could stop).
 //! - `search.rs`: the A* core, generic over the problem.
 //! - `hybrid.rs`: the hybrid-A* problem (lattice, successors, heuristic, analytic finish).
 //! - [`primitives`]: motion primitives from the turning model.
@@ -25,6 +27,7 @@ pub(crate) mod budget;
 pub(crate) mod cost;
 pub(crate) mod error;
 pub(crate) mod hybrid;
+pub(crate) mod lead_in;
 pub mod limits;
 pub mod measures;
 pub mod obstacle_heuristic;

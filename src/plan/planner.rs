@@ -5,6 +5,7 @@
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
 use super::budget::{Budget, StageReport, Stages};
 use super::error::{ConfigError, PlanError};
+use super::lead_in::LeadIn;
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
 use super::primitives::arc_command;
 use super::primitives::PrimitiveSet;
@@ -14,11 +15,13 @@ use super::smooth::SmoothLimits;
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, PointOverlay, SlipCurve};
 use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
+use crate::path::MotionState;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 mod finish;
+mod motion;
 mod passes;
 
 use passes::Searched;
@@ -163,6 +166,16 @@ impl Planner {
         self.passable_grid(map, self.footprint.inscribed_radius());
     }
 
+    /// Drops the cached goal distance fields: the next plan to any goal computes its field
+    /// afresh, as a plan to a goal not seen before does (to measure a cold plan, or to free
+    /// their memory).
+    pub fn forget_goal_fields(&self) {
+        self.distances
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+    }
+
     fn curve_table(&self, kind: CurveKind) -> Option<&CurveDistanceTable> {
         let cell = match kind {
             CurveKind::Dubins => &self.dubins,
@@ -263,19 +276,67 @@ impl Planner {
         let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()))
             .with_slip(self.slip.clone());
         self.check_ends(&exact, &request)?;
-        let margin = usable_margin(&exact, &request);
+        // A moving start: the search starts where a lead-in ends (see `plan/lead_in.rs`).
+        let mut leads = if request.start_state.is_moving() {
+            self.free_lead_ins(&exact, &request)?
+        } else {
+            Vec::new()
+        };
+        let margin = leads
+            .iter()
+            .map(|l| {
+                usable_margin(
+                    &exact,
+                    &request.clone().starting_at(l.end(), MotionState::REST),
+                )
+            })
+            .fold(usable_margin(&exact, &request), f64::min);
         let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?))
             .with_slip(self.slip.clone());
         let (cached, mut distance) = self.goal_field(map, overlay.as_ref(), &checker, &request)?;
         let began = Instant::now();
-        let deadline = aim_search(map, &mut distance, &request, &budget);
-        let searched = self.search(&checker, &mut distance, &request, &budget, deadline);
+        self.rank_lead_ins(map, &mut distance, &mut leads, &budget);
+        // The cheapest lead-in first; the next only when the search proves no path from it.
+        let mut attempts: Vec<Option<LeadIn>> = if leads.is_empty() {
+            vec![None]
+        } else {
+            leads.into_iter().map(Some).collect()
+        };
+        attempts.reverse();
+        let (searched, lead, search_request) = loop {
+            let attempt = attempts.pop().flatten();
+            let next = match &attempt {
+                Some(l) => request.clone().starting_at(
+                    l.end(),
+                    MotionState {
+                        speed: request.start_state.speed,
+                        curvature: l.target,
+                    },
+                ),
+                None => request.clone(),
+            };
+            let deadline = aim_search(map, &mut distance, &next, &budget);
+            let searched = self.search(&checker, &mut distance, &next, &budget, deadline);
+            let proven = matches!(searched, Err(PlanError::NoValidPath { .. }));
+            if !proven || attempts.is_empty() {
+                break (searched, attempt, next);
+            }
+        };
         if let Some(shared) = cached {
             give_back(&shared, distance);
         }
         let searched = searched?;
         stages.search = StageReport::since(began, true);
-        let segments = self.post_process(searched.raw, &checker, &request, &budget, &mut stages)?;
+        let mut segments = self.post_process(
+            searched.raw,
+            &checker,
+            &search_request,
+            &budget,
+            &mut stages,
+        )?;
+        if let Some(lead) = lead {
+            segments.splice(0..0, lead.segments);
+        }
         Ok(self.assemble(
             map,
             &exact,

@@ -40,7 +40,7 @@ pub(crate) fn shortcut(
         let mut changed = false;
         let mut i = 0usize;
         while i + 1 < segs.len() && tries < attempts {
-            let before = Arrival::REST.after(&segs[..i]);
+            let before = shot.arrival.after(&segs[..i]);
             let mut span = segs.len() - i;
             let mut replaced = false;
             while span >= 2 && tries < attempts {
@@ -91,6 +91,8 @@ pub(crate) fn shortcut(
 /// What picking a shot needs: the map, the turning radius (m), the mode, the prices and
 /// when to give up.
 pub(crate) struct ShotContext<'a> {
+    /// How the path arrives at its start.
+    pub arrival: Arrival,
     pub checker: &'a CollisionChecker,
     pub radius: f64,
     pub mode: PlanMode,

@@ -40,7 +40,7 @@ pub(crate) fn relax_joints(
     'passes: for _ in 0..PASSES {
         let mut moved = false;
         // How the path arrives at the start of pieces[m - 1].
-        let mut before = Arrival::REST;
+        let mut before = ctx.arrival;
         for m in 1..pieces.len() {
             if late() {
                 complete = false;
@@ -133,6 +133,7 @@ mod tests {
         let costs = Costs::default();
         let model = CostModel::new(&costs, &checker);
         let ctx = ShotContext {
+            arrival: Arrival::REST,
             checker: &checker,
             radius: 0.45,
             mode: PlanMode::Forward,

@@ -2,6 +2,7 @@
 
 use super::error::{ConfigError, RequestError, MAX_LATTICE_CELLS, MAX_SAFETY_MARGIN};
 use crate::geometry::Pose2;
+use crate::path::MotionState;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -232,6 +233,11 @@ pub struct PlanRequest {
     /// When set, the search stores its expansion count here every 64 expansions, for
     /// progress reports from another thread.
     pub progress: Option<Arc<AtomicU64>>,
+    /// How the vehicle moves at `start` (default at rest): its signed speed along the path
+    /// (m/s) and the curvature it is on (1/m), with `start.yaw` its direction of travel (the
+    /// path heading). A plan from a moving state begins by continuing that motion until the
+    /// vehicle could stop (see `plan/lead_in.rs`), and its profile starts at that speed.
+    pub start_state: MotionState,
     /// Clearance to keep from every obstacle along the path (m, >= 0): the footprint is
     /// grown by this much on every side for the search and its checks. It is reduced to the
     /// clearance the start and goal poses have, so a robot already closer than this can still
@@ -252,8 +258,17 @@ impl PlanRequest {
             max_expansions: 2_000_000,
             cancel: None,
             progress: None,
+            start_state: MotionState::REST,
             safety_margin: 0.0,
         }
+    }
+
+    /// The same request from `start` in `arriving`: where the search begins after a lead-in,
+    /// which it treats as rest except in the costs (see `cost::Arrival::moving`).
+    pub(crate) fn starting_at(mut self, start: Pose2, arriving: MotionState) -> Self {
+        self.start = start;
+        self.start_state = arriving;
+        self
     }
 
     /// The same request in `mode`.
@@ -300,6 +315,20 @@ impl PlanRequest {
             return Err(RequestError::YawTolerance { value });
         }
         self.costs.validate()?;
+        let state = self.start_state;
+        let refuse = |reason| {
+            Err(RequestError::StartState {
+                speed: state.speed,
+                curvature: state.curvature,
+                reason,
+            })
+        };
+        if !(state.speed.is_finite() && state.curvature.is_finite()) {
+            return refuse("speed and curvature must be finite");
+        }
+        if state.speed < 0.0 && !self.mode.allows_reverse() {
+            return refuse("a negative speed is reversing, which forward mode does not allow");
+        }
         let m = self.safety_margin;
         if !(m.is_finite() && (0.0..=MAX_SAFETY_MARGIN).contains(&m)) {
             return Err(RequestError::SafetyMargin { value: m });

@@ -50,7 +50,7 @@ pub struct PlanStats {
 }
 
 /// A collision-free path from start to goal.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct PlanResult {
     /// Maximal segments of constant command, in order.
     pub segments: Vec<Segment>,

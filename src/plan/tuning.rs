@@ -79,6 +79,15 @@ pub struct Tuning {
     /// fraction of the tolerance from the goal).
     pub goal_slack: f64,
 
+    // Starting in motion.
+    /// The share of the sprocket acceleration limit a lead-in's clothoid may use to change
+    /// curvature, and the same share to brake while it does (dimensionless): the two add to
+    /// 0.8, within the profile's default 10 % reserve, so the profile can always follow it.
+    pub lead_in_share: f64,
+    /// Length added to a lead-in beyond its stopping distance (m): room for the profile's
+    /// curvature window where the search's path joins it.
+    pub lead_in_slack: f64,
+
     // The budget.
     /// The result's reserve: a fixed part (s) ...
     pub reserve_fixed: f64,
@@ -113,6 +122,8 @@ impl Tuning {
         turn_cost_slack: 0.03,
         turn_clearance_give: 0.01,
         goal_slack: 0.25,
+        lead_in_share: 0.4,
+        lead_in_slack: 0.2,
         reserve_fixed: 0.3e-3,
         reserve_per_metre: 4e-6,
         search_reserve_cap: 0.1,
@@ -147,6 +158,8 @@ mod tests {
         assert!(t.min_piece > 0.0 && 2.0 * t.min_piece <= t.last_window);
         // Curvature the smoother leaves (above the kind tolerance) has a turn direction.
         assert!(t.sign_deadband <= t.kind_tolerance);
+        // A lead-in's bending and braking together stay within the profile's default reserve.
+        assert!(t.lead_in_share > 0.0 && 2.0 * t.lead_in_share <= 0.9);
         // The result's reserve is a share of the budget.
         assert!(t.search_reserve_cap > 0.0 && t.search_reserve_cap < 1.0);
     }

@@ -25,10 +25,10 @@ pub(crate) mod trajectory;
 pub use command::{body_to_sprockets, saturate};
 pub use sprocket::{SprocketProfile, SprocketSample};
 pub use stop::Stop;
-pub use trajectory::{Reference, Trajectory};
+pub use trajectory::{Reference, Trajectory, TrajectoryState};
 
 use crate::model::{ModelError, TurningModel, Vehicle};
-use crate::path::Path;
+use crate::path::{MotionState, Path};
 use std::sync::Arc;
 use thiserror::Error;
 use timing::Limits;
@@ -43,6 +43,16 @@ pub const MAX_SAMPLE_PERIOD: f64 = 10.0;
 /// default 20 ms period that is 33 minutes of driving, at the shortest period the service
 /// takes (1 ms) 100 s.
 pub const DEFAULT_MAX_SAMPLES: usize = 100_000;
+
+/// Longest spacing (s) at which the feed-forward is checked against the limits.
+const FEED_FORWARD_STEP: f64 = 0.01;
+
+/// Relative excess of a limit the feed-forward check lets pass (and the margin a run is
+/// scaled below it by).
+const FEED_FORWARD_TOLERANCE: f64 = 2e-3;
+
+/// Timing passes at most: the first, and re-timings of runs whose feed-forward passed a limit.
+const FEED_FORWARD_PASSES: usize = 4;
 
 /// Profile settings. Defaults: 10 % reserve, no lateral limit, 2 cm grid, 0.2 m curvature
 /// averaging window, 20 ms samples, at most [`DEFAULT_MAX_SAMPLES`] samples.
@@ -178,6 +188,28 @@ pub enum ProfileError {
         /// What was running: `timing` or `sampling`.
         stage: &'static str,
     },
+    /// The start state does not continue the path (see [`Profiler::trajectory_from`]).
+    #[error("cannot start at {speed} m/s on curvature {curvature} 1/m: {reason}")]
+    Start {
+        /// Signed start speed (m/s).
+        speed: f64,
+        /// Start curvature (1/m).
+        curvature: f64,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The first run is too short to stop on from the start speed within the sprocket
+    /// limits (less the reserve).
+    #[error(
+        "cannot stop from {speed:.3} m/s within the first run's {length:.3} m at the sprocket \
+         limits"
+    )]
+    CannotStop {
+        /// Start speed (m/s).
+        speed: f64,
+        /// Length of the first run (m).
+        length: f64,
+    },
     /// The time-optimal speed is zero somewhere inside a run (should not happen).
     #[error("the speed profile stalls {at:.4} m into a run")]
     Stalled {
@@ -235,6 +267,21 @@ impl Profiler {
     /// [`Self::trajectory`], stopping with an error at `stop`'s deadline or cancel flag
     /// (checked between runs of the path).
     pub fn trajectory_until(&self, path: &Path, stop: &Stop) -> Result<Trajectory, ProfileError> {
+        self.trajectory_from(path, MotionState::REST, stop)
+    }
+
+    /// The time-optimal trajectory along `path` entered in motion: at `start.speed` (m/s,
+    /// signed) on `start.curvature` (1/m) at `t = 0`, then as [`Self::trajectory_until`]. The
+    /// path must begin with a drive in the start's direction at the start's curvature, long
+    /// enough to stop on within the sprocket limits less the reserve
+    /// ([`ProfileError::Start`], [`ProfileError::CannotStop`] otherwise); a start faster
+    /// than the reserve allows brakes at the limit until it is within it.
+    pub fn trajectory_from(
+        &self,
+        path: &Path,
+        start: MotionState,
+        stop: &Stop,
+    ) -> Result<Trajectory, ProfileError> {
         let keep = 1.0 - self.config.reserve;
         let limits = Limits {
             sprocket_speed: keep * self.vehicle.max_sprocket_speed,
@@ -243,8 +290,47 @@ impl Profiler {
             curvature_window: self.config.curvature_window,
             grid_step: self.config.grid_step,
         };
-        let pieces = timing::time_path(path, &self.model, &limits, stop)?;
-        Ok(Trajectory::new(path.clone(), pieces, self.model.clone()))
+        // The feed-forward adds the side slip's rate to the time law's commands; a run where
+        // that passes a limit is timed again within limits scaled down by the excess.
+        let step = self.config.sample_period.min(FEED_FORWARD_STEP);
+        let mut scales: Vec<(f64, f64)> = Vec::new();
+        let mut pass = 0;
+        loop {
+            let pieces = timing::time_path(path, &self.model, &limits, stop, start, &scales)?;
+            let trajectory = Trajectory::new(path.clone(), pieces, self.model.clone());
+            pass += 1;
+            if pass == FEED_FORWARD_PASSES {
+                return Ok(trajectory);
+            }
+            let peaks = trajectory.feed_forward_peaks(step);
+            scales.resize(peaks.len(), (1.0, 1.0));
+            // A start faster than the reserve allows may stay above it while it brakes.
+            let entry = start.speed.abs()
+                * self
+                    .model
+                    .inverse(start.curvature, 1.0)
+                    .map_or(0.0, |s| s.max_abs());
+            let mut again = false;
+            for (i, (&(speed, accel), scale)) in peaks.iter().zip(scales.iter_mut()).enumerate() {
+                let speed_limit = if i == 0 {
+                    limits.sprocket_speed.max(entry)
+                } else {
+                    limits.sprocket_speed
+                };
+                if speed > speed_limit * (1.0 + FEED_FORWARD_TOLERANCE) {
+                    scale.0 *= (speed_limit / speed) * (1.0 - FEED_FORWARD_TOLERANCE);
+                    again = true;
+                }
+                if accel > limits.sprocket_accel * (1.0 + FEED_FORWARD_TOLERANCE) {
+                    scale.1 *= (limits.sprocket_accel / accel) * (1.0 - FEED_FORWARD_TOLERANCE);
+                    again = true;
+                }
+            }
+            if !again {
+                return Ok(trajectory);
+            }
+            stop.check("timing")?;
+        }
     }
 
     /// The sprocket-speed profile of `trajectory`, sampled every `sample_period`, with torques

@@ -36,7 +36,7 @@ use super::stop::Stop;
 use super::topp::{self, HalfPlane, ToppProblem};
 use super::ProfileError;
 use crate::model::{SprocketSpeeds, TurningModel};
-use crate::path::{Direction, Path, Shape};
+use crate::path::{Direction, MotionState, Path, Shape};
 
 /// Squared-speed grid of one drive run.
 #[derive(Debug, Clone)]
@@ -131,22 +131,45 @@ pub(crate) struct Limits {
     pub grid_step: f64,
 }
 
-/// Splits `path` into runs and times each one.
+/// What one piece's sprocket limits are scaled by: `(speed, acceleration)`, each in
+/// `(0, 1]` (1 for a piece not listed).
+pub(crate) type Scales = [(f64, f64)];
+
+/// Splits `path` into runs and times each one, the first from `start` (at rest, or in
+/// motion along the path's first drive), piece `i` within `limits` scaled by `scales[i]`.
 pub(crate) fn time_path(
     path: &Path,
     model: &TurningModel,
     limits: &Limits,
     stop: &Stop,
+    start: MotionState,
+    scales: &Scales,
 ) -> Result<Vec<Piece>, ProfileError> {
+    check_start(path, model, start)?;
     let mut pieces = Vec::new();
     let mut current: Vec<usize> = Vec::new();
     let mut current_dir = Direction::Forward;
+    // The squared speed the next run starts at: the start's for the first, rest after.
+    let mut entry = start.speed * start.speed;
+    let scaled = |piece: usize| {
+        let (speed, accel) = scales.get(piece).copied().unwrap_or((1.0, 1.0));
+        Limits {
+            sprocket_speed: speed * limits.sprocket_speed,
+            sprocket_accel: accel * limits.sprocket_accel,
+            ..*limits
+        }
+    };
+    let run = |segs: &[usize], entry: &mut f64, piece: usize| {
+        let timed = time_run(path, segs, model, &scaled(piece), *entry);
+        *entry = 0.0;
+        timed.map(Piece::Drive)
+    };
     for (k, seg) in path.segments().iter().enumerate() {
         match seg.shape {
             Shape::Drive { direction, .. } => {
                 if !current.is_empty() && direction != current_dir {
                     stop.check("timing")?;
-                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    pieces.push(run(&current, &mut entry, pieces.len())?);
                     current.clear();
                 }
                 current_dir = direction;
@@ -155,7 +178,7 @@ pub(crate) fn time_path(
             Shape::Pivot { angle } => {
                 stop.check("timing")?;
                 if !current.is_empty() {
-                    pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+                    pieces.push(run(&current, &mut entry, pieces.len())?);
                     current.clear();
                 }
                 pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits)?));
@@ -164,9 +187,47 @@ pub(crate) fn time_path(
     }
     if !current.is_empty() {
         stop.check("timing")?;
-        pieces.push(Piece::Drive(time_run(path, &current, model, limits)?));
+        pieces.push(run(&current, &mut entry, pieces.len())?);
     }
     Ok(pieces)
+}
+
+/// A start in motion must continue the path's first shape: a drive in the start's
+/// direction, at its curvature, at a speed the tracks can drive there.
+fn check_start(path: &Path, model: &TurningModel, start: MotionState) -> Result<(), ProfileError> {
+    if !(start.speed.is_finite() && start.curvature.is_finite()) {
+        return Err(ProfileError::Start {
+            speed: start.speed,
+            curvature: start.curvature,
+            reason: "speed and curvature must be finite",
+        });
+    }
+    let Some(direction) = start.direction() else {
+        return Ok(());
+    };
+    let refuse = |reason| {
+        Err(ProfileError::Start {
+            speed: start.speed,
+            curvature: start.curvature,
+            reason,
+        })
+    };
+    let Some(first) = path.segments().first() else {
+        return refuse("the path is empty");
+    };
+    match first.shape {
+        Shape::Pivot { .. } => refuse("the path begins with a pivot"),
+        Shape::Drive { direction: d, .. } if d != direction => {
+            refuse("the path's first drive goes the other way")
+        }
+        Shape::Drive { curvature, .. } if (curvature - start.curvature).abs() > 1e-6 => {
+            refuse("the path's first drive begins at another curvature")
+        }
+        Shape::Drive { .. } => match model.inverse(start.curvature, start.speed) {
+            Ok(s) if s.max_abs() <= model.max_sprocket_speed() * (1.0 + 1e-9) => Ok(()),
+            _ => refuse("the tracks cannot drive that curvature at that speed"),
+        },
+    }
 }
 
 /// Yaw rate and yaw acceleration limits of a pivot, from the same sprocket limits.
@@ -283,12 +344,20 @@ impl RunCurvature {
     /// The followed curvature: the planned one averaged over `[s - h, s + h]`,
     /// `h = min(width, L) / 2`, on the reflected extension. The moving average of `psi` then
     /// equals `psi` at both run ends, so the followed curve turns by exactly the planned
-    /// heading change.
-    fn followed(&self, s: f64, width: f64) -> f64 {
+    /// heading change. A run entered in motion (`moving`) must begin at the curvature the
+    /// vehicle is on, so there the window narrows to `h <= s`: the followed curvature starts
+    /// at the planned one (a lead-in's clothoid, linear in `s`, is followed exactly).
+    fn followed(&self, s: f64, width: f64, moving: bool) -> f64 {
         if width <= 0.0 {
             return self.planned(s);
         }
-        let h = 0.5 * width.min(self.length());
+        let mut h = 0.5 * width.min(self.length());
+        if moving {
+            h = h.min(s);
+            if h <= 0.0 {
+                return self.planned(s);
+            }
+        }
         (self.heading(s + h) - self.heading(s - h)) / (2.0 * h)
     }
 
@@ -320,12 +389,14 @@ fn gains(model: &TurningModel, kappa: f64, dir: f64, v: f64) -> Result<(f64, f64
     Ok((s.left / v, s.right / v))
 }
 
-/// TOPP-RA over one run; the physics table gets a second pass at the first pass's speeds.
+/// TOPP-RA over one run from squared speed `entry` (m²/s², 0 at rest) to rest; the physics
+/// table gets a second pass at the first pass's speeds.
 fn time_run(
     path: &Path,
     segs: &[usize],
     model: &TurningModel,
     limits: &Limits,
+    entry: f64,
 ) -> Result<DriveRun, ProfileError> {
     let direction = match path.segments()[segs[0]].shape {
         Shape::Drive { direction, .. } => direction,
@@ -341,21 +412,33 @@ fn time_run(
     } else {
         limits.curvature_window
     };
+    let moving = entry > 0.0;
     let s = curve.grid(width, limits.grid_step);
-    let kappa: Vec<f64> = s.iter().map(|&x| curve.followed(x, width)).collect();
+    let kappa: Vec<f64> = s
+        .iter()
+        .map(|&x| curve.followed(x, width, moving))
+        .collect();
     let probe = 0.1;
     let mut g: Vec<(f64, f64)> = kappa
         .iter()
         .map(|&k| gains(model, k, dir, probe))
         .collect::<Result<_, _>>()?;
-    let mut u = topp::solve(&problem(&s, &kappa, &g, limits));
+    let solve = |g: &[(f64, f64)]| {
+        topp::solve_from(&problem(&s, &kappa, g, limits, entry), entry).ok_or(
+            ProfileError::CannotStop {
+                speed: entry.sqrt(),
+                length: curve.length(),
+            },
+        )
+    };
+    let mut u = solve(&g)?;
     if matches!(model, TurningModel::Physics(_)) {
         for ((gi, &k), &ui) in g.iter_mut().zip(&kappa).zip(&u) {
             if let Ok(better) = gains(model, k, dir, ui.sqrt().max(probe)) {
                 *gi = better;
             }
         }
-        u = topp::solve(&problem(&s, &kappa, &g, limits));
+        u = solve(&g)?;
     }
     let mut t = Vec::with_capacity(s.len());
     t.push(0.0);
@@ -393,24 +476,31 @@ fn time_run(
     })
 }
 
-/// The TOPP-RA problem of a run's grid.
-fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits) -> ToppProblem {
+/// The TOPP-RA problem of a run's grid, entered at squared speed `entry` (m²/s²). A start
+/// faster than the reserve allows (the controller was using it) may stay above the speed
+/// bound while it brakes at the acceleration limit: the bound is raised to
+/// `entry - 2 int a_max ds`, `a_max = A' / max |g_j|`, until that falls below it.
+fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits, entry: f64) -> ToppProblem {
     let n = s.len();
     let w = limits.sprocket_speed;
     let acc = limits.sprocket_accel;
+    let gmax = |i: usize| g[i].0.abs().max(g[i].1.abs());
+    let mut braking = entry;
     let mut u_max: Vec<f64> = (0..n)
         .map(|i| {
-            let gmax = g[i].0.abs().max(g[i].1.abs());
-            let mut m = (w / gmax).powi(2);
+            if i > 0 {
+                braking -= 2.0 * acc / gmax(i - 1).max(gmax(i)) * (s[i] - s[i - 1]);
+            }
+            let mut m = (w / gmax(i)).powi(2);
             if let Some(lat) = limits.lateral_accel {
                 if kappa[i] != 0.0 {
                     m = m.min(lat / kappa[i].abs());
                 }
             }
-            m
+            m.max(braking)
         })
         .collect();
-    u_max[0] = 0.0;
+    u_max[0] = entry;
     u_max[n - 1] = 0.0;
     let mut problem = ToppProblem::new(u_max);
     for i in 0..n - 1 {

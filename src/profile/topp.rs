@@ -11,7 +11,8 @@
 //!    reachable, are intervals; `K_N = {0}` and `K_i` is the projection onto `u_i` of the
 //!    interval's half-planes intersected with `u_{i+1} in K_{i+1}`, computed exactly by
 //!    Fourier–Motzkin elimination of `u_{i+1}`.
-//! 2. Forward pass: from `u_0 = 0`, take the largest `u_{i+1} in K_{i+1}` the interval allows.
+//! 2. Forward pass: from `u_0 = 0` (or the start's `u_0` when the path begins in motion, which
+//!    must lie in `K_0`), take the largest `u_{i+1} in K_{i+1}` the interval allows.
 //!
 //! The greedy forward pass over controllable sets is time-optimal for the discretised problem
 //! (tested against a brute-force dynamic programme in `tests/profile_topp.rs`). `u = 0` is
@@ -136,9 +137,17 @@ fn restrict(lo: &mut f64, hi: &mut f64, a: f64, b: f64) {
 
 /// Solves the problem: `u_i` at every grid point, rest (`u = 0`) at both ends.
 pub fn solve(problem: &ToppProblem) -> Vec<f64> {
+    solve_from(problem, 0.0).unwrap_or_else(|| vec![0.0; problem.u_max.len()])
+}
+
+/// Solves the problem from the squared speed `u0` (m²/s²) at the first point to rest at the
+/// last: `None` when rest at the end is not reachable from `u0` (`u0` is outside the first
+/// controllable set, e.g. the path is shorter than the stopping distance), or when `u0`
+/// exceeds the first point's bound.
+pub fn solve_from(problem: &ToppProblem, u0: f64) -> Option<Vec<f64>> {
     let n = problem.u_max.len();
     if n == 0 {
-        return Vec::new();
+        return Some(Vec::new());
     }
     // Backward pass: controllable sets.
     let mut sets = vec![(0.0, 0.0); n];
@@ -147,15 +156,19 @@ pub fn solve(problem: &ToppProblem) -> Vec<f64> {
         let (a, b) = controllable(problem.interval(i), problem.u_max[i].max(0.0), lo, hi);
         sets[i] = if b >= a { (a.max(0.0), b) } else { (0.0, 0.0) };
     }
+    if u0 > sets[0].1 * (1.0 + SLACK) + SLACK {
+        return None;
+    }
     // Forward pass: greedy largest reachable.
     let mut u = vec![0.0; n];
+    u[0] = u0.max(0.0);
     for i in 0..n - 1 {
         let (lo, hi) = sets[i + 1];
         u[i + 1] = best_next(problem.interval(i), u[i], lo, hi)
             .unwrap_or(lo)
             .clamp(0.0, hi.max(0.0));
     }
-    u
+    Some(u)
 }
 
 /// Travel time (s) over grid spacing `ds` (m) for squared speeds `u` (m²/s²): the sum of
@@ -191,6 +204,22 @@ mod tests {
         let u = solve(&p);
         let t = duration(&[0.01; 200], &u);
         assert!((t - 4.0).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn moving_start_brakes_like_the_closed_form() {
+        // From 1 m/s at 0.5 m/s² the stopping distance is v² / 2a = 1 m, taking v / a = 2 s.
+        let p = straight(100, 0.01, 0.5, 1.0);
+        let u = solve_from(&p, 1.0).expect("exactly the stopping distance");
+        assert_eq!(u[0], 1.0);
+        let t = duration(&[0.01; 100], &u);
+        assert!((t - 2.0).abs() < 1e-6, "{t}");
+        // A hair faster cannot stop within the metre.
+        assert!(solve_from(&p, 1.01).is_none());
+        // On 2 m it brakes as late as it may: 1 m at speed then 1 m braking, 1 + 2 = 3 s.
+        let p = straight(200, 0.01, 0.5, 1.0);
+        let t = duration(&[0.01; 200], &solve_from(&p, 1.0).unwrap());
+        assert!((t - 3.0).abs() < 1e-6, "{t}");
     }
 
     #[test]

@@ -21,7 +21,9 @@
 //! right total; the lag costs a few millimetres of lateral offset. The average is faded in
 //! and out over `h` from each end of a drive by a smoothstep, so at rest (start, end, cusps,
 //! pivots) the slip and its rate are zero: the reference heading is the planned pose and the
-//! commands are exactly zero there, and they grow without a jump. `alpha` is computed once
+//! commands are exactly zero there, and they grow without a jump. A trajectory that starts in
+//! motion already has its slip: there the average is not faded in, and the slip before `t = 0`
+//! is taken as the first grid point's. `alpha` is computed once
 //! per TOPP grid point and interpolated linearly in time (with its running integral), so a
 //! reference costs a few binary searches.
 
@@ -29,9 +31,12 @@ use super::body_to_sprockets;
 use super::timing::{DriveRun, Piece, PivotRun};
 use crate::geometry::{wrap_angle, Pose2};
 use crate::model::{ModelError, SprocketSpeeds, TurningModel};
-use crate::path::{Direction, Path};
+use crate::path::{Direction, MotionState, Path};
 use serde::Serialize;
 use std::sync::Arc;
+
+/// Path speeds below this (m/s) are rest in [`Trajectory::state_at`].
+const STANDSTILL: f64 = 1e-6;
 
 /// Half-width `h` of the side-slip moving average (s).
 const SLIP_WINDOW: f64 = 0.5;
@@ -63,6 +68,21 @@ pub struct Reference {
     /// Side-slip angle between path tangent and reference heading (rad): the model's steady
     /// `alpha`, averaged over 1 s and faded to zero at rest (see the module notes).
     pub side_slip: f64,
+}
+
+/// The vehicle on its trajectory at one instant ([`Trajectory::state_at`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrajectoryState {
+    /// Time from the trajectory start (s).
+    pub t: f64,
+    /// Pose on the path, with the path heading (m, m, rad).
+    pub pose: Pose2,
+    /// Signed speed along the path (m/s) and the curvature followed (1/m; 0 at rest).
+    pub motion: MotionState,
+    /// Index of the path segment.
+    pub segment: usize,
+    /// Distance travelled along the path from its start (m).
+    pub travelled: f64,
 }
 
 /// Path kinematics at one instant, before side slip.
@@ -138,11 +158,17 @@ impl SlipTable {
         table
     }
 
-    /// `(alpha, d alpha / dt, int_0^t alpha)` at `t`; zero outside the table.
+    /// `(alpha, d alpha / dt, int_0^t alpha)` at `t`; before the table its first value (the
+    /// slip the vehicle already has when the trajectory starts in motion, else zero), after
+    /// it its last.
     fn at(&self, t: f64) -> (f64, f64, f64) {
         let n = self.t.len();
-        if n < 2 || t <= self.t[0] {
+        if n < 2 {
             return (0.0, 0.0, 0.0);
+        }
+        if t <= self.t[0] {
+            let a = self.alpha[0];
+            return (a, 0.0, a * (t - self.t[0]));
         }
         if t >= self.t[n - 1] {
             let a = self.alpha[n - 1];
@@ -208,9 +234,13 @@ impl Trajectory {
         let (a0, d_alpha, dd_alpha) = self.side_slip(t);
         let dir = k.direction.map_or(0.0, Direction::sign);
         let cos = a0.cos();
-        // At a piece's ends the vehicle stands: no speed and no yaw rate, not round-off.
+        // At a piece's ends the vehicle stands (unless the trajectory starts in motion): no
+        // speed and no yaw rate, not round-off.
         let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
-        let moving = t > self.starts[i] && t < self.starts[i] + self.pieces[i].duration();
+        let entered_moving =
+            t <= self.starts[i] && matches!(&self.pieces[i], Piece::Drive(run) if run.u[0] > 0.0);
+        let moving = (t > self.starts[i] && t < self.starts[i] + self.pieces[i].duration())
+            || entered_moving;
         let (v, w) = if moving {
             (dir * k.speed * cos, k.yaw_rate + d_alpha)
         } else {
@@ -231,11 +261,66 @@ impl Trajectory {
         }
     }
 
+    /// Where the vehicle is and how it moves along the path at `t` (s, clamped to
+    /// `[0, duration]`): what a replan from this trajectory at `t` starts from (see
+    /// [`crate::plan::PlanRequest::start_state`]). The pose is on the path with the path
+    /// heading (the body heading less the side slip).
+    pub fn state_at(&self, t: f64) -> TrajectoryState {
+        let t = t.clamp(0.0, self.duration);
+        let k = self.kinematics(t);
+        let dir = k.direction.map_or(0.0, Direction::sign);
+        // Round-off at the end of a braking law is rest, not motion.
+        let moving = k.speed > STANDSTILL;
+        TrajectoryState {
+            t,
+            pose: k.pose,
+            motion: MotionState {
+                speed: if moving { dir * k.speed } else { 0.0 },
+                curvature: if moving { k.kappa } else { 0.0 },
+            },
+            segment: k.segment,
+            travelled: k.travelled,
+        }
+    }
+
     /// Feed-forward sprocket speeds at `t`: the inverse turning model of the reference's
     /// `(v, w)` (rad/s). Errors only if the model's numerical inverse fails.
     pub fn sprockets(&self, t: f64) -> Result<SprocketSpeeds, ModelError> {
         let r = self.reference(t);
         self.sprockets_of(&r)
+    }
+
+    /// Per piece, the largest feed-forward sprocket speed (rad/s) and the largest change of
+    /// one between instants `step` (s) apart, per second (rad/s²), sampled from each piece's
+    /// start; `(0, 0)` for a pivot, whose time law is exact. What [`crate::Profiler`] checks
+    /// the side slip's rate against.
+    pub(crate) fn feed_forward_peaks(&self, step: f64) -> Vec<(f64, f64)> {
+        self.pieces
+            .iter()
+            .zip(&self.starts)
+            .map(|(piece, &t0)| {
+                if !matches!(piece, Piece::Drive(_)) {
+                    return (0.0, 0.0);
+                }
+                let t1 = t0 + piece.duration();
+                let n = ((t1 - t0) / step).ceil().max(1.0) as usize;
+                let (mut speed, mut accel) = (0.0_f64, 0.0_f64);
+                let mut prev: Option<(f64, SprocketSpeeds)> = None;
+                for k in 0..=n {
+                    let t = (t0 + k as f64 * step).min(t1);
+                    let Ok(s) = self.sprockets(t) else {
+                        continue;
+                    };
+                    speed = speed.max(s.max_abs());
+                    if let Some((tp, p)) = prev.filter(|(tp, _)| t - tp > 1e-9) {
+                        let change = (s.left - p.left).abs().max((s.right - p.right).abs());
+                        accel = accel.max(change / (t - tp));
+                    }
+                    prev = Some((t, s));
+                }
+                (speed, accel)
+            })
+            .collect()
     }
 
     /// Feed-forward sprocket speeds for a reference already evaluated (rad/s).
@@ -262,7 +347,10 @@ impl Trajectory {
             return (0.0, 0.0, 0.0);
         }
         let (t0, t1) = (self.starts[i], self.starts[i] + self.pieces[i].duration());
-        if t <= t0 || t >= t1 {
+        // A trajectory entered in motion already has its slip: no fade in at its start.
+        let entered_moving =
+            t0 <= 0.0 && matches!(&self.pieces[i], Piece::Drive(run) if run.u[0] > 0.0);
+        if t >= t1 || (t <= t0 && !entered_moving) {
             return (0.0, 0.0, 0.0);
         }
         let h = SLIP_WINDOW;
@@ -275,10 +363,14 @@ impl Trajectory {
             let x = x.clamp(0.0, 1.0);
             (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x), 6.0 - 12.0 * x)
         };
-        let (s0, d0, dd0) = step((t - t0) / h);
+        let (s0, d0, dd0) = if entered_moving {
+            (1.0, 0.0, 0.0)
+        } else {
+            step((t - t0) / h)
+        };
         let (s1, d1, dd1) = step((t1 - t) / h);
         let inside = |x: f64| (0.0..1.0).contains(&x);
-        let (d0, dd0) = if inside((t - t0) / h) {
+        let (d0, dd0) = if inside((t - t0) / h) && !entered_moving {
             (d0 / h, dd0 / (h * h))
         } else {
             (0.0, 0.0)

@@ -9,8 +9,10 @@ use super::state::{MapEntry, VehicleRecord};
 use super::status::FieldViolation;
 use crate::geometry::{Point2, Pose2};
 use crate::map::{Cell, OccupancyGrid};
-use crate::model::{FitCoefficients, FitReport, ModelKind, SteadyTurn, Vehicle, VehicleError};
-use crate::path::Direction;
+use crate::model::{
+    FitCoefficients, FitReport, ModelKind, SprocketSpeeds, SteadyTurn, Vehicle, VehicleError,
+};
+use crate::path::{Direction, MotionState};
 use crate::plan::{
     GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, Segment, SegmentKind, StageOutcome,
 };
@@ -55,6 +57,9 @@ pub struct PlanInput {
     pub profile_period: Option<f64>,
     /// Add the plan as a VDA 5050 order.
     pub vda5050_order: bool,
+    /// Sprocket speeds the start state is given by, turned into a motion by the vehicle's
+    /// model (rad/s).
+    pub start_sprockets: Option<SprocketSpeeds>,
 }
 
 pub use crate::profile::{MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD};
@@ -326,6 +331,25 @@ pub fn plan_input(
             ));
         }
     }
+    let mut start_state = MotionState::REST;
+    let mut start_sprockets = None;
+    if let Some(st) = &r.start_state {
+        match &st.sprockets {
+            Some(s) if s.left.is_finite() && s.right.is_finite() => {
+                start_sprockets = Some(SprocketSpeeds::new(s.left, s.right));
+            }
+            Some(s) => out.push(FieldViolation::new(
+                "start_state.sprockets",
+                format!("must be finite rad/s, got ({}, {})", s.left, s.right),
+            )),
+            None => {
+                start_state = MotionState {
+                    speed: st.speed,
+                    curvature: st.curvature,
+                };
+            }
+        }
+    }
     let (vehicle, mode, model, budget) = match (vehicle, mode, model, budget) {
         (Ok(v), Ok(m), Ok(k), Ok(b)) if out.is_empty() => (v, m, k, b),
         _ => return Err(out),
@@ -334,7 +358,9 @@ pub fn plan_input(
     request.tolerance = tolerance;
     request.time_budget = budget;
     request.safety_margin = r.safety_margin;
+    request.start_state = start_state;
     Ok(PlanInput {
+        start_sprockets,
         request_id: r.request_id.clone(),
         map_id: r.map_id.clone(),
         map_version,
@@ -438,6 +464,7 @@ pub(crate) fn reference_msg(samples: &[Reference]) -> proto::TrackingReference {
                 pivot: r.direction.is_none(),
                 segment: r.segment as u32,
                 side_slip: r.side_slip,
+                path_speed: r.v / r.side_slip.cos(),
             })
             .collect(),
     }

@@ -15,6 +15,7 @@ use super::stream;
 use crate::export::{to_vda5050_order, OrderOptions};
 use crate::map::PointObstacles;
 use crate::model::{TurningModel, Vehicle};
+use crate::path::MotionState;
 use crate::pipeline::{plan_and_time, PipelineError, TimedPlan};
 use crate::plan::{PlanError, Planner};
 use crate::profile::{ProfileConfig, Profiler};
@@ -194,6 +195,14 @@ async fn execute(
         let (state, map, obstacles) = (state.clone(), bound.map.clone(), bound.obstacles.clone());
         let planner = planner.clone();
         let mut request = bound.input.request.clone();
+        if let Some(s) = bound.input.start_sprockets {
+            request.start_state = MotionState::from_sprockets(planner.model(), s).map_err(|e| {
+                status::invalid(&[FieldViolation::new(
+                    "start_state.sprockets",
+                    format!("the vehicle's turning model gives no motion to start from: {e}"),
+                )])
+            })?;
+        }
         move || {
             let queue_ms = received.elapsed().as_secs_f64() * 1e3;
             let mut deadline_cut = false;

@@ -93,7 +93,7 @@ pub(crate) fn from_plan_error(e: &PlanError, by_server: bool) -> Status {
         PlanError::StartOccupied { .. } | PlanError::GoalOccupied { .. } => {
             Code::FailedPrecondition
         }
-        PlanError::NoValidPath { .. } => Code::FailedPrecondition,
+        PlanError::NoValidPath { .. } | PlanError::CannotStop { .. } => Code::FailedPrecondition,
         PlanError::Timeout { .. } => Code::DeadlineExceeded,
         PlanError::Cancelled { .. } if by_server => Code::Unavailable,
         PlanError::Cancelled { .. } => Code::Cancelled,
@@ -157,6 +157,7 @@ fn request_field(e: &RequestError) -> String {
         RequestError::SafetyMargin { .. } => "safety_margin".into(),
         RequestError::ZeroTimeBudget => "time_budget".into(),
         RequestError::MapTooLarge { .. } => "map_id".into(),
+        RequestError::StartState { .. } => "start_state".into(),
         RequestError::Cost { .. } | RequestError::ZeroExpansions => e.field().unwrap_or_default(),
     }
 }

@@ -122,6 +122,13 @@ impl<'a> Recorder<'a> {
     }
 
     /// Distance from `p` to the path near `travelled` (m along the path).
+    /// Measures against `trajectory` from now on (a replan spliced in): its path for the
+    /// cross-track error, its end for the final errors.
+    pub(crate) fn follow(&mut self, trajectory: &Trajectory) {
+        self.path = trajectory.path().sample(0.01, 0.01);
+        self.goal = trajectory.path().end();
+    }
+
     fn cross_track(&self, p: Point2, travelled: f64) -> f64 {
         let lo = self
             .path

@@ -6,6 +6,8 @@
 //!   offset, measurement noise.
 //! - `metrics.rs` ([`SimReport`]): cross-track and heading errors, final pose error,
 //!   saturation, collisions.
+//! - `replan.rs` ([`simulate_replanning`]): obstacles that appear while the robot drives and
+//!   replans spliced in from the state it will be in, through a replanner the caller gives.
 //!
 //! The controller runs at the simulation rate (default 100 Hz, one RK4 step per period).
 //! After the trajectory ends the final reference is held for `settle` seconds (default 2 s),
@@ -15,10 +17,14 @@
 pub(crate) mod metrics;
 pub(crate) mod perturb;
 pub(crate) mod plant;
+pub(crate) mod replan;
 
 pub use metrics::{SimReport, SimSample};
 pub use perturb::{Noise, PerturbError, Perturbations};
 pub use plant::{Actuator, LoadedMwd, Plant, PlantState};
+pub use replan::{
+    outline_points, simulate_replanning, AppearingDisc, ReplanConfig, ReplanQuery, ReplanReport,
+};
 
 use crate::control::{ControlError, Controller, Gains, Variant};
 use crate::geometry::Pose2;

@@ -113,6 +113,7 @@ impl Planner {
     ) -> Result<Vec<Segment>, PlanError> {
         let model = CostModel::new(&request.costs, checker);
         let shot = |deadline| ShotContext {
+            arrival: crate::plan::hybrid::start_arrival(request),
             checker,
             radius: self.min_radius(),
             mode: request.mode,

@@ -1,0 +1,136 @@
+//! Plans that begin in motion: which lead-ins are free, and which the search starts from.
+
+use super::Planner;
+use crate::geometry::Pose2;
+use crate::map::{CollisionChecker, MapHandle};
+use crate::plan::budget::Budget;
+use crate::plan::error::{PlanError, RequestError};
+use crate::plan::lead_in::{candidates, LeadIn};
+use crate::plan::obstacle_heuristic::LazyDistance;
+use crate::plan::postprocess::assign_sprockets;
+use crate::plan::request::PlanRequest;
+use crate::plan::segment::Segment;
+use crate::plan::tuning::TUNING;
+
+/// Spacing of the poses that measure how far a blocked lead-in stays free (m).
+const FREE_STEP: f64 = 0.02;
+
+impl Planner {
+    /// The lead-ins from the request's moving start that the real footprint can drive, in
+    /// the candidates' order, with their sprocket commands; `CannotStop` when none is free.
+    pub(super) fn free_lead_ins(
+        &self,
+        exact: &CollisionChecker,
+        request: &PlanRequest,
+    ) -> Result<Vec<LeadIn>, PlanError> {
+        let state = request.start_state;
+        let drivable = self
+            .model
+            .inverse(state.curvature, state.speed)
+            .is_ok_and(|s| s.max_abs() <= self.model.max_sprocket_speed() * (1.0 + 1e-9));
+        if !drivable {
+            return Err(RequestError::StartState {
+                speed: state.speed,
+                curvature: state.curvature,
+                reason: "the tracks cannot drive that curvature at that speed",
+            }
+            .into());
+        }
+        let internal = |e: crate::model::ModelError| PlanError::Internal(e.into());
+        let all = candidates(
+            &self.model,
+            self.vehicle.max_sprocket_accel,
+            request.start,
+            state,
+        )
+        .map_err(internal)?;
+        let (free, blocked): (Vec<LeadIn>, Vec<LeadIn>) = all.into_iter().partition(|l| {
+            l.segments
+                .iter()
+                .all(|s| exact.motion_free(s.start, &s.shape))
+        });
+        if free.is_empty() {
+            let stopping_distance = blocked
+                .iter()
+                .map(LeadIn::length)
+                .fold(f64::INFINITY, f64::min);
+            let (best, free_distance) = blocked
+                .into_iter()
+                .map(|l| {
+                    let d = free_length(exact, &l.segments);
+                    (l, d)
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or((Vec::new(), 0.0), |(l, d)| (l.segments, d));
+            // The stopping path ends where the vehicle could stop, without the slack the
+            // search's start is given.
+            let mut stopping = best;
+            if let Some(last) = stopping.last_mut() {
+                let length = last.length() - TUNING.lead_in_slack;
+                if length > TUNING.min_piece {
+                    *last = Segment::transition(
+                        last.start,
+                        length,
+                        last.curvature(),
+                        last.curvature_end(),
+                        last.direction(),
+                    );
+                }
+            }
+            assign_sprockets(&mut stopping, &self.model).map_err(internal)?;
+            return Err(PlanError::CannotStop {
+                speed: state.speed,
+                stopping_distance,
+                free_distance,
+                stopping,
+            });
+        }
+        free.into_iter()
+            .map(|mut l| {
+                assign_sprockets(&mut l.segments, &self.model).map_err(internal)?;
+                Ok(l)
+            })
+            .collect()
+    }
+
+    /// Orders `leads` by their length plus the 2D goal distance from their end (m), cheapest
+    /// first: the field is what the search's heuristic reads.
+    pub(super) fn rank_lead_ins(
+        &self,
+        map: &MapHandle,
+        distance: &mut LazyDistance,
+        leads: &mut [LeadIn],
+        budget: &Budget,
+    ) {
+        let mut keyed: Vec<(f64, usize)> = leads
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let end = l.end().position();
+                distance.begin(map, end, budget.deadline());
+                (l.length() + distance.distance(end), i)
+            })
+            .collect();
+        keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let order: Vec<LeadIn> = keyed.iter().map(|&(_, i)| leads[i].clone()).collect();
+        leads.clone_from_slice(&order);
+    }
+}
+
+/// How far along `segments` (m) the footprint stays free, in steps of [`FREE_STEP`].
+fn free_length(checker: &CollisionChecker, segments: &[Segment]) -> f64 {
+    let mut travelled = 0.0;
+    for s in segments {
+        let length = s.length();
+        let steps = (length / FREE_STEP).ceil().max(1.0) as usize;
+        for k in 1..=steps {
+            let at = length * k as f64 / steps as f64;
+            let pose: Pose2 = s.shape.pose_at(s.start, at);
+            if !checker.pose_free(pose) {
+                return travelled + length * (k - 1) as f64 / steps as f64;
+            }
+        }
+        travelled += length;
+    }
+    travelled
+}
