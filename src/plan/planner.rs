@@ -5,7 +5,6 @@
 use super::analytic::{CurveDistanceTable, CurveKind, TableConfig};
 use super::budget::{Budget, StageReport, Stages};
 use super::error::{ConfigError, PlanError};
-use super::lead_in::LeadIn;
 use super::obstacle_heuristic::{CellPenalty, LazyDistance, PassableGrid};
 use super::primitives::arc_command;
 use super::primitives::PrimitiveSet;
@@ -296,32 +295,8 @@ impl Planner {
         let (cached, mut distance) = self.goal_field(map, overlay.as_ref(), &checker, &request)?;
         let began = Instant::now();
         self.rank_lead_ins(map, &mut distance, &mut leads, &budget);
-        // The cheapest lead-in first; the next only when the search proves no path from it.
-        let mut attempts: Vec<Option<LeadIn>> = if leads.is_empty() {
-            vec![None]
-        } else {
-            leads.into_iter().map(Some).collect()
-        };
-        attempts.reverse();
-        let (searched, lead, search_request) = loop {
-            let attempt = attempts.pop().flatten();
-            let next = match &attempt {
-                Some(l) => request.clone().starting_at(
-                    l.end(),
-                    MotionState {
-                        speed: request.start_state.speed,
-                        curvature: l.target,
-                    },
-                ),
-                None => request.clone(),
-            };
-            let deadline = aim_search(map, &mut distance, &next, &budget);
-            let searched = self.search(&checker, &mut distance, &next, &budget, deadline);
-            let proven = matches!(searched, Err(PlanError::NoValidPath { .. }));
-            if !proven || attempts.is_empty() {
-                break (searched, attempt, next);
-            }
-        };
+        let (searched, lead, search_request) =
+            self.search_after_lead_ins(map, &checker, &mut distance, &request, leads, &budget);
         if let Some(shared) = cached {
             give_back(&shared, distance);
         }

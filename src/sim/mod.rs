@@ -139,6 +139,16 @@ fn build_plant(vehicle: &Vehicle, p: &Perturbations, lag: f64, start: Pose2) -> 
     Plant::new(LoadedMwd::new(&real, p.com_x, p.com_y), actuator, state)
 }
 
+/// The pose the controller sees: the plant's, with seeded Gaussian noise of `level` (m and
+/// rad) on each coordinate.
+fn measure(s: &PlantState, level: f64, noise: &mut Noise) -> Pose2 {
+    Pose2::new(
+        s.x + level * noise.gaussian(),
+        s.y + level * noise.gaussian(),
+        s.yaw + level * noise.gaussian(),
+    )
+}
+
 /// Runs the backstepping controller along `trajectory` on the MWD plant of `vehicle`
 /// (perturbed as configured), checking the footprint on `collision` at every step if given.
 pub fn simulate(
@@ -165,12 +175,7 @@ pub fn simulate(
         let t = k as f64 * config.dt;
         let r = trajectory.reference(t);
         let s = plant.state;
-        let measured = Pose2::new(
-            s.x + p.noise * noise.gaussian(),
-            s.y + p.noise * noise.gaussian(),
-            s.yaw + p.noise * noise.gaussian(),
-        );
-        let cmd = controller.step(&r, measured, config.dt)?;
+        let cmd = controller.step(&r, measure(&s, p.noise, &mut noise), config.dt)?;
         rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
         if k < steps {
             plant.step(cmd.sprockets, config.dt);

@@ -13,7 +13,7 @@
 //! needs nothing of `plan`.
 
 use super::metrics::Recorder;
-use super::{build_plant, Noise, SimConfig, SimError, SimReport};
+use super::{build_plant, measure, Noise, SimConfig, SimError, SimReport};
 use crate::control::Controller;
 use crate::geometry::{Point2, Pose2};
 use crate::map::CollisionChecker;
@@ -143,6 +143,115 @@ fn blocked(
     }
 }
 
+impl ReplanConfig {
+    /// Checks every field, naming the first bad one.
+    fn validate(&self) -> Result<(), SimError> {
+        let bad = |field, value: f64, reason| {
+            Err(SimError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 1000.0) {
+            return bad("replan_hz", self.rate_hz, "must be in (0, 1000] Hz");
+        }
+        if !(self.min_latency.is_finite() && self.min_latency > 0.0) {
+            return bad("min_latency", self.min_latency, "must be positive (s)");
+        }
+        for d in &self.discs {
+            let timed = d.at.is_finite() && d.at >= 0.0;
+            let sized = d.radius.is_finite() && d.radius > 0.0;
+            if !(timed && sized && d.centre.x.is_finite() && d.centre.y.is_finite()) {
+                return bad(
+                    "obstacle",
+                    d.radius,
+                    "needs a time >= 0 s, a finite centre and a radius > 0 m",
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The trajectory being followed, the replan waiting to be spliced in, and what replanning
+/// did so far.
+struct Follower<'a> {
+    replan: &'a ReplanConfig,
+    footprint: (f64, f64),
+    trajectory: Trajectory,
+    /// Simulated time of the trajectory's `t = 0` (s).
+    t0: f64,
+    pending: Option<(f64, Trajectory)>,
+    latency: f64,
+    next_check: f64,
+    report: ReplanReport,
+}
+
+impl Follower<'_> {
+    /// Splices the pending plan in when its instant has come; true when it did.
+    fn splice(&mut self, t: f64) -> bool {
+        match self.pending.take() {
+            Some((at, next)) if t + 1e-9 >= at => {
+                (self.trajectory, self.t0) = (next, at);
+                self.report.spliced += 1;
+                true
+            }
+            other => {
+                self.pending = other;
+                false
+            }
+        }
+    }
+
+    /// At the check rate: replans when the trajectory meets a disc in `seen` or ends short of
+    /// the goal.
+    fn check(
+        &mut self,
+        t: f64,
+        seen: &[AppearingDisc],
+        replanner: &mut dyn FnMut(&ReplanQuery) -> Result<Trajectory, String>,
+    ) {
+        if t + 1e-9 < self.next_check {
+            return;
+        }
+        self.next_check += 1.0 / self.replan.rate_hz;
+        let at = t + self.latency;
+        let (goal, reach) = self.replan.goal;
+        // A trajectory that ends short of the goal is a stopping path: plan on from it.
+        let short = self.trajectory.path().end().position().distance(goal) > reach;
+        if self.pending.is_some()
+            || seen.is_empty()
+            || !(short || blocked(&self.trajectory, at - self.t0, self.footprint, seen))
+        {
+            return;
+        }
+        let state = self.trajectory.state_at(at - self.t0);
+        let query = ReplanQuery {
+            pose: state.pose,
+            motion: state.motion,
+            discs: seen,
+        };
+        let began = Instant::now();
+        let answer = replanner(&query);
+        let took = began.elapsed().as_secs_f64();
+        let report = &mut self.report;
+        report.replans += 1;
+        report.replan_ms_max = report.replan_ms_max.max(1e3 * took);
+        match answer {
+            Ok(next) if took <= self.latency => self.pending = Some((at, next)),
+            Ok(_) => {
+                report.dropped += 1;
+                self.latency = 1.5 * took;
+            }
+            Err(e) => {
+                report.dropped += 1;
+                report.first_error.get_or_insert(e);
+            }
+        }
+    }
+}
+
 /// Runs the controller along `first` on the plant of `vehicle` (as [`super::simulate`]),
 /// replanning through `replanner` when an obstacle of `replan` blocks the way.
 pub fn simulate_replanning(
@@ -154,33 +263,7 @@ pub fn simulate_replanning(
     replanner: &mut dyn FnMut(&ReplanQuery) -> Result<Trajectory, String>,
 ) -> Result<(SimReport, ReplanReport), SimError> {
     config.validate()?;
-    let bad = |field, value: f64, reason| SimError::InvalidConfig {
-        field,
-        value,
-        reason,
-    };
-    if !(replan.rate_hz.is_finite() && replan.rate_hz > 0.0 && replan.rate_hz <= 1000.0) {
-        return Err(bad("replan_hz", replan.rate_hz, "must be in (0, 1000] Hz"));
-    }
-    if !(replan.min_latency.is_finite() && replan.min_latency > 0.0) {
-        return Err(bad(
-            "min_latency",
-            replan.min_latency,
-            "must be positive (s)",
-        ));
-    }
-    for d in &replan.discs {
-        let timed = d.at.is_finite() && d.at >= 0.0;
-        let sized = d.radius.is_finite() && d.radius > 0.0;
-        if !(timed && sized && d.centre.x.is_finite() && d.centre.y.is_finite()) {
-            return Err(bad(
-                "obstacle",
-                d.radius,
-                "needs a time >= 0 s, a finite centre and a radius > 0 m",
-            ));
-        }
-    }
-    let footprint = (vehicle.footprint_length, vehicle.footprint_width);
+    replan.validate()?;
     let mut controller = Controller::new(
         Arc::new(first.model().clone()),
         config.gains,
@@ -188,97 +271,54 @@ pub fn simulate_replanning(
         vehicle.max_sprocket_speed,
     )?;
     let p = &config.perturbations;
-    let mut plant = build_plant(
-        vehicle,
-        p,
-        config.sprocket_lag,
-        p.start_pose(first.path().start()),
-    );
+    let start = p.start_pose(first.path().start());
+    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start);
     let mut noise = Noise::new(config.seed);
     let mut rec = Recorder::new(&first, collision, config.record);
-    let mut report = ReplanReport {
-        replans: 0,
-        spliced: 0,
-        dropped: 0,
-        replan_ms_max: 0.0,
-        min_speed_after_obstacle_mps: None,
-        reached_goal: false,
-        clear_of_obstacles: true,
-        first_error: None,
+    let mut follow = Follower {
+        replan,
+        footprint: (vehicle.footprint_length, vehicle.footprint_width),
+        trajectory: first,
+        t0: 0.0,
+        pending: None,
+        latency: replan.min_latency,
+        next_check: 0.0,
+        report: ReplanReport {
+            replans: 0,
+            spliced: 0,
+            dropped: 0,
+            replan_ms_max: 0.0,
+            min_speed_after_obstacle_mps: None,
+            reached_goal: false,
+            clear_of_obstacles: true,
+            first_error: None,
+        },
     };
     let first_seen = replan
         .discs
         .iter()
         .map(|d| d.at)
         .fold(f64::INFINITY, f64::min);
-    let (mut trajectory, mut t0) = (first, 0.0);
-    let mut pending: Option<(f64, Trajectory)> = None;
-    let mut latency = replan.min_latency;
-    let period = 1.0 / replan.rate_hz;
-    let mut next_check = 0.0;
-    let mut end = trajectory.duration() + config.settle;
     let mut previous = plant.state;
-    let mut k = 0usize;
-    loop {
+    for k in 0usize.. {
         let t = k as f64 * config.dt;
-        if t > end + 1e-9 {
+        if t > follow.t0 + follow.trajectory.duration() + config.settle + 1e-9 {
             break;
         }
-        if pending.as_ref().is_some_and(|(at, _)| t + 1e-9 >= *at) {
-            if let Some((at, next)) = pending.take() {
-                (trajectory, t0) = (next, at);
-                rec.follow(&trajectory);
-                end = t0 + trajectory.duration() + config.settle;
-                report.spliced += 1;
-            }
+        if follow.splice(t) {
+            rec.follow(&follow.trajectory);
         }
         let seen: Vec<AppearingDisc> = replan.discs.iter().copied().filter(|d| d.at <= t).collect();
-        if t + 1e-9 >= next_check {
-            next_check += period;
-            let at = t + latency;
-            // A trajectory that ends short of the goal is a stopping path: plan on from it.
-            let short = trajectory.path().end().position().distance(replan.goal.0) > replan.goal.1;
-            if pending.is_none()
-                && !seen.is_empty()
-                && (short || blocked(&trajectory, at - t0, footprint, &seen))
-            {
-                let state = trajectory.state_at(at - t0);
-                let query = ReplanQuery {
-                    pose: state.pose,
-                    motion: state.motion,
-                    discs: &seen,
-                };
-                let began = Instant::now();
-                let answer = replanner(&query);
-                let took = began.elapsed().as_secs_f64();
-                report.replans += 1;
-                report.replan_ms_max = report.replan_ms_max.max(1e3 * took);
-                match answer {
-                    Ok(next) if took <= latency => pending = Some((at, next)),
-                    Ok(_) => {
-                        report.dropped += 1;
-                        latency = 1.5 * took;
-                    }
-                    Err(e) => {
-                        report.dropped += 1;
-                        report.first_error.get_or_insert(e);
-                    }
-                }
-            }
-        }
-        let r = trajectory.reference(t - t0);
+        follow.check(t, &seen, replanner);
+        let r = follow.trajectory.reference(t - follow.t0);
         let s = plant.state;
-        let measured = Pose2::new(
-            s.x + p.noise * noise.gaussian(),
-            s.y + p.noise * noise.gaussian(),
-            s.yaw + p.noise * noise.gaussian(),
-        );
-        let cmd = controller.step(&r, measured, config.dt)?;
+        let cmd = controller.step(&r, measure(&s, p.noise, &mut noise), config.dt)?;
         rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
-        if meets(Pose2::new(s.x, s.y, s.yaw), footprint, &seen) {
+        let report = &mut follow.report;
+        if meets(Pose2::new(s.x, s.y, s.yaw), follow.footprint, &seen) {
             report.clear_of_obstacles = false;
         }
-        if k > 0 && t >= first_seen && t <= first_seen + 3.0 {
+        if k > 0 && (first_seen..=first_seen + 3.0).contains(&t) {
             let speed = (s.x - previous.x).hypot(s.y - previous.y) / config.dt;
             let low = report
                 .min_speed_after_obstacle_mps
@@ -287,9 +327,9 @@ pub fn simulate_replanning(
         }
         previous = s;
         plant.step(cmd.sprockets, config.dt);
-        k += 1;
     }
     let rest = plant.state;
+    let mut report = follow.report;
     report.reached_goal = Point2::new(rest.x, rest.y).distance(replan.goal.0) <= replan.goal.1;
     Ok((rec.finish(plant.failures), report))
 }

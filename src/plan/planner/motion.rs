@@ -1,8 +1,10 @@
 //! Plans that begin in motion: which lead-ins are free, and which the search starts from.
 
-use super::Planner;
+use super::passes::Searched;
+use super::{aim_search, Planner};
 use crate::geometry::Pose2;
 use crate::map::{CollisionChecker, MapHandle};
+use crate::path::MotionState;
 use crate::plan::budget::Budget;
 use crate::plan::error::{PlanError, RequestError};
 use crate::plan::lead_in::{candidates, LeadIn};
@@ -114,6 +116,51 @@ impl Planner {
         keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let order: Vec<LeadIn> = keyed.iter().map(|&(_, i)| leads[i].clone()).collect();
         leads.clone_from_slice(&order);
+    }
+}
+
+/// What a search after a lead-in gives: its outcome, the lead-in it started after (`None` at
+/// rest) and the request it searched.
+type AfterLeadIn = (Result<Searched, PlanError>, Option<LeadIn>, PlanRequest);
+
+impl Planner {
+    /// Searches from the end of each lead-in in `leads` (ranked), the next only when the
+    /// search proves there is no path from the one before; from `request.start` when there
+    /// are none (a start at rest).
+    pub(super) fn search_after_lead_ins(
+        &self,
+        map: &MapHandle,
+        checker: &CollisionChecker,
+        distance: &mut LazyDistance,
+        request: &PlanRequest,
+        leads: Vec<LeadIn>,
+        budget: &Budget,
+    ) -> AfterLeadIn {
+        let mut attempts: Vec<Option<LeadIn>> = if leads.is_empty() {
+            vec![None]
+        } else {
+            leads.into_iter().map(Some).collect()
+        };
+        attempts.reverse();
+        loop {
+            let attempt = attempts.pop().flatten();
+            let next = match &attempt {
+                Some(l) => request.clone().starting_at(
+                    l.end(),
+                    MotionState {
+                        speed: request.start_state.speed,
+                        curvature: l.target,
+                    },
+                ),
+                None => request.clone(),
+            };
+            let deadline = aim_search(map, distance, &next, budget);
+            let searched = self.search(checker, distance, &next, budget, deadline);
+            let proven = matches!(searched, Err(PlanError::NoValidPath { .. }));
+            if !proven || attempts.is_empty() {
+                return (searched, attempt, next);
+            }
+        }
     }
 }
 
