@@ -1,5 +1,5 @@
 //! Every map decoder under structured-random and mutated input: PGM (P2, P5 8 and 16 bit),
-//! ROS map YAML with its image, MovingAI `.map` and `.scen`. Seeds are the shipped maps and
+//! PNG and BMP, ROS map YAML with its image, MovingAI `.map` and `.scen`. Seeds are the shipped maps and
 //! small files made here; mutations flip, insert and delete bytes, truncate, splice, and put
 //! extreme tokens (huge numbers, NaN, infinities) where numbers were.
 //!
@@ -15,8 +15,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 use support::fuzz::{assert_one_line, bounded, config, mutate, mutation, Mutation};
 use trackplan::map::movingai::parse_movingai_map;
-use trackplan::map::pgm::{parse_pgm, write_pgm_p5};
-use trackplan::map::ros::{grid_from_image, parse_ros_yaml};
+use trackplan::map::raster::{decode_image, write_pgm_p5, write_png};
+use trackplan::map::ros::parse_ros_yaml;
 use trackplan::map::{load_map, LoadOptions, MapError, MapLimits};
 use trackplan::tools::scenario::parse_scen;
 
@@ -61,6 +61,39 @@ fn pgm_seeds() -> &'static [Vec<u8>] {
     })
 }
 
+/// Small PNGs (grey, grey + alpha, RGB) and a BMP: compressed formats, bounded by the limits.
+fn compressed_seeds() -> &'static [Vec<u8>] {
+    static SEEDS: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let grey: Vec<u8> = (0..48).map(|k| (k * 5) as u8).collect();
+        let mut rgb = Vec::new();
+        image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(5, 3, |x, y| {
+            image::Rgb([(x * 50) as u8, (y * 90) as u8, 205])
+        }))
+        .write_to(&mut std::io::Cursor::new(&mut rgb), image::ImageFormat::Png)
+        .unwrap();
+        let mut bmp = Vec::new();
+        image::DynamicImage::ImageRgb8(image::RgbImage::from_pixel(
+            4,
+            4,
+            image::Rgb([254, 254, 254]),
+        ))
+        .write_to(&mut std::io::Cursor::new(&mut bmp), image::ImageFormat::Bmp)
+        .unwrap();
+        vec![
+            write_png(8, 6, false, &grey).unwrap(),
+            write_png(6, 4, true, &grey).unwrap(),
+            rgb,
+            bmp,
+        ]
+    })
+}
+
+/// The limits the compressed formats are fuzzed under, and what they may hold at most: the
+/// decoded buffer (at most 8 bytes per cell), the cells and costs.
+const SMALL: MapLimits = MapLimits { max_cells: 100_000 };
+const SMALL_ALLOWED: usize = 10 * 100_000 + SLACK_BYTES;
+
 fn yaml_seeds() -> &'static [Vec<u8>] {
     static SEEDS: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
     SEEDS.get_or_init(|| {
@@ -104,13 +137,17 @@ proptest! {
     fn mutated_pgms_decode_or_are_refused(k in any::<usize>(), m in mutations()) {
         let bytes = mutate(pick(pgm_seeds(), k), &m);
         let len = bytes.len();
-        let run = bounded(move || parse_pgm(&bytes, "fuzz.pgm", MapLimits::default()));
+        let run = bounded(move || decode_image(&bytes, "fuzz.pgm", MapLimits::default()).map(|i| i.width()));
         check_error(&run.value);
-        if let Ok(img) = &run.value {
-            prop_assert_eq!(img.pixels.len(), img.width * img.height);
-            prop_assert!(img.pixels.iter().all(|&v| v <= img.maxval));
-        }
         prop_assert!(run.peak_bytes <= allowed(len), "{} bytes for {len}", run.peak_bytes);
+    }
+
+    #[test]
+    fn mutated_pngs_and_bmps_decode_or_are_refused(k in any::<usize>(), m in mutations()) {
+        let bytes = mutate(pick(compressed_seeds(), k), &m);
+        let run = bounded(move || decode_image(&bytes, "fuzz.png", SMALL).map(|i| i.width()));
+        check_error(&run.value);
+        prop_assert!(run.peak_bytes <= SMALL_ALLOWED, "{} bytes", run.peak_bytes);
     }
 
     #[test]
@@ -162,7 +199,7 @@ proptest! {
         bytes.push(b'\n');
         bytes.extend(&data);
         let len = bytes.len();
-        let run = bounded(move || parse_pgm(&bytes, "fuzz.pgm", MapLimits::default()));
+        let run = bounded(move || decode_image(&bytes, "fuzz.pgm", MapLimits::default()).map(|i| i.width()));
         check_error(&run.value);
         prop_assert!(run.peak_bytes <= allowed(len), "{} bytes for {len}", run.peak_bytes);
     }
@@ -288,7 +325,9 @@ fn huge_declared_sizes_over_a_few_bytes_are_refused_without_allocating() {
         ),
     ];
     for (what, bytes) in cases {
-        let run = bounded(move || parse_pgm(&bytes, "big.pgm", MapLimits::default()));
+        let run = bounded(move || {
+            decode_image(&bytes, "big.pgm", MapLimits::default()).map(|i| i.width())
+        });
         assert!(run.value.is_err(), "{what}");
         assert!(
             run.peak_bytes < 64 * 1024,
@@ -309,22 +348,23 @@ fn huge_declared_sizes_over_a_few_bytes_are_refused_without_allocating() {
             run.peak_bytes
         );
     }
-    // The same image's pixels handed over in memory are checked against its size.
-    let img = trackplan::map::pgm::GreyImage {
-        width: 50_000,
-        height: 50_000,
-        maxval: 255,
-        pixels: vec![0; 10],
-    };
-    let meta = trackplan::map::ros::RosMapMeta::defaults("x.pgm", 0.05);
-    let run = bounded(move || grid_from_image(&img, &meta, MapLimits::default()));
-    assert!(run.value.is_err() && run.peak_bytes < 64 * 1024);
+    // A PNG declaring a huge image is refused by its header, before decoding.
+    let mut png = write_png(1, 1, false, &[0]).unwrap();
+    png[16..20].copy_from_slice(&50_000u32.to_be_bytes());
+    png[20..24].copy_from_slice(&50_000u32.to_be_bytes());
+    let run =
+        bounded(move || decode_image(&png, "big.png", MapLimits::default()).map(|i| i.width()));
+    assert!(
+        run.value.is_err() && run.peak_bytes < 64 * 1024,
+        "{} bytes",
+        run.peak_bytes
+    );
 }
 
 #[test]
 fn the_seeds_themselves_decode() {
-    for seed in pgm_seeds() {
-        parse_pgm(seed, "seed.pgm", MapLimits::default()).unwrap();
+    for seed in pgm_seeds().iter().chain(compressed_seeds()) {
+        decode_image(seed, "seed", MapLimits::default()).unwrap();
     }
     for seed in yaml_seeds() {
         parse_ros_yaml(std::str::from_utf8(seed).unwrap(), "seed.yaml").unwrap();

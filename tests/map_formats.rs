@@ -6,8 +6,8 @@ mod support;
 use support::{data, scratch, write, SplitMix64};
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::movingai::parse_movingai_map;
-use trackplan::map::pgm::parse_pgm;
-use trackplan::map::ros::{encode_ros, parse_ros_yaml, write_ros};
+use trackplan::map::raster::decode_image;
+use trackplan::map::ros::{encode_ros, parse_ros_yaml, write_ros, ImageFormat};
 use trackplan::map::{load_map, Cell, LoadOptions, MapError, MapLimits, OccupancyGrid};
 use trackplan::tools::scenario::parse_scen;
 
@@ -54,7 +54,7 @@ fn ros_round_trip_keeps_cells_and_version() {
         }
     }
     let d = scratch("roundtrip");
-    write_ros(&g, &d, "rt").unwrap();
+    write_ros(&g, &d, "rt", ImageFormat::Pgm).unwrap();
     let back = load_map(d.join("rt.yaml"), &LoadOptions::default()).unwrap();
     assert_eq!(back.cells(), g.cells());
     assert_eq!(
@@ -202,19 +202,22 @@ fn truncated_pgm_is_an_error() {
 #[test]
 fn p2_with_too_few_pixels_is_an_error() {
     let e = err_text(load_pair("fewpix", YAML_OK, b"P2\n2 2\n255\n1 2\n3\n"));
-    assert!(e.contains(":5:") && e.contains("pixel 3"), "{e}");
+    assert!(e.contains("m.pgm: cannot decode the image"), "{e}");
 }
 
 #[test]
-fn bad_pgm_magic_is_an_error() {
-    let e = err_text(load_pair("magic", YAML_OK, b"P6\n1 1\n255\n\x00\x00\x00"));
-    assert!(e.contains(":1:") && e.contains("P5"), "{e}");
+fn bad_image_magic_is_an_error() {
+    let e = err_text(load_pair("magic", YAML_OK, b"P9\n1 1\n255\n\x00"));
+    assert!(
+        e.contains(":1:") && e.contains("PGM (P2 / P5), PNG or BMP"),
+        "{e}"
+    );
 }
 
 #[test]
-fn bad_pgm_header_number_is_an_error_with_its_line() {
+fn bad_pgm_header_number_is_an_error_naming_the_image() {
     let e = err_text(load_pair("hdr", YAML_OK, b"P5\n# c\nx 1\n255\n\x00"));
-    assert!(e.contains(":3:") && e.contains("width"), "{e}");
+    assert!(e.contains("m.pgm: cannot decode the image"), "{e}");
 }
 
 #[test]
@@ -224,14 +227,18 @@ fn bad_maxval_is_an_error() {
         ("maxbig", &b"P5\n1 1\n70000\n\x00\x00"[..]),
     ] {
         let e = err_text(load_pair(name, YAML_OK, pgm));
-        assert!(e.contains("maxval") && e.contains(":3:"), "{e}");
+        assert!(
+            e.to_lowercase().contains("maxval") && e.contains("m.pgm"),
+            "{e}"
+        );
     }
 }
 
 #[test]
-fn pixel_above_maxval_is_an_error() {
-    let e = err_text(load_pair("above", YAML_OK, b"P2\n2 1\n10\n3 11\n"));
-    assert!(e.contains("exceeds maxval 10"), "{e}");
+fn a_sample_above_maxval_reads_as_white() {
+    // The decoder rescales maxval 10 to 255 and saturates 11 at 255: p = 0, free.
+    let g = load_pair("above", YAML_OK, b"P2\n2 1\n10\n10 11\n").unwrap();
+    assert_eq!(g.cells(), &[Cell::Free, Cell::Free]);
 }
 
 #[test]
@@ -275,9 +282,9 @@ fn bad_thresholds_are_errors() {
         let y = YAML_OK
             .replace("occupied_thresh: 0.65", &format!("occupied_thresh: {occ}"))
             .replace("free_thresh: 0.196", &format!("free_thresh: {free}"));
-        let e = parse_ros_yaml(&y, "m.yaml").unwrap_err();
+        let e = parse_ros_yaml(&y, "m.yaml").unwrap_err().to_string();
         assert!(
-            matches!(e, MapError::Thresholds { .. }),
+            e.starts_with("m.yaml:6: occupied_thresh") && e.contains("are invalid"),
             "{occ} {free}: {e}"
         );
     }
@@ -290,8 +297,12 @@ fn yaml_key_errors_name_their_line() {
         ("image: m.pgm\nresolution: 0.5\norigin: [1.0, x, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", ":3:", "finite"),
         ("image: m.pgm\nresolution: 0.5\norigin: [1.0, 2.0, 0.5]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", ":3:", "yaw"),
         ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 2\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", ":4:", "negate"),
-        ("image: m.pgm\nresolution: 0.5\nresolution: 0.5\n", ":3:", "twice"),
-        ("image: m.pgm\njust text\n", ":2:", "key: value"),
+        ("image: m.pgm\nresolution: 0.5\nresolution: 0.5\n", ":3:", "duplicated key"),
+        ("image: m.pgm\njust text\n", ":3:", "expect ':'"),
+        ("- a\n- b\n", ":1:", "expected `key: value` lines"),
+        ("image: m.pgm\nresolution: 0.5\norigin: 3\n", ":3:", "must be a list"),
+        ("image: [a]\n", ":1:", "image must be a file name"),
+        ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\noccupied_thresh: high\nfree_thresh: 0.196\n", ":4:", "occupied_thresh \"high\" is not a number"),
         ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nfree_thresh: 0.196\n", ":4:", "occupied_thresh"),
         ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: fancy\n", ":6:", "mode"),
     ];
@@ -315,7 +326,7 @@ fn missing_image_file_is_an_error_naming_it() {
 
 #[test]
 fn unknown_extension_is_an_error() {
-    let e = err_text(load_map("/tmp/whatever.png", &LoadOptions::default()));
+    let e = err_text(load_map("/tmp/whatever.tiff", &LoadOptions::default()));
     assert!(e.contains("unknown map format"), "{e}");
 }
 
@@ -396,14 +407,9 @@ fn huge_dimensions_are_refused_before_allocating() {
     let limits = MapLimits {
         max_cells: 1_000_000,
     };
-    let e = parse_pgm(b"P5\n100000 100000\n255\n", "big.pgm", limits).unwrap_err();
+    let e = decode_image(b"P5\n100000 100000\n255\n", "big.pgm", limits).unwrap_err();
     assert!(matches!(e, MapError::TooLarge { .. }), "{e}");
-    let e = parse_pgm(
-        b"P5\n18446744073709551615 2\n255\n",
-        "big.pgm",
-        MapLimits::default(),
-    )
-    .unwrap_err();
+    let e = decode_image(b"P5\n4294967295 2\n255\n", "big.pgm", MapLimits::default()).unwrap_err();
     assert!(matches!(e, MapError::TooLarge { .. }), "{e}");
     let e = parse_movingai_map(
         "type octile\nheight 1000000000\nwidth 1000000000\nmap\n",
@@ -413,10 +419,13 @@ fn huge_dimensions_are_refused_before_allocating() {
     )
     .unwrap_err();
     assert!(matches!(e, MapError::TooLarge { .. }), "{e}");
-    let e = parse_pgm(b"P5\n0 5\n255\n", "z.pgm", limits).unwrap_err();
-    assert!(matches!(e, MapError::Empty { .. }), "{e}");
-    let e = parse_pgm(b"P5\n99999999999999999999999 5\n255\n", "z.pgm", limits).unwrap_err();
-    assert!(e.to_string().contains("too large"), "{e}");
+    let e = decode_image(b"P5\n0 5\n255\n", "z.pgm", limits).unwrap_err();
+    assert!(
+        matches!(e, MapError::Empty { .. } | MapError::Image { .. }),
+        "{e}"
+    );
+    let e = decode_image(b"P5\n99999999999999999999999 5\n255\n", "z.pgm", limits).unwrap_err();
+    assert!(matches!(e, MapError::Image { .. }), "{e}");
 }
 
 #[test]
@@ -437,7 +446,10 @@ fn grid_construction_rejects_bad_input() {
     assert!(matches!(e, MapError::InvalidOrigin { .. }));
     let g = OccupancyGrid::new(2, 2, 0.1, Pose2::default(), vec![Cell::Free; 4]).unwrap();
     assert_eq!(
-        encode_ros(&g, "a.pgm").pgm.len(),
+        encode_ros(&g, "a.pgm", ImageFormat::Pgm)
+            .unwrap()
+            .image
+            .len(),
         "P5\n2 2\n255\n".len() + 4
     );
 }

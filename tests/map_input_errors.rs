@@ -169,7 +169,7 @@ fn a_binary_movingai_map_says_what_it_is_not_an_encoding_error() {
         )),
         "{text}"
     );
-    assert!(text.contains("looks like a PGM image"), "{text}");
+    assert!(text.contains("looks like an image"), "{text}");
     assert!(!text.contains("UTF-8"), "{text}");
     // Bytes that are not UTF-8 at all, with no recognisable magic.
     let p = write(&d, "noise.map", [b't', b'y', 0xff, 0xfe, b'\n']);
@@ -192,7 +192,7 @@ fn a_binary_movingai_map_says_what_it_is_not_an_encoding_error() {
         .unwrap_err()
         .to_string();
     assert!(
-        text.contains("not a ROS map YAML (.yaml)") && text.contains("PNG"),
+        text.contains("not a ROS map YAML (.yaml)") && text.contains("looks like an image"),
         "{text}"
     );
 }
@@ -233,11 +233,11 @@ fn a_yaml_naming_a_missing_image_names_the_yaml_its_line_and_the_resolved_path()
 #[test]
 fn quoted_file_contents_are_cut_short() {
     let long = "x".repeat(5000);
-    let e = parse_ros_yaml(&format!("image: m.pgm\n{long}\n"), "m.yaml")
+    let e = parse_ros_yaml(&format!("image: m.pgm\nresolution: {long}\n"), "m.yaml")
         .unwrap_err()
         .to_string();
     assert!(
-        e.starts_with("m.yaml:2: expected `key: value`, found \"xxxx"),
+        e.starts_with("m.yaml:2: resolution \"xxxx") && e.contains("is not a number"),
         "{e}"
     );
     assert_one_short_line(&e);
@@ -257,33 +257,24 @@ fn quoted_file_contents_are_cut_short() {
 }
 
 #[test]
-fn a_caller_built_image_is_checked_not_trusted() {
-    use trackplan::map::pgm::GreyImage;
+fn a_caller_built_image_is_checked_against_the_limits() {
     use trackplan::map::ros::{grid_from_image, RosMapMeta};
     let meta = RosMapMeta::defaults("img", 0.05);
-    let short = GreyImage {
-        width: 3,
-        height: 2,
-        maxval: 255,
-        pixels: vec![254; 5],
-    };
-    let e = grid_from_image(&short, &meta, MapLimits::default()).unwrap_err();
-    assert!(matches!(e, MapError::CellCount { found: 5, .. }), "{e}");
-    let huge = GreyImage {
-        width: usize::MAX,
-        height: 2,
-        maxval: 255,
-        pixels: vec![],
-    };
-    let e = grid_from_image(&huge, &meta, MapLimits::default()).unwrap_err();
-    assert!(matches!(e, MapError::CellCount { .. }), "{e}");
-    // A value above maxval is classified like any other (fully white here, so free).
-    let bright = GreyImage {
-        width: 2,
-        height: 1,
-        maxval: 100,
-        pixels: vec![0, 300],
-    };
-    let g = grid_from_image(&bright, &meta, MapLimits::default()).unwrap();
-    assert_eq!(g.cells(), &[Cell::Occupied, Cell::Free]);
+    let img =
+        image::DynamicImage::ImageLuma8(image::GrayImage::from_pixel(40, 30, image::Luma([254])));
+    let small = MapLimits { max_cells: 1000 };
+    let e = grid_from_image(&img, &meta, small).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            MapError::TooLarge {
+                width: 40,
+                height: 30,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let g = grid_from_image(&img, &meta, MapLimits::default()).unwrap();
+    assert!(g.cells().iter().all(|&c| c == Cell::Free));
 }

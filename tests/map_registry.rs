@@ -5,18 +5,18 @@ mod support;
 use std::path::PathBuf;
 use support::{default_checker, maps_dir, scratch, shipped_path, write};
 use trackplan::geometry::Pose2;
-use trackplan::map::ros::encode_ros;
+use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{LoadOptions, MapError, MapRegistry};
 use trackplan::tools::generate::{project_maps, CORRIDOR_PATH};
 
 #[test]
 fn regenerating_gives_the_shipped_bytes() {
     for (id, grid) in project_maps() {
-        let files = encode_ros(&grid, &format!("{id}.pgm"));
+        let files = encode_ros(&grid, &format!("{id}.pgm"), ImageFormat::Pgm).unwrap();
         let pgm = std::fs::read(maps_dir().join(format!("{id}.pgm"))).unwrap();
         let yaml = std::fs::read_to_string(maps_dir().join(format!("{id}.yaml"))).unwrap();
         assert!(
-            files.pgm == pgm,
+            files.image == pgm,
             "{id}.pgm differs: run `cargo run --release --bin make_maps -- maps/`"
         );
         assert_eq!(files.yaml, yaml, "{id}.yaml differs");

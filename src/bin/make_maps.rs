@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use trackplan::map::ros::write_ros;
+use trackplan::map::ros::{write_ros, ImageFormat};
 use trackplan::tools::generate::project_maps;
 
 fn main() -> ExitCode {
@@ -12,7 +12,7 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     for (id, grid) in project_maps() {
-        if let Err(e) = write_ros(&grid, &dir, id) {
+        if let Err(e) = write_ros(&grid, &dir, id, ImageFormat::Pgm) {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }

@@ -44,9 +44,9 @@ pub enum MapCmd {
 /// A map file and how to read it.
 #[derive(Debug, Args)]
 pub struct MapSource {
-    /// Map file: `.yaml`/`.yml` (ROS), `.pgm` (ROS defaults) or `.map` (MovingAI).
+    /// Map file: `.yaml`/`.yml` (ROS), `.pgm`/`.png`/`.bmp` (ROS defaults) or `.map` (MovingAI).
     pub file: PathBuf,
-    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`/`.png`/`.bmp`, 0.1 for
     /// `.map`; refused for `.yaml`, which states its own].
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,
@@ -69,7 +69,7 @@ impl MapSource {
             .map(str::to_ascii_lowercase);
         if self.resolution.is_some() && matches!(ext.as_deref(), Some("yaml" | "yml")) {
             return Err(format!(
-                "--resolution is for maps that carry none (.pgm, .map); {} states its own",
+                "--resolution is for maps that carry none (.pgm, .png, .bmp, .map); {} states its own",
                 self.file.display()
             )
             .into());

@@ -20,10 +20,10 @@ use trackplan::plan::{
 /// budget, the goal tolerance and the search tunables.
 #[derive(Debug, Args)]
 pub struct PlanSetup {
-    /// Map file (`.yaml` ROS, `.pgm`, `.map` MovingAI).
+    /// Map file (`.yaml` ROS, `.pgm`/`.png`/`.bmp`, `.map` MovingAI).
     #[arg(long = "map")]
     pub map: PathBuf,
-    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`/`.png`/`.bmp`, 0.1 for
     /// `.map`; refused for `.yaml`, which states its own].
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,

@@ -25,7 +25,7 @@ pub enum MapError {
         /// What is wrong and what was expected.
         message: String,
     },
-    /// A binary PGM ends before all pixels were read.
+    /// A PGM ends before all the pixels its header declares.
     #[error("{path}: pixel data is truncated: expected {expected} bytes, found {found}")]
     Truncated {
         /// The image file.
@@ -34,6 +34,22 @@ pub enum MapError {
         expected: usize,
         /// Bytes actually present.
         found: usize,
+    },
+    /// An image file could not be decoded (the decoder's reason, on one line).
+    #[error("{path}: cannot decode the image: {message}")]
+    Image {
+        /// The image file.
+        path: String,
+        /// The decoder's reason.
+        message: String,
+    },
+    /// A cost layer holds a value beyond 99 (100 and above is occupied).
+    #[error("cost {value} at cell {index} is invalid: costs are 0 to 99 (100 is occupied)")]
+    CostValue {
+        /// The cell index, bottom row first.
+        index: usize,
+        /// The offending value.
+        value: u8,
     },
     /// The resolution is not a finite number of metres per cell within
     /// [`MIN_RESOLUTION`]..=[`MAX_RESOLUTION`].
@@ -151,7 +167,7 @@ pub enum MapError {
         source: Box<MapError>,
     },
     /// The file extension names no supported format.
-    #[error("{path}: unknown map format (expected .yaml, .yml, .pgm or .map)")]
+    #[error("{path}: unknown map format (expected .yaml, .yml, .pgm, .png, .bmp or .map)")]
     UnknownFormat {
         /// The file.
         path: String,
@@ -200,6 +216,7 @@ impl MapError {
             | MapError::Empty { .. }
             | MapError::TooLarge { .. }
             | MapError::CellCount { .. }
+            | MapError::CostValue { .. }
             | MapError::Thresholds { .. } => MapError::InFile {
                 path: path.display().to_string(),
                 source: Box::new(self),

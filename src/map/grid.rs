@@ -82,6 +82,11 @@ pub const NEIGHBOURS_8: [(i64, i64); 8] = [
 
 /// An axis-aligned occupancy grid. Immutable geometry; cells may be edited with
 /// [`OccupancyGrid::set`] (which changes [`OccupancyGrid::version`]).
+///
+/// A grid may carry a cost layer ([`OccupancyGrid::with_costs`]): per free cell, a value
+/// 0..=[`MAX_COST`] on the Nav2 occupancy scale (0 free, 100 occupied) that the planner
+/// prices per metre driven over it. It takes one byte per cell and is held only when some
+/// cell's cost is above 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OccupancyGrid {
     width: usize,
@@ -90,7 +95,11 @@ pub struct OccupancyGrid {
     origin: Point2,
     unknown_is_free: bool,
     cells: Vec<Cell>,
+    costs: Option<Vec<u8>>,
 }
+
+/// The largest cost a cell may carry: 100 on the same scale is occupied.
+pub const MAX_COST: u8 = 99;
 
 impl OccupancyGrid {
     /// Builds a grid from bottom-up rows (`cells[j * width + i]`, row 0 at the bottom).
@@ -141,6 +150,7 @@ impl OccupancyGrid {
             origin: origin.position(),
             unknown_is_free: false,
             cells,
+            costs: None,
         })
     }
 
@@ -163,6 +173,7 @@ impl OccupancyGrid {
             origin: origin.position(),
             unknown_is_free: false,
             cells: vec![fill; n],
+            costs: None,
         })
     }
 
@@ -221,15 +232,23 @@ impl OccupancyGrid {
             self.width.saturating_mul(factor),
             self.height.saturating_mul(factor),
         );
-        let n = limits.check(w, h)?;
+        limits.check(w, h)?;
         let resolution = self.resolution / factor as f64;
         Self::validate_geometry(resolution, Pose2::new(self.origin.x, self.origin.y, 0.0))?;
-        let mut cells = Vec::with_capacity(n);
-        for j in 0..h {
-            let row = &self.cells[(j / factor) * self.width..(j / factor + 1) * self.width];
-            for i in 0..w {
-                cells.push(row[i / factor]);
+        fn split<T: Copy>(
+            values: &[T],
+            width: usize,
+            factor: usize,
+            (w, h): (usize, usize),
+        ) -> Vec<T> {
+            let mut out = Vec::with_capacity(w * h);
+            for j in 0..h {
+                let row = &values[(j / factor) * width..(j / factor + 1) * width];
+                for i in 0..w {
+                    out.push(row[i / factor]);
+                }
             }
+            out
         }
         Ok(Self {
             width: w,
@@ -237,7 +256,11 @@ impl OccupancyGrid {
             resolution,
             origin: self.origin,
             unknown_is_free: self.unknown_is_free,
-            cells,
+            cells: split(&self.cells, self.width, factor, (w, h)),
+            costs: self
+                .costs
+                .as_deref()
+                .map(|c| split(c, self.width, factor, (w, h))),
         })
     }
 
@@ -280,9 +303,66 @@ impl OccupancyGrid {
         )
     }
 
-    /// Heap bytes held by the cells: one per cell.
+    /// Heap bytes held by the cells: one per cell, one more per cell with a cost layer.
     pub fn heap_bytes(&self) -> usize {
-        self.cells.len() * std::mem::size_of::<Cell>()
+        self.cells.len() * std::mem::size_of::<Cell>() + self.costs.as_ref().map_or(0, Vec::len)
+    }
+
+    /// The same grid with the cost layer `costs` (bottom row first, one value 0..=[`MAX_COST`]
+    /// per cell; 0 is no extra cost). A layer of zeros is not kept. Costs on cells that are not
+    /// free are kept but never priced (those cells block or, when unknown is free, count as
+    /// free of cost).
+    pub fn with_costs(mut self, costs: Vec<u8>) -> Result<Self, MapError> {
+        if costs.len() != self.cells.len() {
+            return Err(MapError::CellCount {
+                width: self.width,
+                height: self.height,
+                found: costs.len(),
+            });
+        }
+        if let Some(index) = costs.iter().position(|&c| c > MAX_COST) {
+            return Err(MapError::CostValue {
+                index,
+                value: costs[index],
+            });
+        }
+        self.costs = costs.iter().any(|&c| c > 0).then_some(costs);
+        Ok(self)
+    }
+
+    /// The cost layer, bottom row first (`[j * width + i]`), if the grid has one.
+    pub fn costs(&self) -> Option<&[u8]> {
+        self.costs.as_deref()
+    }
+
+    /// The cost (0..=[`MAX_COST`]) of free cell (i, j); 0 for other cells, outside the grid,
+    /// and on grids without a cost layer.
+    #[inline]
+    pub fn cost(&self, i: usize, j: usize) -> u8 {
+        match &self.costs {
+            Some(c) if i < self.width && j < self.height => {
+                let k = j * self.width + i;
+                if self.cells[k] == Cell::Free {
+                    c[k]
+                } else {
+                    0
+                }
+            }
+            _ => 0,
+        }
+    }
+
+    /// The cost of the cell containing world point `p` (0 outside the grid or not finite).
+    #[inline]
+    pub fn cost_at(&self, p: Point2) -> u8 {
+        if self.costs.is_none() || !(p.x.is_finite() && p.y.is_finite()) {
+            return 0;
+        }
+        let (i, j) = self.cell_of(p);
+        if i < 0 || j < 0 {
+            return 0;
+        }
+        self.cost(i as usize, j as usize)
     }
 
     /// All cells, bottom row first (`[j * width + i]`).
@@ -370,7 +450,8 @@ impl OccupancyGrid {
     /// The content hash used as this map's version: 64-bit FNV-1a over, in order, the bytes
     /// `b"trackplan-grid-v1"`, width and height (u64 little-endian), resolution, origin x and
     /// origin y (f64 bit patterns, little-endian), the unknown policy (one byte, 1 = free) and
-    /// every cell's `u8` code bottom row first. Stable across runs and platforms.
+    /// every cell's `u8` code bottom row first, then, only for a grid with a cost layer, the
+    /// bytes `b"costs"` and every cost bottom row first. Stable across runs and platforms.
     pub fn version(&self) -> u64 {
         let mut h = Fnv1a::new();
         h.write(b"trackplan-grid-v1");
@@ -382,6 +463,10 @@ impl OccupancyGrid {
         h.write(&[self.unknown_is_free as u8]);
         for &c in &self.cells {
             h.write(&[c as u8]);
+        }
+        if let Some(costs) = &self.costs {
+            h.write(b"costs");
+            h.write(costs);
         }
         h.finish()
     }

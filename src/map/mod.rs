@@ -3,7 +3,7 @@
 //! - `grid.rs`: the grid itself ([`OccupancyGrid`], [`Cell`]), its limits ([`MapLimits`]) and
 //!   its version hash.
 //! - `load.rs`: the one entry point, [`load_map`] with [`LoadOptions`], over the formats in
-//!   [`ros`] / [`pgm`] and [`movingai`].
+//!   [`ros`] (YAML through `yaml.rs`, images through [`raster`]) and [`movingai`].
 //! - `registry.rs`: every map under a directory, by id and version ([`MapRegistry`]).
 //! - `distance_field.rs` (the distance transform, [`ClearanceField`]), `rows.rs` (the blocked
 //!   cell bits, [`BlockedRows`]): per-map derived fields, cached in a [`MapHandle`].
@@ -28,19 +28,21 @@ pub(crate) mod motion;
 pub mod movingai;
 pub(crate) mod obstacles;
 pub(crate) mod overlay;
-pub mod pgm;
+pub mod raster;
 pub(crate) mod registry;
 pub mod ros;
 pub(crate) mod rows;
 pub(crate) mod slip;
 pub(crate) mod text;
+pub(crate) mod yaml;
 
 pub use collision::{CollisionChecker, POINT_REACH_EXTRA};
 pub use distance_field::ClearanceField;
 pub use error::MapError;
 pub use footprint::{CoverDisc, Footprint, FootprintError};
 pub use grid::{
-    Cell, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION, NEIGHBOURS_8,
+    Cell, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_COST, MAX_RESOLUTION, MIN_RESOLUTION,
+    NEIGHBOURS_8,
 };
 pub use guarantee::{Estimate, Exact, LowerBound};
 pub use handle::MapHandle;

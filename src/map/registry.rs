@@ -31,7 +31,7 @@ impl MapRegistry {
                 .map(str::to_ascii_lowercase);
             if matches!(ext.as_deref(), Some("yaml" | "yml" | "map")) && path.is_file() {
                 paths.push(path);
-            } else if matches!(ext.as_deref(), Some("pgm")) && path.is_file() {
+            } else if matches!(ext.as_deref(), Some("pgm" | "png" | "bmp")) && path.is_file() {
                 images.push(path);
             }
         }
@@ -54,7 +54,7 @@ impl MapRegistry {
             let handle = MapHandle::new(load_map(&path, options)?);
             registry.maps.insert(id, (path, handle));
         }
-        // A PGM no YAML names carries no resolution or origin: report it rather than guess.
+        // An image no YAML names carries no resolution or origin: report it rather than guess.
         let yaml_texts: Vec<String> = registry
             .maps
             .values()
@@ -84,7 +84,7 @@ impl MapRegistry {
         self.get(id).filter(|h| h.version() == version)
     }
 
-    /// PGM images in the directory that no map file names (they carry no resolution or
+    /// Images (`.pgm`, `.png`, `.bmp`) in the directory that no map file names (they carry no resolution or
     /// origin, so they are not served), in name order.
     pub fn unpaired_images(&self) -> &[PathBuf] {
         &self.unpaired

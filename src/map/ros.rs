@@ -1,11 +1,17 @@
-//! ROS `map_server` maps: a flat YAML file naming a PGM image, read and written.
+//! ROS `map_server` maps: a YAML file naming an image (PGM, PNG or BMP), read and written.
 //!
-//! Pixel semantics follow map_server: `p = (maxval - v) / maxval` (or `v / maxval` when
-//! `negate: 1`); occupied if `p > occupied_thresh`, free if `p < free_thresh`, else unknown.
-//! `mode: trinary` and `mode: scale` both give three states here (this grid has no cost
-//! values; scale's in-between values become unknown). `mode: raw` reads the pixel as an
-//! occupancy percentage: `v == 255` unknown, `v <= 100 * free_thresh` free,
-//! `v >= 100 * occupied_thresh` occupied, else unknown.
+//! The YAML is read with `saphyr` ([`super::yaml`]), the image with the `image` crate
+//! ([`super::raster`]). Pixels follow map_server (ROS 1 `image_loader`, Nav2 `map_io`): a
+//! pixel's shade is the mean of its colour channels on 0..=1 (for RGB, the three; in
+//! `mode: trinary` an alpha channel is averaged in as a fourth, opaque counting as white);
+//! `p = 1 - shade`, or `p = shade` with `negate: 1`. Then:
+//!
+//! - `trinary`: occupied if `p > occupied_thresh`, free if `p < free_thresh`, else unknown.
+//! - `scale`: a pixel that is not fully opaque is unknown; occupied and free as trinary; in
+//!   between the cell is free with the cost `floor(99 (p - free_thresh) / (occupied_thresh -
+//!   free_thresh))` (0..=99; the ROS wiki's value, truncated as ROS 1 stores it).
+//! - `raw`: `v = round(255 shade)` is an occupancy value (no negation): above 100 unknown,
+//!   `v >= 100 occupied_thresh` occupied, `v <= 100 free_thresh` free, else free with cost `v`.
 //!
 //! Only axis-aligned maps are supported: an `origin` yaw other than 0 is a line-numbered
 //! error rather than obstacles silently put in the wrong place. Image row 0 is the map's top.
@@ -13,12 +19,14 @@
 //! **Advanced API**: the format's parts (YAML, image decoding, writing) for tools and tests; load a
 //! map with [`crate::load_map`].
 
-use super::pgm::{parse_pgm_raster, write_pgm_p5, GreyImage, PgmRaster, Pixels};
-use super::text::{quote, require_text};
+use super::raster::{decode_image, for_each_pixel, pixel_format, write_pgm_p5, write_png};
+use super::text::require_text;
+use super::yaml::{parse_keys, Keys, Value};
 use super::{
     Cell, MapError, MapLimits, OccupancyGrid, MAX_COORDINATE, MAX_RESOLUTION, MIN_RESOLUTION,
 };
 use crate::geometry::Pose2;
+use image::DynamicImage;
 use std::path::{Path, PathBuf};
 
 /// How pixel values become cells.
@@ -26,10 +34,21 @@ use std::path::{Path, PathBuf};
 pub enum RosMode {
     /// Three states by threshold (map_server's default).
     Trinary,
-    /// Thresholded like trinary; intermediate values are unknown.
+    /// Thresholded like trinary; in-between values are costs, transparent pixels unknown.
     Scale,
     /// Pixel values are occupancy percentages.
     Raw,
+}
+
+impl RosMode {
+    /// The name written in YAML.
+    pub fn name(self) -> &'static str {
+        match self {
+            RosMode::Trinary => "trinary",
+            RosMode::Scale => "scale",
+            RosMode::Raw => "raw",
+        }
+    }
 }
 
 /// The contents of a map_server YAML file.
@@ -69,7 +88,7 @@ impl RosMapMeta {
     fn validate(&self) -> Result<(), MapError> {
         OccupancyGrid::validate_geometry(self.resolution, self.origin)?;
         let (o, f) = (self.occupied_thresh, self.free_thresh);
-        if !(o.is_finite() && f.is_finite() && 0.0 <= f && f < o && o <= 1.0) {
+        if !thresholds_ok(o, f) {
             return Err(MapError::Thresholds {
                 occupied: o,
                 free: f,
@@ -78,227 +97,150 @@ impl RosMapMeta {
         Ok(())
     }
 
-    /// The cell a pixel value becomes under these settings.
-    pub fn classify(&self, value: u16, maxval: u16) -> Cell {
+    /// The cell and cost (0..=99, 0 unless the cell is free between the thresholds) of a
+    /// pixel whose `channels` values (colour channels, plus alpha in trinary mode) sum to
+    /// `sum` on a scale of `0..=maxval` each. Transparency in scale mode is the caller's.
+    pub fn classify(&self, sum: u32, channels: u32, maxval: u32) -> (Cell, u8) {
+        let shade = sum as f64 / (channels.max(1) as f64 * maxval.max(1) as f64);
+        let (occ, free) = (self.occupied_thresh, self.free_thresh);
         if self.mode == RosMode::Raw {
-            let v = value as f64;
-            return if value == 255 {
-                Cell::Unknown
-            } else if v >= 100.0 * self.occupied_thresh {
-                Cell::Occupied
-            } else if v <= 100.0 * self.free_thresh {
-                Cell::Free
+            let v = (255.0 * shade).round();
+            return if v > 100.0 {
+                (Cell::Unknown, 0)
+            } else if v >= 100.0 * occ {
+                (Cell::Occupied, 0)
+            } else if v <= 100.0 * free {
+                (Cell::Free, 0)
             } else {
-                Cell::Unknown
+                (Cell::Free, v as u8)
             };
         }
-        let m = maxval as f64;
-        let p = if self.negate {
-            value as f64 / m
+        let p = if self.negate { shade } else { 1.0 - shade };
+        if p > occ {
+            (Cell::Occupied, 0)
+        } else if p < free {
+            (Cell::Free, 0)
+        } else if self.mode == RosMode::Trinary {
+            (Cell::Unknown, 0)
         } else {
-            (m - value as f64) / m
-        };
-        if p > self.occupied_thresh {
-            Cell::Occupied
-        } else if p < self.free_thresh {
-            Cell::Free
-        } else {
-            Cell::Unknown
+            let cost = (99.0 * (p - free) / (occ - free)).floor().clamp(0.0, 99.0);
+            (Cell::Free, cost as u8)
         }
     }
 }
 
-/// Parses map_server YAML text (flat `key: value` lines, `origin: [x, y, yaw]`, `#` comments).
-/// Unknown keys are ignored, as map_server does; duplicate keys are errors.
+fn thresholds_ok(o: f64, f: f64) -> bool {
+    o.is_finite() && f.is_finite() && 0.0 <= f && f < o && o <= 1.0
+}
+
+/// Parses map_server YAML text: `image`, `resolution`, `origin` (`[x, y, yaw]` or a block
+/// list), `occupied_thresh` and `free_thresh` required; `negate` (0, 1, true, false) and
+/// `mode` (trinary, scale, raw) optional. Unknown keys are ignored, as map_server does;
+/// duplicate keys are errors. `path` is only used in messages.
 pub fn parse_ros_yaml(text: &str, path: &str) -> Result<RosMapMeta, MapError> {
-    let mut image = None;
-    let mut resolution = None;
-    let mut origin = None;
-    let mut negate = None;
-    let mut occupied = None;
-    let mut free = None;
-    let mut mode = None;
-    for (k, raw) in text.lines().enumerate() {
-        let line = k + 1;
-        let content = strip_comment(raw).trim();
-        if content.is_empty() || content == "---" {
-            continue;
+    meta_from_keys(&parse_keys(text, path)?)
+}
+
+pub(crate) fn meta_from_keys(keys: &Keys) -> Result<RosMapMeta, MapError> {
+    let image = keys.require("image")?;
+    let image_name = match &image.value {
+        Value::Text(s) if !s.is_empty() => s.clone(),
+        Value::Int(_) | Value::Float(_) => image.value.shown(),
+        Value::Text(_) => return Err(keys.error(image.line, "image is empty")),
+        other => {
+            return Err(keys.error(
+                image.line,
+                format!("image must be a file name, found {}", other.shown()),
+            ))
         }
-        let Some((key, value)) = content.split_once(':') else {
-            return Err(MapError::parse(
-                path,
-                line,
-                format!("expected `key: value`, found {}", quote(content)),
-            ));
-        };
-        let (key, value) = (key.trim(), unquote(value.trim()));
-        let number = |name: &str| -> Result<f64, MapError> {
-            value.parse::<f64>().map_err(|_| {
-                MapError::parse(
-                    path,
-                    line,
-                    format!("{name} {} is not a number", quote(value)),
-                )
-            })
-        };
-        let dup = |set: bool| -> Result<(), MapError> {
-            if set {
-                Err(MapError::parse(
-                    path,
-                    line,
-                    format!("key `{key}` appears twice"),
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        match key {
-            "image" => {
-                dup(image.is_some())?;
-                if value.is_empty() {
-                    return Err(MapError::parse(path, line, "image is empty"));
-                }
-                image = Some(value.to_string());
-            }
-            "resolution" => {
-                dup(resolution.is_some())?;
-                let r = number("resolution")?;
-                if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&r) {
-                    return Err(MapError::parse(
-                        path,
-                        line,
-                        format!(
-                            "resolution {r:?} m/cell is invalid: it must be a number from \
-                             {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell"
-                        ),
-                    ));
-                }
-                resolution = Some(r);
-            }
-            "origin" => {
-                dup(origin.is_some())?;
-                origin = Some(parse_origin(value, path, line)?);
-            }
-            "negate" => {
-                dup(negate.is_some())?;
-                negate = Some(match value {
-                    "0" | "false" => false,
-                    "1" | "true" => true,
-                    _ => {
-                        return Err(MapError::parse(
-                            path,
-                            line,
-                            format!("negate {} must be 0 or 1", quote(value)),
-                        ))
-                    }
-                });
-            }
-            "occupied_thresh" => {
-                dup(occupied.is_some())?;
-                occupied = Some(number("occupied_thresh")?);
-            }
-            "free_thresh" => {
-                dup(free.is_some())?;
-                free = Some(number("free_thresh")?);
-            }
-            "mode" => {
-                dup(mode.is_some())?;
-                mode = Some(match value {
-                    "trinary" => RosMode::Trinary,
-                    "scale" => RosMode::Scale,
-                    "raw" => RosMode::Raw,
-                    _ => {
-                        return Err(MapError::parse(
-                            path,
-                            line,
-                            format!("mode {} must be trinary, scale or raw", quote(value)),
-                        ))
-                    }
-                });
-            }
-            _ => {}
-        }
+    };
+    keys.require("resolution")?;
+    let (line, resolution) = keys.number("resolution")?.unwrap_or_default();
+    if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&resolution) {
+        return Err(keys.error(
+            line,
+            format!(
+                "resolution {resolution:?} m/cell is invalid: it must be a number from \
+                 {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell"
+            ),
+        ));
     }
-    let end = text.lines().count().max(1);
-    let missing =
-        |key: &str| MapError::parse(path, end, format!("required key `{key}` is missing"));
+    let origin = parse_origin(keys)?;
+    let negate = match keys.get("negate") {
+        None => false,
+        Some(e) => match e.value {
+            Value::Int(0) | Value::Bool(false) => false,
+            Value::Int(1) | Value::Bool(true) => true,
+            ref v => return Err(keys.error(e.line, format!("negate {} must be 0 or 1", v.shown()))),
+        },
+    };
+    keys.require("occupied_thresh")?;
+    keys.require("free_thresh")?;
+    let (occ_line, occupied) = keys.number("occupied_thresh")?.unwrap_or_default();
+    let (free_line, free) = keys.number("free_thresh")?.unwrap_or_default();
+    if !thresholds_ok(occupied, free) {
+        return Err(keys.error(
+            occ_line.max(free_line),
+            format!(
+                "occupied_thresh {occupied:?} and free_thresh {free:?} are invalid: need \
+                 0 <= free_thresh < occupied_thresh <= 1"
+            ),
+        ));
+    }
+    let mode = match keys.get("mode") {
+        None => RosMode::Trinary,
+        Some(e) => match &e.value {
+            Value::Text(s) if s == "trinary" => RosMode::Trinary,
+            Value::Text(s) if s == "scale" => RosMode::Scale,
+            Value::Text(s) if s == "raw" => RosMode::Raw,
+            v => {
+                return Err(keys.error(
+                    e.line,
+                    format!("mode {} must be trinary, scale or raw", v.shown()),
+                ))
+            }
+        },
+    };
     let meta = RosMapMeta {
-        image: image.ok_or_else(|| missing("image"))?,
-        resolution: resolution.ok_or_else(|| missing("resolution"))?,
-        origin: origin.ok_or_else(|| missing("origin"))?,
-        negate: negate.unwrap_or(false),
-        occupied_thresh: occupied.ok_or_else(|| missing("occupied_thresh"))?,
-        free_thresh: free.ok_or_else(|| missing("free_thresh"))?,
-        mode: mode.unwrap_or(RosMode::Trinary),
+        image: image_name,
+        resolution,
+        origin,
+        negate,
+        occupied_thresh: occupied,
+        free_thresh: free,
+        mode,
     };
     meta.validate()?;
     Ok(meta)
 }
 
-/// The 1-based line on which `key:` is set (1 if it is not found).
-fn key_line(text: &str, key: &str) -> usize {
-    text.lines()
-        .position(|l| {
-            strip_comment(l)
-                .split_once(':')
-                .is_some_and(|(k, _)| k.trim() == key)
-        })
-        .map_or(1, |k| k + 1)
-}
-
-fn strip_comment(line: &str) -> &str {
-    match line.find('#') {
-        Some(k) => &line[..k],
-        None => line,
-    }
-}
-
-fn unquote(s: &str) -> &str {
-    let b = s.as_bytes();
-    if b.len() >= 2 && (b[0] == b'"' || b[0] == b'\'') && b[b.len() - 1] == b[0] {
-        &s[1..s.len() - 1]
-    } else {
-        s
-    }
-}
-
-fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError> {
-    let inner = value
-        .strip_prefix('[')
-        .and_then(|v| v.strip_suffix(']'))
-        .ok_or_else(|| {
-            MapError::parse(
-                path,
-                line,
-                format!("origin {} must look like [x, y, yaw]", quote(value)),
-            )
-        })?;
-    let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(MapError::parse(
-            path,
+fn parse_origin(keys: &Keys) -> Result<Pose2, MapError> {
+    let e = keys.require("origin")?;
+    let line = e.line;
+    let Value::List(items) = &e.value else {
+        return Err(keys.error(
             line,
-            format!("origin needs 3 numbers [x, y, yaw], found {}", parts.len()),
+            format!("origin {} must be a list [x, y, yaw]", e.value.shown()),
+        ));
+    };
+    if items.len() != 3 {
+        return Err(keys.error(
+            line,
+            format!("origin needs 3 numbers [x, y, yaw], found {}", items.len()),
         ));
     }
     let mut v = [0.0; 3];
-    for (slot, part) in v.iter_mut().zip(&parts) {
-        *slot = part
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| {
-                MapError::parse(
-                    path,
-                    line,
-                    format!("origin component {} is not a finite number", quote(part)),
-                )
-            })?;
+    for (slot, (_, item)) in v.iter_mut().zip(items) {
+        *slot = item.number().filter(|x| x.is_finite()).ok_or_else(|| {
+            keys.error(
+                line,
+                format!("origin component {} is not a finite number", item.shown()),
+            )
+        })?;
     }
     for (name, value) in [("x", v[0]), ("y", v[1])] {
         if value.abs() > MAX_COORDINATE {
-            return Err(MapError::parse(
-                path,
+            return Err(keys.error(
                 line,
                 format!(
                     "origin {name} = {value:?} m is out of range: it must lie within \
@@ -308,8 +250,7 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
         }
     }
     if v[2] != 0.0 {
-        return Err(MapError::parse(
-            path,
+        return Err(keys.error(
             line,
             format!(
                 "origin yaw {:?} rad is not supported: only axis-aligned maps (yaw 0) are",
@@ -320,86 +261,102 @@ fn parse_origin(value: &str, path: &str, line: usize) -> Result<Pose2, MapError>
     Ok(Pose2::new(v[0], v[1], v[2]))
 }
 
-/// Turns an image (top row first) into a grid (bottom row first) under `meta`. An image
-/// whose pixel count is not `width * height` is a [`MapError::CellCount`].
+/// Turns a decoded image (top row first) into a grid (bottom row first) under `meta`: one
+/// byte per cell, plus one per cell for costs when any pixel has one. The size is checked
+/// against `limits` first.
 pub fn grid_from_image(
-    image: &GreyImage,
-    meta: &RosMapMeta,
-    limits: MapLimits,
-) -> Result<OccupancyGrid, MapError> {
-    if Some(image.pixels.len()) != image.width.checked_mul(image.height) {
-        return Err(MapError::CellCount {
-            width: image.width,
-            height: image.height,
-            found: image.pixels.len(),
-        });
-    }
-    let raster = PgmRaster {
-        width: image.width,
-        height: image.height,
-        maxval: image.maxval,
-        pixels: Pixels::Values((&image.pixels[..]).into()),
-    };
-    grid_from_raster(&raster, meta, limits)
-}
-
-/// Builds the grid straight from the raster: one byte per cell is allocated, rows are
-/// written bottom-up as they are classified.
-fn grid_from_raster(
-    raster: &PgmRaster<'_>,
+    image: &DynamicImage,
     meta: &RosMapMeta,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
     meta.validate()?;
-    let (w, h) = (raster.width, raster.height);
+    let (w, h) = (image.width() as usize, image.height() as usize);
     let n = limits.check(w, h)?;
+    let format = pixel_format(image);
+    let trinary_alpha = meta.mode == RosMode::Trinary && format.alpha;
+    let scale_alpha = meta.mode == RosMode::Scale && format.alpha;
+    let channels = format.colours + u32::from(trinary_alpha);
+    // One classification per possible channel sum (at most 4 x 65535 + 1 entries).
+    let lut: Vec<(Cell, u8)> = (0..=channels * format.maxval)
+        .map(|sum| meta.classify(sum, channels, format.maxval))
+        .collect();
     let mut cells = vec![Cell::Unknown; n];
-    let mut rows = cells.chunks_exact_mut(w).rev();
-    raster.for_each_row(
-        |v| meta.classify(v, raster.maxval),
-        |row| {
-            if let Some(out) = rows.next() {
-                for (o, c) in out.iter_mut().zip(row) {
-                    *o = c;
-                }
+    let mut costs: Vec<u8> = Vec::new();
+    for_each_pixel(image, |row, col, sum, alpha| {
+        let key = sum + if trinary_alpha { alpha.unwrap_or(0) } else { 0 };
+        let (cell, cost) = if scale_alpha && alpha != Some(format.maxval) {
+            (Cell::Unknown, 0)
+        } else {
+            lut.get(key as usize).copied().unwrap_or((Cell::Unknown, 0))
+        };
+        let k = (h - 1 - row) * w + col;
+        cells[k] = cell;
+        if cost > 0 {
+            if costs.is_empty() {
+                costs = vec![0; n];
             }
-        },
-    );
-    OccupancyGrid::new_with_limits(w, h, meta.resolution, meta.origin, cells, limits)
+            costs[k] = cost;
+        }
+    });
+    let grid = OccupancyGrid::new_with_limits(w, h, meta.resolution, meta.origin, cells, limits)?;
+    if costs.is_empty() {
+        Ok(grid)
+    } else {
+        grid.with_costs(costs)
+    }
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, MapError> {
     std::fs::read(path).map_err(|e| MapError::io(path, &e))
 }
 
-/// Loads a map_server YAML file and the image it names.
-pub fn load_ros_yaml(path: &Path, limits: MapLimits) -> Result<OccupancyGrid, MapError> {
+/// The meta of a map_server YAML file and its parsed keys (for the keys other readers add).
+pub(crate) fn read_ros_yaml(path: &Path) -> Result<(RosMapMeta, Keys), MapError> {
     let shown = path.display().to_string();
     let bytes = read(path)?;
     let text = require_text(&bytes, &shown, "ROS map YAML (.yaml)")?;
-    let meta = parse_ros_yaml(text, &shown)?;
-    let image_path = resolve_image(path, &meta.image);
+    let keys = parse_keys(text, &shown)?;
+    Ok((meta_from_keys(&keys)?, keys))
+}
+
+/// Loads the image `meta` names for the YAML at `yaml` (read as `keys`) into a grid.
+pub(crate) fn load_named_image(
+    yaml: &Path,
+    keys: &Keys,
+    meta: &RosMapMeta,
+    limits: MapLimits,
+) -> Result<OccupancyGrid, MapError> {
+    let image_path = resolve_image(yaml, &meta.image);
     let image_bytes = std::fs::read(&image_path).map_err(|e| MapError::MissingImage {
-        yaml: shown.clone(),
-        line: key_line(text, "image"),
+        yaml: keys.path.clone(),
+        line: keys.get("image").map_or(1, |e| e.line),
         image: meta.image.clone(),
         resolved: image_path.display().to_string(),
         message: e.to_string(),
     })?;
-    let raster = parse_pgm_raster(&image_bytes, &image_path.display().to_string(), limits)?;
-    grid_from_raster(&raster, &meta, limits)
+    let image = decode_image(&image_bytes, &image_path.display().to_string(), limits)?;
+    drop(image_bytes);
+    grid_from_image(&image, meta, limits)
 }
 
-/// Loads a bare PGM with [`RosMapMeta::defaults`] at `resolution` (m/cell).
-pub fn load_pgm(
+/// Loads a map_server YAML file and the image it names.
+pub fn load_ros_yaml(path: &Path, limits: MapLimits) -> Result<OccupancyGrid, MapError> {
+    let (meta, keys) = read_ros_yaml(path)?;
+    load_named_image(path, &keys, &meta, limits)
+}
+
+/// Loads a bare image (PGM, PNG or BMP) with [`RosMapMeta::defaults`] at `resolution`
+/// (m/cell).
+pub fn load_image(
     path: &Path,
     resolution: f64,
     limits: MapLimits,
 ) -> Result<OccupancyGrid, MapError> {
     let bytes = read(path)?;
     let shown = path.display().to_string();
-    let raster = parse_pgm_raster(&bytes, &shown, limits)?;
-    grid_from_raster(&raster, &RosMapMeta::defaults(&shown, resolution), limits)
+    let image = decode_image(&bytes, &shown, limits)?;
+    drop(bytes);
+    grid_from_image(&image, &RosMapMeta::defaults(&shown, resolution), limits)
 }
 
 fn resolve_image(yaml: &Path, image: &str) -> PathBuf {
@@ -411,49 +368,131 @@ fn resolve_image(yaml: &Path, image: &str) -> PathBuf {
     }
 }
 
-/// A map in map_server form: YAML text and P5 image bytes. Cells are written as map_saver
-/// does (free 254, occupied 0, unknown 205, `negate: 0`, thresholds 0.65 / 0.196), so reading
-/// them back gives the same cells and, with the default unknown policy, the same version.
+/// The image format [`encode_ros`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ImageFormat {
+    /// Binary 8-bit PGM (P5).
+    #[default]
+    Pgm,
+    /// 8-bit greyscale PNG.
+    Png,
+}
+
+impl ImageFormat {
+    /// The file extension (without the dot).
+    pub fn extension(self) -> &'static str {
+        match self {
+            ImageFormat::Pgm => "pgm",
+            ImageFormat::Png => "png",
+        }
+    }
+}
+
+/// A map in map_server form: YAML text and image bytes.
+///
+/// A grid without costs is written as map_saver does (`mode: trinary`, free 254, occupied 0,
+/// unknown 205, `negate: 0`, thresholds 0.65 / 0.196). A grid with costs is written in
+/// `mode: raw`, whose pixel values are the occupancy values themselves (free 0, occupied 100,
+/// unknown 255, a cost `c` as `c`, thresholds 0 / 1), so ROS 1 and Nav2 map_server and this
+/// reader all read back the same cells and costs. Reading either back gives the same grid
+/// and, with the default unknown policy, the same version.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RosFiles {
     /// The YAML text.
     pub yaml: String,
-    /// The PGM bytes.
-    pub pgm: Vec<u8>,
+    /// The image bytes, in the format asked for.
+    pub image: Vec<u8>,
 }
 
 /// Encodes `grid` as map_server files; the YAML names the image `image_name`.
-pub fn encode_ros(grid: &OccupancyGrid, image_name: &str) -> RosFiles {
+pub fn encode_ros(
+    grid: &OccupancyGrid,
+    image_name: &str,
+    format: ImageFormat,
+) -> Result<RosFiles, MapError> {
     let (w, h) = (grid.width(), grid.height());
+    let raw = grid.costs().is_some();
     let mut pixels = Vec::with_capacity(w * h);
     for row in 0..h {
         let j = h - 1 - row;
         for i in 0..w {
-            pixels.push(match grid.get(i, j) {
-                Some(Cell::Free) => 254,
-                Some(Cell::Occupied) => 0,
-                _ => 205,
+            let cell = grid.get(i, j).unwrap_or(Cell::Unknown);
+            pixels.push(match (raw, cell) {
+                (false, Cell::Free) => 254,
+                (false, Cell::Occupied) => 0,
+                (false, Cell::Unknown) => 205,
+                (true, Cell::Free) => grid.cost(i, j),
+                (true, Cell::Occupied) => 100,
+                (true, Cell::Unknown) => 255,
             });
         }
     }
     let o = grid.origin();
+    let (mode, occupied, free) = if raw {
+        ("raw", "1.0", "0.0")
+    } else {
+        ("trinary", "0.65", "0.196")
+    };
     let yaml = format!(
-        "image: {image_name}\nresolution: {}\norigin: [{:?}, {:?}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n",
+        "image: {}\nresolution: {}\norigin: [{:?}, {:?}, 0.0]\nnegate: 0\noccupied_thresh: {occupied}\nfree_thresh: {free}\nmode: {mode}\n",
+        yaml_string(image_name),
         grid.resolution(),
         o.x,
         o.y
     );
-    RosFiles {
-        yaml,
-        pgm: write_pgm_p5(w, h, 255, &pixels),
+    let image = match format {
+        ImageFormat::Pgm => write_pgm_p5(w, h, 255, &pixels),
+        ImageFormat::Png => write_png(w, h, false, &pixels)?,
+    };
+    Ok(RosFiles { yaml, image })
+}
+
+/// `s` as a YAML scalar: plain when that reads back as the same string, else double-quoted.
+fn yaml_string(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '/'))
+        && !s.starts_with(['-', '.'])
+        && s.parse::<f64>().is_err();
+    if plain {
+        s.to_string()
+    } else {
+        let escaped: String = s
+            .chars()
+            .flat_map(|c| match c {
+                '"' => vec!['\\', '"'],
+                '\\' => vec!['\\', '\\'],
+                c => vec![c],
+            })
+            .collect();
+        format!("\"{escaped}\"")
     }
 }
 
-/// Writes `grid` as `<dir>/<stem>.yaml` and `<dir>/<stem>.pgm`.
-pub fn write_ros(grid: &OccupancyGrid, dir: &Path, stem: &str) -> Result<(), MapError> {
-    let files = encode_ros(grid, &format!("{stem}.pgm"));
+/// Writes `grid` as `<dir>/<stem>.yaml` and `<dir>/<stem>.<pgm|png>`.
+pub fn write_ros(
+    grid: &OccupancyGrid,
+    dir: &Path,
+    stem: &str,
+    format: ImageFormat,
+) -> Result<(), MapError> {
+    let image = format!("{stem}.{}", format.extension());
+    let files = encode_ros(grid, &image, format)?;
     let write =
         |p: PathBuf, data: &[u8]| std::fs::write(&p, data).map_err(|e| MapError::io(&p, &e));
-    write(dir.join(format!("{stem}.pgm")), &files.pgm)?;
+    write(dir.join(&image), &files.image)?;
     write(dir.join(format!("{stem}.yaml")), files.yaml.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_that_yaml_would_read_otherwise_are_quoted() {
+        assert_eq!(yaml_string("map.pgm"), "map.pgm");
+        assert_eq!(yaml_string("a b.png"), "\"a b.png\"");
+        assert_eq!(yaml_string("1.5"), "\"1.5\"");
+        assert_eq!(yaml_string("x\"y"), "\"x\\\"y\"");
+    }
 }

@@ -46,12 +46,9 @@ pub(crate) fn quote(s: &str) -> String {
 /// What a binary file looks like, from its first bytes.
 fn sniff(bytes: &[u8]) -> Option<&'static str> {
     match bytes {
-        [b'P', b'5' | b'2', ..] => Some(
-            "it looks like a PGM image: load it with a .pgm name or name it in a map YAML's `image:` key",
+        [b'P', b'5' | b'2', ..] | [0x89, b'P', b'N', b'G', ..] | [b'B', b'M', ..] => Some(
+            "it looks like an image: load it by its own name (.pgm, .png, .bmp) or name it in a map YAML's `image:` key",
         ),
-        [0x89, b'P', b'N', b'G', ..] => {
-            Some("it looks like a PNG image, which is not supported: convert it to PGM")
-        }
         [0x1f, 0x8b, ..] => Some("it looks gzip-compressed: decompress it first"),
         _ => None,
     }

@@ -12,7 +12,7 @@
 //! (a vehicle stays until a restart: plans may name it).
 
 use super::state::ServiceState;
-use crate::map::ros::encode_ros;
+use crate::map::ros::{encode_ros, ImageFormat};
 use crate::map::{load_map, LoadOptions, MapHandle, OccupancyGrid};
 use crate::model::Vehicle;
 use std::collections::{BTreeMap, HashMap};
@@ -139,8 +139,9 @@ fn write_atomic(dir: &Path, name: &str, data: &[u8]) -> std::io::Result<()> {
 /// Writes map `id` to `dir` as `<id>.pgm` then `<id>.yaml` (the YAML last, so a poller that
 /// sees it finds its image), and removes other map files with the same stem.
 pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io::Result<()> {
-    let files = encode_ros(grid, &format!("{id}.pgm"));
-    write_atomic(dir, &format!("{id}.pgm"), &files.pgm)?;
+    let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm)
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    write_atomic(dir, &format!("{id}.pgm"), &files.image)?;
     write_atomic(dir, &format!("{id}.yaml"), files.yaml.as_bytes())?;
     for ext in ["yml", "map"] {
         let other = dir.join(format!("{id}.{ext}"));
