@@ -93,6 +93,11 @@ pub struct PlanSetup {
     #[arg(long, value_name = "M", default_value_t = Costs::default().turn_change_penalty,
           allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
     pub turn_change_penalty: f64,
+    /// Extra cost per metre driven over a map cell of cost 100, in proportion to the cost
+    /// (cost layers from `mode: scale` / `raw` maps and keepout masks; 0 ignores them).
+    #[arg(long, value_name = "W", default_value_t = Costs::default().map_cost_weight,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub map_cost_weight: f64,
 }
 
 /// Parses `POS` or `POS,YAW` (both finite and > 0; YAW at most pi).
@@ -166,6 +171,7 @@ impl PlanSetup {
             clearance_decay: self.clearance_decay,
             bending_weight: self.bending_weight,
             turn_change_penalty: self.turn_change_penalty,
+            map_cost_weight: self.map_cost_weight,
             ..Costs::default()
         };
         if yaw_free {

@@ -5,12 +5,15 @@
 //! `bending_weight * integral of kappa² ds`, plus the clearance cost
 //! `integral of clearance_penalty(c(s)) ds`, where `c(s)` is the footprint's clearance
 //! (estimated by [`CollisionChecker::clearance_estimate`] at the body pose, side slip
-//! included) sampled at the midpoints of pieces at most [`CLEARANCE_STEP`] long. A pivot costs
+//! included) sampled at the midpoints of pieces at most [`CLEARANCE_STEP`] long, plus the
+//! cost layer's `integral of map_cost_weight * cost(s) / 100 ds`, where `cost(s)` (0..=99) is
+//! the map's cost ([`crate::map::OccupancyGrid::cost_at`]) at the body pose's reference point,
+//! sampled at the same midpoints (maps without a cost layer add nothing). A pivot costs
 //! `pivot_per_radian` per radian, every switch between forward and reverse
 //! `cusp_penalty`, and every change of turn direction (the sign of the drives' curvature as
 //! [`crate::plan::measures::sign_changes`] reads it, and of pivots, which would otherwise
 //! dodge the penalty) `turn_change_penalty`. [`geometric_cost`] is the same without the map
-//! (no clearance term), for ordering candidates before any collision check. The weights are
+//! (no clearance or cost-layer term), for ordering candidates before any collision check. The weights are
 //! [`Costs`] (documented defaults, validated by [`Costs::validate`]).
 //!
 //! **What the search minimises.** Hybrid A* expands by `f = g + w h` with `w` the planner's
@@ -22,7 +25,10 @@
 //! distance is a lower bound on the remaining length; the 2D part is not quite one (an
 //! 8-connected distance between coarse cell centres can exceed the straight distance by up
 //! to 8 %, and the clearance pricing is an estimate), so `h` is not admissible and the search
-//! has no formal suboptimality bound (with an admissible `h` it would be `w`). Measured
+//! has no formal suboptimality bound (with an admissible `h` it would be `w`). The cost
+//! layer only adds cost (>= 0 per metre) and `h` ignores it, so whatever bound `h` is on the
+//! cost without the layer it stays on the cost with it: the layer never makes `h`
+//! overestimate. Measured
 //! instead: paths are 1.02-1.03 x the any-angle 2D reference length on the Nav2 benchmark
 //! (`docs/benchmarks.md`).
 
@@ -187,7 +193,8 @@ impl<'a> CostModel<'a> {
         Priced::Cost(total)
     }
 
-    /// The clearance term of one segment (m); 0 for pivots and when disabled.
+    /// The map terms of one segment (m): clearance and cost layer; 0 for pivots and when
+    /// both are disabled.
     pub fn clearance_cost(&self, seg: &Segment) -> f64 {
         match self.clearance_term(seg, f64::NEG_INFINITY, f64::INFINITY) {
             Priced::Cost(c) => c,
@@ -195,29 +202,52 @@ impl<'a> CostModel<'a> {
         }
     }
 
-    /// The clearance term of one segment (m) and its least clearance sample (m, capped at
-    /// the inflation radius; infinite when the term is disabled or `seg` is a pivot).
+    /// The cost layer's term alone over `segs` (m): 0 on maps without a cost layer.
+    pub fn layer_cost(&self, segs: &[Segment]) -> f64 {
+        let grid = self.checker.map().grid();
+        let layer = self.costs.map_cost_weight / 100.0;
+        if layer <= 0.0 || grid.costs().is_none() {
+            return 0.0;
+        }
+        let mut total = 0.0;
+        for seg in segs.iter().filter(|s| !s.is_pivot()) {
+            let n = (seg.length() / CLEARANCE_STEP).ceil().max(1.0);
+            let piece = seg.length() / n;
+            let mut k = 0.0;
+            while k < n {
+                let pose = self
+                    .checker
+                    .footprint_pose(seg.start, &seg.shape, (k + 0.5) * piece);
+                total += layer * f64::from(grid.cost_at(pose.position())) * piece;
+                k += 1.0;
+            }
+        }
+        total
+    }
+
+    /// The map terms of one segment (m) and its least clearance sample (m, capped at the
+    /// inflation radius; infinite when the clearance term is disabled or `seg` is a pivot).
     pub fn clearance_cost_and_least(&self, seg: &Segment) -> (f64, f64) {
         let (mut total, mut least) = (0.0, f64::INFINITY);
-        self.samples(seg, |c, piece| {
-            total += self.clearance_penalty(c) * piece;
+        self.samples(seg, |c, per_metre, piece| {
+            total += per_metre * piece;
             least = least.min(c);
             true
         });
         (total, least)
     }
 
-    /// The clearance term, unless a sample's clearance is below `floor` (m) or the term
-    /// passes `cap` (m).
+    /// The map terms, unless a sample's clearance is below `floor` (m) or the terms pass
+    /// `cap` (m).
     fn clearance_term(&self, seg: &Segment, floor: f64, cap: f64) -> Priced {
         let mut total = 0.0;
         let mut verdict = None;
-        self.samples(seg, |c, piece| {
+        self.samples(seg, |c, per_metre, piece| {
             if c < floor {
                 verdict = Some(Priced::BelowFloor);
                 return false;
             }
-            total += self.clearance_penalty(c) * piece;
+            total += per_metre * piece;
             if total > cap {
                 verdict = Some(Priced::OverCap);
                 return false;
@@ -227,11 +257,17 @@ impl<'a> CostModel<'a> {
         verdict.unwrap_or(Priced::Cost(total))
     }
 
-    /// Visits the clearance samples of `seg`, every [`CLEARANCE_STEP`] or less: each sample's
-    /// clearance estimate (m, capped at the inflation radius) and the length it stands for
-    /// (m), until `visit` says stop. None for pivots or when the term is disabled.
-    fn samples(&self, seg: &Segment, mut visit: impl FnMut(f64, f64) -> bool) {
-        if self.costs.clearance_weight <= 0.0 || seg.is_pivot() {
+    /// Visits the map samples of `seg`, every [`CLEARANCE_STEP`] or less: each sample's
+    /// clearance estimate (m, capped at the inflation radius; infinite when the clearance
+    /// term is disabled), the extra cost per metre there (m/m: the clearance penalty plus the
+    /// cost layer's) and the length it stands for (m), until `visit` says stop. None for
+    /// pivots or when both map terms are disabled.
+    fn samples(&self, seg: &Segment, mut visit: impl FnMut(f64, f64, f64) -> bool) {
+        let clearance_on = self.costs.clearance_weight > 0.0;
+        let grid = self.checker.map().grid();
+        let layer = self.costs.map_cost_weight / 100.0;
+        let layer_on = layer > 0.0 && grid.costs().is_some();
+        if seg.is_pivot() || !(clearance_on || layer_on) {
             return;
         }
         let shape = seg.shape;
@@ -243,10 +279,16 @@ impl<'a> CostModel<'a> {
             let pose = self
                 .checker
                 .footprint_pose(seg.start, &shape, (k + 0.5) * piece);
-            if !visit(
-                self.checker.clearance_estimate_within(pose, radius).0,
-                piece,
-            ) {
+            let c = if clearance_on {
+                self.checker.clearance_estimate_within(pose, radius).0
+            } else {
+                f64::INFINITY
+            };
+            let mut per_metre = self.clearance_penalty(c);
+            if layer_on {
+                per_metre += layer * f64::from(grid.cost_at(pose.position()));
+            }
+            if !visit(c, per_metre, piece) {
                 return;
             }
             k += 1.0;

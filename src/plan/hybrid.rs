@@ -421,6 +421,12 @@ impl SearchProblem for HybridProblem<'_> {
                     }
                     _ => continue,
                 };
+                // The heuristic ignores the cost layer: a shot that ends the search may not
+                // buy its way over cost the search could go around unless it keeps within
+                // the bound (Nav2's `analytic_expansion_max_cost` for costs).
+                if cost > bound && model.layer_cost(&segs) > 0.0 {
+                    continue;
+                }
                 if cost < cap {
                     best = Some((cost, segs));
                 }

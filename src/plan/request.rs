@@ -116,6 +116,16 @@ pub struct Costs {
     /// `change_penalty`. It keeps the shots between the search's poses from bending into
     /// S-shapes where the route bends one way.
     pub turn_change_penalty: f64,
+    /// Extra cost per metre driven over a map cell of cost 100 (m/m, >= 0; 2 by default, as
+    /// Nav2 Smac's `cost_penalty`): over a cell of the map's cost layer with cost `c`
+    /// (0..=99, from `mode: scale` or `raw` maps and keepout masks) a metre costs `1 +
+    /// map_cost_weight * c / 100`. 0 ignores the cost layer.
+    #[serde(default = "default_map_cost_weight")]
+    pub map_cost_weight: f64,
+}
+
+fn default_map_cost_weight() -> f64 {
+    Costs::default().map_cost_weight
 }
 
 impl Default for Costs {
@@ -129,6 +139,7 @@ impl Default for Costs {
             clearance_decay: 3.0,
             bending_weight: 0.05,
             turn_change_penalty: 0.5,
+            map_cost_weight: 2.0,
         }
     }
 }
@@ -198,6 +209,7 @@ impl Costs {
                 self.turn_change_penalty,
                 Rule::NonNegative,
             ),
+            ("map_cost_weight", self.map_cost_weight, Rule::NonNegative),
         ]);
         match refused {
             Some((field, value, allowed)) => Err(RequestError::Cost {
