@@ -276,6 +276,7 @@ fn free_grid(width: u32, height: u32) -> proto::OccupancyGrid {
         origin: Some(proto::Point2D { x: 0.0, y: 0.0 }),
         cells: vec![0u8; (width * height) as usize],
         unknown_is_free: false,
+        costs: vec![],
     }
 }
 

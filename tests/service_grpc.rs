@@ -570,6 +570,7 @@ async fn maps_put_versions_a_map_and_plans_in_flight_keep_the_old_one() {
             origin: Some(proto::Point2D { x: -1.0, y: 0.0 }),
             cells,
             unknown_is_free: false,
+            costs: vec![],
         }
     };
     let put = |g: proto::OccupancyGrid, if_version: Option<String>| proto::MapsPutRequest {
@@ -642,6 +643,56 @@ async fn maps_put_versions_a_map_and_plans_in_flight_keep_the_old_one() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_put_cost_layer_comes_back_from_get_and_from_the_maps_directory() {
+    let server = shared();
+    let channel = channel(server.addr).await;
+    let mut maps = MapsClient::new(channel.clone());
+    // A 40 x 20 map with a costly band over columns 10..20 and one occupied cell.
+    let mut cells = vec![0u8; 800];
+    cells[5] = 1;
+    let costs: Vec<u8> = (0..800)
+        .map(|k| if (10..20).contains(&(k % 40)) { 60 } else { 0 })
+        .collect();
+    let grid = proto::OccupancyGrid {
+        width: 40,
+        height: 20,
+        resolution: 0.1,
+        origin: Some(proto::Point2D { x: 0.0, y: 0.0 }),
+        cells,
+        unknown_is_free: false,
+        costs: costs.clone(),
+    };
+    let put = maps
+        .put(proto::MapsPutRequest {
+            map_id: "costly".into(),
+            grid: Some(grid.clone()),
+            if_version: None,
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let got = maps
+        .get(proto::MapsGetRequest {
+            map_id: "costly".into(),
+            include_cells: true,
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .grid
+        .unwrap();
+    assert_eq!((got.cells, got.costs), (grid.cells, costs.clone()));
+    // The durable copy is map_server YAML + image that loads back to the same version.
+    let dir = &server.state.config.maps_dir;
+    let back = trackplan::map::load_map(dir.join("costly.yaml"), &Default::default()).unwrap();
+    assert_eq!(back.costs().unwrap(), &costs[..]);
+    assert_eq!(
+        format!("{:016x}", back.version()),
+        put.info.unwrap().version
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
     let server = shared();
     let channel = channel(server.addr).await;
@@ -653,8 +704,23 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
         origin: None,
         cells: vec![0; 100],
         unknown_is_free: false,
+        costs: vec![],
     };
     let cases = [
+        (
+            "grid.costs",
+            proto::OccupancyGrid {
+                costs: vec![1; 99],
+                ..good.clone()
+            },
+        ),
+        (
+            "grid.costs",
+            proto::OccupancyGrid {
+                costs: vec![100; 100],
+                ..good.clone()
+            },
+        ),
         (
             "grid.cells",
             proto::OccupancyGrid {

@@ -1,10 +1,11 @@
-//! `trackplan map ...`: map information and footprint checks.
+//! `trackplan map ...`: map information, saving as map_server files, and footprint checks.
 
 use super::{emit_json, outln, short, value, CliError};
 use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
+use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{
     load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
@@ -22,6 +23,20 @@ pub enum MapCmd {
         /// Print one line of JSON instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Write the map as map_server files: `OUT.yaml` and its image beside it, which ROS 1 and
+    /// Nav2 map_server load as they are (`mode: trinary`, or `mode: raw` for a map with
+    /// costs). Unknown cells stay unknown whatever `--allow-unknown` says.
+    Save {
+        /// Which map to load.
+        #[command(flatten)]
+        source: MapSource,
+        /// The YAML to write (`.yaml`); the image gets the same name with its own extension.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Image format: pgm or png.
+        #[arg(long, default_value = "pgm", value_parser = ["pgm", "png"])]
+        format: String,
     },
     /// Check whether the vehicle's footprint is free at a pose, and its clearance. A pose
     /// outside the map is an error (exit 2).
@@ -95,6 +110,35 @@ impl MapSource {
     }
 }
 
+/// `trackplan map save`: the loaded (and upsampled) map as `out` and its image.
+fn save(source: &MapSource, out: &std::path::Path, format: &str) -> Result<(), CliError> {
+    let format = if format == "png" {
+        ImageFormat::Png
+    } else {
+        ImageFormat::Pgm
+    };
+    let is_yaml = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+    let stem = out.file_stem().and_then(|s| s.to_str()).filter(|_| is_yaml);
+    let Some(stem) = stem else {
+        return Err(format!("--out {} must name a .yaml file", out.display()).into());
+    };
+    let map = source.load()?;
+    let image = format!("{stem}.{}", format.extension());
+    let files = encode_ros(map.grid(), &image, format)?;
+    let dir = out.parent().unwrap_or(std::path::Path::new(""));
+    let write = |p: PathBuf, data: &[u8]| {
+        std::fs::write(&p, data)
+            .map_err(|e| CliError::from(format!("cannot write {}: {e}", p.display())))
+    };
+    write(dir.join(&image), &files.image)?;
+    write(out.to_path_buf(), files.yaml.as_bytes())?;
+    outln!("wrote {} and {}", out.display(), dir.join(&image).display())?;
+    Ok(())
+}
+
 pub(crate) fn parse_pose(s: &str) -> Result<Pose2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
@@ -147,6 +191,11 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
                 outln!("version: {version}")?;
             }
         }
+        MapCmd::Save {
+            source,
+            out,
+            format,
+        } => save(&source, &out, &format)?,
         MapCmd::Check {
             source,
             pose,

@@ -8,7 +8,7 @@ use super::proto;
 use super::state::{MapEntry, VehicleRecord};
 use super::status::FieldViolation;
 use crate::geometry::{Point2, Pose2};
-use crate::map::{Cell, OccupancyGrid};
+use crate::map::{Cell, MapError, OccupancyGrid};
 use crate::model::{FitCoefficients, FitReport, ModelKind, SteadyTurn, Vehicle, VehicleError};
 use crate::path::Direction;
 use crate::plan::{
@@ -549,6 +549,7 @@ pub(crate) fn grid_msg(g: &OccupancyGrid) -> proto::OccupancyGrid {
         }),
         cells: g.cells().iter().map(|&c| c as u8).collect(),
         unknown_is_free: g.unknown_is_free(),
+        costs: g.costs().map(<[u8]>::to_vec).unwrap_or_default(),
     }
 }
 
@@ -597,8 +598,27 @@ pub(crate) fn grid_from_msg(
         Pose2::new(origin.x, origin.y, 0.0),
         cells,
     )
+    .and_then(|grid| {
+        if g.costs.is_empty() {
+            return Ok(grid);
+        }
+        grid.with_costs(g.costs.clone())
+    })
     .map(|grid| grid.with_unknown_is_free(g.unknown_is_free))
-    .map_err(|e| FieldViolation::new(field.to_string(), e.to_string()))
+    .map_err(|e| match e {
+        MapError::CellCount { found, .. } if found == g.costs.len() => FieldViolation::new(
+            format!("{field}.costs"),
+            format!(
+                "has {found} bytes; it must be empty or width x height = {w} x {h} = {} bytes",
+                w.saturating_mul(h)
+            ),
+        ),
+        MapError::CostValue { index, value } => FieldViolation::new(
+            format!("{field}.costs"),
+            format!("byte {index} is {value}; costs are 0 to 99 (100 is occupied)"),
+        ),
+        e => FieldViolation::new(field.to_string(), e.to_string()),
+    })
 }
 
 /// A vehicle profile as a message.
