@@ -5,9 +5,10 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
+use trackplan::map::keepout::load_map_with_keepout;
 use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{
-    load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
+    CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
 use trackplan::model::Vehicle;
 use trackplan::plan::limits::MAX_YAW;
@@ -72,6 +73,10 @@ pub struct MapSource {
     /// Treat the map's unknown cells as free (default: blocked).
     #[arg(long)]
     pub allow_unknown: bool,
+    /// Keepout mask (map_server YAML + image of the map's geometry, Nav2 keepout filter):
+    /// its occupied cells are kept out of, its in-between values add cost.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub keepout: Option<PathBuf>,
 }
 
 impl MapSource {
@@ -94,7 +99,11 @@ impl MapSource {
             unknown_is_free: self.allow_unknown,
             ..LoadOptions::default()
         };
-        Ok(load_map(&self.file, &options)?)
+        Ok(load_map_with_keepout(
+            &self.file,
+            self.keepout.as_deref(),
+            &options,
+        )?)
     }
 
     /// `base` upsampled as asked.

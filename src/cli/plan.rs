@@ -34,6 +34,10 @@ pub struct PlanSetup {
     /// Treat the map's unknown cells as free (default: blocked).
     #[arg(long)]
     pub allow_unknown: bool,
+    /// Keepout mask (map_server YAML + image of the map's geometry, Nav2 keepout filter):
+    /// its occupied cells are kept out of, its in-between values add cost.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub keepout: Option<PathBuf>,
     /// Allowed motions: tracked (forward, reverse, pivots), forward, or reverse.
     #[arg(long, default_value = "tracked")]
     pub mode: String,
@@ -124,6 +128,7 @@ impl PlanSetup {
             resolution: self.resolution,
             upsample: self.upsample,
             allow_unknown: self.allow_unknown,
+            keepout: self.keepout.clone(),
         }
     }
 

@@ -51,6 +51,16 @@ pub enum MapError {
         /// The offending value.
         value: u8,
     },
+    /// A keepout mask does not cover its map cell for cell.
+    #[error("{mask}: the mask is {mask_shape} but its map is {map_shape}: a mask must have its map's size, resolution and origin")]
+    MaskGeometry {
+        /// The mask file.
+        mask: String,
+        /// The mask's size, resolution and origin, in words.
+        mask_shape: String,
+        /// The map's, in words.
+        map_shape: String,
+    },
     /// The resolution is not a finite number of metres per cell within
     /// [`MIN_RESOLUTION`]..=[`MAX_RESOLUTION`].
     #[error("resolution {value:?} m/cell is invalid: it must be a number from {MIN_RESOLUTION} to {MAX_RESOLUTION} m/cell")]

@@ -4,6 +4,7 @@
 //!   its version hash.
 //! - `load.rs`: the one entry point, [`load_map`] with [`LoadOptions`], over the formats in
 //!   [`ros`] (YAML through `yaml.rs`, images through [`raster`]) and [`movingai`].
+//! - [`keepout`]: Nav2 keepout masks merged into their map's cells and costs.
 //! - `registry.rs`: every map under a directory, by id and version ([`MapRegistry`]).
 //! - `distance_field.rs` (the distance transform, [`ClearanceField`]), `rows.rs` (the blocked
 //!   cell bits, [`BlockedRows`]): per-map derived fields, cached in a [`MapHandle`].
@@ -23,6 +24,7 @@ pub(crate) mod footprint;
 pub(crate) mod grid;
 pub(crate) mod guarantee;
 pub(crate) mod handle;
+pub mod keepout;
 pub(crate) mod load;
 pub(crate) mod motion;
 pub mod movingai;

@@ -1,6 +1,7 @@
 //! Every map under a directory, loaded once at start-up and looked up by id and version.
 
-use super::{load_map, LoadOptions, MapError, MapHandle};
+use super::keepout::{is_keepout_file, keepout_beside, load_map_in_dir};
+use super::{LoadOptions, MapError, MapHandle};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -16,8 +17,9 @@ pub struct MapRegistry {
 }
 
 impl MapRegistry {
-    /// Loads every `.yaml`, `.yml` and `.map` file directly inside `dir` (PGM images are
-    /// loaded through their YAML; other files are ignored). Two files with one stem are an
+    /// Loads every `.yaml`, `.yml` and `.map` file directly inside `dir` (images are
+    /// loaded through their YAML; other files are ignored), each with its keepout mask
+    /// `<stem>.keepout.yaml` applied when there is one (a mask is not a map of its own). Two files with one stem are an
     /// error.
     pub fn load_dir(dir: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, MapError> {
         let dir = dir.as_ref();
@@ -29,6 +31,9 @@ impl MapRegistry {
                 .extension()
                 .and_then(|e| e.to_str())
                 .map(str::to_ascii_lowercase);
+            if is_keepout_file(&path) {
+                continue;
+            }
             if matches!(ext.as_deref(), Some("yaml" | "yml" | "map")) && path.is_file() {
                 paths.push(path);
             } else if matches!(ext.as_deref(), Some("pgm" | "png" | "bmp")) && path.is_file() {
@@ -51,15 +56,16 @@ impl MapRegistry {
                     second: path.display().to_string(),
                 });
             }
-            let handle = MapHandle::new(load_map(&path, options)?);
+            let handle = MapHandle::new(load_map_in_dir(&path, options)?);
             registry.maps.insert(id, (path, handle));
         }
         // An image no YAML names carries no resolution or origin: report it rather than guess.
         let yaml_texts: Vec<String> = registry
             .maps
             .values()
-            .filter(|(p, _)| p.extension().is_some_and(|e| e != "map"))
-            .filter_map(|(p, _)| std::fs::read_to_string(p).ok())
+            .flat_map(|(p, _)| [p.clone(), keepout_beside(p)])
+            .filter(|p| p.extension().is_some_and(|e| e != "map"))
+            .filter_map(|p| std::fs::read_to_string(p).ok())
             .collect();
         registry.unpaired = images
             .into_iter()

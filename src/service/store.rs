@@ -8,12 +8,14 @@
 //! serving one shared directory converge, and a restart serves what was put.
 //!
 //! A file's signature is its name, length and modification time; an entry is reloaded when
-//! the signatures of the files with its stem change; a map is dropped when its files are gone
+//! the signatures of the files with its stem (and, for a map, of its keepout mask
+//! `<id>.keepout.*`) change; a map is dropped when its files are gone
 //! (a vehicle stays until a restart: plans may name it).
 
 use super::state::ServiceState;
+use crate::map::keepout::load_map_in_dir;
 use crate::map::ros::{encode_ros, ImageFormat};
-use crate::map::{load_map, LoadOptions, MapHandle, OccupancyGrid};
+use crate::map::{LoadOptions, MapHandle, OccupancyGrid};
 use crate::model::Vehicle;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -111,12 +113,20 @@ fn listing(dir: &Path) -> BTreeMap<String, Stem> {
     out
 }
 
-/// The signature of the files in `dir` whose stem is `id`.
+/// The signature of the files in `dir` whose stem is `id`, and of map `id`'s keepout mask
+/// (`<id>.keepout.*`).
 fn signature(dir: &Path, id: &str) -> Signature {
-    listing(dir)
-        .remove(id)
-        .map(|s| s.signature)
-        .unwrap_or_default()
+    let mut all = listing(dir);
+    map_signature(&mut all, id)
+}
+
+/// The signature of stem `id` in a listing, with its keepout mask's files.
+fn map_signature(all: &mut BTreeMap<String, Stem>, id: &str) -> Signature {
+    let mut sig = all.remove(id).map(|s| s.signature).unwrap_or_default();
+    if let Some(mask) = all.remove(&format!("{id}.keepout")) {
+        sig.extend(mask.signature);
+    }
+    sig
 }
 
 /// Writes `data` to `dir/name` atomically: a temporary file, flushed, renamed over.
@@ -168,19 +178,22 @@ fn rescan(state: &Arc<ServiceState>) {
         unknown_is_free: state.config.unknown_is_free,
         ..LoadOptions::default()
     };
-    let on_disk: BTreeMap<String, Stem> = listing(&dir)
-        .into_iter()
-        .filter(|(_, s)| s.path_with(&MAP_EXTENSIONS).is_some())
+    let mut all = listing(&dir);
+    let ids: Vec<String> = all
+        .iter()
+        .filter(|(id, s)| !id.ends_with(".keepout") && s.path_with(&MAP_EXTENSIONS).is_some())
+        .map(|(id, _)| id.clone())
         .collect();
-    for (id, stem) in &on_disk {
-        let (sig, path) = (
-            &stem.signature,
-            stem.path_with(&MAP_EXTENSIONS).expect("kept"),
-        );
+    let mut on_disk: BTreeMap<String, (Signature, PathBuf)> = BTreeMap::new();
+    for id in ids {
+        let path = all[&id].path_with(&MAP_EXTENSIONS).expect("kept").clone();
+        on_disk.insert(id.clone(), (map_signature(&mut all, &id), path));
+    }
+    for (id, (sig, path)) in &on_disk {
         if lock(&state.disk.maps).get(id) == Some(sig) {
             continue;
         }
-        match load_map(path, &options) {
+        match load_map_in_dir(path, &options) {
             Ok(grid) => match state.put_map(id, MapHandle::new(grid), None) {
                 Ok(entry) => {
                     tracing::info!(map = %id, version = %entry.version_hex(), "map reloaded from disk")
