@@ -1,12 +1,14 @@
-//! `trackplan map ...`: map information and footprint checks.
+//! `trackplan map ...`: map information, saving as map_server files, and footprint checks.
 
 use super::{emit_json, outln, short, value, CliError};
 use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
+use trackplan::map::keepout::load_map_with_keepout;
+use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{
-    load_map, CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
+    CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
 use trackplan::model::Vehicle;
 use trackplan::plan::limits::MAX_YAW;
@@ -22,6 +24,20 @@ pub enum MapCmd {
         /// Print one line of JSON instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Write the map as map_server files: `OUT.yaml` and its image beside it, which ROS 1 and
+    /// Nav2 map_server load as they are (`mode: trinary`, or `mode: raw` for a map with
+    /// costs). Unknown cells stay unknown whatever `--allow-unknown` says.
+    Save {
+        /// Which map to load.
+        #[command(flatten)]
+        source: MapSource,
+        /// The YAML to write (`.yaml`); the image gets the same name with its own extension.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Image format: pgm or png.
+        #[arg(long, default_value = "pgm", value_parser = ["pgm", "png"])]
+        format: String,
     },
     /// Check whether the vehicle's footprint is free at a pose, and its clearance. A pose
     /// outside the map is an error (exit 2).
@@ -44,9 +60,9 @@ pub enum MapCmd {
 /// A map file and how to read it.
 #[derive(Debug, Args)]
 pub struct MapSource {
-    /// Map file: `.yaml`/`.yml` (ROS), `.pgm` (ROS defaults) or `.map` (MovingAI).
+    /// Map file: `.yaml`/`.yml` (ROS), `.pgm`/`.png`/`.bmp` (ROS defaults) or `.map` (MovingAI).
     pub file: PathBuf,
-    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`/`.png`/`.bmp`, 0.1 for
     /// `.map`; refused for `.yaml`, which states its own].
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,
@@ -57,6 +73,10 @@ pub struct MapSource {
     /// Treat the map's unknown cells as free (default: blocked).
     #[arg(long)]
     pub allow_unknown: bool,
+    /// Keepout mask (map_server YAML + image of the map's geometry, Nav2 keepout filter):
+    /// its occupied cells are kept out of, its in-between values add cost.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub keepout: Option<PathBuf>,
 }
 
 impl MapSource {
@@ -69,7 +89,7 @@ impl MapSource {
             .map(str::to_ascii_lowercase);
         if self.resolution.is_some() && matches!(ext.as_deref(), Some("yaml" | "yml")) {
             return Err(format!(
-                "--resolution is for maps that carry none (.pgm, .map); {} states its own",
+                "--resolution is for maps that carry none (.pgm, .png, .bmp, .map); {} states its own",
                 self.file.display()
             )
             .into());
@@ -79,7 +99,11 @@ impl MapSource {
             unknown_is_free: self.allow_unknown,
             ..LoadOptions::default()
         };
-        Ok(load_map(&self.file, &options)?)
+        Ok(load_map_with_keepout(
+            &self.file,
+            self.keepout.as_deref(),
+            &options,
+        )?)
     }
 
     /// `base` upsampled as asked.
@@ -93,6 +117,35 @@ impl MapSource {
     pub(crate) fn load(&self) -> Result<MapHandle, CliError> {
         self.finish(&self.load_base()?)
     }
+}
+
+/// `trackplan map save`: the loaded (and upsampled) map as `out` and its image.
+fn save(source: &MapSource, out: &std::path::Path, format: &str) -> Result<(), CliError> {
+    let format = if format == "png" {
+        ImageFormat::Png
+    } else {
+        ImageFormat::Pgm
+    };
+    let is_yaml = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"));
+    let stem = out.file_stem().and_then(|s| s.to_str()).filter(|_| is_yaml);
+    let Some(stem) = stem else {
+        return Err(format!("--out {} must name a .yaml file", out.display()).into());
+    };
+    let map = source.load()?;
+    let image = format!("{stem}.{}", format.extension());
+    let files = encode_ros(map.grid(), &image, format)?;
+    let dir = out.parent().unwrap_or(std::path::Path::new(""));
+    let write = |p: PathBuf, data: &[u8]| {
+        std::fs::write(&p, data)
+            .map_err(|e| CliError::from(format!("cannot write {}: {e}", p.display())))
+    };
+    write(dir.join(&image), &files.image)?;
+    write(out.to_path_buf(), files.yaml.as_bytes())?;
+    outln!("wrote {} and {}", out.display(), dir.join(&image).display())?;
+    Ok(())
 }
 
 pub(crate) fn parse_pose(s: &str) -> Result<Pose2, String> {
@@ -147,6 +200,11 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
                 outln!("version: {version}")?;
             }
         }
+        MapCmd::Save {
+            source,
+            out,
+            format,
+        } => save(&source, &out, &format)?,
         MapCmd::Check {
             source,
             pose,

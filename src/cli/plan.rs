@@ -21,10 +21,10 @@ use trackplan::plan::{
 /// budget, the goal tolerance and the search tunables.
 #[derive(Debug, Args)]
 pub struct PlanSetup {
-    /// Map file (`.yaml` ROS, `.pgm`, `.map` MovingAI).
+    /// Map file (`.yaml` ROS, `.pgm`/`.png`/`.bmp`, `.map` MovingAI).
     #[arg(long = "map")]
     pub map: PathBuf,
-    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`, 0.1 for
+    /// Resolution (m/cell) for formats that carry none [default: 0.05 for `.pgm`/`.png`/`.bmp`, 0.1 for
     /// `.map`; refused for `.yaml`, which states its own].
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = value::positive)]
     pub resolution: Option<f64>,
@@ -35,6 +35,10 @@ pub struct PlanSetup {
     /// Treat the map's unknown cells as free (default: blocked).
     #[arg(long)]
     pub allow_unknown: bool,
+    /// Keepout mask (map_server YAML + image of the map's geometry, Nav2 keepout filter):
+    /// its occupied cells are kept out of, its in-between values add cost.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub keepout: Option<PathBuf>,
     /// Allowed motions: tracked (forward, reverse, pivots), forward, or reverse.
     #[arg(long, default_value = "tracked")]
     pub mode: String,
@@ -94,6 +98,11 @@ pub struct PlanSetup {
     #[arg(long, value_name = "M", default_value_t = Costs::default().turn_change_penalty,
           allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
     pub turn_change_penalty: f64,
+    /// Extra cost per metre driven over a map cell of cost 100, in proportion to the cost
+    /// (cost layers from `mode: scale` / `raw` maps and keepout masks; 0 ignores them).
+    #[arg(long, value_name = "W", default_value_t = Costs::default().map_cost_weight,
+          allow_hyphen_values = true, value_parser = value::within(0.0, 1000.0))]
+    pub map_cost_weight: f64,
 }
 
 /// Parses `POS` or `POS,YAW` (both finite and > 0; YAW at most pi).
@@ -120,6 +129,7 @@ impl PlanSetup {
             resolution: self.resolution,
             upsample: self.upsample,
             allow_unknown: self.allow_unknown,
+            keepout: self.keepout.clone(),
         }
     }
 
@@ -167,6 +177,7 @@ impl PlanSetup {
             clearance_decay: self.clearance_decay,
             bending_weight: self.bending_weight,
             turn_change_penalty: self.turn_change_penalty,
+            map_cost_weight: self.map_cost_weight,
             ..Costs::default()
         };
         if yaw_free {
