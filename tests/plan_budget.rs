@@ -102,7 +102,7 @@ fn shipped_maps_answer_within_the_budget() {
 }
 
 #[test]
-fn nav2_pairs_answer_within_the_budget_and_all_plan_in_50_ms() {
+fn nav2_pairs_answer_within_the_budget_and_all_plan_in_100_ms() {
     let Some(nav2) = support::data::nav2(20) else {
         return;
     };
@@ -112,12 +112,14 @@ fn nav2_pairs_answer_within_the_budget_and_all_plan_in_50_ms() {
     sweep(&map, &pairs[..4], &mut tally);
     println!("{tally:?}");
     assert!(tally.timeouts > 0 && tally.anytime > 0, "{tally:?}");
+    // Cold plans on this map take 19 ms on average and 56 ms at the 95th percentile
+    // (docs/benchmarks.md): 100 ms leaves room for a busy machine.
     for &(start, goal) in pairs {
         let mut request = PlanRequest::new(start, goal);
-        request.time_budget = Duration::from_millis(50);
+        request.time_budget = Duration::from_millis(100);
         let plan = planner()
             .plan(&map, None, &request)
-            .unwrap_or_else(|e| panic!("{start:?} -> {goal:?} with 50 ms: {e}"));
+            .unwrap_or_else(|e| panic!("{start:?} -> {goal:?} with 100 ms: {e}"));
         assert_valid(&map, &request, &plan);
     }
 }

@@ -7,7 +7,7 @@ mod support;
 
 use std::f64::consts::{FRAC_PI_2, PI};
 use support::data;
-use support::plan::{block, open_map, path_free, planner, profiler};
+use support::plan::{assert_valid, block, open_map, planner, profiler};
 use trackplan::geometry::{angle_diff, Pose2};
 use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, Vehicle};
@@ -15,6 +15,7 @@ use trackplan::path::MotionState;
 use trackplan::pipeline::{plan_and_time, time_segments, PipelineError, Timed};
 use trackplan::plan::{PlanError, PlanRequest};
 use trackplan::profile::{ProfileConfig, Stop};
+use trackplan::sim::{simulate, SimConfig};
 
 /// The profile's limits after its reserve (rad/s, rad/s²).
 fn limits() -> (f64, f64) {
@@ -160,7 +161,7 @@ fn plan(map: &MapHandle, request: &PlanRequest) -> Result<Timed, PipelineError> 
     let timed = plan_and_time(planner(), map, None, request, Some(&profiler))?;
     let plan = timed.plan;
     let t = timed.timed.expect("a plan that moves is timed");
-    assert!(path_free(map, &plan.segments), "the plan is collision free");
+    assert_valid(map, request, &plan);
     Ok(t)
 }
 
@@ -388,4 +389,28 @@ fn profiles_keep_the_sprocket_limits_sample_by_sample_on_the_nav2_maps() {
         }
     }
     println!("largest feed-forward sprocket acceleration over the samples: {worst:.3} rad/s²");
+}
+
+#[test]
+fn a_robot_already_moving_tracks_a_plan_from_its_state_closely() {
+    // The simulated robot starts at the plan's start speed, its sprockets at the profile's
+    // first command: no jump for the controller to absorb.
+    let map = support::plan::shipped("warehouse");
+    let mut request = PlanRequest::new(Pose2::new(6.0, 10.0, 0.0), Pose2::new(20.0, 16.0, 0.0));
+    request.start_state = MotionState {
+        speed: 0.6,
+        curvature: 0.4,
+    };
+    let timed = plan(&map, &request).unwrap();
+    let checker = support::default_checker(&map);
+    let report = simulate(
+        &timed.trajectory,
+        &Vehicle::default(),
+        Some(&checker),
+        &SimConfig::default(),
+    )
+    .unwrap();
+    assert!(report.max_cross_track_m < 0.02, "{report:?}");
+    assert!(report.final_position_error_m < 0.02, "{report:?}");
+    assert_eq!(report.collision_free, Some(true));
 }

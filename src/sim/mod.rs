@@ -120,8 +120,15 @@ impl SimConfig {
     }
 }
 
-/// The simulated vehicle for `vehicle` under `p`, at rest at `start`.
-fn build_plant(vehicle: &Vehicle, p: &Perturbations, lag: f64, start: Pose2) -> Plant {
+/// The simulated vehicle for `vehicle` under `p` at `start`, its sprockets turning at
+/// `sprockets` (rad/s; zero at rest, the trajectory's first command when it starts moving).
+fn build_plant(
+    vehicle: &Vehicle,
+    p: &Perturbations,
+    lag: f64,
+    start: Pose2,
+    sprockets: crate::model::SprocketSpeeds,
+) -> Plant {
     let mut real = vehicle.clone();
     real.friction *= p.friction_scale;
     real.sprocket_radius *= p.radius_scale;
@@ -134,7 +141,8 @@ fn build_plant(vehicle: &Vehicle, p: &Perturbations, lag: f64, start: Pose2) -> 
         x: start.x,
         y: start.y,
         yaw: start.yaw,
-        ..PlantState::default()
+        left: sprockets.left,
+        right: sprockets.right,
     };
     Plant::new(LoadedMwd::new(&real, p.com_x, p.com_y), actuator, state)
 }
@@ -166,8 +174,10 @@ pub fn simulate(
         vehicle.max_sprocket_speed,
     )?;
     let p = &config.perturbations;
-    let start = p.start_pose(trajectory.path().start());
-    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start);
+    // The reference's first pose has the side slip a moving start already has.
+    let start = p.start_pose(trajectory.reference(0.0).pose);
+    let sprockets = trajectory.sprockets(0.0)?;
+    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start, sprockets);
     let mut noise = Noise::new(config.seed);
     let mut rec = Recorder::new(trajectory, collision, config.record);
     let steps = ((trajectory.duration() + config.settle) / config.dt).ceil() as usize;
@@ -205,12 +215,13 @@ pub fn replay_open_loop(
             reason: "must be at least dt (s)",
         });
     }
-    let start = trajectory.path().start();
+    let start = trajectory.reference(0.0).pose;
     let mut plant = build_plant(
         vehicle,
         &Perturbations::default(),
         config.sprocket_lag,
         start,
+        trajectory.sprockets(0.0)?,
     );
     let mut rec = Recorder::new(trajectory, None, false);
     let steps = ((trajectory.duration() + config.settle) / dt).ceil() as usize;

@@ -271,8 +271,9 @@ pub fn simulate_replanning(
         vehicle.max_sprocket_speed,
     )?;
     let p = &config.perturbations;
-    let start = p.start_pose(first.path().start());
-    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start);
+    let start = p.start_pose(first.reference(0.0).pose);
+    let sprockets = first.sprockets(0.0)?;
+    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start, sprockets);
     let mut noise = Noise::new(config.seed);
     let mut rec = Recorder::new(&first, collision, config.record);
     let mut follow = Follower {
