@@ -199,25 +199,9 @@ pub struct PlanArgs {
     /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
     #[arg(long, allow_hyphen_values = true)]
     pub goal: String,
-    /// Plan from a moving start: signed speed along the path at `--start` (m/s, negative
-    /// reversing; 0 is at rest). The plan continues the motion until the vehicle could stop,
-    /// and its profile starts at this speed.
-    #[arg(
-        long,
-        value_name = "V",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub start_speed: f64,
-    /// The path curvature the moving start is on (1/m, left positive).
-    #[arg(
-        long,
-        value_name = "K",
-        default_value_t = 0.0,
-        allow_hyphen_values = true,
-        requires = "start_speed"
-    )]
-    pub start_curvature: f64,
+    /// The motion at `--start` (default at rest).
+    #[command(flatten)]
+    pub start_state: StartStateArgs,
     /// Sensor points to avoid: `x y` (m) per line, or CSV with an `x,y` header.
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
@@ -248,6 +232,40 @@ pub struct PlanArgs {
     /// trajectories and the timed plan's peak speeds.
     #[arg(long, value_name = "FILE")]
     pub vda5050: Option<PathBuf>,
+}
+
+/// The motion at the start, for `plan` and `simulate`.
+#[derive(Debug, Args)]
+pub struct StartStateArgs {
+    /// Plan from a moving start: signed speed along the path at `--start` (m/s, negative
+    /// reversing; 0 is at rest). The plan continues the motion until the vehicle could stop,
+    /// and its profile (and `simulate`'s robot) starts at this speed.
+    #[arg(
+        long,
+        value_name = "V",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub start_speed: f64,
+    /// The path curvature the moving start is on (1/m, left positive).
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        requires = "start_speed"
+    )]
+    pub start_curvature: f64,
+}
+
+impl StartStateArgs {
+    /// The start state these options give.
+    pub fn motion(&self) -> MotionState {
+        MotionState {
+            speed: self.start_speed,
+            curvature: self.start_curvature,
+        }
+    }
 }
 
 /// Parses `x,y,yaw`, where the goal's yaw may be `any`.
@@ -382,10 +400,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let start = parse_pose(&args.start)?;
     let (goal, yaw_free) = parse_goal(&args.goal)?;
     let mut request = args.setup.request(start, goal, yaw_free)?;
-    request.start_state = MotionState {
-        speed: args.start_speed,
-        curvature: args.start_curvature,
-    };
+    request.start_state = args.start_state.motion();
     let out_format = args.out.as_deref().map(pose_format).transpose()?;
     let points = match &args.points {
         Some(file) => {

@@ -2,7 +2,7 @@
 //! optionally perturbed, and report how well it was tracked.
 
 use super::map::parse_pose;
-use super::plan::{parse_goal, PlanSetup};
+use super::plan::{parse_goal, PlanSetup, StartStateArgs};
 use super::{emit_json, outln, CliError};
 use clap::Args;
 use serde_json::json;
@@ -32,24 +32,9 @@ pub struct SimulateArgs {
     /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
     #[arg(long, allow_hyphen_values = true)]
     pub goal: String,
-    /// Start in motion: signed speed along the path at `--start` (m/s, negative reversing);
-    /// the simulated robot starts at it too.
-    #[arg(
-        long,
-        value_name = "V",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub start_speed: f64,
-    /// The path curvature the moving start is on (1/m, left positive).
-    #[arg(
-        long,
-        value_name = "K",
-        default_value_t = 0.0,
-        allow_hyphen_values = true,
-        requires = "start_speed"
-    )]
-    pub start_curvature: f64,
+    /// The motion at `--start` (default at rest).
+    #[command(flatten)]
+    pub start_state: StartStateArgs,
     /// Perturbations, e.g. `com=0.1,friction=0.7,radius=1.03,start=0.2/10,noise=0.01`
     /// (centre of mass forward[/left] m, friction and radius factors, start offset left m /
     /// heading degrees, measurement noise m and rad).
@@ -139,10 +124,7 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let perturbations: Perturbations = args.perturb.parse()?;
     let variant = parse_variant(&args.controller)?;
     let mut request = args.setup.request(start, goal, yaw_free)?;
-    request.start_state = trackplan::path::MotionState {
-        speed: args.start_speed,
-        curvature: args.start_curvature,
-    };
+    request.start_state = args.start_state.motion();
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;

@@ -301,6 +301,7 @@ pub fn simulate_replanning(
         .map(|d| d.at)
         .fold(f64::INFINITY, f64::min);
     let mut previous = plant.state;
+    let mut seen: Vec<AppearingDisc> = Vec::new();
     for k in 0usize.. {
         let t = k as f64 * config.dt;
         if t > follow.t0 + follow.trajectory.duration() + config.settle + 1e-9 {
@@ -309,7 +310,10 @@ pub fn simulate_replanning(
         if follow.splice(t) {
             rec.follow(&follow.trajectory);
         }
-        let seen: Vec<AppearingDisc> = replan.discs.iter().copied().filter(|d| d.at <= t).collect();
+        // The discs seen so far, collected again only when one more has appeared.
+        if replan.discs.iter().filter(|d| d.at <= t).count() != seen.len() {
+            seen = replan.discs.iter().copied().filter(|d| d.at <= t).collect();
+        }
         follow.check(t, &seen, replanner);
         let r = follow.trajectory.reference(t - follow.t0);
         let s = plant.state;
