@@ -12,10 +12,12 @@ use std::sync::OnceLock;
 use support::plan::{new_planner, profiler};
 use trackplan::control::{Controller, Gains, Variant};
 use trackplan::geometry::Pose2;
+use trackplan::map::{Cell, MapHandle, OccupancyGrid, SpeedMask, SpeedUnit};
 use trackplan::model::{ModelKind, Vehicle};
-use trackplan::path::{Direction, Path, Shape};
+use trackplan::path::{Direction, MotionState, Path, Shape};
 use trackplan::plan::segment::to_path;
 use trackplan::plan::{PlanMode, PlanRequest};
+use trackplan::profile::{SpeedZones, Stop};
 use trackplan::sim::{simulate, SimConfig};
 
 /// 50 m: eight times a 4.5 m line and a 1.75 m arc of radius 1 m, alternating sides.
@@ -29,11 +31,55 @@ fn path_50m() -> Path {
     Path::new(Pose2::default(), &shapes).unwrap()
 }
 
+/// A free map under [`path_50m`] (x from -5 to 55 m, y from -10 to 10 m, 5 cm cells) with
+/// two 0.3 m/s zones across it, x from 10 to 20 m and from 30 to 40 m.
+fn path_50m_map() -> MapHandle {
+    let (w, h, r) = (1200, 400, 0.05);
+    let grid = OccupancyGrid::new(
+        w,
+        h,
+        r,
+        Pose2::new(-5.0, -10.0, 0.0),
+        vec![Cell::Free; w * h],
+    )
+    .unwrap();
+    let values = (0..w * h)
+        .map(|k| {
+            let x = -5.0 + ((k % w) as f64 + 0.5) * r;
+            if (10.0..20.0).contains(&x) || (30.0..40.0).contains(&x) {
+                30
+            } else {
+                0
+            }
+        })
+        .collect();
+    let mask = SpeedMask::new(SpeedUnit::MetresPerSecond, 0.0, 0.01, values).unwrap();
+    MapHandle::new(grid.with_speed_mask(mask).unwrap())
+}
+
+/// The speed zones of `map` for the default vehicle (top speed `top`, m/s).
+fn zones_over(map: &MapHandle, top: f64) -> SpeedZones {
+    let planner = support::plan::planner();
+    SpeedZones::new(map, planner.footprint(), Some(planner.slip().clone()), top).unwrap()
+}
+
 fn speed(c: &mut Criterion) {
     let p = profiler(ModelKind::Fitted);
     let path = path_50m();
     c.bench_function("profile_50m_path", |b| {
         b.iter(|| p.trajectory(black_box(&path)).unwrap())
+    });
+    let zones = zones_over(&path_50m_map(), p.top_speed());
+    c.bench_function("profile_50m_path_zoned", |b| {
+        b.iter(|| {
+            p.trajectory_in(
+                black_box(&path),
+                MotionState::REST,
+                Some(&zones),
+                &Stop::default(),
+            )
+            .unwrap()
+        })
     });
     let traj = p.trajectory(&path).unwrap();
     c.bench_function("reference_at_t", |b| {

@@ -8,12 +8,15 @@
 //! (or the cancel flag), with at most [`crate::profile::ProfileConfig::max_samples`] samples.
 //! A plan that finishes early leaves the rest of its budget to timing; an ordinary plan and
 //! its profile take a few milliseconds of a one-second budget (see `docs/benchmarks.md`).
+//! Timing keeps the map's speed limits ([`SpeedZones`]) under the planner's footprint.
 
 use crate::map::{MapHandle, PointObstacles};
 use crate::path::{MotionState, PathError};
 use crate::plan::segment::to_path;
 use crate::plan::{PlanError, PlanRequest, PlanResult, Planner};
-use crate::profile::{ProfileError, Profiler, Reference, SprocketProfile, Stop, Trajectory};
+use crate::profile::{
+    ProfileError, Profiler, Reference, SpeedZones, SprocketProfile, Stop, Trajectory,
+};
 use std::sync::Arc;
 use std::time::Instant;
 use thiserror::Error;
@@ -86,7 +89,8 @@ pub fn plan_and_time(
         request.cancel.clone(),
     );
     let path = to_path(&plan.segments)?;
-    match time(profiler, &path, request.start_state, &stop) {
+    let zones = speed_zones(planner, map, profiler);
+    match time(profiler, &path, request.start_state, zones.as_ref(), &stop) {
         Ok(timed) => Ok(TimedPlan {
             plan,
             timed: Some(timed),
@@ -98,16 +102,27 @@ pub fn plan_and_time(
     }
 }
 
+/// The speed limits of `map` for `planner`'s vehicle, if the map has a speed mask.
+pub fn speed_zones(planner: &Planner, map: &MapHandle, profiler: &Profiler) -> Option<SpeedZones> {
+    SpeedZones::new(
+        map,
+        planner.footprint(),
+        Some(planner.slip().clone()),
+        profiler.top_speed(),
+    )
+}
+
 /// Times `segments` (a plan's, or the stopping path of [`PlanError::CannotStop`]) from
-/// `start`, within `stop`.
+/// `start`, within `zones` and `stop`.
 pub fn time_segments(
     profiler: &Profiler,
     segments: &[crate::plan::Segment],
     start: MotionState,
+    zones: Option<&SpeedZones>,
     stop: &Stop,
 ) -> Result<Timed, PipelineError> {
     let path = to_path(segments)?;
-    time(profiler, &path, start, stop).map_err(|source| PipelineError::Timing {
+    time(profiler, &path, start, zones, stop).map_err(|source| PipelineError::Timing {
         source,
         plan: Box::default(),
     })
@@ -143,8 +158,9 @@ pub fn replan(
                 Instant::now().checked_add(request.time_budget),
                 request.cancel.clone(),
             );
+            let zones = speed_zones(planner, map, profiler);
             Ok(Some(
-                time_stopping(profiler, &stopping, motion, &stop)?.trajectory,
+                time_stopping(profiler, &stopping, motion, zones.as_ref(), &stop)?.trajectory,
             ))
         }
         Err(e) => Err(e),
@@ -159,10 +175,11 @@ pub fn time_stopping(
     profiler: &Profiler,
     segments: &[crate::plan::Segment],
     start: MotionState,
+    zones: Option<&SpeedZones>,
     stop: &Stop,
 ) -> Result<Timed, PipelineError> {
     let total: f64 = segments.iter().map(|s| s.length()).sum();
-    let mut best = time_segments(profiler, segments, start, stop)?;
+    let mut best = time_segments(profiler, segments, start, zones, stop)?;
     let (mut short, mut long) = (0.0, total);
     while long - short > 1e-3 {
         stop.check("timing")
@@ -171,7 +188,7 @@ pub fn time_stopping(
                 plan: Box::default(),
             })?;
         let mid = 0.5 * (short + long);
-        match time_segments(profiler, &prefix(segments, mid), start, stop) {
+        match time_segments(profiler, &prefix(segments, mid), start, zones, stop) {
             Ok(timed) => {
                 best = timed;
                 long = mid;
@@ -209,9 +226,10 @@ fn time(
     profiler: &Profiler,
     path: &crate::path::Path,
     start: MotionState,
+    zones: Option<&SpeedZones>,
     stop: &Stop,
 ) -> Result<Timed, ProfileError> {
-    let trajectory = profiler.trajectory_from(path, start, stop)?;
+    let trajectory = profiler.trajectory_to_sample(path, start, zones, stop)?;
     let profile = profiler.sprocket_profile_until(&trajectory, stop)?;
     let reference = profiler.references(&trajectory, stop)?;
     Ok(Timed {

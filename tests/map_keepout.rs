@@ -10,7 +10,7 @@ use std::time::Duration;
 use support::plan::{assert_valid, planner};
 use support::{scratch, shipped_path, write};
 use trackplan::geometry::Pose2;
-use trackplan::map::keepout::{load_keepout, load_map_with_keepout};
+use trackplan::map::filters::{load_keepout, load_map_with_masks, MaskFiles};
 use trackplan::map::{load_map, Cell, LoadOptions, MapError, MapHandle, MapRegistry};
 use trackplan::plan::PlanRequest;
 
@@ -36,6 +36,14 @@ fn mask(
     write(dir, &format!("{stem}.yaml"), yaml)
 }
 
+/// `path` as the keepout mask.
+fn keepout(path: &Path) -> MaskFiles<'_> {
+    MaskFiles {
+        keepout: Some(path),
+        speed: None,
+    }
+}
+
 fn warehouse() -> PathBuf {
     shipped_path("warehouse.yaml")
 }
@@ -52,7 +60,7 @@ fn mask_values_become_lethal_cells_and_costs_by_base_plus_multiplier_value() {
     };
     let plain = load_map(warehouse(), &LoadOptions::default()).unwrap();
     let p = mask(&d, "m", (W, H), pixel, "");
-    let g = load_map_with_keepout(&warehouse(), Some(&p), &LoadOptions::default()).unwrap();
+    let g = load_map_with_masks(&warehouse(), keepout(&p), &LoadOptions::default()).unwrap();
     assert!((40..48).all(|i| plain.get(i, 60) == Some(Cell::Free)));
     let row: Vec<(Cell, u8)> = (40..48)
         .map(|i| (g.get(i, 60).unwrap(), g.cost(i, 60)))
@@ -73,7 +81,7 @@ fn mask_values_become_lethal_cells_and_costs_by_base_plus_multiplier_value() {
         pixel,
         "filter_type: 0\nbase: 10\nmultiplier: 0.5\n",
     );
-    let g = load_map_with_keepout(&warehouse(), Some(&p), &LoadOptions::default()).unwrap();
+    let g = load_map_with_masks(&warehouse(), keepout(&p), &LoadOptions::default()).unwrap();
     assert_eq!((g.get(40, 60), g.cost(40, 60)), (Some(Cell::Free), 60));
     assert_eq!(g.cost(45, 60), 29);
     let (i, j) = (300, 200);
@@ -107,7 +115,7 @@ fn a_plan_keeps_out_of_the_masked_block() {
     let d = scratch("keepout-plan");
     let p = mask(&d, "k", (W, H), pixel, "");
     let masked = MapHandle::new(
-        load_map_with_keepout(&warehouse(), Some(&p), &LoadOptions::default()).unwrap(),
+        load_map_with_masks(&warehouse(), keepout(&p), &LoadOptions::default()).unwrap(),
     );
     assert!(masked.grid().is_blocked(ci, cj));
     let plan = planner().plan(&masked, None, &req).unwrap();
@@ -127,11 +135,11 @@ fn bad_masks_are_refused_naming_the_file_and_key() {
         ),
         (
             mask(&d, "speed", (W, H), white, "filter_type: 1\n"),
-            ":8: filter_type 1 (a speed-limit mask) is not supported yet",
+            ":8: filter_type 1 is a speed-limit mask, not a keepout mask",
         ),
         (
             mask(&d, "speed2", (W, H), white, "filter_type: 2\n"),
-            ":8: filter_type 2",
+            ":8: filter_type 2 is a speed-limit mask",
         ),
         (
             mask(&d, "other", (W, H), white, "filter_type: 7\n"),
@@ -151,7 +159,7 @@ fn bad_masks_are_refused_naming_the_file_and_key() {
         ),
     ];
     for (path, word) in cases {
-        let e = load_map_with_keepout(&warehouse(), Some(&path), &LoadOptions::default())
+        let e = load_map_with_masks(&warehouse(), keepout(&path), &LoadOptions::default())
             .unwrap_err()
             .to_string();
         assert!(e.contains(&path.display().to_string()), "{e}");
@@ -164,7 +172,7 @@ fn bad_masks_are_refused_naming_the_file_and_key() {
         .unwrap()
         .replace("[0.0, 0.0, 0.0]", "[1.0, 0.0, 0.0]");
     std::fs::write(&p, text).unwrap();
-    let e = load_map_with_keepout(&warehouse(), Some(&p), &LoadOptions::default()).unwrap_err();
+    let e = load_map_with_masks(&warehouse(), keepout(&p), &LoadOptions::default()).unwrap_err();
     assert!(matches!(e, MapError::MaskGeometry { .. }), "{e}");
     // A missing mask names its path.
     let e = load_keepout(&d.join("gone.yaml"), Default::default())
@@ -225,7 +233,7 @@ fn plan_keepout_on_the_command_line() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("not supported yet") && err.trim().lines().count() == 1,
+        err.contains("filter_type 1 is a speed-limit mask") && err.trim().lines().count() == 1,
         "{err}"
     );
 }
@@ -233,7 +241,7 @@ fn plan_keepout_on_the_command_line() {
 #[test]
 fn the_service_applies_a_mask_beside_its_map_and_reloads_when_the_mask_changes() {
     use support::service::{config, wait_until, TestServer};
-    use trackplan::map::keepout::load_map_in_dir;
+    use trackplan::map::filters::load_map_in_dir;
     let mut cfg = config();
     cfg.reload_interval_ms = 50;
     let dir = cfg.maps_dir.clone();

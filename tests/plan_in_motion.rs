@@ -322,8 +322,14 @@ fn an_obstacle_inside_the_stopping_distance_is_refused_with_a_stopping_path() {
             assert!((0.8..1.2).contains(&free_distance), "{free_distance}");
             assert_eq!(stopping[0].start, start);
             // The stopping path times from the start state: it brakes to rest.
-            let timed = time_segments(&profiler, &stopping, request.start_state, &Stop::default())
-                .expect("the stopping path can be timed");
+            let timed = time_segments(
+                &profiler,
+                &stopping,
+                request.start_state,
+                None,
+                &Stop::default(),
+            )
+            .expect("the stopping path can be timed");
             check_beginning(&timed, start, request.start_state, "stopping");
             check_samples(&timed, request.start_state, "stopping");
         }

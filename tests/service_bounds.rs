@@ -277,6 +277,7 @@ fn free_grid(width: u32, height: u32) -> proto::OccupancyGrid {
         cells: vec![0u8; (width * height) as usize],
         unknown_is_free: false,
         costs: vec![],
+        speed_mask: None,
     }
 }
 
@@ -285,6 +286,7 @@ fn map_put(id: &str, grid: proto::OccupancyGrid) -> proto::MapsPutRequest {
         map_id: id.into(),
         grid: Some(grid),
         if_version: None,
+        keepout: None,
     }
 }
 

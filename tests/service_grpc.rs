@@ -571,12 +571,14 @@ async fn maps_put_versions_a_map_and_plans_in_flight_keep_the_old_one() {
             cells,
             unknown_is_free: false,
             costs: vec![],
+            speed_mask: None,
         }
     };
     let put = |g: proto::OccupancyGrid, if_version: Option<String>| proto::MapsPutRequest {
         map_id: "scratch".into(),
         grid: Some(g),
         if_version,
+        keepout: None,
     };
     let first = maps
         .put(put(grid(false), Some(String::new())))
@@ -661,12 +663,14 @@ async fn a_put_cost_layer_comes_back_from_get_and_from_the_maps_directory() {
         cells,
         unknown_is_free: false,
         costs: costs.clone(),
+        speed_mask: None,
     };
     let put = maps
         .put(proto::MapsPutRequest {
             map_id: "costly".into(),
             grid: Some(grid.clone()),
             if_version: None,
+            keepout: None,
         })
         .await
         .unwrap()
@@ -705,6 +709,7 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
         cells: vec![0; 100],
         unknown_is_free: false,
         costs: vec![],
+        speed_mask: None,
     };
     let cases = [
         (
@@ -775,6 +780,7 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
                 map_id: "bad".into(),
                 grid: Some(g),
                 if_version: None,
+                keepout: None,
             })
             .await
             .unwrap_err();

@@ -5,7 +5,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
-use trackplan::map::keepout::load_map_with_keepout;
+use trackplan::map::filters::{encode_speed_mask, load_map_with_masks, MaskFiles, SPEED_SUFFIX};
 use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{
     CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
@@ -77,6 +77,10 @@ pub struct MapSource {
     /// its occupied cells are kept out of, its in-between values add cost.
     #[arg(long, value_name = "MASK.yaml")]
     pub keepout: Option<PathBuf>,
+    /// Speed mask (map_server YAML + image of the map's geometry, Nav2 speed filter with
+    /// `filter_type` 1 or 2): profiles keep the limit wherever the footprint touches a cell.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub speed_mask: Option<PathBuf>,
 }
 
 impl MapSource {
@@ -99,11 +103,11 @@ impl MapSource {
             unknown_is_free: self.allow_unknown,
             ..LoadOptions::default()
         };
-        Ok(load_map_with_keepout(
-            &self.file,
-            self.keepout.as_deref(),
-            &options,
-        )?)
+        let masks = MaskFiles {
+            keepout: self.keepout.as_deref(),
+            speed: self.speed_mask.as_deref(),
+        };
+        Ok(load_map_with_masks(&self.file, masks, &options)?)
     }
 
     /// `base` upsampled as asked.
@@ -145,6 +149,17 @@ fn save(source: &MapSource, out: &std::path::Path, format: &str) -> Result<(), C
     write(dir.join(&image), &files.image)?;
     write(out.to_path_buf(), files.yaml.as_bytes())?;
     outln!("wrote {} and {}", out.display(), dir.join(&image).display())?;
+    let speed_image = format!("{stem}.speed.{}", format.extension());
+    if let Some(files) = encode_speed_mask(map.grid(), &speed_image, format)? {
+        let yaml = dir.join(format!("{stem}{SPEED_SUFFIX}"));
+        write(dir.join(&speed_image), &files.image)?;
+        write(yaml.clone(), files.yaml.as_bytes())?;
+        outln!(
+            "wrote {} and {} (the speed mask)",
+            yaml.display(),
+            dir.join(&speed_image).display()
+        )?;
+    }
     Ok(())
 }
 

@@ -39,6 +39,10 @@ pub struct PlanSetup {
     /// its occupied cells are kept out of, its in-between values add cost.
     #[arg(long, value_name = "MASK.yaml")]
     pub keepout: Option<PathBuf>,
+    /// Speed mask (map_server YAML + image of the map's geometry, Nav2 speed filter with
+    /// `filter_type` 1 or 2): profiles keep the limit wherever the footprint touches a cell.
+    #[arg(long, value_name = "MASK.yaml")]
+    pub speed_mask: Option<PathBuf>,
     /// Allowed motions: tracked (forward, reverse, pivots), forward, or reverse.
     #[arg(long, default_value = "tracked")]
     pub mode: String,
@@ -130,6 +134,7 @@ impl PlanSetup {
             upsample: self.upsample,
             allow_unknown: self.allow_unknown,
             keepout: self.keepout.clone(),
+            speed_mask: self.speed_mask.clone(),
         }
     }
 

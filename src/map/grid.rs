@@ -6,6 +6,7 @@
 //! `origin + ((i + 0.5) * res, (j + 0.5) * res)`. Files list their top row first; the
 //! loaders flip them, see [`OccupancyGrid::file_cell_centre`].
 
+use super::speed::SpeedMask;
 use super::MapError;
 use crate::geometry::{fast_floor, Point2, Pose2};
 
@@ -86,7 +87,8 @@ pub const NEIGHBOURS_8: [(i64, i64); 8] = [
 /// A grid may carry a cost layer ([`OccupancyGrid::with_costs`]): per free cell, a value
 /// 0..=[`MAX_COST`] on the Nav2 occupancy scale (0 free, 100 occupied) that the planner
 /// prices per metre driven over it. It takes one byte per cell and is held only when some
-/// cell's cost is above 0.
+/// cell's cost is above 0. It may carry a speed mask ([`OccupancyGrid::with_speed_mask`]),
+/// likewise one byte per cell, held only when some cell is limited.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OccupancyGrid {
     width: usize,
@@ -96,6 +98,7 @@ pub struct OccupancyGrid {
     unknown_is_free: bool,
     cells: Vec<Cell>,
     costs: Option<Vec<u8>>,
+    speed: Option<SpeedMask>,
 }
 
 /// The largest cost a cell may carry: 100 on the same scale is occupied.
@@ -151,6 +154,7 @@ impl OccupancyGrid {
             unknown_is_free: false,
             cells,
             costs: None,
+            speed: None,
         })
     }
 
@@ -174,6 +178,7 @@ impl OccupancyGrid {
             unknown_is_free: false,
             cells: vec![fill; n],
             costs: None,
+            speed: None,
         })
     }
 
@@ -261,6 +266,10 @@ impl OccupancyGrid {
                 .costs
                 .as_deref()
                 .map(|c| split(c, self.width, factor, (w, h))),
+            speed: self
+                .speed
+                .as_ref()
+                .map(|m| m.split(self.width, factor, (w, h))),
         })
     }
 
@@ -303,9 +312,22 @@ impl OccupancyGrid {
         )
     }
 
-    /// Heap bytes held by the cells: one per cell, one more per cell with a cost layer.
+    /// Heap bytes held by the cells: one per cell, one more per cell with a cost layer, one
+    /// more with a speed mask.
     pub fn heap_bytes(&self) -> usize {
-        self.cells.len() * std::mem::size_of::<Cell>() + self.costs.as_ref().map_or(0, Vec::len)
+        self.cells.len() * std::mem::size_of::<Cell>()
+            + self.costs.as_ref().map_or(0, Vec::len)
+            + self.speed.as_ref().map_or(0, |m| m.values().len())
+    }
+
+    /// The speed mask (Nav2 speed filter), if the grid has one.
+    pub fn speed_mask(&self) -> Option<&SpeedMask> {
+        self.speed.as_ref()
+    }
+
+    /// Sets or clears the speed mask; its length is the caller's to check.
+    pub(crate) fn set_speed_mask(&mut self, mask: Option<SpeedMask>) {
+        self.speed = mask;
     }
 
     /// The same grid with the cost layer `costs` (bottom row first, one value 0..=[`MAX_COST`]
@@ -451,7 +473,10 @@ impl OccupancyGrid {
     /// `b"trackplan-grid-v1"`, width and height (u64 little-endian), resolution, origin x and
     /// origin y (f64 bit patterns, little-endian), the unknown policy (one byte, 1 = free) and
     /// every cell's `u8` code bottom row first, then, only for a grid with a cost layer, the
-    /// bytes `b"costs"` and every cost bottom row first. Stable across runs and platforms.
+    /// bytes `b"costs"` and every cost bottom row first, then, only for a grid with a speed
+    /// mask, the bytes `b"speed"`, its filter type (one byte), base and multiplier (f64 bit
+    /// patterns, little-endian) and every mask value bottom row first. Stable across runs and
+    /// platforms.
     pub fn version(&self) -> u64 {
         let mut h = Fnv1a::new();
         h.write(b"trackplan-grid-v1");
@@ -467,6 +492,13 @@ impl OccupancyGrid {
         if let Some(costs) = &self.costs {
             h.write(b"costs");
             h.write(costs);
+        }
+        if let Some(speed) = &self.speed {
+            h.write(b"speed");
+            h.write(&[speed.unit().filter_type()]);
+            h.write(&speed.base().to_bits().to_le_bytes());
+            h.write(&speed.multiplier().to_bits().to_le_bytes());
+            h.write(speed.values());
         }
         h.finish()
     }

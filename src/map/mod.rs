@@ -4,7 +4,8 @@
 //!   its version hash.
 //! - `load.rs`: the one entry point, [`load_map`] with [`LoadOptions`], over the formats in
 //!   [`ros`] (YAML through `yaml.rs`, images through [`raster`]) and [`movingai`].
-//! - [`keepout`]: Nav2 keepout masks merged into their map's cells and costs.
+//! - [`filters`]: Nav2 costmap-filter masks: keepout merged into their map's cells and
+//!   costs, speed limits held as the grid's [`SpeedMask`] (`speed.rs`).
 //! - `registry.rs`: every map under a directory, by id and version ([`MapRegistry`]).
 //! - `distance_field.rs` (the distance transform, [`ClearanceField`]), `rows.rs` (the blocked
 //!   cell bits, [`BlockedRows`]): per-map derived fields, cached in a [`MapHandle`].
@@ -19,12 +20,12 @@ pub(crate) mod collision;
 pub(crate) mod distance_field;
 pub(crate) mod error;
 pub(crate) mod exact_clearance;
+pub mod filters;
 pub(crate) mod fine_sweep;
 pub(crate) mod footprint;
 pub(crate) mod grid;
 pub(crate) mod guarantee;
 pub(crate) mod handle;
-pub mod keepout;
 pub(crate) mod load;
 pub(crate) mod motion;
 pub mod movingai;
@@ -35,6 +36,7 @@ pub(crate) mod registry;
 pub mod ros;
 pub(crate) mod rows;
 pub(crate) mod slip;
+pub mod speed;
 pub(crate) mod text;
 pub(crate) mod yaml;
 
@@ -56,3 +58,4 @@ pub use overlay::PointOverlay;
 pub use registry::{MapRegistry, DEFAULT_MAP_DIR};
 pub use rows::BlockedRows;
 pub use slip::SlipCurve;
+pub use speed::{SpeedMask, SpeedUnit};

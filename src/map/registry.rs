@@ -1,6 +1,6 @@
 //! Every map under a directory, loaded once at start-up and looked up by id and version.
 
-use super::keepout::{is_keepout_file, keepout_beside, load_map_in_dir};
+use super::filters::{is_mask_file, keepout_beside, load_map_in_dir, speed_beside};
 use super::{LoadOptions, MapError, MapHandle};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -18,9 +18,9 @@ pub struct MapRegistry {
 
 impl MapRegistry {
     /// Loads every `.yaml`, `.yml` and `.map` file directly inside `dir` (images are
-    /// loaded through their YAML; other files are ignored), each with its keepout mask
-    /// `<stem>.keepout.yaml` applied when there is one (a mask is not a map of its own). Two files with one stem are an
-    /// error.
+    /// loaded through their YAML; other files are ignored), each with its masks
+    /// `<stem>.keepout.yaml` and `<stem>.speed.yaml` applied when there are any (a mask is
+    /// not a map of its own). Two files with one stem are an error.
     pub fn load_dir(dir: impl AsRef<Path>, options: &LoadOptions) -> Result<Self, MapError> {
         let dir = dir.as_ref();
         let entries = std::fs::read_dir(dir).map_err(|e| MapError::io(dir, &e))?;
@@ -31,7 +31,7 @@ impl MapRegistry {
                 .extension()
                 .and_then(|e| e.to_str())
                 .map(str::to_ascii_lowercase);
-            if is_keepout_file(&path) {
+            if is_mask_file(&path) {
                 continue;
             }
             if matches!(ext.as_deref(), Some("yaml" | "yml" | "map")) && path.is_file() {
@@ -63,7 +63,7 @@ impl MapRegistry {
         let yaml_texts: Vec<String> = registry
             .maps
             .values()
-            .flat_map(|(p, _)| [p.clone(), keepout_beside(p)])
+            .flat_map(|(p, _)| [p.clone(), keepout_beside(p), speed_beside(p)])
             .filter(|p| p.extension().is_some_and(|e| e != "map"))
             .filter_map(|p| std::fs::read_to_string(p).ok())
             .collect();

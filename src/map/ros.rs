@@ -448,7 +448,7 @@ pub fn encode_ros(
 }
 
 /// `s` as a YAML scalar: plain when that reads back as the same string, else double-quoted.
-fn yaml_string(s: &str) -> String {
+pub(crate) fn yaml_string(s: &str) -> String {
     let plain = !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '/'))

@@ -133,6 +133,12 @@ impl Planner {
         &self.footprint
     }
 
+    /// Side slip (body minus path heading, rad) per curvature at the planned speed, which
+    /// footprint checks rotate the body by.
+    pub fn slip(&self) -> &Arc<SlipCurve> {
+        &self.slip
+    }
+
     /// Minimum turning radius of the analytic curves (m): the model's tightest arc.
     pub fn min_radius(&self) -> f64 {
         1.0 / self.model.max_curvature()

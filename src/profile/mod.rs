@@ -10,10 +10,11 @@
 //! - [`Stop`]: the deadline and cancel flag that bound the work of timing one path; with
 //!   [`ProfileConfig::max_samples`] they keep a request's time and memory bounded whatever the
 //!   vehicle's limits make the duration.
+//! - [`zones`]: the map's speed limits along a path ([`SpeedZones`]).
 //! - `command.rs`: body `(v, w)` to sprocket speeds through the inverse turning model
 //!   ([`body_to_sprockets`]).
 //!
-//! Depends on `model` and `path`, never on `plan`.
+//! Depends on `model`, `map` (speed zones) and `path`, never on `plan`.
 
 pub(crate) mod command;
 pub mod sprocket;
@@ -21,11 +22,13 @@ mod stop;
 pub(crate) mod timing;
 pub mod topp;
 pub(crate) mod trajectory;
+pub mod zones;
 
 pub use command::{body_to_sprockets, saturate};
 pub use sprocket::{SprocketProfile, SprocketSample};
 pub use stop::Stop;
 pub use trajectory::{Reference, Trajectory, TrajectoryState};
+pub use zones::SpeedZones;
 
 use crate::model::{ModelError, TurningModel, Vehicle};
 use crate::path::{MotionState, Path};
@@ -254,6 +257,15 @@ impl Profiler {
         &self.config
     }
 
+    /// The vehicle's top speed (m/s): the path speed on a straight line with both sprockets
+    /// at `max_sprocket_speed`, before the reserve (what percent speed limits are of).
+    pub fn top_speed(&self) -> f64 {
+        let w = self.vehicle.max_sprocket_speed;
+        self.model
+            .forward(crate::model::SprocketSpeeds::new(w, w))
+            .map_or(0.0, |m| m.speed())
+    }
+
     /// The turning model the profile inverts.
     pub fn model(&self) -> &Arc<TurningModel> {
         &self.model
@@ -282,6 +294,46 @@ impl Profiler {
         start: MotionState,
         stop: &Stop,
     ) -> Result<Trajectory, ProfileError> {
+        self.trajectory_in(path, start, None, stop)
+    }
+
+    /// [`Self::trajectory_from`] within the speed limits of `zones` (a map's speed mask): the
+    /// path speed stays at or below the limit of every cell the footprint touches, a pivot's
+    /// corners likewise (see [`zones`]). A start already above a zone's limit brakes at the
+    /// acceleration limit until within it.
+    pub fn trajectory_in(
+        &self,
+        path: &Path,
+        start: MotionState,
+        zones: Option<&SpeedZones>,
+        stop: &Stop,
+    ) -> Result<Trajectory, ProfileError> {
+        self.time_law(path, start, zones, stop, false)
+    }
+
+    /// [`Self::trajectory_in`] for a trajectory that is to be sampled: one that needs more
+    /// than [`ProfileConfig::max_samples`] samples is refused
+    /// ([`ProfileError::TooManySamples`]) as soon as the first timing pass shows it (the
+    /// feed-forward's re-timings only lengthen it), before the feed-forward is checked.
+    pub fn trajectory_to_sample(
+        &self,
+        path: &Path,
+        start: MotionState,
+        zones: Option<&SpeedZones>,
+        stop: &Stop,
+    ) -> Result<Trajectory, ProfileError> {
+        self.time_law(path, start, zones, stop, true)
+    }
+
+    fn time_law(
+        &self,
+        path: &Path,
+        start: MotionState,
+        zones: Option<&SpeedZones>,
+        stop: &Stop,
+        to_sample: bool,
+    ) -> Result<Trajectory, ProfileError> {
+        let caps = zones.map(|z| z.caps(path)).unwrap_or_default();
         let keep = 1.0 - self.config.reserve;
         let limits = Limits {
             sprocket_speed: keep * self.vehicle.max_sprocket_speed,
@@ -296,13 +348,21 @@ impl Profiler {
         let mut scales: Vec<(f64, f64)> = Vec::new();
         let mut pass = 0;
         loop {
-            let pieces = timing::time_path(path, &self.model, &limits, stop, start, &scales)?;
+            let bounds = timing::Bounds {
+                limits: &limits,
+                scales: &scales,
+                caps: &caps,
+            };
+            let pieces = timing::time_path(path, &self.model, &bounds, stop, start)?;
             let trajectory = Trajectory::new(path.clone(), pieces, self.model.clone());
             pass += 1;
+            if to_sample && pass == 1 {
+                self.check_samples(&trajectory)?;
+            }
             if pass == FEED_FORWARD_PASSES {
                 return Ok(trajectory);
             }
-            let peaks = trajectory.feed_forward_peaks(step);
+            let peaks = trajectory.feed_forward_peaks(step, stop)?;
             scales.resize(peaks.len(), (1.0, 1.0));
             // A start faster than the reserve allows may stay above it while it brakes.
             let entry = start.speed.abs()

@@ -34,6 +34,7 @@
 
 use super::stop::Stop;
 use super::topp::{self, HalfPlane, ToppProblem};
+use super::zones::PathCaps;
 use super::ProfileError;
 use crate::model::{SprocketSpeeds, TurningModel};
 use crate::path::{Direction, MotionState, Path, Shape};
@@ -135,16 +136,27 @@ pub(crate) struct Limits {
 /// `(0, 1]` (1 for a piece not listed).
 pub(crate) type Scales = [(f64, f64)];
 
+/// What one path is timed within: the vehicle's limits less the reserve, each piece's
+/// scales, and the speed zones it meets.
+pub(crate) struct Bounds<'a> {
+    /// The limits after the reserve.
+    pub limits: &'a Limits,
+    /// Piece `i` within `limits` scaled by `scales[i]`.
+    pub scales: &'a Scales,
+    /// Speed limits from the map, per segment.
+    pub caps: &'a PathCaps,
+}
+
 /// Splits `path` into runs and times each one, the first from `start` (at rest, or in
-/// motion along the path's first drive), piece `i` within `limits` scaled by `scales[i]`.
+/// motion along the path's first drive), within `bounds`.
 pub(crate) fn time_path(
     path: &Path,
     model: &TurningModel,
-    limits: &Limits,
+    bounds: &Bounds<'_>,
     stop: &Stop,
     start: MotionState,
-    scales: &Scales,
 ) -> Result<Vec<Piece>, ProfileError> {
+    let (limits, scales) = (bounds.limits, bounds.scales);
     check_start(path, model, start)?;
     let mut pieces = Vec::new();
     let mut current: Vec<usize> = Vec::new();
@@ -160,7 +172,7 @@ pub(crate) fn time_path(
         }
     };
     let run = |segs: &[usize], entry: &mut f64, piece: usize| {
-        let timed = time_run(path, segs, model, &scaled(piece), *entry);
+        let timed = time_run(path, segs, model, &scaled(piece), *entry, bounds.caps);
         *entry = 0.0;
         timed.map(Piece::Drive)
     };
@@ -181,7 +193,8 @@ pub(crate) fn time_path(
                     pieces.push(run(&current, &mut entry, pieces.len())?);
                     current.clear();
                 }
-                pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits)?));
+                let cap = bounds.caps.pivot_rate(k);
+                pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits, cap)?));
             }
         }
     }
@@ -230,12 +243,14 @@ fn check_start(path: &Path, model: &TurningModel, start: MotionState) -> Result<
     }
 }
 
-/// Yaw rate and yaw acceleration limits of a pivot, from the same sprocket limits.
+/// Yaw rate and yaw acceleration limits of a pivot, from the same sprocket limits, the
+/// rate at most `rate_cap` (rad/s) when a speed zone limits it.
 pub(crate) fn time_pivot(
     segment: usize,
     angle: f64,
     model: &TurningModel,
     limits: &Limits,
+    rate_cap: Option<f64>,
 ) -> Result<PivotRun, ProfileError> {
     // Sprocket speed per unit yaw rate on the pivot ray, refined at the top rate (the physics
     // table's pivot gain varies slowly with speed; the others are linear).
@@ -245,6 +260,9 @@ pub(crate) fn time_pivot(
     let per_rate_top = model.pivot(rate)?.max_abs() / rate;
     rate = limits.sprocket_speed / per_rate_top;
     let accel = limits.sprocket_accel / per_rate_top.max(per_rate);
+    if let Some(cap) = rate_cap {
+        rate = rate.min(cap);
+    }
     let theta = angle.abs();
     let (peak, duration) = if theta >= rate * rate / accel {
         (
@@ -389,14 +407,15 @@ fn gains(model: &TurningModel, kappa: f64, dir: f64, v: f64) -> Result<(f64, f64
     Ok((s.left / v, s.right / v))
 }
 
-/// TOPP-RA over one run from squared speed `entry` (m²/s², 0 at rest) to rest; the physics
-/// table gets a second pass at the first pass's speeds.
+/// TOPP-RA over one run from squared speed `entry` (m²/s², 0 at rest) to rest, within the
+/// speed zones `caps`; the physics table gets a second pass at the first pass's speeds.
 fn time_run(
     path: &Path,
     segs: &[usize],
     model: &TurningModel,
     limits: &Limits,
     entry: f64,
+    caps: &PathCaps,
 ) -> Result<DriveRun, ProfileError> {
     let direction = match path.segments()[segs[0]].shape {
         Shape::Drive { direction, .. } => direction,
@@ -418,13 +437,14 @@ fn time_run(
         .iter()
         .map(|&x| curve.followed(x, width, moving))
         .collect();
+    let u_cap = squared_caps(&s, segs, &offsets, caps);
     let probe = 0.1;
     let mut g: Vec<(f64, f64)> = kappa
         .iter()
         .map(|&k| gains(model, k, dir, probe))
         .collect::<Result<_, _>>()?;
     let solve = |g: &[(f64, f64)]| {
-        topp::solve_from(&problem(&s, &kappa, g, limits, entry), entry).ok_or(
+        topp::solve_from(&problem(&s, &kappa, g, limits, &u_cap, entry), entry).ok_or(
             ProfileError::CannotStop {
                 speed: entry.sqrt(),
                 length: curve.length(),
@@ -476,11 +496,40 @@ fn time_run(
     })
 }
 
-/// The TOPP-RA problem of a run's grid, entered at squared speed `entry` (m²/s²). A start
-/// faster than the reserve allows (the controller was using it) may stay above the speed
+/// Per grid point of a run, the squared speed cap (m²/s², infinite where unlimited) of the
+/// speed zones: the lowest `v_max²` of the limited pieces meeting either grid interval the
+/// point ends, so an interval that meets a zone starts and ends within its limit.
+fn squared_caps(s: &[f64], segs: &[usize], offsets: &[f64], caps: &PathCaps) -> Vec<f64> {
+    let mut u_cap = vec![f64::INFINITY; s.len()];
+    for (&k, &offset) in segs.iter().zip(offsets) {
+        for &(a, b, v) in caps.of(k) {
+            let (a, b) = (a + offset, b + offset);
+            // Grid intervals [s_i, s_i+1] overlapping (a, b): i from the last s_i <= a.
+            let first = s.partition_point(|&x| x <= a).saturating_sub(1);
+            let mut i = first;
+            while i + 1 < s.len() && s[i] < b {
+                u_cap[i] = u_cap[i].min(v * v);
+                u_cap[i + 1] = u_cap[i + 1].min(v * v);
+                i += 1;
+            }
+        }
+    }
+    u_cap
+}
+
+/// The TOPP-RA problem of a run's grid, entered at squared speed `entry` (m²/s²), each grid
+/// point's squared speed at most `u_cap`. A start faster than the reserve or a zone allows
+/// (the controller was using it, or it is already in the zone) may stay above the speed
 /// bound while it brakes at the acceleration limit: the bound is raised to
 /// `entry - 2 int a_max ds`, `a_max = A' / max |g_j|`, until that falls below it.
-fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits, entry: f64) -> ToppProblem {
+fn problem(
+    s: &[f64],
+    kappa: &[f64],
+    g: &[(f64, f64)],
+    limits: &Limits,
+    u_cap: &[f64],
+    entry: f64,
+) -> ToppProblem {
     let n = s.len();
     let w = limits.sprocket_speed;
     let acc = limits.sprocket_accel;
@@ -491,7 +540,7 @@ fn problem(s: &[f64], kappa: &[f64], g: &[(f64, f64)], limits: &Limits, entry: f
             if i > 0 {
                 braking -= 2.0 * acc / gmax(i - 1).max(gmax(i)) * (s[i] - s[i - 1]);
             }
-            let mut m = (w / gmax(i)).powi(2);
+            let mut m = (w / gmax(i)).powi(2).min(u_cap[i]);
             if let Some(lat) = limits.lateral_accel {
                 if kappa[i] != 0.0 {
                     m = m.min(lat / kappa[i].abs());

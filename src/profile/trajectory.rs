@@ -28,7 +28,9 @@
 //! reference costs a few binary searches.
 
 use super::body_to_sprockets;
+use super::stop::CHECK_EVERY;
 use super::timing::{DriveRun, Piece, PivotRun};
+use super::{ProfileError, Stop};
 use crate::geometry::{wrap_angle, Pose2};
 use crate::model::{ModelError, SprocketSpeeds, TurningModel};
 use crate::path::{Direction, MotionState, Path};
@@ -293,20 +295,28 @@ impl Trajectory {
     /// Per piece, the largest feed-forward sprocket speed (rad/s) and the largest change of
     /// one between instants `step` (s) apart, per second (rad/s²), sampled from each piece's
     /// start; `(0, 0)` for a pivot, whose time law is exact. What [`crate::Profiler`] checks
-    /// the side slip's rate against.
-    pub(crate) fn feed_forward_peaks(&self, step: f64) -> Vec<(f64, f64)> {
+    /// the side slip's rate against. Stops with an error at `stop`'s deadline or cancel flag
+    /// (checked every few hundred instants).
+    pub(crate) fn feed_forward_peaks(
+        &self,
+        step: f64,
+        stop: &Stop,
+    ) -> Result<Vec<(f64, f64)>, ProfileError> {
         self.pieces
             .iter()
             .zip(&self.starts)
             .map(|(piece, &t0)| {
                 if !matches!(piece, Piece::Drive(_)) {
-                    return (0.0, 0.0);
+                    return Ok((0.0, 0.0));
                 }
                 let t1 = t0 + piece.duration();
                 let n = ((t1 - t0) / step).ceil().max(1.0) as usize;
                 let (mut speed, mut accel) = (0.0_f64, 0.0_f64);
                 let mut prev: Option<(f64, SprocketSpeeds)> = None;
                 for k in 0..=n {
+                    if k % CHECK_EVERY == CHECK_EVERY - 1 {
+                        stop.check("timing")?;
+                    }
                     let t = (t0 + k as f64 * step).min(t1);
                     let Ok(s) = self.sprockets(t) else {
                         continue;
@@ -318,7 +328,7 @@ impl Trajectory {
                     }
                     prev = Some((t, s));
                 }
-                (speed, accel)
+                Ok((speed, accel))
             })
             .collect()
     }

@@ -561,6 +561,10 @@ pub(crate) fn map_info(m: &MapEntry) -> proto::MapInfo {
         occupied_fraction: g.occupied_fraction(),
         unknown_is_free: g.unknown_is_free(),
         source: m.source.clone(),
+        speed_limited_cells: g.speed_mask().map_or(0, |s| s.limited_cells() as u32),
+        speed_filter_type: g
+            .speed_mask()
+            .map_or(0, |s| u32::from(s.unit().filter_type())),
     }
 }
 
@@ -577,6 +581,7 @@ pub(crate) fn grid_msg(g: &OccupancyGrid) -> proto::OccupancyGrid {
         cells: g.cells().iter().map(|&c| c as u8).collect(),
         unknown_is_free: g.unknown_is_free(),
         costs: g.costs().map(<[u8]>::to_vec).unwrap_or_default(),
+        speed_mask: g.speed_mask().map(super::masks::speed_mask_msg),
     }
 }
 
@@ -645,6 +650,9 @@ pub(crate) fn grid_from_msg(
             format!("byte {index} is {value}; costs are 0 to 99 (100 is occupied)"),
         ),
         e => FieldViolation::new(field.to_string(), e.to_string()),
+    })
+    .and_then(|grid| {
+        super::masks::with_speed_mask(grid, g.speed_mask.as_ref(), &format!("{field}.speed_mask"))
     })
 }
 

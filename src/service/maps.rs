@@ -1,6 +1,7 @@
 //! `trackplan.v1.Maps`: List, Get, Put.
 
 use super::convert;
+use super::masks;
 use super::proto;
 use super::state::{PutError, ServiceState};
 use super::status::{self, FieldViolation};
@@ -112,6 +113,7 @@ impl MapsService {
                 None
             }
             Some(g) => convert::grid_from_msg(g, "grid")
+                .and_then(|grid| masks::with_keepout(grid, r.keepout.as_ref(), "keepout"))
                 .map_err(|v| violations.push(v))
                 .ok(),
         };

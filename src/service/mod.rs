@@ -4,7 +4,8 @@
 //! - [`proto`]: the generated messages, clients and servers.
 //! - `planner.rs` (with `stream.rs` for PlanStream), `turning_model.rs`, `maps.rs`,
 //!   `vehicles.rs`: one file per gRPC service.
-//! - [`convert`]: proto <-> library types, with field-by-field validation.
+//! - [`convert`]: proto <-> library types, with field-by-field validation; `masks.rs` the
+//!   speed and keepout masks.
 //! - [`status`]: errors as gRPC statuses with machine-readable reasons.
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
 //! - [`pool`], `deadline.rs`: the bounded planning pool and the deadline arithmetic.
@@ -23,6 +24,7 @@ pub(crate) mod config;
 pub mod convert;
 pub(crate) mod deadline;
 pub(crate) mod maps;
+pub(crate) mod masks;
 pub mod metrics;
 pub(crate) mod planner;
 pub mod pool;

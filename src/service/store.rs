@@ -8,12 +8,12 @@
 //! serving one shared directory converge, and a restart serves what was put.
 //!
 //! A file's signature is its name, length and modification time; an entry is reloaded when
-//! the signatures of the files with its stem (and, for a map, of its keepout mask
-//! `<id>.keepout.*`) change; a map is dropped when its files are gone
+//! the signatures of the files with its stem (and, for a map, of its masks
+//! `<id>.keepout.*` and `<id>.speed.*`) change; a map is dropped when its files are gone
 //! (a vehicle stays until a restart: plans may name it).
 
 use super::state::ServiceState;
-use crate::map::keepout::load_map_in_dir;
+use crate::map::filters::{encode_speed_mask, load_map_in_dir, MASK_STEM_TAILS, SPEED_SUFFIX};
 use crate::map::ros::{encode_ros, ImageFormat};
 use crate::map::{LoadOptions, MapHandle, OccupancyGrid};
 use crate::model::Vehicle;
@@ -113,18 +113,20 @@ fn listing(dir: &Path) -> BTreeMap<String, Stem> {
     out
 }
 
-/// The signature of the files in `dir` whose stem is `id`, and of map `id`'s keepout mask
-/// (`<id>.keepout.*`).
+/// The signature of the files in `dir` whose stem is `id`, and of map `id`'s masks
+/// (`<id>.keepout.*`, `<id>.speed.*`).
 fn signature(dir: &Path, id: &str) -> Signature {
     let mut all = listing(dir);
     map_signature(&mut all, id)
 }
 
-/// The signature of stem `id` in a listing, with its keepout mask's files.
+/// The signature of stem `id` in a listing, with its masks' files.
 fn map_signature(all: &mut BTreeMap<String, Stem>, id: &str) -> Signature {
     let mut sig = all.remove(id).map(|s| s.signature).unwrap_or_default();
-    if let Some(mask) = all.remove(&format!("{id}.keepout")) {
-        sig.extend(mask.signature);
+    for tail in MASK_STEM_TAILS {
+        if let Some(mask) = all.remove(&format!("{id}{tail}")) {
+            sig.extend(mask.signature);
+        }
     }
     sig
 }
@@ -147,10 +149,27 @@ fn write_atomic(dir: &Path, name: &str, data: &[u8]) -> std::io::Result<()> {
 }
 
 /// Writes map `id` to `dir` as `<id>.pgm` then `<id>.yaml` (the YAML last, so a poller that
-/// sees it finds its image), and removes other map files with the same stem.
+/// sees it finds its image), its speed mask as `<id>.speed.pgm` and `<id>.speed.yaml` (before
+/// the map) or, without one, removes those; and removes other map files with the same stem.
+/// A keepout mask is part of the grid's cells and costs, so it needs no file of its own.
 pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io::Result<()> {
-    let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm)
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let other = |e: crate::map::MapError| std::io::Error::other(e.to_string());
+    let speed_image = format!("{id}.speed.pgm");
+    match encode_speed_mask(grid, &speed_image, ImageFormat::Pgm).map_err(other)? {
+        Some(files) => {
+            write_atomic(dir, &speed_image, &files.image)?;
+            write_atomic(dir, &format!("{id}{SPEED_SUFFIX}"), files.yaml.as_bytes())?;
+        }
+        None => {
+            for name in [format!("{id}{SPEED_SUFFIX}"), speed_image] {
+                let stale = dir.join(name);
+                if stale.exists() {
+                    std::fs::remove_file(stale)?;
+                }
+            }
+        }
+    }
+    let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm).map_err(other)?;
     write_atomic(dir, &format!("{id}.pgm"), &files.image)?;
     write_atomic(dir, &format!("{id}.yaml"), files.yaml.as_bytes())?;
     for ext in ["yml", "map"] {
@@ -181,7 +200,10 @@ fn rescan(state: &Arc<ServiceState>) {
     let mut all = listing(&dir);
     let ids: Vec<String> = all
         .iter()
-        .filter(|(id, s)| !id.ends_with(".keepout") && s.path_with(&MAP_EXTENSIONS).is_some())
+        .filter(|(id, s)| {
+            !MASK_STEM_TAILS.iter().any(|t| id.ends_with(t))
+                && s.path_with(&MAP_EXTENSIONS).is_some()
+        })
         .map(|(id, _)| id.clone())
         .collect();
     let mut on_disk: BTreeMap<String, (Signature, PathBuf)> = BTreeMap::new();
