@@ -146,6 +146,7 @@ fn replans(c: &mut Criterion) {
     let profiler = support::plan::profiler(ModelKind::Fitted);
     let mut cold = Vec::new();
     let mut again = Vec::new();
+    let mut reusing = Vec::new();
     for &(start, goal) in nav2.pairs.iter().take(10) {
         let request = PlanRequest::new(start, goal);
         let Ok(t) = plan_and_time(&planner, &map, None, &request, Some(&profiler)) else {
@@ -159,8 +160,11 @@ fn replans(c: &mut Criterion) {
         let mut replan = request.clone();
         replan.start = state.pose;
         replan.start_state = state.motion;
+        let mut continuing = replan.clone();
+        continuing.previous = Some(t.plan.segments.clone().into());
         cold.push(request);
         again.push(replan);
+        reusing.push(continuing);
     }
     let mut group = c.benchmark_group("replan_nav2_20");
     group.sample_size(10);
@@ -175,6 +179,22 @@ fn replans(c: &mut Criterion) {
     group.bench_function("replan_1m_along_first_10_pairs", |b| {
         b.iter(|| {
             for r in &again {
+                black_box(planner.plan(&map, None, r).ok());
+            }
+        })
+    });
+    // The same replans given the plan being followed: its rest is kept when it serves.
+    let kept = reusing
+        .iter()
+        .filter(|r| planner.plan(&map, None, r).is_ok_and(|p| p.stats.reused))
+        .count();
+    eprintln!(
+        "replan_nav2_20: {kept} of {} replans keep the previous plan",
+        reusing.len()
+    );
+    group.bench_function("replan_1m_along_previous_first_10_pairs", |b| {
+        b.iter(|| {
+            for r in &reusing {
                 black_box(planner.plan(&map, None, r).ok());
             }
         })

@@ -109,9 +109,10 @@ async fn a_plan_on_a_shipped_map_is_a_joined_path_from_start_to_goal_on_the_file
     let names: Vec<&str> = stats.stages.iter().map(|s| s.stage.as_str()).collect();
     assert_eq!(
         names,
-        ["prepare", "search", "shortcut", "relax", "smooth", "verify"]
+        ["prepare", "reuse", "search", "shortcut", "relax", "smooth", "verify"]
     );
-    assert_eq!(stats.stages[1].outcome, proto::StageOutcome::Done as i32);
+    assert_eq!(stats.stages[1].outcome, proto::StageOutcome::Skipped as i32);
+    assert_eq!(stats.stages[2].outcome, proto::StageOutcome::Done as i32);
     assert!(stats
         .stages
         .iter()
@@ -1218,4 +1219,63 @@ async fn a_moving_start_is_planned_from_its_speed_and_curvature_or_its_sprockets
         .await
         .unwrap_err();
     assert_eq!(bad_fields(&e), ["start_state.sprockets"]);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_answer_handed_back_as_previous_segments_is_continued_without_a_search() {
+    let server = shared();
+    let mut client = planner(server.addr).await;
+    let first = client.plan(warehouse_request()).await.unwrap().into_inner();
+    let stats = first.stats.unwrap();
+    assert!(!stats.reused && stats.expansions > 0);
+    // From a point 40 % along the first drive, at rest: the rest of the plan, no search.
+    let s0 = &first.segments[0];
+    let start = s0.start.unwrap();
+    let on = trackplan::plan::Segment::transition(
+        trackplan::geometry::Pose2::new(start.x, start.y, start.yaw),
+        s0.length,
+        s0.curvature,
+        s0.curvature_end,
+        if s0.reverse { -1 } else { 1 },
+    )
+    .pose_at(0.4 * s0.length);
+    let again = proto::PlanRequest {
+        start: Some(pose(on.x, on.y, on.yaw)),
+        previous_segments: first.segments.clone(),
+        ..warehouse_request()
+    };
+    let r = client.plan(again.clone()).await.unwrap().into_inner();
+    let stats = r.stats.unwrap();
+    assert!(stats.reused && stats.expansions == 0, "{stats:?}");
+    assert_eq!(r.segments.len(), first.segments.len());
+    assert!((r.segments[0].length - 0.6 * s0.length).abs() < 1e-9);
+    for (a, b) in r.segments[1..].iter().zip(&first.segments[1..]) {
+        let (pa, pb) = (a.start.unwrap(), b.start.unwrap());
+        assert!((pa.x - pb.x).hypot(pa.y - pb.y) < 1e-6);
+        assert_eq!(a.curvature, b.curvature);
+    }
+    let reuse = stats.stages.iter().find(|s| s.stage == "reuse").unwrap();
+    assert_eq!(reuse.outcome, proto::StageOutcome::Done as i32);
+    // Malformed previous segments are refused field by field.
+    let mut kindless = first.segments.clone();
+    kindless[1].kind = 0;
+    let mut gap = first.segments.clone();
+    gap[2].start.as_mut().unwrap().x += 1.0;
+    let mut startless = first.segments.clone();
+    startless[0].start = None;
+    for (segments, field) in [
+        (kindless, "previous_segments[1].kind"),
+        (gap, "previous_segments"),
+        (startless, "previous_segments[0].start"),
+    ] {
+        let e = client
+            .plan(proto::PlanRequest {
+                previous_segments: segments,
+                ..again.clone()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(e.code(), Code::InvalidArgument, "{field}: {e:?}");
+        assert_eq!(bad_fields(&e), [field], "{e:?}");
+    }
 }

@@ -86,7 +86,9 @@ fn name_the_option(e: CliError) -> CliError {
             RequestError::ZeroTimeBudget => Some("--time-budget-ms"),
             RequestError::StartState { .. } => Some("--start-speed, --start-curvature"),
             RequestError::MapTooLarge { .. } => Some("--map with --lattice-cell"),
-            RequestError::Cost { .. } | RequestError::ZeroExpansions => None,
+            RequestError::Cost { .. }
+            | RequestError::ZeroExpansions
+            | RequestError::Previous { .. } => None,
         },
         (_, Some(PlannerError::Config(c))) => match c.field() {
             Some("cell") => Some("--lattice-cell"),

@@ -125,6 +125,9 @@ impl StageReport {
 pub struct Stages {
     /// The map's distance transform and row bits (skipped when prepared already).
     pub prepare: StageReport,
+    /// Checking whether the previous plan's rest still serves (skipped without one); when
+    /// it does, the stages after it are skipped.
+    pub reuse: StageReport,
     /// Hybrid A* with analytic expansion.
     pub search: StageReport,
     /// Replacing sub-paths by cheaper analytic shots.
@@ -139,9 +142,10 @@ pub struct Stages {
 
 impl Stages {
     /// The stages with their names, in order.
-    pub fn named(&self) -> [(&'static str, StageReport); 6] {
+    pub fn named(&self) -> [(&'static str, StageReport); 7] {
         [
             ("prepare", self.prepare),
+            ("reuse", self.reuse),
             ("search", self.search),
             ("shortcut", self.shortcut),
             ("relax", self.relax),

@@ -223,6 +223,14 @@ pub enum RequestError {
         /// Why.
         reason: &'static str,
     },
+    /// The previous plan given to continue is not a plan.
+    #[error("`previous` segment {index} is refused: {reason}")]
+    Previous {
+        /// The segment at fault (0-based; the count for a plan too long).
+        index: usize,
+        /// Why.
+        reason: &'static str,
+    },
     /// A cost is out of its range.
     #[error("`costs.{field}` = {value} is out of range: must be {allowed}")]
     Cost {
@@ -279,6 +287,7 @@ impl RequestError {
             RequestError::ZeroTimeBudget => "time_budget".into(),
             RequestError::ZeroExpansions => "max_expansions".into(),
             RequestError::StartState { .. } => "start_state".into(),
+            RequestError::Previous { .. } => "previous".into(),
             RequestError::MapTooLarge { .. } => return None,
         })
     }

@@ -61,7 +61,7 @@ const PROBE: f64 = 0.1;
 
 /// The largest `|g_j|` over `[from, to]` and the largest `|dg_j/dkappa|` between samples, in
 /// the direction of `speed` (rad/s per m/s; rad/s per m/s per 1/m).
-fn gain_bounds(
+pub(crate) fn gain_bounds(
     model: &TurningModel,
     from: f64,
     to: f64,

@@ -48,7 +48,9 @@ pub(crate) mod turns;
 pub use budget::{StageOutcome, StageReport, Stages};
 pub use error::{Approach, ConfigError, InternalError, NoPathReason, PlanError, RequestError};
 pub use planner::{Planner, PlannerError};
-pub use request::{Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode};
+pub use request::{
+    Costs, GoalTolerance, PlanMode, PlanRequest, PlannerConfig, UnknownMode, MAX_PREVIOUS_SEGMENTS,
+};
 pub use result::{PlanResult, PlanStats};
 pub use segment::{Segment, SegmentKind};
 pub use tuning::{Tuning, TUNING};

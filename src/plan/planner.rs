@@ -22,6 +22,7 @@ use std::time::Instant;
 mod finish;
 mod motion;
 mod passes;
+mod reuse;
 
 use passes::Searched;
 
@@ -281,6 +282,26 @@ impl Planner {
         let exact = with_points(CollisionChecker::new(map.clone(), self.footprint.clone()))
             .with_slip(self.slip.clone());
         self.check_ends(&exact, &request)?;
+        if let Some(previous) = request.previous.clone() {
+            let began = Instant::now();
+            let margin = usable_margin(&exact, &request);
+            let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?))
+                .with_slip(self.slip.clone());
+            let rest = self.reusable_rest(&checker, &request, &previous);
+            stages.reuse = StageReport::since(began, true);
+            if let Some(rest) = rest {
+                let searched = Searched {
+                    raw: Vec::new(),
+                    expansions: 0,
+                    shots: 0,
+                };
+                let mut result = self.assemble(
+                    map, &exact, &checker, &request, rest, searched, margin, &budget, stages,
+                );
+                result.stats.reused = true;
+                return Ok(result);
+            }
+        }
         // A moving start: the search starts where a lead-in ends (see `plan/lead_in.rs`).
         let mut leads = if request.start_state.is_moving() {
             self.free_lead_ins(&exact, &request)?

@@ -1,6 +1,7 @@
 //! What a plan request asks for, and the planner's tunables.
 
 use super::error::{ConfigError, RequestError, MAX_LATTICE_CELLS, MAX_SAFETY_MARGIN};
+use super::segment::Segment;
 use crate::geometry::Pose2;
 use crate::path::MotionState;
 use serde::{Deserialize, Serialize};
@@ -255,7 +256,18 @@ pub struct PlanRequest {
     /// clearance the start and goal poses have, so a robot already closer than this can still
     /// leave; [`crate::plan::PlanStats::safety_margin`] reports what was used.
     pub safety_margin: f64,
+    /// The plan the vehicle is following (world frame), for a replan toward the same goal:
+    /// when `start` lies on it (within 1 cm and 0.01 rad; in motion, on the planned curvature
+    /// and direction) and the rest of it still serves (it is free on the current map and
+    /// points with the safety margin, ends within the goal tolerance, uses only motions the
+    /// mode allows, and a moving vehicle can stop before its first pivot or cusp), the plan is
+    /// that rest, placed from `start`, without a search ([`crate::plan::PlanStats::reused`]);
+    /// otherwise the request is planned afresh. At most [`MAX_PREVIOUS_SEGMENTS`] segments.
+    pub previous: Option<Arc<[Segment]>>,
 }
+
+/// The most segments a previous plan may have ([`PlanRequest::previous`]).
+pub const MAX_PREVIOUS_SEGMENTS: usize = 10_000;
 
 impl PlanRequest {
     /// A request with default mode, tolerance, costs and budgets (1 s, 2 million expansions).
@@ -272,6 +284,7 @@ impl PlanRequest {
             progress: None,
             start_state: MotionState::REST,
             safety_margin: 0.0,
+            previous: None,
         }
     }
 
@@ -340,6 +353,9 @@ impl PlanRequest {
         }
         if state.speed < 0.0 && !self.mode.allows_reverse() {
             return refuse("a negative speed is reversing, which forward mode does not allow");
+        }
+        if let Some(previous) = &self.previous {
+            check_previous(previous)?;
         }
         let m = self.safety_margin;
         if !(m.is_finite() && (0.0..=MAX_SAFETY_MARGIN).contains(&m)) {
@@ -458,4 +474,37 @@ impl Default for PlannerConfig {
             shortcut_attempts: 200,
         }
     }
+}
+
+/// A previous plan must be a placeable path of at most [`MAX_PREVIOUS_SEGMENTS`] segments
+/// whose segments join up (to 1 cm and 0.01 rad).
+fn check_previous(previous: &[Segment]) -> Result<(), RequestError> {
+    let refuse = |index, reason| Err(RequestError::Previous { index, reason });
+    if previous.len() > MAX_PREVIOUS_SEGMENTS {
+        return refuse(previous.len(), "a previous plan has at most 10000 segments");
+    }
+    for (index, s) in previous.iter().enumerate() {
+        if !(s.start.is_finite() && super::limits::pose_in_range(s.start.x, s.start.y, s.start.yaw))
+        {
+            return refuse(
+                index,
+                "its start must be a finite pose within the map range",
+            );
+        }
+        if crate::path::Path::new(s.start, &[s.shape]).is_err() {
+            return refuse(
+                index,
+                "its shape must have a finite positive length and finite curvatures",
+            );
+        }
+        if let Some(next) = previous.get(index + 1) {
+            let end = s.end();
+            let gap = end.position().distance(next.start.position());
+            if !(gap <= 0.01 && crate::geometry::angle_diff(end.yaw, next.start.yaw).abs() <= 0.01)
+            {
+                return refuse(index + 1, "it must start where the segment before it ends");
+            }
+        }
+    }
+    Ok(())
 }

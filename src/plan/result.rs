@@ -17,6 +17,9 @@ pub struct PlanStats {
     /// How each pipeline stage ran: its time and whether it completed, stopped at the
     /// deadline (its result so far used) or was skipped.
     pub stages: Stages,
+    /// True when the plan is the rest of the request's previous plan
+    /// ([`crate::plan::PlanRequest::previous`]), found without a search.
+    pub reused: bool,
     /// Distance driven by the body origin (m).
     pub length: f64,
     /// Of which in reverse (m).

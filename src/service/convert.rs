@@ -350,6 +350,13 @@ pub fn plan_input(
             }
         }
     }
+    let previous = if r.previous_segments.is_empty() {
+        None
+    } else {
+        super::segments::previous_from_msgs(&r.previous_segments)
+            .map_err(|v| out.push(v))
+            .ok()
+    };
     let (vehicle, mode, model, budget) = match (vehicle, mode, model, budget) {
         (Ok(v), Ok(m), Ok(k), Ok(b)) if out.is_empty() => (v, m, k, b),
         _ => return Err(out),
@@ -359,6 +366,7 @@ pub fn plan_input(
     request.time_budget = budget;
     request.safety_margin = r.safety_margin;
     request.start_state = start_state;
+    request.previous = previous.map(Into::into);
     Ok(PlanInput {
         start_sprockets,
         request_id: r.request_id.clone(),
@@ -514,6 +522,7 @@ pub(crate) fn plan_response(
             curvature_sign_changes: s.curvature_sign_changes as u32,
             max_curvature_jump: s.max_curvature_jump,
             segment_count: s.segments as u32,
+            reused: s.reused,
             stages: s
                 .stages
                 .named()

@@ -5,7 +5,7 @@
 //! - `planner.rs` (with `stream.rs` for PlanStream), `turning_model.rs`, `maps.rs`,
 //!   `vehicles.rs`: one file per gRPC service.
 //! - [`convert`]: proto <-> library types, with field-by-field validation; `masks.rs` the
-//!   speed and keepout masks.
+//!   speed and keepout masks, `segments.rs` a previous plan's segments.
 //! - [`status`]: errors as gRPC statuses with machine-readable reasons.
 //! - [`state`]: the registries of maps and vehicles, their prepared planners, in-flight plans.
 //! - [`pool`], `deadline.rs`: the bounded planning pool and the deadline arithmetic.
@@ -29,6 +29,7 @@ pub mod metrics;
 pub(crate) mod planner;
 pub mod pool;
 pub mod proto;
+pub(crate) mod segments;
 pub(crate) mod server;
 pub mod state;
 pub mod status;

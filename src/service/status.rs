@@ -158,6 +158,7 @@ fn request_field(e: &RequestError) -> String {
         RequestError::ZeroTimeBudget => "time_budget".into(),
         RequestError::MapTooLarge { .. } => "map_id".into(),
         RequestError::StartState { .. } => "start_state".into(),
+        RequestError::Previous { .. } => "previous_segments".into(),
         RequestError::Cost { .. } | RequestError::ZeroExpansions => e.field().unwrap_or_default(),
     }
 }

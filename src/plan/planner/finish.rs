@@ -222,6 +222,7 @@ impl Planner {
             expansions: searched.expansions,
             shots: searched.shots,
             stages,
+            reused: false,
             safety_margin: margin,
             // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
             length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),

@@ -1,0 +1,157 @@
+//! Continuing the previous plan: a replan toward the same goal from a state on the plan the
+//! vehicle follows keeps the rest of that plan when it still serves, without a search.
+//!
+//! The rest is the previous plan from the point nearest the start (within 1 cm and 0.01 rad
+//! of it, on a drive), placed again from the start itself, so the answer begins exactly
+//! where the vehicle is. It serves when, on the current map and points, every segment passes
+//! the fine swept check of the footprint grown by the safety margin (the check a searched
+//! plan's verify stage makes), it ends within the goal tolerance, the mode allows every
+//! motion in it, and, in motion, it begins on the start's curvature and direction and its
+//! first run (up to a pivot or cusp) is long enough to stop on by the lead-in's braking
+//! bound (`plan/lead_in.rs`). Costs are not re-evaluated: the rest of a plan the search
+//! chose is taken as still the one to drive.
+
+use super::Planner;
+use crate::geometry::{angle_diff, Pose2};
+use crate::map::CollisionChecker;
+use crate::plan::lead_in::gain_bounds;
+use crate::plan::request::PlanRequest;
+use crate::plan::segment::Segment;
+use crate::plan::tuning::TUNING;
+
+/// How far the start may lie from the previous plan (m) and turn from it (rad).
+const ON_PLAN: (f64, f64) = (0.01, 0.01);
+
+/// Samples per drive segment when finding the nearest point (then refined).
+const LOCATE_SAMPLES: usize = 32;
+
+impl Planner {
+    /// The rest of `previous` from the request's start, placed from the start, when it
+    /// still serves (see the module notes); `None` otherwise.
+    pub(super) fn reusable_rest(
+        &self,
+        checker: &CollisionChecker,
+        request: &PlanRequest,
+        previous: &[Segment],
+    ) -> Option<Vec<Segment>> {
+        let (k, s) = locate(previous, request.start)?;
+        let seg = previous[k];
+        let state = request.start_state;
+        if let Some(direction) = state.direction() {
+            let same_way = direction.sign() as i8 == seg.direction();
+            if !same_way || (seg.curvature_at(s) - state.curvature).abs() > 1e-6 {
+                return None;
+            }
+        }
+        let mut shapes = Vec::with_capacity(previous.len() - k);
+        let left = seg.length() - s;
+        if left > crate::plan::segment::NEGLIGIBLE {
+            let cut = Segment::transition(
+                seg.start,
+                left,
+                seg.curvature_at(s),
+                seg.curvature_end(),
+                seg.direction(),
+            );
+            shapes.push((cut.shape, seg.sprockets));
+        }
+        shapes.extend(previous[k + 1..].iter().map(|p| (p.shape, p.sprockets)));
+        let mut rest = Vec::with_capacity(shapes.len());
+        let mut at = request.start;
+        for (shape, sprockets) in shapes {
+            let mut next = Segment::new(at, shape);
+            next.sprockets = sprockets;
+            at = next.end();
+            rest.push(next);
+        }
+        let end = rest.last().map_or(request.start, Segment::end);
+        let tolerance = request.tolerance;
+        let at_goal = end.position().distance(request.goal.position()) <= tolerance.position
+            && tolerance
+                .yaw
+                .is_none_or(|y| angle_diff(request.goal.yaw, end.yaw).abs() <= y);
+        let allowed = rest.iter().all(|r| {
+            (!r.is_pivot() || request.mode.allows_pivot())
+                && (r.is_pivot() || r.direction() > 0 || request.mode.allows_reverse())
+        });
+        if rest.is_empty() || !at_goal || !allowed || !self.can_stop_on(&rest, request) {
+            return None;
+        }
+        rest.iter()
+            .all(|r| checker.motion_free_fine(r.start, &r.shape))
+            .then_some(rest)
+    }
+
+    /// True when the vehicle, in the request's start state, can brake to rest on the first
+    /// run of `rest` (its drives up to a pivot or a change of direction) by the lead-in's
+    /// bound: `v0² / (2 A / G)` plus the lead-in slack, `A` the lead-in's share of the
+    /// sprocket acceleration limit, `G` the largest sprocket speed per unit speed on it.
+    fn can_stop_on(&self, rest: &[Segment], request: &PlanRequest) -> bool {
+        let state = request.start_state;
+        if !state.is_moving() {
+            return true;
+        }
+        let direction = rest[0].direction();
+        let run: Vec<&Segment> = rest
+            .iter()
+            .take_while(|r| !r.is_pivot() && r.direction() == direction)
+            .collect();
+        // A run that is the whole plan ends at the goal at rest, which stops it as well.
+        let mut gain: f64 = 0.0;
+        for r in &run {
+            match gain_bounds(&self.model, r.curvature(), r.curvature_end(), state.speed) {
+                Ok((most, _)) => gain = gain.max(most),
+                Err(_) => return false,
+            }
+        }
+        let decel = TUNING.lead_in_share * self.vehicle.max_sprocket_accel / gain;
+        let length: f64 = run.iter().map(|r| r.length()).sum();
+        gain > 0.0 && length >= state.speed * state.speed / (2.0 * decel) + TUNING.lead_in_slack
+    }
+}
+
+/// The drive segment of `previous` and the distance along it (m) nearest `start`, when that
+/// point is within [`ON_PLAN`] of it.
+fn locate(previous: &[Segment], start: Pose2) -> Option<(usize, f64)> {
+    let distance = |seg: &Segment, s: f64| seg.pose_at(s).position().distance(start.position());
+    let mut best: Option<(usize, f64, f64)> = None;
+    for (k, seg) in previous.iter().enumerate() {
+        if seg.is_pivot() {
+            continue;
+        }
+        let length = seg.length();
+        let step = length / LOCATE_SAMPLES as f64;
+        let (mut s, mut d) = (0.0, distance(seg, 0.0));
+        for i in 1..=LOCATE_SAMPLES {
+            let x = i as f64 * step;
+            let dx = distance(seg, x);
+            if dx < d {
+                (s, d) = (x, dx);
+            }
+        }
+        // Golden-section search around the best sample.
+        let (mut lo, mut hi) = ((s - step).max(0.0), (s + step).min(length));
+        let ratio = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..40 {
+            let a = hi - ratio * (hi - lo);
+            let b = lo + ratio * (hi - lo);
+            if distance(seg, a) < distance(seg, b) {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        let x = 0.5 * (lo + hi);
+        let (s, d) = if distance(seg, x) < d {
+            (x, distance(seg, x))
+        } else {
+            (s, d)
+        };
+        if best.is_none_or(|(_, _, bd)| d < bd) {
+            best = Some((k, s, d));
+        }
+    }
+    let (k, s, d) = best?;
+    let on = previous[k].pose_at(s);
+    (d <= ON_PLAN.0 && angle_diff(on.yaw, start.yaw).abs() <= ON_PLAN.1).then_some((k, s))
+}
