@@ -4,11 +4,10 @@
 
 mod support;
 
-use image::{GrayImage, Luma};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use support::plan::{assert_valid, planner};
-use support::{scratch, shipped_path, write};
+use support::{scratch, shipped_path};
 use trackplan::geometry::Pose2;
 use trackplan::map::filters::{load_keepout, load_map_with_masks, MaskFiles};
 use trackplan::map::{load_map, Cell, LoadOptions, MapError, MapHandle, MapRegistry};
@@ -19,7 +18,7 @@ const W: u32 = 600;
 const H: u32 = 400;
 
 /// Writes `<dir>/<stem>.yaml` + `.png`: a scale-mode mask of the warehouse's geometry whose
-/// pixel at (col, row from the top) is `pixel(col, row)`, with `extra` YAML keys.
+/// pixel at (col, row from the top) is `pixel(col, row)`, with `extra` YAML keys from line 8.
 fn mask(
     dir: &Path,
     stem: &str,
@@ -27,13 +26,8 @@ fn mask(
     pixel: impl Fn(u32, u32) -> u8,
     extra: &str,
 ) -> PathBuf {
-    GrayImage::from_fn(size.0, size.1, |x, y| Luma([pixel(x, y)]))
-        .save(dir.join(format!("{stem}.png")))
-        .unwrap();
-    let yaml = format!(
-        "image: {stem}.png\nmode: scale\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n{extra}"
-    );
-    write(dir, &format!("{stem}.yaml"), yaml)
+    let keys = format!("mode: scale\noccupied_thresh: 0.65\nfree_thresh: 0.196\n{extra}");
+    support::write_mask(dir, stem, size, pixel, &keys)
 }
 
 /// `path` as the keepout mask.

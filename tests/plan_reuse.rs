@@ -132,7 +132,18 @@ fn off_the_plan_another_goal_or_a_new_obstacle_plans_afresh() {
     let request = requests().remove(0);
     let old = plan(&map, &request, &[]);
     let (again, travelled) = replan_at(&request, &old, 0.3 * old.1.trajectory.duration());
+    assert!(again.start_state.is_moving());
     assert!(plan(&map, &again, &[]).0.stats.reused);
+    // A curvature read from sampled references, 5e-4 1/m off: still kept, timed from it.
+    let mut sampled = again.clone();
+    sampled.start_state.curvature += 5e-4;
+    let (p, timed) = plan(&map, &sampled, &[]);
+    assert!(p.stats.reused);
+    let r = timed.trajectory.reference(0.0);
+    assert!((r.curvature - sampled.start_state.curvature).abs() < 1e-9);
+    // 5e-3 1/m off is another motion: a fresh plan (with its lead-in).
+    sampled.start_state.curvature += 4.5e-3;
+    assert!(!plan(&map, &sampled, &[]).0.stats.reused);
     // 5 cm to the side of the plan, at rest: a fresh plan.
     let mut off = again.clone();
     let (s, c) = again.start.yaw.sin_cos();

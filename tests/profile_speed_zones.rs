@@ -4,11 +4,10 @@
 
 mod support;
 
-use image::{GrayImage, Luma};
 use std::path::{Path, PathBuf};
 use support::geometry::{corners, rect_meets_square};
 use support::plan::{planner, profiler};
-use support::{scratch, shipped_path, write, SplitMix64};
+use support::{scratch, shipped_path, write_mask as mask, SplitMix64};
 use trackplan::geometry::Pose2;
 use trackplan::map::filters::{load_map_with_masks, MaskFiles};
 use trackplan::map::{load_map, LoadOptions, MapHandle, OccupancyGrid, SpeedMask, SpeedUnit};
@@ -22,23 +21,6 @@ const H: u32 = 400;
 
 fn warehouse() -> PathBuf {
     shipped_path("warehouse.yaml")
-}
-
-/// Writes `<dir>/<stem>.yaml` + `.png` of the warehouse's geometry, pixel (col, row from the
-/// top) `pixel(col, row)`, with the YAML lines `keys` (mode, thresholds, filter keys).
-fn mask(
-    dir: &Path,
-    stem: &str,
-    size: (u32, u32),
-    pixel: impl Fn(u32, u32) -> u8,
-    keys: &str,
-) -> PathBuf {
-    GrayImage::from_fn(size.0, size.1, |x, y| Luma([pixel(x, y)]))
-        .save(dir.join(format!("{stem}.png")))
-        .unwrap();
-    let yaml =
-        format!("image: {stem}.png\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n{keys}");
-    write(dir, &format!("{stem}.yaml"), yaml)
 }
 
 fn speed(path: &Path) -> MaskFiles<'_> {

@@ -257,8 +257,8 @@ pub struct PlanRequest {
     /// leave; [`crate::plan::PlanStats::safety_margin`] reports what was used.
     pub safety_margin: f64,
     /// The plan the vehicle is following (world frame), for a replan toward the same goal:
-    /// when `start` lies on it (within 1 cm and 0.01 rad; in motion, on the planned curvature
-    /// and direction) and the rest of it still serves (it is free on the current map and
+    /// when `start` lies on it (within 1 cm and 0.01 rad; in motion, in its direction on a
+    /// curvature within 1e-3 1/m of the start state's) and the rest of it still serves (it is free on the current map and
     /// points with the safety margin, ends within the goal tolerance, uses only motions the
     /// mode allows, and a moving vehicle can stop before its first pivot or cusp), the plan is
     /// that rest, placed from `start`, without a search ([`crate::plan::PlanStats::reused`]);

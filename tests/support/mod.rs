@@ -58,6 +58,25 @@ pub fn write(dir: &Path, name: &str, data: impl AsRef<[u8]>) -> PathBuf {
     p
 }
 
+/// Writes `<dir>/<stem>.yaml` + `.png`: a map_server image of `size` pixels at 0.05 m from
+/// the origin (the shipped warehouse's geometry at 600 x 400), pixel (col, row from the top)
+/// `pixel(col, row)`, its YAML the keys `image`, `resolution`, `origin`, `negate` (lines 1-4)
+/// then the lines `keys`. Returns the YAML's path.
+pub fn write_mask(
+    dir: &Path,
+    stem: &str,
+    size: (u32, u32),
+    pixel: impl Fn(u32, u32) -> u8,
+    keys: &str,
+) -> PathBuf {
+    image::GrayImage::from_fn(size.0, size.1, |x, y| image::Luma([pixel(x, y)]))
+        .save(dir.join(format!("{stem}.png")))
+        .unwrap();
+    let yaml =
+        format!("image: {stem}.png\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n{keys}");
+    write(dir, &format!("{stem}.yaml"), yaml)
+}
+
 /// The crate's shipped maps, `<crate>/maps`.
 pub fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps")

@@ -8,7 +8,10 @@
 //! plan's verify stage makes), it ends within the goal tolerance, the mode allows every
 //! motion in it, and, in motion, it begins on the start's curvature and direction and its
 //! first run (up to a pivot or cusp) is long enough to stop on by the lead-in's braking
-//! bound (`plan/lead_in.rs`). Costs are not re-evaluated: the rest of a plan the search
+//! bound (`plan/lead_in.rs`). A moving start within [`ON_CURVATURE`] of the plan's curvature
+//! there has the rest begin on its own curvature (a state read from sampled references is
+//! that close, not exact); the checks above make the rest valid whatever that changes.
+//! Costs are not re-evaluated: the rest of a plan the search
 //! chose is taken as still the one to drive.
 
 use super::Planner;
@@ -21,6 +24,10 @@ use crate::plan::tuning::TUNING;
 
 /// How far the start may lie from the previous plan (m) and turn from it (rad).
 const ON_PLAN: (f64, f64) = (0.01, 0.01);
+
+/// How far a moving start's curvature may be from the plan's there (1/m): a state read from
+/// sampled references, not evaluated on the plan itself, differs by about this much.
+const ON_CURVATURE: f64 = 1e-3;
 
 /// Samples per drive segment when finding the nearest point (then refined).
 const LOCATE_SAMPLES: usize = 32;
@@ -37,22 +44,20 @@ impl Planner {
         let (k, s) = locate(previous, request.start)?;
         let seg = previous[k];
         let state = request.start_state;
+        let mut from = seg.curvature_at(s);
         if let Some(direction) = state.direction() {
             let same_way = direction.sign() as i8 == seg.direction();
-            if !same_way || (seg.curvature_at(s) - state.curvature).abs() > 1e-6 {
+            if !same_way || (from - state.curvature).abs() > ON_CURVATURE {
                 return None;
             }
+            // The profile starts on the vehicle's own curvature.
+            from = state.curvature;
         }
         let mut shapes = Vec::with_capacity(previous.len() - k);
         let left = seg.length() - s;
         if left > crate::plan::segment::NEGLIGIBLE {
-            let cut = Segment::transition(
-                seg.start,
-                left,
-                seg.curvature_at(s),
-                seg.curvature_end(),
-                seg.direction(),
-            );
+            let cut =
+                Segment::transition(seg.start, left, from, seg.curvature_end(), seg.direction());
             shapes.push((cut.shape, seg.sprockets));
         }
         shapes.extend(previous[k + 1..].iter().map(|p| (p.shape, p.sprockets)));
