@@ -259,3 +259,82 @@ fn the_service_applies_a_mask_beside_its_map_and_reloads_when_the_mask_changes()
     );
     server.stop();
 }
+
+#[test]
+fn many_plans_keep_every_footprint_out_of_the_keepout_cells() {
+    use support::geometry::{corners, rect_meets_square};
+    use trackplan::model::Vehicle;
+    let plain = MapHandle::new(load_map(warehouse(), &LoadOptions::default()).unwrap());
+    let checker = support::default_checker(&plain);
+    let mut rng = support::SplitMix64::new(11);
+    let mut free_pose = || loop {
+        let p = Pose2::new(
+            rng.uniform(1.0, 29.0),
+            rng.uniform(1.0, 19.0),
+            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
+        );
+        if checker.pose_free_with_margin(p, 0.3) {
+            return p;
+        }
+    };
+    let requests: Vec<PlanRequest> = (0..10)
+        .map(|_| PlanRequest::new(free_pose(), free_pose()))
+        .collect();
+    // A 0.8 m keepout square on the middle of each plain plan, away from every start and goal.
+    let ends: Vec<Pose2> = requests.iter().flat_map(|r| [r.start, r.goal]).collect();
+    let mut squares = Vec::new();
+    for r in &requests {
+        let Ok(p) = planner().plan(&plain, None, r) else {
+            continue;
+        };
+        let mid = p.poses[p.poses.len() / 2];
+        if ends
+            .iter()
+            .all(|e| e.position().distance(mid.position()) > 2.0)
+        {
+            squares.push(((mid.x / 0.05) as i64, (mid.y / 0.05) as i64));
+        }
+    }
+    assert!(squares.len() >= 6, "{} squares", squares.len());
+    let inside = |i: i64, j: i64| {
+        squares
+            .iter()
+            .any(|&(ci, cj)| (i - ci).abs() <= 8 && (j - cj).abs() <= 8)
+    };
+    let pixel = |x: u32, y: u32| {
+        if inside(x as i64, (H - 1 - y) as i64) {
+            0
+        } else {
+            254
+        }
+    };
+    let d = scratch("keepout-many");
+    let p = mask(&d, "k", (W, H), pixel, "");
+    let masked = MapHandle::new(
+        load_map_with_masks(&warehouse(), keepout(&p), &LoadOptions::default()).unwrap(),
+    );
+    let vehicle = Vehicle::default();
+    let mut planned = 0;
+    for r in &requests {
+        let Ok(plan) = planner().plan(&masked, None, r) else {
+            continue;
+        };
+        planned += 1;
+        // Independently of the merged grid: no dense pose's footprint meets a mask cell.
+        for pose in &plan.poses {
+            let rect = corners(*pose, vehicle.footprint_length, vehicle.footprint_width);
+            for &(ci, cj) in &squares {
+                for j in cj - 8..=cj + 8 {
+                    for i in ci - 8..=ci + 8 {
+                        let (x, y) = (i as f64 * 0.05, j as f64 * 0.05);
+                        assert!(
+                            !rect_meets_square(&rect, x, y, x + 0.05, y + 0.05),
+                            "{pose:?} meets keepout cell ({i}, {j})"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(planned >= 6, "{planned} plans");
+}
