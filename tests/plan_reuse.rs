@@ -213,3 +213,35 @@ fn a_previous_plan_that_is_not_one_is_refused_naming_it() {
     zero[0] = zero[0].with_length(-1.0);
     assert!(refused(zero).contains("segment 0"));
 }
+
+#[test]
+fn the_largest_previous_plan_is_checked_within_the_budget() {
+    let map = support::plan::shipped("warehouse");
+    // 10,000 pieces of 1.5 mm along the first aisle (15 m), the goal at its end.
+    let start = Pose2::new(2.0, 3.0, FRAC_PI_2);
+    let mut previous = Vec::with_capacity(trackplan::plan::MAX_PREVIOUS_SEGMENTS);
+    let mut at = start;
+    for i in 0..trackplan::plan::MAX_PREVIOUS_SEGMENTS {
+        let s = Segment::transition(at, 0.0015, 0.0, if i % 2 == 0 { 1e-3 } else { 0.0 }, 1);
+        at = s.end();
+        previous.push(s);
+    }
+    for budget_ms in [1, 5, 20] {
+        let mut request = PlanRequest::new(start, at);
+        request.previous = Some(previous.clone().into());
+        request.time_budget = std::time::Duration::from_millis(budget_ms);
+        let began = std::time::Instant::now();
+        let answer = planner().plan(&map, None, &request);
+        let took = began.elapsed().as_secs_f64() * 1e3;
+        // Within the budget plus the answer's own reserve (dense poses and measures).
+        assert!(
+            took < budget_ms as f64 + 30.0,
+            "{budget_ms} ms budget: {took} ms"
+        );
+        match answer {
+            Ok(p) => assert_valid(&map, &request, &p),
+            Err(PlanError::Timeout { .. }) => {}
+            Err(e) => panic!("{e}"),
+        }
+    }
+}

@@ -287,7 +287,7 @@ impl Planner {
             let margin = usable_margin(&exact, &request);
             let checker = with_points(CollisionChecker::new(map.clone(), self.grown(margin)?))
                 .with_slip(self.slip.clone());
-            let rest = self.reusable_rest(&checker, &request, &previous);
+            let rest = self.reusable_rest(&checker, &request, &previous, budget.deadline());
             stages.reuse = StageReport::since(began, true);
             if let Some(rest) = rest {
                 let searched = Searched {

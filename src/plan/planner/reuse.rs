@@ -17,10 +17,12 @@
 use super::Planner;
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
+use crate::plan::budget::past;
 use crate::plan::lead_in::gain_bounds;
 use crate::plan::request::PlanRequest;
 use crate::plan::segment::Segment;
 use crate::plan::tuning::TUNING;
+use std::time::Instant;
 
 /// How far the start may lie from the previous plan (m) and turn from it (rad).
 const ON_PLAN: (f64, f64) = (0.01, 0.01);
@@ -34,14 +36,16 @@ const LOCATE_SAMPLES: usize = 32;
 
 impl Planner {
     /// The rest of `previous` from the request's start, placed from the start, when it
-    /// still serves (see the module notes); `None` otherwise.
+    /// still serves (see the module notes); `None` otherwise, and when `deadline` passes
+    /// first (checked per segment).
     pub(super) fn reusable_rest(
         &self,
         checker: &CollisionChecker,
         request: &PlanRequest,
         previous: &[Segment],
+        deadline: Option<Instant>,
     ) -> Option<Vec<Segment>> {
-        let (k, s) = locate(previous, request.start)?;
+        let (k, s) = locate(previous, request.start, deadline)?;
         let seg = previous[k];
         let state = request.start_state;
         let mut from = seg.curvature_at(s);
@@ -83,7 +87,7 @@ impl Planner {
             return None;
         }
         rest.iter()
-            .all(|r| checker.motion_free_fine(r.start, &r.shape))
+            .all(|r| !past(deadline) && checker.motion_free_fine(r.start, &r.shape))
             .then_some(rest)
     }
 
@@ -116,11 +120,14 @@ impl Planner {
 }
 
 /// The drive segment of `previous` and the distance along it (m) nearest `start`, when that
-/// point is within [`ON_PLAN`] of it.
-fn locate(previous: &[Segment], start: Pose2) -> Option<(usize, f64)> {
+/// point is within [`ON_PLAN`] of it; `None` too when `deadline` passes first.
+fn locate(previous: &[Segment], start: Pose2, deadline: Option<Instant>) -> Option<(usize, f64)> {
     let distance = |seg: &Segment, s: f64| seg.pose_at(s).position().distance(start.position());
     let mut best: Option<(usize, f64, f64)> = None;
     for (k, seg) in previous.iter().enumerate() {
+        if past(deadline) {
+            return None;
+        }
         if seg.is_pivot() {
             continue;
         }
