@@ -156,3 +156,32 @@ fn bad_pairs_files_and_missing_inputs_are_one_line_errors() {
     let (_, help, _) = run(&["bench", "--help"]);
     assert!(help.contains("<--pairs <FILE>|--scen <FILE>>"), "{help}");
 }
+
+#[test]
+fn a_start_speed_plans_every_pair_in_motion_and_a_bad_one_is_one_line() {
+    // The README start faces up its aisle: at 0.5 m/s straight on, the plan continues.
+    let pairs = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+                    {"start": [2, 3, 1.5708], "goal": [2, 12, 1.5708]}]"#;
+    let (code, out, err) = bench_on_warehouse(
+        "bench-moving",
+        pairs,
+        &["--json", "--no-reference", "--start-speed", "0.5"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert!(rows.iter().all(|r| r["status"] == "ok"), "{rows:?}");
+    // From rest, the same pairs make other (shorter-beginning) plans.
+    let (_, rest, _) = bench_on_warehouse("bench-rest", pairs, &["--json", "--no-reference"]);
+    let rest: Value = serde_json::from_str(&rest).unwrap();
+    assert_ne!(rows[0]["length"], rest["rows"][0]["length"]);
+    // A state the tracks cannot drive is refused before any plan, in one line.
+    let (code, _, err) = bench_on_warehouse(
+        "bench-moving-bad",
+        pairs,
+        &["--start-speed", "5", "--start-curvature", "2"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--start-speed, --start-curvature"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

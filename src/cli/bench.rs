@@ -3,7 +3,7 @@
 mod artifacts;
 
 use super::map::check_yaw;
-use super::plan::PlanSetup;
+use super::plan::{PlanSetup, StartStateArgs};
 use super::progress;
 use super::{emit_json, outln, value, CliError};
 use clap::{ArgGroup, Args};
@@ -24,6 +24,11 @@ pub struct BenchArgs {
     /// Map, vehicle, mode and search settings.
     #[command(flatten)]
     pub setup: PlanSetup,
+    /// Every pair's start state (at rest by default): each plan continues this motion from
+    /// its start pose, which fails with `cannot_stop` where an obstacle is closer than the
+    /// stopping distance.
+    #[command(flatten)]
+    pub start_state: StartStateArgs,
     /// Start/goal pairs: a JSON array of `{"start": [x, y, yaw], "goal": [x, y, yaw]}`.
     #[arg(long, value_name = "FILE")]
     pub pairs: Option<PathBuf>,
@@ -181,7 +186,14 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 /// Runs `trackplan bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let setup = &args.setup;
-    setup.request(Pose2::default(), Pose2::default(), false)?;
+    let mut probe = setup.request(Pose2::default(), Pose2::default(), false)?;
+    probe.start_state = args.start_state.motion();
+    let bad_state = |e: trackplan::plan::RequestError| {
+        CliError::from(format!(
+            "--start-speed, --start-curvature: {e} (every pair starts in this state)"
+        ))
+    };
+    probe.validate().map_err(bad_state)?;
     let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
@@ -189,6 +201,9 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let map = source.finish(&base)?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     let planner = setup.planner()?;
+    planner
+        .check_start_state(args.start_state.motion())
+        .map_err(bad_state)?;
     progress::during("preparing the map", || planner.prepare(&map));
     let checker = CollisionChecker::new(map.clone(), planner.footprint().clone());
 
@@ -197,7 +212,8 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let started = artifacts::Started::now();
     let mut record = artifacts::Record::new(args.svg_dir.is_some());
     for &(start, goal) in &pairs {
-        let request = setup.request(start, goal, false)?;
+        let mut request = setup.request(start, goal, false)?;
+        request.start_state = args.start_state.motion();
         let called = std::time::Instant::now();
         let result = planner.plan(&map, None, &request);
         record.push(&result, called.elapsed());

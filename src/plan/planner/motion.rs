@@ -18,6 +18,26 @@ use crate::plan::tuning::TUNING;
 const FREE_STEP: f64 = 0.02;
 
 impl Planner {
+    /// Refuses a start state the tracks cannot drive: a curvature and speed whose sprocket
+    /// speeds (by the turning model's inverse) pass `max_sprocket_speed`. Rest always passes.
+    pub fn check_start_state(&self, state: MotionState) -> Result<(), RequestError> {
+        if !state.is_moving() {
+            return Ok(());
+        }
+        let drivable = self
+            .model
+            .inverse(state.curvature, state.speed)
+            .is_ok_and(|s| s.max_abs() <= self.model.max_sprocket_speed() * (1.0 + 1e-9));
+        if drivable {
+            return Ok(());
+        }
+        Err(RequestError::StartState {
+            speed: state.speed,
+            curvature: state.curvature,
+            reason: "the tracks cannot drive that curvature at that speed",
+        })
+    }
+
     /// The lead-ins from the request's moving start that the real footprint can drive, in
     /// the candidates' order, with their sprocket commands; `CannotStop` when none is free.
     pub(super) fn free_lead_ins(
@@ -26,18 +46,7 @@ impl Planner {
         request: &PlanRequest,
     ) -> Result<Vec<LeadIn>, PlanError> {
         let state = request.start_state;
-        let drivable = self
-            .model
-            .inverse(state.curvature, state.speed)
-            .is_ok_and(|s| s.max_abs() <= self.model.max_sprocket_speed() * (1.0 + 1e-9));
-        if !drivable {
-            return Err(RequestError::StartState {
-                speed: state.speed,
-                curvature: state.curvature,
-                reason: "the tracks cannot drive that curvature at that speed",
-            }
-            .into());
-        }
+        self.check_start_state(state)?;
         let internal = |e: crate::model::ModelError| PlanError::Internal(e.into());
         let all = candidates(
             &self.model,
