@@ -174,6 +174,9 @@ async fn masks_go_through_put_come_back_from_get_and_are_written_with_the_map() 
         multiplier: None,
         values: keepout,
     };
+    // A keepout file left beside the map would be applied again on reload: a put removes it.
+    let dir = server.state.config.maps_dir.clone();
+    speed_mask(&dir, "zoned.keepout", 100, |_, _| false);
     let info = maps
         .put(put(grid.clone(), Some(mask)))
         .await
@@ -198,8 +201,8 @@ async fn masks_go_through_put_come_back_from_get_and_are_written_with_the_map() 
     assert!((0..20).all(|j| got.cells[j * 40 + 39] == 1));
     assert!((0..20).all(|j| got.cells[j * 40 + 38] == 0));
     // Written with the map: the directory loads back to the same version.
-    let dir = server.state.config.maps_dir.clone();
     assert!(dir.join("zoned.speed.yaml").is_file());
+    assert!(!dir.join("zoned.keepout.yaml").exists());
     let back = load_map_in_dir(&dir.join("zoned.yaml"), &LoadOptions::default()).unwrap();
     assert_eq!(format!("{:016x}", back.version()), info.version);
     // A put without a mask drops it, and its file.
@@ -298,6 +301,17 @@ async fn masks_go_through_put_come_back_from_get_and_are_written_with_the_map() 
         let e = maps.put(put(grid, keepout)).await.unwrap_err();
         assert_eq!(e.code(), tonic::Code::InvalidArgument, "{field}: {e:?}");
         assert_eq!(bad_fields(&e), [field], "{e:?}");
+    }
+    // An id that names a mask file is not a map's.
+    for id in ["lane.speed", "lane.KEEPOUT"] {
+        let e = maps
+            .put(proto::MapsPutRequest {
+                map_id: id.into(),
+                ..put(small_grid(), None)
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(bad_fields(&e), ["map_id"], "{e:?}");
     }
     server.stop();
 }

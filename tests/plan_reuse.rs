@@ -170,20 +170,27 @@ fn off_the_plan_another_goal_or_a_new_obstacle_plans_afresh() {
         .collect();
     let (p, _) = plan(&map, &again, &disc);
     assert!(!p.stats.reused, "{:?}", p.stats);
-    // The stopping check: at the old plan's speed but with the tighter forward mode, whose
-    // search may not pivot, the rest (which pivots nowhere on this route) still serves.
-    let forward = again.clone().with_mode(trackplan::plan::PlanMode::Forward);
-    match planner().plan(&map, None, &forward) {
-        Ok(p) => assert!(
-            p.stats.reused
-                == old
-                    .0
-                    .segments
-                    .iter()
-                    .all(|s| !s.is_pivot() && s.direction() > 0)
-        ),
-        Err(e) => panic!("{e}"),
+    // Moving exactly at the end of the first segment (the cut is nothing): the rest starts
+    // on the next segment, on the start's curvature, and is timed from the start state.
+    let first = old.0.segments[0].travel();
+    let (mut lo, mut hi) = (0.0, old.1.trajectory.duration());
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if old.1.trajectory.state_at(mid).travelled < first {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
     }
+    let (at_joint, _) = replan_at(&request, &old, hi);
+    assert!(at_joint.start_state.is_moving());
+    let (p, timed) = plan(&map, &at_joint, &[]);
+    let r = timed.trajectory.reference(0.0);
+    assert!(
+        (r.curvature - at_joint.start_state.curvature).abs() < 1e-9,
+        "{:?}",
+        p.stats
+    );
 }
 
 #[test]

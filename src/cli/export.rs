@@ -5,19 +5,23 @@ use super::CliError;
 use std::path::Path;
 use std::sync::Arc;
 use trackplan::export::{to_vda5050_json, OrderOptions};
+use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
+use trackplan::pipeline::speed_zones;
 use trackplan::plan::segment::to_path;
-use trackplan::plan::PlanResult;
-use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
+use trackplan::plan::{PlanRequest, PlanResult, Planner};
+use trackplan::profile::{ProfileConfig, Profiler, Stop, Trajectory};
 
 /// Writes `plan` as a VDA 5050 order to `file`: the map id is the map file's name without
 /// its extension, and each edge's `maxSpeed` is the timed plan's peak speed there (the
-/// plan is timed here with the default profile when `timed` is `None`).
+/// plan is timed here with the default profile, from `request`'s start state and within
+/// `map`'s speed zones for `planner`'s vehicle, when `timed` is `None`).
 pub(crate) fn write_vda5050(
     file: &Path,
     setup: &PlanSetup,
     plan: &PlanResult,
     timed: Option<&Trajectory>,
+    (planner, map, request): (&Planner, &MapHandle, &PlanRequest),
 ) -> Result<(), CliError> {
     let trajectory = if timed.is_some() || plan.segments.is_empty() {
         None
@@ -26,7 +30,14 @@ pub(crate) fn write_vda5050(
         let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
         let model = Arc::new(TurningModel::build(kind, &vehicle)?);
         let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
-        Some(profiler.trajectory(&to_path(&plan.segments)?)?)
+        let zones = speed_zones(planner, map, &profiler);
+        let path = to_path(&plan.segments)?;
+        Some(profiler.trajectory_in(
+            &path,
+            request.start_state,
+            zones.as_ref(),
+            &Stop::default(),
+        )?)
     };
     let options = OrderOptions {
         map_id: setup

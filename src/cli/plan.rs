@@ -440,7 +440,8 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     }
     if let (Ok(r), Some(file)) = (&result, &args.vda5050) {
         let trajectory = timed.as_ref().map(|t| &t.trajectory);
-        super::export::write_vda5050(file, &args.setup, r, trajectory)?;
+        let context = (&planner, &map, &request);
+        super::export::write_vda5050(file, &args.setup, r, trajectory, context)?;
     }
     if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
         let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;

@@ -333,7 +333,10 @@ impl Profiler {
         stop: &Stop,
         to_sample: bool,
     ) -> Result<Trajectory, ProfileError> {
-        let caps = zones.map(|z| z.caps(path)).unwrap_or_default();
+        let caps = match zones {
+            Some(z) => z.caps(path, stop)?,
+            None => zones::PathCaps::default(),
+        };
         let keep = 1.0 - self.config.reserve;
         let limits = Limits {
             sprocket_speed: keep * self.vehicle.max_sprocket_speed,

@@ -16,6 +16,8 @@
 //! Percent limits (Nav2 filter type 1) are of the vehicle's top speed: the path speed on a
 //! straight line with both sprockets at `max_sprocket_speed` (no reserve).
 
+use super::stop::CHECK_EVERY;
+use super::{ProfileError, Stop};
 use crate::geometry::Pose2;
 use crate::map::{Footprint, MapHandle, SlipCurve};
 use crate::path::{Path, Shape};
@@ -57,16 +59,17 @@ impl PathCaps {
 impl SpeedZones {
     /// The zones of `map`'s speed mask for a vehicle of `footprint`, side slip `slip` (body
     /// minus path heading per curvature, if the planner models it) and top speed
-    /// `top_speed` (m/s). `None` when the map has no speed mask or `top_speed` is not a
-    /// positive number.
+    /// `top_speed` (m/s). `None` when the map has no speed mask, or when its limits are in
+    /// percent and `top_speed` is not a positive number (m/s limits do not need it).
     pub fn new(
         map: &MapHandle,
         footprint: &Footprint,
         slip: Option<Arc<SlipCurve>>,
         top_speed: f64,
     ) -> Option<Self> {
-        map.grid().speed_mask()?;
-        (top_speed.is_finite() && top_speed > 0.0).then(|| Self {
+        let mask = map.grid().speed_mask()?;
+        let known = top_speed.is_finite() && top_speed > 0.0;
+        (known || mask.unit() == crate::map::SpeedUnit::MetresPerSecond).then(|| Self {
             map: map.clone(),
             footprint: footprint.clone(),
             slip,
@@ -81,16 +84,17 @@ impl SpeedZones {
             .speed_limit_under(&self.footprint, pose, margin, self.top_speed)
     }
 
-    /// The limits along `path`, segment by segment.
-    pub(crate) fn caps(&self, path: &Path) -> PathCaps {
+    /// The limits along `path`, segment by segment; stops with an error at `stop`'s deadline
+    /// or cancel flag (checked every few hundred queries).
+    pub(crate) fn caps(&self, path: &Path, stop: &Stop) -> Result<PathCaps, ProfileError> {
         let grid = self.map.grid();
         let step = ZONE_STEP.min(grid.resolution());
         let radius = self.footprint.circumscribed_radius();
         let slip_turn = self.slip.as_ref().map_or(0.0, |s| s.max_abs()) * radius;
-        let segments = path
-            .segments()
-            .iter()
-            .map(|seg| match seg.shape {
+        let mut queries = 0_usize;
+        let mut segments = Vec::with_capacity(path.segments().len());
+        for seg in path.segments() {
+            segments.push(match seg.shape {
                 Shape::Pivot { .. } => {
                     let disc = Footprint::new(2.0 * radius, 2.0 * radius).ok();
                     let limit = disc
@@ -109,16 +113,21 @@ impl SpeedZones {
                         .footprint
                         .corner_speed_per_metre(curvature.abs().max(curvature_end.abs()));
                     let margin = 0.5 * piece * corner + slip_turn;
-                    (0..n)
-                        .filter_map(|i| {
-                            let s = (i as f64 + 0.5) * piece;
-                            let v = self.limit_at(seg.pose_at(s), margin)?;
-                            Some((i as f64 * piece, (i + 1) as f64 * piece, v))
-                        })
-                        .collect()
+                    let mut pieces = Vec::new();
+                    for i in 0..n {
+                        queries += 1;
+                        if queries.is_multiple_of(CHECK_EVERY) {
+                            stop.check("timing")?;
+                        }
+                        let s = (i as f64 + 0.5) * piece;
+                        if let Some(v) = self.limit_at(seg.pose_at(s), margin) {
+                            pieces.push((i as f64 * piece, (i + 1) as f64 * piece, v));
+                        }
+                    }
+                    pieces
                 }
-            })
-            .collect();
-        PathCaps { segments }
+            });
+        }
+        Ok(PathCaps { segments })
     }
 }

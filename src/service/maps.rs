@@ -95,6 +95,17 @@ impl MapsService {
         let mut violations = Vec::new();
         if let Err(v) = convert::check_id(&r.map_id, "map_id") {
             violations.push(v);
+        } else if crate::map::filters::MASK_STEM_TAILS
+            .iter()
+            .any(|t| r.map_id.to_ascii_lowercase().ends_with(t))
+        {
+            violations.push(FieldViolation::new(
+                "map_id",
+                format!(
+                    "`{}` names a mask file (`.keepout`, `.speed`), not a map",
+                    r.map_id
+                ),
+            ));
         }
         let if_version = match r.if_version.as_deref() {
             None => None,

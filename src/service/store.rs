@@ -151,7 +151,8 @@ fn write_atomic(dir: &Path, name: &str, data: &[u8]) -> std::io::Result<()> {
 /// Writes map `id` to `dir` as `<id>.pgm` then `<id>.yaml` (the YAML last, so a poller that
 /// sees it finds its image), its speed mask as `<id>.speed.pgm` and `<id>.speed.yaml` (before
 /// the map) or, without one, removes those; and removes other map files with the same stem.
-/// A keepout mask is part of the grid's cells and costs, so it needs no file of its own.
+/// A keepout mask is part of the grid's cells and costs, so an old `<id>.keepout.*` is
+/// removed: the directory then loads back exactly what was put.
 pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io::Result<()> {
     let other = |e: crate::map::MapError| std::io::Error::other(e.to_string());
     let speed_image = format!("{id}.speed.pgm");
@@ -172,6 +173,12 @@ pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io
     let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm).map_err(other)?;
     write_atomic(dir, &format!("{id}.pgm"), &files.image)?;
     write_atomic(dir, &format!("{id}.yaml"), files.yaml.as_bytes())?;
+    for ext in ["yaml", "yml", "pgm", "png", "bmp"] {
+        let stale = dir.join(format!("{id}.keepout.{ext}"));
+        if stale.exists() {
+            std::fs::remove_file(stale)?;
+        }
+    }
     for ext in ["yml", "map"] {
         let other = dir.join(format!("{id}.{ext}"));
         if other.exists() {

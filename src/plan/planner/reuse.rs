@@ -31,6 +31,10 @@ const ON_PLAN: (f64, f64) = (0.01, 0.01);
 /// sampled references, not evaluated on the plan itself, differs by about this much.
 const ON_CURVATURE: f64 = 1e-3;
 
+/// The longest rest worth checking, in map diagonals (the path of a plan the search finds is
+/// a few at most).
+const MAX_REST_MAPS: f64 = 10.0;
+
 /// Samples per drive segment when finding the nearest point (then refined).
 const LOCATE_SAMPLES: usize = 32;
 
@@ -73,6 +77,10 @@ impl Planner {
             at = next.end();
             rest.push(next);
         }
+        let (w, h) = checker.map().grid().extent();
+        if !self.drivable_from(&mut rest, request, w.hypot(h)) {
+            return None;
+        }
         let end = rest.last().map_or(request.start, Segment::end);
         let tolerance = request.tolerance;
         let at_goal = end.position().distance(request.goal.position()) <= tolerance.position
@@ -89,6 +97,42 @@ impl Planner {
         rest.iter()
             .all(|r| !past(deadline) && checker.motion_free_fine(r.start, &r.shape))
             .then_some(rest)
+    }
+
+    /// True when `rest` is a plan this vehicle can drive from the request's start: a moving
+    /// start continues on its first segment, in its direction, on its curvature (within
+    /// [`ON_CURVATURE`], which the segment is then made to start on); no curvature passes the
+    /// turning model's tightest; and it is no longer than [`MAX_REST_MAPS`] map diagonals in
+    /// all, no pivot turning more than once around, so checking it is bounded work.
+    fn drivable_from(&self, rest: &mut [Segment], request: &PlanRequest, diagonal: f64) -> bool {
+        let Some(first) = rest.first_mut() else {
+            return false;
+        };
+        if let Some(direction) = request.start_state.direction() {
+            let k = request.start_state.curvature;
+            if first.is_pivot()
+                || first.direction() != direction.sign() as i8
+                || (first.curvature() - k).abs() > ON_CURVATURE
+            {
+                return false;
+            }
+            let sprockets = first.sprockets;
+            *first = Segment::transition(
+                first.start,
+                first.length(),
+                k,
+                first.curvature_end(),
+                first.direction(),
+            );
+            first.sprockets = sprockets;
+        }
+        let tightest = 1.0 / self.min_radius() * (1.0 + 1e-6) + 1e-9;
+        let total: f64 = rest.iter().map(Segment::travel).sum();
+        rest.iter().all(|r| {
+            r.curvature().abs() <= tightest
+                && r.curvature_end().abs() <= tightest
+                && (!r.is_pivot() || r.length() <= std::f64::consts::TAU)
+        }) && total <= MAX_REST_MAPS * diagonal
     }
 
     /// True when the vehicle, in the request's start state, can brake to rest on the first
