@@ -125,6 +125,12 @@ impl Planner {
                 first.direction(),
             );
             first.sprockets = sprockets;
+            // The new first segment ends a little elsewhere: place the rest after it again.
+            let mut at = rest[0].end();
+            for r in rest.iter_mut().skip(1) {
+                r.start = at;
+                at = r.end();
+            }
         }
         let tightest = 1.0 / self.min_radius() * (1.0 + 1e-6) + 1e-9;
         let total: f64 = rest.iter().map(Segment::travel).sum();
