@@ -265,18 +265,8 @@ fn many_plans_keep_every_footprint_out_of_the_keepout_cells() {
     use support::geometry::{corners, rect_meets_square};
     use trackplan::model::Vehicle;
     let plain = MapHandle::new(load_map(warehouse(), &LoadOptions::default()).unwrap());
-    let checker = support::default_checker(&plain);
     let mut rng = support::SplitMix64::new(11);
-    let mut free_pose = || loop {
-        let p = Pose2::new(
-            rng.uniform(1.0, 29.0),
-            rng.uniform(1.0, 19.0),
-            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
-        );
-        if checker.pose_free_with_margin(p, 0.3) {
-            return p;
-        }
-    };
+    let mut free_pose = || support::free_warehouse_pose(&plain, &mut rng);
     let requests: Vec<PlanRequest> = (0..10)
         .map(|_| PlanRequest::new(free_pose(), free_pose()))
         .collect();

@@ -241,21 +241,6 @@ fn check_zones(map: &MapHandle, timed: &Timed, what: &str) -> f64 {
     highest
 }
 
-/// A free pose of the warehouse, drawn from `rng`.
-fn free_pose(map: &MapHandle, rng: &mut SplitMix64) -> Pose2 {
-    let checker = support::default_checker(map);
-    loop {
-        let p = Pose2::new(
-            rng.uniform(1.0, 29.0),
-            rng.uniform(1.0, 19.0),
-            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
-        );
-        if checker.pose_free_with_margin(p, 0.3) {
-            return p;
-        }
-    }
-}
-
 #[test]
 fn every_profile_sample_keeps_the_limit_of_every_zone_its_footprint_touches() {
     // Three zones across the warehouse's aisles, one inside another.
@@ -275,8 +260,8 @@ fn every_profile_sample_keeps_the_limit_of_every_zone_its_footprint_touches() {
     )];
     while requests.len() < 14 {
         requests.push(PlanRequest::new(
-            free_pose(&map, &mut rng),
-            free_pose(&map, &mut rng),
+            support::free_warehouse_pose(&map, &mut rng),
+            support::free_warehouse_pose(&map, &mut rng),
         ));
     }
     let (mut binding, mut crossing, mut timed_plans) = (0, 0, 0);

@@ -77,6 +77,22 @@ pub fn write_mask(
     write(dir, &format!("{stem}.yaml"), yaml)
 }
 
+/// A pose on the shipped warehouse (x in 1..29 m, y in 1..19 m, any yaw) whose default
+/// footprint is free with 0.3 m to spare, drawn from `rng`.
+pub fn free_warehouse_pose(map: &MapHandle, rng: &mut SplitMix64) -> Pose2 {
+    let checker = default_checker(map);
+    loop {
+        let p = Pose2::new(
+            rng.uniform(1.0, 29.0),
+            rng.uniform(1.0, 19.0),
+            rng.uniform(-std::f64::consts::PI, std::f64::consts::PI),
+        );
+        if checker.pose_free_with_margin(p, 0.3) {
+            return p;
+        }
+    }
+}
+
 /// The crate's shipped maps, `<crate>/maps`.
 pub fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps")
