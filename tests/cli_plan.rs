@@ -94,6 +94,47 @@ fn plan_errors_exit_non_zero_with_one_line_and_json_status() {
 }
 
 #[test]
+fn a_start_too_fast_to_stop_is_an_error_or_with_stop_when_blocked_a_stopping_plan() {
+    // Facing the aisle's end wall 0.6 m ahead at 0.9 m/s: braking takes about 0.9 m.
+    let map = shipped("warehouse.yaml");
+    let args = [
+        "plan",
+        "--map",
+        &map,
+        "--start",
+        "2,3,1.5708",
+        "--goal",
+        "20,16,0",
+        "--start-speed",
+        "0.9",
+        "--json",
+    ];
+    let (code, out, err) = run(&args);
+    assert_ne!(code, 0);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "cannot_stop");
+    assert!(!v["stopping"].as_array().unwrap().is_empty());
+    let (code, out, err) = run(&[&args[..], &["--stop-when-blocked", "--profile"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["stats"]["stopping"], true);
+    let reference = v["reference"].as_array().unwrap();
+    assert_eq!(reference[0]["v"], 0.9);
+    assert_eq!(reference.last().unwrap()["v"], 0.0);
+    let last = v["profile"].as_array().unwrap().last().unwrap().clone();
+    assert_eq!(
+        (last["wl"].clone(), last["wr"].clone()),
+        (0.0.into(), 0.0.into())
+    );
+    // The flag is for a moving start only.
+    let (code, _, err) = run(&[&example_plan(&map)[..], &["--stop-when-blocked"]].concat());
+    assert_ne!(code, 0);
+    assert!(err.contains("--start-speed"), "{err}");
+}
+
+#[test]
 fn bench_json_summarises_every_pair() {
     let pairs = r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
                     {"start": [2, 3, 0], "goal": [28.5, 10, 1.5708]},

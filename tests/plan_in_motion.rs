@@ -335,6 +335,43 @@ fn an_obstacle_inside_the_stopping_distance_is_refused_with_a_stopping_path() {
         }
         other => panic!("expected CannotStop, got {:?}", other.map(|t| t.plan.stats)),
     }
+    // Asked for, the stopping path is the answer: it brakes at once and ends at rest.
+    request.stop_when_blocked = true;
+    let planned = plan_and_time(planner(), &map, None, &request, Some(&profiler))
+        .expect("the stopping path is the answer");
+    let (plan, timed) = (&planned.plan, planned.timed.as_ref().expect("timed"));
+    assert!(plan.stats.stopping && !plan.stats.reused);
+    assert_eq!(plan.segments[0].start, start);
+    assert_eq!(plan.poses[0], start);
+    check_beginning(timed, start, request.start_state, "stopping answer");
+    check_samples(timed, request.start_state, "stopping answer");
+    // Its segments are what the trajectory drives.
+    let driven = timed.trajectory.state_at(timed.trajectory.duration());
+    assert!(
+        (driven.travelled - plan.stats.length).abs() < 1e-6,
+        "{driven:?}"
+    );
+    assert_eq!(driven.motion.speed, 0.0);
+    // Braking at once: the speed never rises. No track decelerates faster than its sprocket
+    // limit allows (to the time law's one per cent between grid points), so the stop takes
+    // at least the straight-line braking distance.
+    let speeds: Vec<f64> = timed.reference.iter().map(|r| r.v).collect();
+    assert!(speeds.windows(2).all(|w| w[1] <= w[0] + 1e-9), "{speeds:?}");
+    let (_, accel) = limits();
+    let braking = 0.9_f64.powi(2) / (2.0 * accel * Vehicle::default().sprocket_radius);
+    assert!(
+        plan.stats.length >= braking / 1.01 && plan.stats.length < 2.0 * braking + 0.5,
+        "{} m to stop, {braking} m braking straight",
+        plan.stats.length
+    );
+    // Untimed, it is the planner's stopping path.
+    let untimed = plan_and_time(planner(), &map, None, &request, None).expect("untimed");
+    assert!(untimed.plan.stats.stopping && untimed.timed.is_none());
+    assert!(untimed.plan.stats.length >= plan.stats.length - 1e-3);
+    // A vehicle that can stop is planned as ever, the flag notwithstanding.
+    request.start_state.speed = 0.3;
+    let slow = plan_and_time(planner(), &map, None, &request, Some(&profiler)).unwrap();
+    assert!(!slow.plan.stats.stopping);
 }
 
 #[test]

@@ -1198,6 +1198,37 @@ async fn a_moving_start_is_planned_from_its_speed_and_curvature_or_its_sprockets
         .unwrap_err();
     assert_eq!(e.code(), Code::FailedPrecondition);
     assert_eq!(reason(&e).as_deref(), Some("cannot_stop"));
+    // Asked for, the answer is the stopping path: it brakes from 0.9 m/s at once to rest,
+    // short of the wall and of the goal.
+    let r = client
+        .plan(proto::PlanRequest {
+            stop_when_blocked: true,
+            ..moving(proto::StartState {
+                speed: 0.9,
+                ..Default::default()
+            })
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    let stats = r.stats.unwrap();
+    assert!(stats.stopping, "{stats:?}");
+    let speeds: Vec<f64> = r
+        .reference
+        .unwrap()
+        .samples
+        .iter()
+        .map(|s| s.path_speed)
+        .collect();
+    assert!((speeds[0] - 0.9).abs() < 1e-9, "{speeds:?}");
+    assert_eq!(speeds.last(), Some(&0.0));
+    assert!(speeds.windows(2).all(|w| w[1] <= w[0] + 1e-9), "{speeds:?}");
+    assert!(stats.length > 0.0 && stats.length < 1.5, "{stats:?}");
+    let end = r.poses.last().unwrap();
+    let goal = warehouse_request().goal.unwrap();
+    assert!((end.x - goal.x).hypot(end.y - goal.y) > 1.0, "{end:?}");
+    let last = r.profile.unwrap().samples.pop().unwrap();
+    assert_eq!((last.left, last.right), (0.0, 0.0));
     // A state no vehicle can be in names the field.
     let e = client
         .plan(moving(proto::StartState {

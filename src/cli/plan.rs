@@ -207,6 +207,11 @@ pub struct PlanArgs {
     /// The motion at `--start` (default at rest).
     #[command(flatten)]
     pub start_state: StartStateArgs,
+    /// When the moving start cannot stop before an obstacle, answer with the best stopping
+    /// path (braking at once; `stats.stopping` in the JSON) instead of the error
+    /// `cannot_stop`.
+    #[arg(long, requires = "start_speed")]
+    pub stop_when_blocked: bool,
     /// Sensor points to avoid: `x y` (m) per line, or CSV with an `x,y` header.
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
@@ -406,6 +411,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     let (goal, yaw_free) = parse_goal(&args.goal)?;
     let mut request = args.setup.request(start, goal, yaw_free)?;
     request.start_state = args.start_state.motion();
+    request.stop_when_blocked = args.stop_when_blocked;
     let out_format = args.out.as_deref().map(pose_format).transpose()?;
     let points = match &args.points {
         Some(file) => {
@@ -494,6 +500,7 @@ pub fn result_json(r: &PlanResult) -> Value {
             "total_turning": s.total_turning, "bending_energy": s.bending_energy,
             "curvature_sign_changes": s.curvature_sign_changes,
             "max_curvature_jump": s.max_curvature_jump, "segments": s.segments,
+            "reused": s.reused, "stopping": s.stopping,
         },
     })
 }
@@ -508,6 +515,11 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
             short(d),
             short(request.tolerance.position)
         );
+    }
+    if s.stopping {
+        outln!(
+            "plan: a stopping path: the vehicle cannot stop before an obstacle, so it brakes at once and stops short of the goal"
+        )?;
     }
     outln!(
         "plan: {:.2} m ({:.2} m reverse), {} cusps, {:.2} rad pivoted, min clearance {:.3} m, {} expansions, {:.1} ms",

@@ -264,6 +264,11 @@ pub struct PlanRequest {
     /// that rest, placed from `start`, without a search ([`crate::plan::PlanStats::reused`]);
     /// otherwise the request is planned afresh. At most [`MAX_PREVIOUS_SEGMENTS`] segments.
     pub previous: Option<Arc<[Segment]>>,
+    /// What a moving start that cannot stop before an obstacle is answered with (see
+    /// [`crate::pipeline::plan_and_time`]): `false` (the default), the error
+    /// [`crate::plan::PlanError::CannotStop`]; `true`, its stopping path as the plan, marked
+    /// [`crate::plan::PlanStats::stopping`], for a caller that follows every answer.
+    pub stop_when_blocked: bool,
 }
 
 /// The most segments a previous plan may have ([`PlanRequest::previous`]).
@@ -285,6 +290,7 @@ impl PlanRequest {
             start_state: MotionState::REST,
             safety_margin: 0.0,
             previous: None,
+            stop_when_blocked: false,
         }
     }
 

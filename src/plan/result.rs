@@ -20,6 +20,11 @@ pub struct PlanStats {
     /// True when the plan is the rest of the request's previous plan
     /// ([`crate::plan::PlanRequest::previous`]), found without a search.
     pub reused: bool,
+    /// True when the plan is a stopping path, not a way to the goal: the vehicle was moving,
+    /// every way on collides before it can stop, and the request asked for the best stopping
+    /// path ([`crate::plan::PlanRequest::stop_when_blocked`]). It ends at rest short of the
+    /// goal.
+    pub stopping: bool,
     /// Distance driven by the body origin (m).
     pub length: f64,
     /// Of which in reverse (m).

@@ -367,6 +367,7 @@ pub fn plan_input(
     request.safety_margin = r.safety_margin;
     request.start_state = start_state;
     request.previous = previous.map(Into::into);
+    request.stop_when_blocked = r.stop_when_blocked;
     Ok(PlanInput {
         start_sprockets,
         request_id: r.request_id.clone(),
@@ -523,6 +524,7 @@ pub(crate) fn plan_response(
             max_curvature_jump: s.max_curvature_jump,
             segment_count: s.segments as u32,
             reused: s.reused,
+            stopping: s.stopping,
             stages: s
                 .stages
                 .named()

@@ -167,6 +167,36 @@ impl Planner {
         Ok(segments)
     }
 
+    /// The result for `segments`, a path the planner did not search (such as the stopping
+    /// path of [`PlanError::CannotStop`]) whose first segment starts at `request.start`:
+    /// its dense poses and statistics, measured on `map` with `obstacles` as a plan's are,
+    /// with no safety margin. Within `request.time_budget` (the point obstacles' overlay).
+    pub fn describe(
+        &self,
+        map: &MapHandle,
+        obstacles: Option<std::sync::Arc<crate::map::PointObstacles>>,
+        request: &PlanRequest,
+        segments: Vec<Segment>,
+    ) -> Result<PlanResult, PlanError> {
+        let budget = Budget::new(Instant::now(), request.time_budget);
+        let request = super::normalise(request)?;
+        self.check_map_size(map)?;
+        let mut exact =
+            CollisionChecker::new(map.clone(), self.footprint.clone()).with_slip(self.slip.clone());
+        if let Some(overlay) = self.overlay(map, obstacles, &request, &budget)? {
+            exact = exact.with_own_overlay(overlay);
+        }
+        let searched = Searched {
+            raw: Vec::new(),
+            expansions: 0,
+            shots: 0,
+        };
+        let stages = Stages::default();
+        Ok(self.assemble(
+            map, &exact, &exact, &request, segments, searched, 0.0, &budget, stages,
+        ))
+    }
+
     /// The result: segments, dense poses and statistics.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn assemble(
@@ -223,6 +253,7 @@ impl Planner {
             shots: searched.shots,
             stages,
             reused: false,
+            stopping: false,
             safety_margin: margin,
             // `0.0 +`: an empty f64 sum is -0.0, which prints as "-0.00".
             length: 0.0 + segments.iter().map(Segment::travel).sum::<f64>(),
