@@ -87,13 +87,17 @@ fn check_samples(timed: &Timed, start: MotionState, what: &str) -> f64 {
     // again within lower limits, so the emitted commands keep them too.
     let feed_forward = steepest(&emitted);
     assert!(
-        feed_forward <= accel_limit * 1.005,
+        feed_forward <= accel_limit * (1.0 + 1e-6),
         "{what}: feed-forward {feed_forward} rad/s²"
     );
     let fastest = emitted
         .iter()
         .map(|s| s.1.abs().max(s.2.abs()))
         .fold(0.0, f64::max);
+    assert!(
+        fastest <= speed_limit.max(start_speed) * (1.0 + 1e-6),
+        "{what}: {fastest} rad/s"
+    );
     assert!(
         fastest <= vehicle.max_sprocket_speed,
         "{what}: {fastest} rad/s"

@@ -50,9 +50,11 @@ pub const DEFAULT_MAX_SAMPLES: usize = 100_000;
 /// Longest spacing (s) at which the feed-forward is checked against the limits.
 const FEED_FORWARD_STEP: f64 = 0.01;
 
-/// Relative excess of a limit the feed-forward check lets pass (and the margin a run is
-/// scaled below it by).
-const FEED_FORWARD_TOLERANCE: f64 = 2e-3;
+/// Relative excess of a limit the feed-forward check lets pass: rounding, not motion.
+const FEED_FORWARD_TOLERANCE: f64 = 1e-6;
+
+/// The margin (relative) a run whose feed-forward passed a limit is scaled below it by.
+const FEED_FORWARD_MARGIN: f64 = 2e-3;
 
 /// Timing passes at most: the first, and re-timings of runs whose feed-forward passed a limit.
 const FEED_FORWARD_PASSES: usize = 4;
@@ -381,11 +383,11 @@ impl Profiler {
                     limits.sprocket_speed
                 };
                 if speed > speed_limit * (1.0 + FEED_FORWARD_TOLERANCE) {
-                    scale.0 *= (speed_limit / speed) * (1.0 - FEED_FORWARD_TOLERANCE);
+                    scale.0 *= (speed_limit / speed) * (1.0 - FEED_FORWARD_MARGIN);
                     again = true;
                 }
                 if accel > limits.sprocket_accel * (1.0 + FEED_FORWARD_TOLERANCE) {
-                    scale.1 *= (limits.sprocket_accel / accel) * (1.0 - FEED_FORWARD_TOLERANCE);
+                    scale.1 *= (limits.sprocket_accel / accel) * (1.0 - FEED_FORWARD_MARGIN);
                     again = true;
                 }
             }
