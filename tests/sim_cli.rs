@@ -72,3 +72,130 @@ fn simulate_reports_every_metric_and_rejects_bad_perturbations() {
     assert!(err.contains("unknown perturbation `mass`"), "{err}");
     assert_eq!(err.trim().lines().count(), 1);
 }
+
+#[test]
+fn simulate_many_routes_gives_each_route_its_single_run_and_a_summary_of_them() {
+    let map = shipped("warehouse.yaml");
+    let pairs = shipped("warehouse_pairs.json");
+    let perturb = "com=0.1,start=0.1/5,noise=0.01";
+    let (code, out, err) = run(&[
+        "simulate",
+        "--map",
+        &map,
+        "--pairs",
+        &pairs,
+        "--count",
+        "3",
+        "--seed",
+        "7",
+        "--perturb",
+        perturb,
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let batch: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(batch["routes"], 3);
+    let rows = batch["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    let keys = [
+        "max_cross_track_m",
+        "max_cross_track_after_3s_m",
+        "final_position_error_m",
+        "saturated_fraction",
+    ];
+    // Route i is the single run from its pair with seed 7 + i.
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&pairs).unwrap()).unwrap();
+    for (i, row) in rows.iter().enumerate() {
+        let pose = |p: &serde_json::Value| {
+            let v: Vec<String> = p
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.to_string())
+                .collect();
+            v.join(",")
+        };
+        let (start, goal) = (pose(&file[i]["start"]), pose(&file[i]["goal"]));
+        let seed = (7 + i).to_string();
+        let (code, out, err) = run(&[
+            "simulate",
+            "--map",
+            &map,
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--seed",
+            &seed,
+            "--perturb",
+            perturb,
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let single: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(row["seed"], 7 + i);
+        for key in keys.iter().chain(&["collision_free", "path_length_m"]) {
+            assert_eq!(row[key], single[key], "route {i}: {key}");
+        }
+    }
+    // The summary is the rows' mean and maximum.
+    let simulated: Vec<&serde_json::Value> = rows.iter().filter(|r| r["status"] == "ok").collect();
+    assert_eq!(batch["simulated"], simulated.len());
+    for key in keys {
+        let values: Vec<f64> = simulated.iter().map(|r| r[key].as_f64().unwrap()).collect();
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        let max = values.iter().copied().fold(f64::MIN, f64::max);
+        let got = &batch["summary"][key];
+        assert!(
+            (got["mean"].as_f64().unwrap() - mean).abs() < 1e-12,
+            "{key}"
+        );
+        assert_eq!(got["max"].as_f64().unwrap(), max, "{key}");
+    }
+    let collided = simulated
+        .iter()
+        .filter(|r| r["collision_free"] == false)
+        .count();
+    assert_eq!(batch["collisions"], collided);
+}
+
+#[test]
+fn simulate_routes_refuse_single_route_options_and_report_unplannable_routes() {
+    let map = shipped("warehouse.yaml");
+    let pairs = shipped("warehouse_pairs.json");
+    for extra in [
+        &["--csv", "x.csv"][..],
+        &["--svg", "x.svg"],
+        &["--obstacle", "4,10,3.8,0.2"],
+        &["--start", "2,3,0", "--goal", "20,16,0"],
+    ] {
+        let (code, _, err) =
+            run(&[&["simulate", "--map", &map, "--pairs", &pairs][..], extra].concat());
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(err.contains("cannot be used with"), "{extra:?}: {err}");
+    }
+    let (code, _, err) = run(&["simulate", "--map", &map]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = run(&["simulate", "--map", &map, "--start", "2,3,0"]);
+    assert_eq!(code, 2, "{err}");
+    // A route into a wall is a row with the planner's reason, not the end of the batch.
+    let file = support::scratch("sim-routes").join("pairs.json");
+    std::fs::write(
+        &file,
+        r#"[{"start": [2, 3, 1.5708], "goal": [20, 16, 0]},
+            {"start": [2, 3, 1.5708], "goal": [5, 2.5, 0]}]"#,
+    )
+    .unwrap();
+    let file = file.to_str().unwrap();
+    let (code, out, err) = run(&["simulate", "--map", &map, "--pairs", file, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["simulated"], 1);
+    assert_eq!(v["rows"][0]["status"], "ok");
+    assert_eq!(v["rows"][1]["status"], "goal_occupied");
+    assert!(v["rows"][1]["message"].as_str().unwrap().contains("goal"));
+    let (code, _, err) = run(&["simulate", "--map", &map, "--pairs", "/nonexistent.json"]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}

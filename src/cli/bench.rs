@@ -2,20 +2,18 @@
 
 mod artifacts;
 
-use super::map::check_yaw;
 use super::plan::{PlanSetup, StartStateArgs};
 use super::progress;
+use super::routes::{finite, mean, percentile, RouteArgs};
 use super::{emit_json, outln, value, CliError};
 use clap::{ArgGroup, Args};
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
-use trackplan::map::{CollisionChecker, MapHandle, OccupancyGrid};
+use trackplan::map::{CollisionChecker, MapHandle};
 use trackplan::plan::measures::polyline_sign_changes;
 use trackplan::plan::{measures, PlanResult, Planner};
 use trackplan::tools::lower_bound::any_angle_route;
-use trackplan::tools::pairs::read_pairs;
-use trackplan::tools::scenario::load_scen;
 
 /// Arguments of `trackplan bench`.
 #[derive(Debug, Args)]
@@ -29,15 +27,9 @@ pub struct BenchArgs {
     /// stopping distance.
     #[command(flatten)]
     pub start_state: StartStateArgs,
-    /// Start/goal pairs: a JSON array of `{"start": [x, y, yaw], "goal": [x, y, yaw]}`.
-    #[arg(long, value_name = "FILE")]
-    pub pairs: Option<PathBuf>,
-    /// MovingAI scenario file; headings are taken from the start toward the goal.
-    #[arg(long, value_name = "FILE")]
-    pub scen: Option<PathBuf>,
-    /// Use at most this many pairs (the first ones) [default: all].
-    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = value::positive_int)]
-    pub count: Option<u64>,
+    /// The routes: `--pairs`, `--scen`, `--count`.
+    #[command(flatten)]
+    pub routes: RouteArgs,
     /// Skip the 2D reference length (most of the bench's time); no length ratios then.
     #[arg(long)]
     pub no_reference: bool,
@@ -130,59 +122,6 @@ impl ShapeRow {
     }
 }
 
-fn load_pairs(args: &BenchArgs, grid: &OccupancyGrid) -> Result<Vec<(Pose2, Pose2)>, CliError> {
-    let mut pairs: Vec<(Pose2, Pose2)> = if let Some(path) = &args.pairs {
-        read_pairs(path)?.iter().map(|p| p.poses()).collect()
-    } else if let Some(path) = &args.scen {
-        let scen = load_scen(path)?;
-        let mut out = Vec::with_capacity(scen.len());
-        for s in &scen {
-            let a = s.start_world(grid)?;
-            let b = s.goal_world(grid)?;
-            let yaw = (b.y - a.y).atan2(b.x - a.x);
-            out.push((Pose2::new(a.x, a.y, yaw), Pose2::new(b.x, b.y, yaw)));
-        }
-        out
-    } else {
-        return Err("one of --pairs FILE.json or --scen FILE.scen is required".into());
-    };
-    if let Some(n) = args.count {
-        pairs.truncate(usize::try_from(n).unwrap_or(usize::MAX));
-    }
-    if pairs.is_empty() {
-        return Err("no pairs to run".into());
-    }
-    for (i, (a, b)) in pairs.iter().enumerate() {
-        if !a.is_finite() || !b.is_finite() {
-            return Err(format!("pair {i}: poses must be finite numbers").into());
-        }
-        check_yaw(a.yaw)
-            .and_then(|()| check_yaw(b.yaw))
-            .map_err(|e| format!("pair {i}: {e}"))?;
-    }
-    Ok(pairs)
-}
-
-/// The `q` quantile of sorted values, interpolating linearly between neighbours (so the
-/// median of an even count is the midpoint of the middle two).
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let at = (sorted.len() - 1) as f64 * q;
-    let (lo, hi) = (at.floor() as usize, at.ceil() as usize);
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (at - lo as f64)
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
-    }
-}
-
 /// Runs `trackplan bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let setup = &args.setup;
@@ -197,7 +136,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
-    let pairs = load_pairs(&args, &base)?;
+    let pairs = args.routes.load(&base)?;
     let map = source.finish(&base)?;
     // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
     let planner = setup.planner()?;
@@ -474,12 +413,4 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
         num("segments_mean", 1),
         num("max_curvature_jump", 4)
     )
-}
-
-fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        serde_json::Value::Null
-    }
 }

@@ -9,6 +9,7 @@ pub mod model;
 pub mod pictures;
 pub mod plan;
 pub mod progress;
+pub mod routes;
 pub mod serve;
 pub mod simulate;
 

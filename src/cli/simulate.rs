@@ -1,10 +1,14 @@
 //! `trackplan simulate`: plan, time and drive one path in closed loop on the MWD physics,
-//! optionally perturbed, and report how well it was tracked.
+//! optionally perturbed, and report how well it was tracked; or many routes from a pairs or
+//! scenario file, with a row each and a summary (`batch.rs`).
+
+mod batch;
 
 use super::map::parse_pose;
 use super::plan::{parse_goal, PlanSetup, StartStateArgs};
+use super::routes::RouteArgs;
 use super::{emit_json, outln, CliError};
-use clap::Args;
+use clap::{ArgGroup, Args};
 use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
@@ -22,16 +26,22 @@ use trackplan::sim::{
 
 /// Arguments of `trackplan simulate`.
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("route").required(true).args(["start", "pairs", "scen"])))]
 pub struct SimulateArgs {
     /// Map, vehicle, mode and search settings.
     #[command(flatten)]
     pub setup: PlanSetup,
     /// Start pose `x,y,yaw` (m, m, rad).
-    #[arg(long, allow_hyphen_values = true)]
-    pub start: String,
+    #[arg(long, allow_hyphen_values = true, requires = "goal")]
+    pub start: Option<String>,
     /// Goal pose `x,y,yaw` (m, m, rad); yaw `any` accepts any heading.
-    #[arg(long, allow_hyphen_values = true)]
-    pub goal: String,
+    #[arg(long, allow_hyphen_values = true, requires = "start")]
+    pub goal: Option<String>,
+    /// Many routes instead of one (`--pairs`, `--scen`, `--count`): each is planned, timed
+    /// and simulated with the same options, route `i` with seed `--seed` + `i`; the output is
+    /// a row per route and a summary.
+    #[command(flatten)]
+    pub routes: RouteArgs,
     /// The motion at `--start` (default at rest).
     #[command(flatten)]
     pub start_state: StartStateArgs,
@@ -40,21 +50,22 @@ pub struct SimulateArgs {
     /// heading degrees, measurement noise m and rad).
     #[arg(long, default_value = "")]
     pub perturb: String,
-    /// Seed of the measurement noise.
+    /// Seed of the measurement noise (of the first route with `--pairs` or `--scen`).
     #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
     /// Controller: full, plain, integral or pivot-safe.
     #[arg(long, default_value = "full")]
     pub controller: String,
     /// Write every simulation step to this CSV file.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["pairs", "scen"])]
     pub csv: Option<PathBuf>,
     /// Draw the map, the planned path and the simulated robot's trace to FILE (SVG).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["pairs", "scen"])]
     pub svg: Option<PathBuf>,
     /// A disc obstacle `T,X,Y,R` that appears at time `T` (s) at `(X, Y)` (m) with radius `R`
     /// (m), unknown to the first plan; repeatable. The simulation then replans around it.
-    #[arg(long = "obstacle", value_name = "T,X,Y,R", allow_hyphen_values = true)]
+    #[arg(long = "obstacle", value_name = "T,X,Y,R", allow_hyphen_values = true,
+          conflicts_with_all = ["pairs", "scen"])]
     pub obstacles: Vec<String>,
     /// How often the followed trajectory is checked against the obstacles seen, and replanned
     /// when one blocks it (Hz, with --obstacle).
@@ -119,8 +130,14 @@ fn parse_variant(s: &str) -> Result<Variant, CliError> {
 
 /// Runs `trackplan simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), CliError> {
-    let start = parse_pose(&args.start)?;
-    let (goal, yaw_free) = parse_goal(&args.goal)?;
+    if args.routes.given() {
+        return batch::run(&args);
+    }
+    let (Some(start), Some(goal)) = (&args.start, &args.goal) else {
+        return Err("--start and --goal, or --pairs or --scen, are required".into());
+    };
+    let start = parse_pose(start)?;
+    let (goal, yaw_free) = parse_goal(goal)?;
     let perturbations: Perturbations = args.perturb.parse()?;
     let variant = parse_variant(&args.controller)?;
     let mut request = args.setup.request(start, goal, yaw_free)?;
