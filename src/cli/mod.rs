@@ -12,6 +12,7 @@ pub mod progress;
 pub mod routes;
 pub mod serve;
 pub mod simulate;
+pub mod size;
 
 use clap::{Parser, Subcommand};
 
@@ -47,6 +48,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Load-test the gRPC service on loopback (started in this process).
     Loadtest(loadtest::LoadtestArgs),
+    /// Drive sizing: tractive force, wheel torque and power, and a steady turn's track forces.
+    Size(size::SizeArgs),
     /// Turning model: physics solve and fit.
     #[command(subcommand)]
     Model(model::ModelCmd),
@@ -66,6 +69,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Plan(args) => plan::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Size(args) => size::run(args),
     }
     .map_err(name_the_option)
 }

@@ -8,6 +8,7 @@ pub(crate) mod ideal;
 pub(crate) mod kind;
 pub(crate) mod motion;
 pub(crate) mod physics;
+pub mod sizing;
 pub(crate) mod table;
 pub(crate) mod turning;
 pub(crate) mod vehicle;

@@ -96,6 +96,16 @@ impl SteadyTurn {
     pub fn yaw_rate(&self) -> f64 {
         self.motion.yaw_rate
     }
+    /// Sum of the ground forces along body x on each track `(left, right)` (N): what each
+    /// track's sprocket pushes with in the steady turn.
+    pub fn track_forces(&self) -> (f64, f64) {
+        self.wheels
+            .iter()
+            .fold((0.0, 0.0), |(l, r), w| match w.side {
+                Side::Left => (l + w.force_x, r),
+                Side::Right => (l, r + w.force_x),
+            })
+    }
 }
 
 /// Why a physics solve failed.

@@ -17,7 +17,6 @@
 use super::stop::{Stop, CHECK_EVERY};
 use super::trajectory::{sample_times, Trajectory};
 use super::ProfileError;
-use crate::model::physics::Side;
 use crate::model::{ModelError, MwdSolver, PhysicsError, SprocketSpeeds, TurningModel, Vehicle};
 use serde::Serialize;
 
@@ -126,16 +125,10 @@ impl SprocketProfile {
     }
 }
 
-/// Sum of the ground forces along body x on each track `(left, right)` (N).
+/// Sum of the ground forces along body x on each track `(left, right)` (N) in the steady turn
+/// the physics solves for `s` ([`crate::model::SteadyTurn::track_forces`]).
 pub fn track_forces(solver: &MwdSolver, s: SprocketSpeeds) -> Result<(f64, f64), PhysicsError> {
-    let turn = solver.solve(s)?;
-    Ok(turn
-        .wheels
-        .iter()
-        .fold((0.0, 0.0), |(l, r), w| match w.side {
-            Side::Left => (l + w.force_x, r),
-            Side::Right => (l, r + w.force_x),
-        }))
+    Ok(solver.solve(s)?.track_forces())
 }
 
 /// The fitted model's slow/fast ratio floor: its own when it is the fitted model, else the
