@@ -3,7 +3,6 @@
 
 mod support;
 
-use support::cli::run;
 use trackplan::model::sizing::{size, turning_resistance, SizingError, SizingInputs};
 use trackplan::model::{ModelKind, MwdSolver, TurningModel, Vehicle};
 
@@ -150,8 +149,10 @@ fn a_steady_turn_costs_exactly_the_friction_power_the_tracks_dissipate() {
     assert!(t.speed < 5.0 && close(t.sprockets.max_abs(), vehicle.max_sprocket_speed, 1e-6));
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn trackplan_size_prints_the_example_as_json_and_refuses_bad_options() {
+    use support::cli::run;
     let (code, out, err) = run(&[
         "size",
         "--mass",
