@@ -131,48 +131,96 @@ fn map_signature(all: &mut BTreeMap<String, Stem>, id: &str) -> Signature {
     sig
 }
 
+/// The temporary name `dir/name` is written under before it is renamed into place.
+fn staging_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Files written to temporary names and flushed, to be renamed into place together: a
+/// failure while writing any of them leaves the directory as it was.
+struct Staged<'a> {
+    dir: &'a Path,
+    /// (temporary path, final name), in the order they are renamed.
+    files: Vec<(PathBuf, String)>,
+}
+
+impl<'a> Staged<'a> {
+    fn new(dir: &'a Path) -> Self {
+        Self {
+            dir,
+            files: Vec::new(),
+        }
+    }
+
+    /// Writes `data` under a temporary name for `name`, flushed to disk.
+    fn add(&mut self, name: &str, data: &[u8]) -> std::io::Result<()> {
+        let tmp = staging_path(self.dir, name);
+        // Registered first, so a failed write's part is removed too.
+        self.files.push((tmp.clone(), name.to_string()));
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(data)?;
+        file.sync_all()
+    }
+
+    /// Renames every file into place in order, then flushes the directory (which makes the
+    /// renames durable).
+    fn commit(mut self) -> std::io::Result<()> {
+        for (tmp, name) in std::mem::take(&mut self.files) {
+            std::fs::rename(&tmp, self.dir.join(&name)).inspect_err(|_| {
+                let _ = std::fs::remove_file(&tmp);
+            })?;
+        }
+        if let Ok(d) = std::fs::File::open(self.dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged<'_> {
+    /// Removes what was staged and not committed.
+    fn drop(&mut self) {
+        for (tmp, _) in &self.files {
+            let _ = std::fs::remove_file(tmp);
+        }
+    }
+}
+
 /// Writes `data` to `dir/name` atomically: a temporary file, flushed, renamed over.
 fn write_atomic(dir: &Path, name: &str, data: &[u8]) -> std::io::Result<()> {
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let mut file = std::fs::File::create(&tmp)?;
-    file.write_all(data)?;
-    file.sync_all()?;
-    drop(file);
-    std::fs::rename(&tmp, dir.join(name)).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    // The rename itself is durable once the directory is flushed.
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    let mut staged = Staged::new(dir);
+    staged.add(name, data)?;
+    staged.commit()
 }
 
 /// Writes map `id` to `dir` as `<id>.pgm` then `<id>.yaml` (the YAML last, so a poller that
 /// sees it finds its image), its speed mask as `<id>.speed.pgm` and `<id>.speed.yaml` (before
 /// the map) or, without one, removes those; and removes other map files with the same stem.
+/// Every file is written and flushed under a temporary name before any is renamed into
+/// place, so a failed write (a full disk) leaves the old map and masks as they were.
 /// A keepout mask is part of the grid's cells and costs, so an old `<id>.keepout.*` is
 /// removed: the directory then loads back exactly what was put.
 pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io::Result<()> {
     let other = |e: crate::map::MapError| std::io::Error::other(e.to_string());
     let speed_image = format!("{id}.speed.pgm");
-    match encode_speed_mask(grid, &speed_image, ImageFormat::Pgm).map_err(other)? {
-        Some(files) => {
-            write_atomic(dir, &speed_image, &files.image)?;
-            write_atomic(dir, &format!("{id}{SPEED_SUFFIX}"), files.yaml.as_bytes())?;
-        }
-        None => {
-            for name in [format!("{id}{SPEED_SUFFIX}"), speed_image] {
-                let stale = dir.join(name);
-                if stale.exists() {
-                    std::fs::remove_file(stale)?;
-                }
+    let mut staged = Staged::new(dir);
+    let speed = encode_speed_mask(grid, &speed_image, ImageFormat::Pgm).map_err(other)?;
+    if let Some(files) = &speed {
+        staged.add(&speed_image, &files.image)?;
+        staged.add(&format!("{id}{SPEED_SUFFIX}"), files.yaml.as_bytes())?;
+    }
+    let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm).map_err(other)?;
+    staged.add(&format!("{id}.pgm"), &files.image)?;
+    staged.add(&format!("{id}.yaml"), files.yaml.as_bytes())?;
+    staged.commit()?;
+    if speed.is_none() {
+        for name in [format!("{id}{SPEED_SUFFIX}"), speed_image] {
+            let stale = dir.join(name);
+            if stale.exists() {
+                std::fs::remove_file(stale)?;
             }
         }
     }
-    let files = encode_ros(grid, &format!("{id}.pgm"), ImageFormat::Pgm).map_err(other)?;
-    write_atomic(dir, &format!("{id}.pgm"), &files.image)?;
-    write_atomic(dir, &format!("{id}.yaml"), files.yaml.as_bytes())?;
     for ext in ["yaml", "yml", "pgm", "png", "bmp"] {
         let stale = dir.join(format!("{id}.keepout.{ext}"));
         if stale.exists() {
@@ -287,5 +335,57 @@ pub(crate) async fn poll(
         let s = state.clone();
         // A full set-up queue: look again next time.
         let _ = state.setup.run(move || rescan(&s)).await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::map::{Cell, MapLimits, SpeedMask, SpeedUnit};
+
+    fn grid_with_limit(value: u8) -> OccupancyGrid {
+        let g = OccupancyGrid::filled(
+            4,
+            3,
+            0.5,
+            Pose2::default(),
+            Cell::Free,
+            MapLimits::default(),
+        )
+        .unwrap();
+        let mask = SpeedMask::new(SpeedUnit::Percent, 0.0, 1.0, vec![value; 12]).unwrap();
+        g.with_speed_mask(mask).unwrap()
+    }
+
+    #[test]
+    fn a_failed_write_leaves_the_map_and_its_masks_as_they_were() {
+        let dir = std::env::temp_dir().join(format!("trackplan-store-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        persist_map(&dir, "m", &grid_with_limit(50)).unwrap();
+        let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+        let before: Vec<Vec<u8>> = ["m.yaml", "m.pgm", "m.speed.yaml", "m.speed.pgm"]
+            .iter()
+            .map(|n| read(n))
+            .collect();
+        // The map image cannot be staged (a directory holds its temporary name), after the
+        // new speed mask was: nothing on disk may change.
+        std::fs::create_dir(staging_path(&dir, "m.pgm")).unwrap();
+        assert!(persist_map(&dir, "m", &grid_with_limit(20)).is_err());
+        let after: Vec<Vec<u8>> = ["m.yaml", "m.pgm", "m.speed.yaml", "m.speed.pgm"]
+            .iter()
+            .map(|n| read(n))
+            .collect();
+        assert_eq!(before, after);
+        assert!(!staging_path(&dir, "m.speed.pgm").exists());
+        assert!(!staging_path(&dir, "m.speed.yaml").exists());
+        // Once it can be written, the new mask and map land together.
+        std::fs::remove_dir(staging_path(&dir, "m.pgm")).unwrap();
+        persist_map(&dir, "m", &grid_with_limit(20)).unwrap();
+        assert_ne!(read("m.speed.pgm"), before[3]);
+        let loaded = load_map_in_dir(&dir.join("m.yaml"), &LoadOptions::default()).unwrap();
+        assert_eq!(loaded.speed_mask().map(|m| m.values()[0]), Some(20));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
