@@ -199,3 +199,76 @@ fn simulate_routes_refuse_single_route_options_and_report_unplannable_routes() {
     assert_eq!(code, 2, "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn a_plant_vehicle_is_the_robot_and_open_loop_drives_without_feedback() {
+    let map = shipped("warehouse.yaml");
+    let sim = |extra: &[&str]| {
+        let mut args = vec!["simulate", "--map", &map, "--json"];
+        args.extend(README);
+        args.extend(extra);
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 0, "{extra:?}: {err}");
+        serde_json::from_str::<serde_json::Value>(&out).unwrap()
+    };
+    // A plant whose friction and sprocket radius differ from the planned vehicle's is the
+    // same robot as the planned vehicle perturbed by those factors.
+    let default = include_str!("../src/model/default_vehicle.toml");
+    let plant = default
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("friction") => "friction = 0.42".to_string(),
+            Some("sprocket_radius") => "sprocket_radius = 0.0515".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = support::scratch("plant-vehicle").join("plant.toml");
+    std::fs::write(&file, plant).unwrap();
+    let file = file.to_str().unwrap();
+    let keys = [
+        "max_cross_track_m",
+        "rms_cross_track_m",
+        "final_position_error_m",
+        "final_heading_error_rad",
+        "saturated_fraction",
+    ];
+    for controller in ["full", "open-loop"] {
+        let perturbed = sim(&[
+            "--controller",
+            controller,
+            "--perturb",
+            "friction=0.7,radius=1.03",
+        ]);
+        let on_plant = sim(&["--controller", controller, "--plant-vehicle", file]);
+        for key in keys {
+            let (a, b) = (
+                perturbed[key].as_f64().unwrap(),
+                on_plant[key].as_f64().unwrap(),
+            );
+            assert!(
+                (a - b).abs() <= 1e-9 * a.abs().max(1e-3),
+                "{controller} {key}: {a} vs {b}"
+            );
+        }
+    }
+    // Open loop, the profile alone nearly reaches the goal on the planned vehicle and misses
+    // by far on the perturbed one, which feedback corrects.
+    let final_error = |v: &serde_json::Value| v["final_position_error_m"].as_f64().unwrap();
+    let open = sim(&["--controller", "open-loop"]);
+    assert!(final_error(&open) < 0.1, "{open}");
+    assert_eq!(open["saturated_fraction"], 0.0);
+    let open_off = sim(&["--controller", "open-loop", "--plant-vehicle", file]);
+    let closed_off = sim(&["--plant-vehicle", file]);
+    assert!(final_error(&open_off) > 0.3, "{open_off}");
+    assert!(final_error(&closed_off) < 0.05, "{closed_off}");
+    // Replanning needs feedback; a plant profile that does not load is one line.
+    let mut args = vec!["simulate", "--map", &map, "--controller", "open-loop"];
+    args.extend(README);
+    let (code, _, err) = run(&[&args[..], &["--obstacle", "4,10,3.8,0.2"]].concat());
+    assert_ne!(code, 0);
+    assert!(err.contains("feedback"), "{err}");
+    let (code, _, err) = run(&[&args[..], &["--plant-vehicle", "/nonexistent.toml"]].concat());
+    assert_ne!(code, 0);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}

@@ -20,8 +20,8 @@ use trackplan::model::Vehicle;
 use trackplan::pipeline::{self, plan_and_time, PipelineError};
 use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
 use trackplan::sim::{
-    outline_points, simulate, simulate_replanning, AppearingDisc, Perturbations, ReplanConfig,
-    ReplanQuery, SimConfig, SimReport,
+    outline_points, simulate, simulate_open_loop, simulate_replanning, AppearingDisc,
+    Perturbations, ReplanConfig, ReplanQuery, SimConfig, SimReport,
 };
 
 /// Arguments of `trackplan simulate`.
@@ -53,9 +53,15 @@ pub struct SimulateArgs {
     /// Seed of the measurement noise (of the first route with `--pairs` or `--scen`).
     #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
-    /// Controller: full, plain, integral or pivot-safe.
+    /// Controller: full, plain, integral or pivot-safe; or open-loop, which replays the timed
+    /// profile (sampled every 20 ms) with no feedback.
     #[arg(long, default_value = "full")]
     pub controller: String,
+    /// The vehicle the simulated robot really is (TOML): its physics, limits and footprint,
+    /// while planning, timing and the controller use `--vehicle` [default: `--vehicle`].
+    /// `--perturb` applies to it.
+    #[arg(long, value_name = "FILE")]
+    pub plant_vehicle: Option<PathBuf>,
     /// Write every simulation step to this CSV file.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["pairs", "scen"])]
     pub csv: Option<PathBuf>,
@@ -113,19 +119,78 @@ fn parse_obstacle(text: &str) -> Result<AppearingDisc, CliError> {
 /// The largest obstacle disc `--obstacle` takes (m): its outline is a few hundred points.
 const MAX_DISC_RADIUS: f64 = 10.0;
 
-fn parse_variant(s: &str) -> Result<Variant, CliError> {
-    Ok(match s {
+/// `--controller`: a feedback variant, or `None` for `open-loop`.
+fn parse_variant(s: &str) -> Result<Option<Variant>, CliError> {
+    Ok(Some(match s {
         "full" => Variant::FULL,
         "plain" => Variant::PLAIN,
         "integral" => Variant::INTEGRAL,
         "pivot-safe" => Variant::PIVOT_SAFE,
-        other => {
-            return Err(format!(
-                "unknown controller `{other}`; expected full, plain, integral or pivot-safe"
-            )
-            .into())
+        "open-loop" => return Ok(None),
+        other => return Err(format!(
+            "unknown controller `{other}`; expected full, plain, integral, pivot-safe or open-loop"
+        )
+        .into()),
+    }))
+}
+
+/// How the simulated robot is driven, and the robot: the plant's vehicle (`--plant-vehicle`,
+/// else the planning one) under the perturbations, with feedback or open loop.
+struct Drive {
+    plant: Vehicle,
+    config: SimConfig,
+    /// Replay the profile without feedback.
+    open_loop: bool,
+}
+
+impl Drive {
+    /// From the options; `planning` is the vehicle the planner and controller use.
+    fn new(args: &SimulateArgs, planning: &Vehicle) -> Result<Self, CliError> {
+        let perturbations: Perturbations = args.perturb.parse()?;
+        let variant = parse_variant(&args.controller)?;
+        let plant = match &args.plant_vehicle {
+            Some(file) => Vehicle::from_file(file)?,
+            None => planning.clone(),
+        };
+        Ok(Self {
+            plant,
+            config: SimConfig {
+                perturbations,
+                seed: args.seed,
+                variant: variant.unwrap_or_default(),
+                record: args.csv.is_some() || args.svg.is_some(),
+                ..SimConfig::default()
+            },
+            open_loop: variant.is_none(),
+        })
+    }
+
+    /// The checker of the plant's footprint on `map`.
+    fn checker(&self, map: &trackplan::map::MapHandle) -> Result<CollisionChecker, CliError> {
+        Ok(CollisionChecker::new(
+            map.clone(),
+            Footprint::from_vehicle(&self.plant)?,
+        ))
+    }
+
+    /// Drives `trajectory` with noise seed `seed`.
+    fn run(
+        &self,
+        trajectory: &Trajectory,
+        checker: &CollisionChecker,
+        seed: u64,
+    ) -> Result<SimReport, trackplan::sim::SimError> {
+        let config = SimConfig {
+            seed,
+            ..self.config
+        };
+        if self.open_loop {
+            let period = ProfileConfig::default().sample_period;
+            simulate_open_loop(trajectory, &self.plant, Some(checker), &config, period)
+        } else {
+            simulate(trajectory, &self.plant, Some(checker), &config)
         }
-    })
+    }
 }
 
 /// Runs `trackplan simulate`.
@@ -138,13 +203,12 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     };
     let start = parse_pose(start)?;
     let (goal, yaw_free) = parse_goal(goal)?;
-    let perturbations: Perturbations = args.perturb.parse()?;
-    let variant = parse_variant(&args.controller)?;
     let mut request = args.setup.request(start, goal, yaw_free)?;
     request.start_state = args.start_state.motion();
     let planner = args.setup.planner()?;
     let map = args.setup.source().load()?;
     let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
+    let drive = Drive::new(&args, &vehicle)?;
     let model = Arc::new(planner.model().clone());
     let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
     let (plan, timed) = match plan_and_time(&planner, &map, None, &request, Some(&profiler)) {
@@ -160,24 +224,16 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         .into());
     };
     let trajectory = timed.trajectory;
-    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&vehicle)?);
-    let config = SimConfig {
-        perturbations,
-        seed: args.seed,
-        variant,
-        record: args.csv.is_some() || args.svg.is_some(),
-        ..SimConfig::default()
-    };
+    let checker = drive.checker(&map)?;
     let discs: Vec<AppearingDisc> = args
         .obstacles
         .iter()
         .map(|o| parse_obstacle(o))
         .collect::<Result<_, _>>()?;
     let (report, replans) = if discs.is_empty() {
-        (
-            simulate(&trajectory, &vehicle, Some(&checker), &config)?,
-            None,
-        )
+        (drive.run(&trajectory, &checker, args.seed)?, None)
+    } else if drive.open_loop {
+        return Err("--obstacle needs feedback: replanning splices trajectories a controller follows; use a --controller other than open-loop".into());
     } else {
         let config_replan = ReplanConfig {
             rate_hz: args.replan_hz,
@@ -200,9 +256,9 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         };
         let (report, replans) = simulate_replanning(
             trajectory.clone(),
-            &vehicle,
+            &drive.plant,
             Some(&checker),
-            &config,
+            &drive.config,
             &config_replan,
             &mut replanner,
         )?;

@@ -207,7 +207,21 @@ pub fn replay_open_loop(
         dt,
         ..SimConfig::default()
     };
+    simulate_open_loop(trajectory, vehicle, None, &config, period)
+}
+
+/// [`replay_open_loop`] on the plant of `vehicle` under `config`'s perturbations (the
+/// start offset, centre of mass, friction and radius; no controller, so no noise and no
+/// saturation), checked against `collision` when given: what the profile alone drives.
+pub fn simulate_open_loop(
+    trajectory: &Trajectory,
+    vehicle: &Vehicle,
+    collision: Option<&CollisionChecker>,
+    config: &SimConfig,
+    period: f64,
+) -> Result<SimReport, SimError> {
     config.validate()?;
+    let dt = config.dt;
     if !(period.is_finite() && period >= dt) {
         return Err(SimError::InvalidConfig {
             field: "period",
@@ -215,15 +229,16 @@ pub fn replay_open_loop(
             reason: "must be at least dt (s)",
         });
     }
-    let start = trajectory.reference(0.0).pose;
+    let p = &config.perturbations;
+    let start = p.start_pose(trajectory.reference(0.0).pose);
     let mut plant = build_plant(
         vehicle,
-        &Perturbations::default(),
+        p,
         config.sprocket_lag,
         start,
         trajectory.sprockets(0.0)?,
     );
-    let mut rec = Recorder::new(trajectory, None, false);
+    let mut rec = Recorder::new(trajectory, collision, config.record);
     let steps = ((trajectory.duration() + config.settle) / dt).ceil() as usize;
     let mut held = trajectory.sprockets(0.0)?;
     let mut next_sample = 0.0;

@@ -3,19 +3,19 @@
 //! for planning. Routes run on every core; each one's result depends only on its route and
 //! seed, so the rows do not depend on how many ran at once.
 
-use super::{parse_variant, report_json, SimulateArgs};
+use super::{report_json, Drive, SimulateArgs};
 use crate::cli::routes::{finite, mean};
 use crate::cli::{emit_json, outln, progress, CliError};
 use serde_json::json;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use trackplan::geometry::Pose2;
-use trackplan::map::{CollisionChecker, Footprint, MapHandle};
+use trackplan::map::{CollisionChecker, MapHandle};
 use trackplan::model::Vehicle;
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{PlanRequest, Planner};
 use trackplan::profile::{ProfileConfig, Profiler};
-use trackplan::sim::{simulate, Perturbations, SimConfig, SimReport};
+use trackplan::sim::SimReport;
 
 /// One route's outcome.
 struct Row {
@@ -51,10 +51,9 @@ const FIGURES: [Figure; 8] = [
 struct Shared {
     planner: Planner,
     map: MapHandle,
-    vehicle: Vehicle,
     profiler: Profiler,
+    drive: Drive,
     checker: CollisionChecker,
-    config: SimConfig,
 }
 
 impl Shared {
@@ -84,12 +83,8 @@ impl Shared {
             Ok(planned) => match planned.timed {
                 None => failed("at_goal", "the start is within the goal tolerance".into()),
                 Some(timed) => {
-                    let config = SimConfig {
-                        seed,
-                        ..self.config
-                    };
                     let trajectory = &timed.trajectory;
-                    match simulate(trajectory, &self.vehicle, Some(&self.checker), &config) {
+                    match self.drive.run(trajectory, &self.checker, seed) {
                         Ok(report) => {
                             let figures =
                                 (report, trajectory.duration(), planned.plan.stats.length);
@@ -106,8 +101,6 @@ impl Shared {
 
 /// Runs `trackplan simulate` over the routes of `--pairs` or `--scen`.
 pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    let perturbations: Perturbations = args.perturb.parse()?;
-    let variant = parse_variant(&args.controller)?;
     let setup = &args.setup;
     let motion = args.start_state.motion();
     let bad_state = |e: trackplan::plan::RequestError| {
@@ -132,13 +125,8 @@ pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
         &vehicle,
         ProfileConfig::default(),
     )?;
-    let checker = CollisionChecker::new(map.clone(), Footprint::from_vehicle(&vehicle)?);
-    let config = SimConfig {
-        perturbations,
-        variant,
-        record: false,
-        ..SimConfig::default()
-    };
+    let drive = Drive::new(args, &vehicle)?;
+    let checker = drive.checker(&map)?;
     let mut requests = Vec::with_capacity(routes.len());
     for &(start, goal) in &routes {
         let mut request = setup.request(start, goal, false)?;
@@ -148,10 +136,9 @@ pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let shared = Shared {
         planner,
         map,
-        vehicle,
         profiler,
+        drive,
         checker,
-        config,
     };
     let rows = drive_all(&shared, &requests, args.seed);
     if args.json {
