@@ -272,3 +272,27 @@ fn a_plant_vehicle_is_the_robot_and_open_loop_drives_without_feedback() {
     assert_ne!(code, 0);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn simulate_monitor_reports_its_events_and_is_not_for_obstacles() {
+    let map = shipped("warehouse.yaml");
+    let mut args = vec![
+        "simulate",
+        "--map",
+        &map,
+        "--monitor",
+        "--json",
+        "--perturb",
+        "com=0.1",
+    ];
+    args.extend(README);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["slowdowns", "stops", "replans"] {
+        assert!(v["monitor"][key].is_u64(), "{key}: {v}");
+    }
+    assert!(v["monitor"]["slowdowns"].as_u64().unwrap() > 0, "{v}");
+    let (code, _, err) = run(&[&args[..], &["--obstacle", "4,10,3.8,0.2"]].concat());
+    assert_eq!(code, 2, "{err}");
+}

@@ -20,8 +20,9 @@ use trackplan::model::Vehicle;
 use trackplan::pipeline::{self, plan_and_time, PipelineError};
 use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
 use trackplan::sim::{
-    outline_points, simulate, simulate_open_loop, simulate_replanning, AppearingDisc,
-    Perturbations, ReplanConfig, ReplanQuery, SimConfig, SimReport,
+    outline_points, simulate, simulate_monitored, simulate_open_loop, simulate_replanning,
+    AppearingDisc, MonitorConfig, MonitorReport, Perturbations, ReplanConfig, ReplanQuery,
+    RestReplanner, SimConfig, SimReport,
 };
 
 /// Arguments of `trackplan simulate`.
@@ -62,6 +63,10 @@ pub struct SimulateArgs {
     /// `--perturb` applies to it.
     #[arg(long, value_name = "FILE")]
     pub plant_vehicle: Option<PathBuf>,
+    /// Run the safety monitor: slow the reference when the tracking error uses 40 % of the
+    /// path's clearance there, stop and replan from the robot's pose at 80 %.
+    #[arg(long, conflicts_with = "obstacles")]
+    pub monitor: bool,
     /// Write every simulation step to this CSV file.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["pairs", "scen"])]
     pub csv: Option<PathBuf>,
@@ -127,10 +132,12 @@ fn parse_variant(s: &str) -> Result<Option<Variant>, CliError> {
         "integral" => Variant::INTEGRAL,
         "pivot-safe" => Variant::PIVOT_SAFE,
         "open-loop" => return Ok(None),
-        other => return Err(format!(
+        other => {
+            return Err(format!(
             "unknown controller `{other}`; expected full, plain, integral, pivot-safe or open-loop"
         )
-        .into()),
+            .into())
+        }
     }))
 }
 
@@ -141,6 +148,8 @@ struct Drive {
     config: SimConfig,
     /// Replay the profile without feedback.
     open_loop: bool,
+    /// The safety monitor's settings, when it runs.
+    monitor: Option<MonitorConfig>,
 }
 
 impl Drive {
@@ -162,6 +171,7 @@ impl Drive {
                 ..SimConfig::default()
             },
             open_loop: variant.is_none(),
+            monitor: args.monitor.then(MonitorConfig::default),
         })
     }
 
@@ -173,24 +183,66 @@ impl Drive {
         ))
     }
 
-    /// Drives `trajectory` with noise seed `seed`.
+    /// Drives `trajectory` with noise seed `seed`; the monitor, when it runs, has the robot
+    /// replanned by `replan`.
     fn run(
         &self,
         trajectory: &Trajectory,
         checker: &CollisionChecker,
         seed: u64,
-    ) -> Result<SimReport, trackplan::sim::SimError> {
+        replan: &mut RestReplanner,
+    ) -> Result<(SimReport, Option<MonitorReport>), trackplan::sim::SimError> {
         let config = SimConfig {
             seed,
             ..self.config
         };
         if self.open_loop {
             let period = ProfileConfig::default().sample_period;
-            simulate_open_loop(trajectory, &self.plant, Some(checker), &config, period)
+            let report =
+                simulate_open_loop(trajectory, &self.plant, Some(checker), &config, period)?;
+            Ok((report, None))
+        } else if let Some(monitor) = &self.monitor {
+            let (report, events) =
+                simulate_monitored(trajectory, &self.plant, checker, &config, monitor, replan)?;
+            Ok((report, Some(events)))
         } else {
-            simulate(trajectory, &self.plant, Some(checker), &config)
+            Ok((
+                simulate(trajectory, &self.plant, Some(checker), &config)?,
+                None,
+            ))
         }
     }
+}
+
+/// Plans `request` again from `pose` at rest and times it: what the monitor asks for after a
+/// stop.
+fn rest_replanner<'a>(
+    planner: &'a trackplan::plan::Planner,
+    map: &'a trackplan::map::MapHandle,
+    profiler: &'a Profiler,
+    request: &'a trackplan::plan::PlanRequest,
+) -> impl FnMut(trackplan::geometry::Pose2) -> Result<Trajectory, String> + 'a {
+    move |pose| {
+        let mut again = request.clone();
+        again.start = pose;
+        again.start_state = trackplan::path::MotionState::REST;
+        plan_and_time(planner, map, None, &again, Some(profiler))
+            .map_err(|e| e.to_string())?
+            .timed
+            .map(|t| t.trajectory)
+            .ok_or_else(|| "already at the goal".to_string())
+    }
+}
+
+/// The monitor's part of the JSON form of a simulation.
+fn monitor_json(m: &MonitorReport) -> serde_json::Value {
+    json!({
+        "slowdowns": m.slowdowns,
+        "stops": m.stops,
+        "replans": m.replans,
+        "slowed_fraction": m.slowed_fraction,
+        "gave_up": m.gave_up,
+    })
 }
 
 /// Runs `trackplan simulate`.
@@ -230,8 +282,12 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         .iter()
         .map(|o| parse_obstacle(o))
         .collect::<Result<_, _>>()?;
+    let mut monitored = None;
     let (report, replans) = if discs.is_empty() {
-        (drive.run(&trajectory, &checker, args.seed)?, None)
+        let mut replan = rest_replanner(&planner, &map, &profiler, &request);
+        let (report, events) = drive.run(&trajectory, &checker, args.seed, &mut replan)?;
+        monitored = events;
+        (report, None)
     } else if drive.open_loop {
         return Err("--obstacle needs feedback: replanning splices trajectories a controller follows; use a --controller other than open-loop".into());
     } else {
@@ -274,6 +330,9 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     }
     if args.json {
         let mut value = report_json(&report, trajectory.duration(), plan.stats.length);
+        if let Some(m) = &monitored {
+            value["monitor"] = monitor_json(m);
+        }
         if let Some(r) = &replans {
             value["collision_free"] =
                 json!(report.collision_free.map(|c| c && r.clear_of_obstacles));

@@ -6,6 +6,8 @@
 //!   offset, measurement noise.
 //! - `metrics.rs` ([`SimReport`]): cross-track and heading errors, final pose error,
 //!   saturation, collisions.
+//! - `monitor.rs` ([`simulate_monitored`]): a safety monitor that slows the reference when
+//!   the tracking error uses up the path's clearance, and stops and replans past a limit.
 //! - `replan.rs` ([`simulate_replanning`]): obstacles that appear while the robot drives and
 //!   replans spliced in from the state it will be in, through a replanner the caller gives.
 //!
@@ -15,11 +17,13 @@
 //! `profile`, `control` and `map`, never on `plan`.
 
 pub(crate) mod metrics;
+pub(crate) mod monitor;
 pub(crate) mod perturb;
 pub(crate) mod plant;
 pub(crate) mod replan;
 
 pub use metrics::{SimReport, SimSample};
+pub use monitor::{simulate_monitored, MonitorConfig, MonitorReport, RestReplanner};
 pub use perturb::{Noise, PerturbError, Perturbations};
 pub use plant::{Actuator, LoadedMwd, Plant, PlantState};
 pub use replan::{

@@ -3,7 +3,7 @@
 //! for planning. Routes run on every core; each one's result depends only on its route and
 //! seed, so the rows do not depend on how many ran at once.
 
-use super::{report_json, Drive, SimulateArgs};
+use super::{monitor_json, report_json, rest_replanner, Drive, SimulateArgs};
 use crate::cli::routes::{finite, mean};
 use crate::cli::{emit_json, outln, progress, CliError};
 use serde_json::json;
@@ -15,7 +15,7 @@ use trackplan::model::Vehicle;
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{PlanRequest, Planner};
 use trackplan::profile::{ProfileConfig, Profiler};
-use trackplan::sim::SimReport;
+use trackplan::sim::{MonitorReport, SimReport};
 
 /// One route's outcome.
 struct Row {
@@ -29,6 +29,8 @@ struct Row {
     message: Option<String>,
     /// The closed loop's figures, path length (m) and planned duration (s) when it ran.
     run: Option<(SimReport, f64, f64)>,
+    /// What the safety monitor did, when it ran.
+    monitor: Option<MonitorReport>,
 }
 
 /// The figures the summary gives the mean and maximum of: JSON key, and its value in a report.
@@ -66,6 +68,7 @@ impl Shared {
             status: "ok".into(),
             message: None,
             run: None,
+            monitor: None,
         };
         let mut failed = |status: &str, message: String| {
             row.status = status.into();
@@ -84,11 +87,14 @@ impl Shared {
                 None => failed("at_goal", "the start is within the goal tolerance".into()),
                 Some(timed) => {
                     let trajectory = &timed.trajectory;
-                    match self.drive.run(trajectory, &self.checker, seed) {
-                        Ok(report) => {
+                    let mut replan =
+                        rest_replanner(&self.planner, &self.map, &self.profiler, request);
+                    match self.drive.run(trajectory, &self.checker, seed, &mut replan) {
+                        Ok((report, monitor)) => {
                             let figures =
                                 (report, trajectory.duration(), planned.plan.stats.length);
                             row.run = Some(figures);
+                            row.monitor = monitor;
                         }
                         Err(e) => failed("simulation_failed", e.to_string()),
                     }
@@ -210,19 +216,52 @@ fn batch_json(rows: &[Row]) -> serde_json::Value {
             Some((report, duration, length)) => report_json(report, *duration, *length),
             None => json!({"status": r.status, "message": r.message}),
         };
+        if let Some(m) = &r.monitor {
+            value["monitor"] = monitor_json(m);
+        }
         value["index"] = json!(i);
         value["seed"] = json!(r.seed);
         value["start"] = json!([r.start.x, r.start.y, r.start.yaw]);
         value["goal"] = json!([r.goal.x, r.goal.y, r.goal.yaw]);
         value
     };
-    json!({
+    let mut value = json!({
         "status": "ok",
         "routes": rows.len(),
         "simulated": ran.len(),
         "collisions": collisions(rows),
         "summary": summary,
         "rows": rows.iter().enumerate().map(|(i, r)| row_json(i, r)).collect::<Vec<_>>(),
+    });
+    if let Some(m) = monitor_totals(rows) {
+        value["monitor"] = json!({
+            "slowdowns": m.slowdowns, "stops": m.stops, "replans": m.replans,
+            "routes_stopped": m.routes_stopped, "routes_given_up": m.routes_given_up,
+        });
+    }
+    value
+}
+
+/// The monitor's events over all routes.
+struct MonitorTotals {
+    slowdowns: usize,
+    stops: usize,
+    replans: usize,
+    /// Routes with at least one stop.
+    routes_stopped: usize,
+    /// Routes whose robot stayed stopped.
+    routes_given_up: usize,
+}
+
+/// [`MonitorTotals`] when the monitor ran.
+fn monitor_totals(rows: &[Row]) -> Option<MonitorTotals> {
+    let ran: Vec<&MonitorReport> = rows.iter().filter_map(|r| r.monitor.as_ref()).collect();
+    (!ran.is_empty()).then(|| MonitorTotals {
+        slowdowns: ran.iter().map(|m| m.slowdowns).sum(),
+        stops: ran.iter().map(|m| m.stops).sum(),
+        replans: ran.iter().map(|m| m.replans).sum(),
+        routes_stopped: ran.iter().filter(|m| m.stops > 0).count(),
+        routes_given_up: ran.iter().filter(|m| m.gave_up.is_some()).count(),
     })
 }
 
@@ -284,6 +323,16 @@ fn print_batch(rows: &[Row]) -> Result<(), CliError> {
             "  {key:<28} mean {:>10.4}  max {:>10.4}",
             mean(values.iter().copied()),
             max
+        )?;
+    }
+    if let Some(m) = monitor_totals(rows) {
+        outln!(
+            "monitor: {} slowdowns, {} stops on {} routes, {} replans, {} routes left stopped",
+            m.slowdowns,
+            m.stops,
+            m.routes_stopped,
+            m.replans,
+            m.routes_given_up
         )?;
     }
     Ok(())

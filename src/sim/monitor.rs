@@ -1,0 +1,287 @@
+//! A safety monitor for the closed loop: it watches how much of the path's clearance the
+//! tracking error uses, slows the reference down when the error grows, and stops the robot
+//! and has it replanned from where it is when the error passes a limit.
+//!
+//! Every control step the monitor compares two lengths:
+//! - the *displacement* `e = |p - p_r| + R_c |theta - theta_r|` of the measured pose from
+//!   the reference pose, with `R_c` the footprint's circumscribed radius: no point of the
+//!   footprint is farther than `e` from where it is on the reference, so the robot is free
+//!   wherever the reference footprint grown by `e` is;
+//! - the *room* at the reference pose: a lower bound of the footprint's clearance there
+//!   ([`CollisionChecker::pose_clearance`]), read up to [`MonitorConfig::clearance_cap`] and
+//!   taken as at least [`MonitorConfig::min_room`], so that where a path passes close to an
+//!   obstacle (its ends, a door) measurement noise alone does not stop the robot.
+//!
+//! With `u = e / room`: up to [`MonitorConfig::slow_share`] the reference runs at its
+//! planned pace; beyond it the reference's time runs slower (time scaling `d tau / dt = s`,
+//! `s` falling linearly to [`MonitorConfig::min_scale`] at [`MonitorConfig::stop_share`], and
+//! changing at most [`MonitorConfig::scale_rate`] per second, so speeds and accelerations scale
+//! with it); at [`MonitorConfig::stop_share`] the reference brakes to rest on its path at
+//! [`MonitorConfig::stop_decel`], and once the robot is at rest it is replanned from its
+//! measured pose (at most [`MonitorConfig::max_replans`] times). Slowing helps because the
+//! tracking errors a model mismatch causes grow with speed; the stop bounds what slowing
+//! cannot.
+
+use super::metrics::Recorder;
+use super::{build_plant, measure, Noise, SimConfig, SimError, SimReport};
+use crate::control::Controller;
+use crate::geometry::{angle_diff, Pose2};
+use crate::map::CollisionChecker;
+use crate::model::Vehicle;
+use crate::profile::{Reference, Trajectory};
+use std::sync::Arc;
+
+/// Monitor settings (see the module docs). Defaults: slow from 40 % of the room, stop at
+/// 80 %, down to a quarter of the planned pace at 0.5 per second, stops at 0.4 m/s², room
+/// read up to 1 m and taken as at least 0.1 m, at most 5 replans.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorConfig {
+    /// Share of the room the displacement may use before the reference slows
+    /// (dimensionless, `0 < slow_share < stop_share`).
+    pub slow_share: f64,
+    /// Share at which the robot stops and is replanned (dimensionless, `<= 1`).
+    pub stop_share: f64,
+    /// Slowest time scale while slowed (dimensionless, `0 < min_scale <= 1`).
+    pub min_scale: f64,
+    /// Largest change of the time scale per second while slowing or recovering (1/s, > 0).
+    pub scale_rate: f64,
+    /// Path deceleration of a stop (m/s², > 0).
+    pub stop_decel: f64,
+    /// Room is read up to this far (m, > 0): a displacement this small is never a worry.
+    pub clearance_cap: f64,
+    /// Room is taken as at least this (m, >= 0, below `clearance_cap`).
+    pub min_room: f64,
+    /// Most replans after stops (count).
+    pub max_replans: usize,
+}
+
+impl Default for MonitorConfig {
+    fn default() -> Self {
+        Self {
+            slow_share: 0.4,
+            stop_share: 0.8,
+            min_scale: 0.25,
+            scale_rate: 0.5,
+            stop_decel: 0.4,
+            clearance_cap: 1.0,
+            min_room: 0.1,
+            max_replans: 5,
+        }
+    }
+}
+
+impl MonitorConfig {
+    /// Checks every field, naming the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |field, value, reason| {
+            Err(SimError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(self.slow_share > 0.0 && self.slow_share < self.stop_share) {
+            return bad("slow_share", self.slow_share, "must be in (0, stop_share)");
+        }
+        if self.stop_share > 1.0 {
+            return bad("stop_share", self.stop_share, "must be at most 1");
+        }
+        if !(self.min_scale > 0.0 && self.min_scale <= 1.0) {
+            return bad("min_scale", self.min_scale, "must be in (0, 1]");
+        }
+        for (field, value) in [
+            ("scale_rate", self.scale_rate),
+            ("stop_decel", self.stop_decel),
+            ("clearance_cap", self.clearance_cap),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return bad(field, value, "must be finite and positive");
+            }
+        }
+        if !(self.min_room >= 0.0 && self.min_room < self.clearance_cap) {
+            return bad("min_room", self.min_room, "must be in [0, clearance_cap)");
+        }
+        Ok(())
+    }
+}
+
+/// What the monitor did in one run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MonitorReport {
+    /// Times the reference began to slow down (count).
+    pub slowdowns: usize,
+    /// Times the robot was stopped (count).
+    pub stops: usize,
+    /// Replans after stops that gave a trajectory (count).
+    pub replans: usize,
+    /// Share of the run's steps with the reference slowed or stopped (dimensionless).
+    pub slowed_fraction: f64,
+    /// Why the robot stayed stopped, when it did: the replanner's error, or the replan limit.
+    pub gave_up: Option<String>,
+}
+
+/// A trajectory from the robot's measured pose, at rest, to the goal.
+pub type RestReplanner<'a> = dyn FnMut(Pose2) -> Result<Trajectory, String> + 'a;
+
+/// Where the monitor is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Following, perhaps slowed.
+    Tracking,
+    /// Braking the reference to rest.
+    Stopping,
+    /// At rest for good (no replan).
+    Parked,
+}
+
+/// Sprocket speed (rad/s) under which the robot counts as at rest for a replan.
+const AT_REST: f64 = 0.05;
+
+/// Longest wait (s) for the robot to come to rest once the reference has: the replan
+/// starts from where it is then.
+const REST_WAIT: f64 = 2.0;
+
+/// The longest run simulated (s), whatever the replans: a bound on the work.
+const MAX_SIMULATED_S: f64 = 3600.0;
+
+/// `r` with its time running at `scale` (changing at `rate` per second): speeds scale by
+/// `scale`, accelerations by `scale²` plus `rate` times the speed.
+fn scaled(r: Reference, scale: f64, rate: f64) -> Reference {
+    Reference {
+        v: scale * r.v,
+        w: scale * r.w,
+        dv: scale * scale * r.dv + rate * r.v,
+        dw: scale * scale * r.dw + rate * r.w,
+        ..r
+    }
+}
+
+/// [`super::simulate`] with the safety monitor: the robot's footprint checked against
+/// `checker`, stops replanned by `replanner`. Gives the run's figures (against the last
+/// trajectory followed) and what the monitor did.
+pub fn simulate_monitored(
+    trajectory: &Trajectory,
+    vehicle: &Vehicle,
+    checker: &CollisionChecker,
+    config: &SimConfig,
+    monitor: &MonitorConfig,
+    replanner: &mut RestReplanner,
+) -> Result<(SimReport, MonitorReport), SimError> {
+    config.validate()?;
+    monitor.validate()?;
+    let dt = config.dt;
+    let model = Arc::new(trajectory.model().clone());
+    let new_controller = || {
+        Controller::new(
+            model.clone(),
+            config.gains,
+            config.variant,
+            vehicle.max_sprocket_speed,
+        )
+    };
+    let mut controller = new_controller()?;
+    let p = &config.perturbations;
+    let start = p.start_pose(trajectory.reference(0.0).pose);
+    let mut plant = build_plant(
+        vehicle,
+        p,
+        config.sprocket_lag,
+        start,
+        trajectory.sprockets(0.0)?,
+    );
+    let mut noise = Noise::new(config.seed);
+    let mut rec = Recorder::new(trajectory, Some(checker), config.record);
+    let radius = checker.footprint().circumscribed_radius();
+    let mut followed = trajectory.clone();
+    let mut report = MonitorReport::default();
+    let (mut tau, mut scale, mut rate) = (0.0_f64, 1.0_f64, 0.0_f64);
+    let mut mode = Mode::Tracking;
+    let mut slowed = false;
+    let (mut settled, mut waited) = (0.0, 0.0);
+    let (mut steps, mut slowed_steps) = (0usize, 0usize);
+    let max_steps = (MAX_SIMULATED_S / dt).ceil() as usize;
+    while steps <= max_steps {
+        let t = steps as f64 * dt;
+        let r = scaled(followed.reference(tau), scale, rate);
+        let s = plant.state;
+        let seen = measure(&s, p.noise, &mut noise);
+        let displacement = seen.position().distance(r.pose.position())
+            + radius * angle_diff(r.pose.yaw, seen.yaw).abs();
+        let room = checker
+            .pose_clearance(r.pose)
+            .0
+            .clamp(monitor.min_room, monitor.clearance_cap);
+        let used = if room > 0.0 {
+            displacement / room
+        } else {
+            f64::INFINITY
+        };
+        let moving = r.v != 0.0 || r.w != 0.0;
+        let before = scale;
+        match mode {
+            Mode::Tracking if used >= monitor.stop_share && moving => {
+                mode = Mode::Stopping;
+                report.stops += 1;
+            }
+            Mode::Tracking => {
+                let over = (used - monitor.slow_share) / (monitor.stop_share - monitor.slow_share);
+                let target = 1.0 - (1.0 - monitor.min_scale) * over.clamp(0.0, 1.0);
+                if target < 1.0 && !slowed {
+                    report.slowdowns += 1;
+                    slowed = true;
+                }
+                let step = monitor.scale_rate * dt;
+                scale = target.clamp(scale - step, scale + step);
+                if scale >= 1.0 {
+                    slowed = false;
+                }
+            }
+            Mode::Stopping | Mode::Parked => {
+                let pace = followed.reference(tau).v.abs().max(0.05);
+                scale = (scale - monitor.stop_decel / pace * dt).max(0.0);
+            }
+        }
+        rate = (scale - before) / dt;
+        slowed_steps += usize::from(scale < 1.0);
+        let cmd = controller.step(&r, seen, dt)?;
+        rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
+        let at_rest = s.left.abs().max(s.right.abs()) < AT_REST;
+        if mode == Mode::Stopping && scale == 0.0 {
+            waited += dt;
+        }
+        if mode == Mode::Stopping && scale == 0.0 && (at_rest || waited >= REST_WAIT) {
+            waited = 0.0;
+            match (report.replans < monitor.max_replans).then(|| replanner(seen)) {
+                Some(Ok(next)) => {
+                    report.replans += 1;
+                    rec.follow(&next);
+                    followed = next;
+                    controller = new_controller()?;
+                    (tau, scale, rate, mode, slowed) = (0.0, 1.0, 0.0, Mode::Tracking, false);
+                }
+                Some(Err(e)) => {
+                    report.gave_up = Some(e);
+                    mode = Mode::Parked;
+                }
+                None => {
+                    report.gave_up = Some(format!("{} replans made", report.replans));
+                    mode = Mode::Parked;
+                }
+            }
+        }
+        steps += 1;
+        tau = (tau + scale * dt).min(followed.duration());
+        let ended = tau >= followed.duration() || mode == Mode::Parked;
+        if ended {
+            settled += dt;
+            if settled > config.settle {
+                break;
+            }
+        } else {
+            settled = 0.0;
+        }
+        plant.step(cmd.sprockets, dt);
+    }
+    report.slowed_fraction = slowed_steps as f64 / steps.max(1) as f64;
+    Ok((rec.finish(plant.failures), report))
+}

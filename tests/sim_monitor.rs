@@ -1,0 +1,197 @@
+//! The safety monitor in the closed loop: silent on the planned vehicle, slowing when a
+//! perturbed robot's error grows, and stopping and replanning past its limit, within a
+//! bounded run.
+
+mod support;
+
+use std::cell::Cell;
+use support::default_checker;
+use support::plan::{planner, profiler, shipped};
+use trackplan::geometry::Pose2;
+use trackplan::map::MapHandle;
+use trackplan::model::{ModelKind, Vehicle};
+use trackplan::path::MotionState;
+use trackplan::pipeline::plan_and_time;
+use trackplan::plan::PlanRequest;
+use trackplan::profile::Trajectory;
+use trackplan::sim::{
+    simulate, simulate_monitored, MonitorConfig, Perturbations, SimConfig, SimError,
+};
+
+#[allow(clippy::approx_constant)] // the README's request, verbatim
+fn readme_request() -> PlanRequest {
+    let mut request = PlanRequest::new(Pose2::new(2.0, 3.0, 1.5708), Pose2::new(20.0, 16.0, 0.0));
+    request.time_budget = std::time::Duration::from_secs(20);
+    request
+}
+
+fn plan_from(map: &MapHandle, request: &PlanRequest) -> Result<Trajectory, String> {
+    let profiler = profiler(ModelKind::Fitted);
+    plan_and_time(planner(), map, None, request, Some(&profiler))
+        .map_err(|e| e.to_string())?
+        .timed
+        .map(|t| t.trajectory)
+        .ok_or_else(|| "at the goal".to_string())
+}
+
+fn perturbed(spec: &str, seed: u64) -> SimConfig {
+    SimConfig {
+        perturbations: spec.parse::<Perturbations>().unwrap(),
+        seed,
+        ..SimConfig::default()
+    }
+}
+
+#[test]
+fn on_the_planned_vehicle_the_monitor_never_acts_and_changes_nothing() {
+    let map = shipped("warehouse");
+    let trajectory = plan_from(&map, &readme_request()).unwrap();
+    let checker = default_checker(&map);
+    let vehicle = Vehicle::default();
+    let config = SimConfig::default();
+    let plain = simulate(&trajectory, &vehicle, Some(&checker), &config).unwrap();
+    let mut never = |_: Pose2| -> Result<Trajectory, String> { panic!("no stop, no replan") };
+    let (watched, events) = simulate_monitored(
+        &trajectory,
+        &vehicle,
+        &checker,
+        &config,
+        &MonitorConfig::default(),
+        &mut never,
+    )
+    .unwrap();
+    assert_eq!((events.slowdowns, events.stops, events.replans), (0, 0, 0));
+    assert_eq!(events.slowed_fraction, 0.0);
+    // The same run, to rounding: the monitored clock adds its steps up, and the final hold
+    // counts from when the reference ends.
+    assert!((watched.max_cross_track_m - plain.max_cross_track_m).abs() < 1e-9);
+    let (a, b) = (watched.final_position_error_m, plain.final_position_error_m);
+    assert!((a - b).abs() < 1e-4, "{a} vs {b}");
+    assert_eq!(watched.collision_free, Some(true));
+}
+
+#[test]
+fn a_growing_error_slows_the_reference_and_past_the_limit_stops_and_replans() {
+    let map = shipped("warehouse");
+    let request = readme_request();
+    let trajectory = plan_from(&map, &request).unwrap();
+    let checker = default_checker(&map);
+    let vehicle = Vehicle::default();
+    // A centre of mass 0.1 m forward: the error grows in the turns and the reference slows
+    // there, for part of the run, without a stop.
+    let config = perturbed("com=0.1", 0);
+    let mut never = |_: Pose2| -> Result<Trajectory, String> { Err("no replan".into()) };
+    let (_, events) = simulate_monitored(
+        &trajectory,
+        &vehicle,
+        &checker,
+        &config,
+        &MonitorConfig::default(),
+        &mut never,
+    )
+    .unwrap();
+    assert!(events.slowdowns > 0 && events.stops == 0, "{events:?}");
+    assert!(
+        events.slowed_fraction > 0.0 && events.slowed_fraction < 0.5,
+        "{events:?}"
+    );
+    // With limits this strict the same robot must stop; each stop is replanned from where
+    // it came to rest, which is where the replanner is asked to start.
+    let strict = MonitorConfig {
+        slow_share: 0.05,
+        stop_share: 0.1,
+        min_room: 0.0,
+        ..MonitorConfig::default()
+    };
+    let asked = Cell::new(0);
+    let mut replan = |pose: Pose2| {
+        asked.set(asked.get() + 1);
+        let mut again = request.clone();
+        again.start = pose;
+        again.start_state = MotionState::REST;
+        plan_from(&map, &again)
+    };
+    let (report, events) = simulate_monitored(
+        &trajectory,
+        &vehicle,
+        &checker,
+        &config,
+        &strict,
+        &mut replan,
+    )
+    .unwrap();
+    assert!(events.stops > 0, "{events:?}");
+    assert_eq!(
+        asked.get(),
+        events.stops.min(strict.max_replans),
+        "{events:?}"
+    );
+    if events.gave_up.is_none() {
+        // Every stop replanned: the robot still ends at the goal.
+        assert!(report.final_position_error_m < 0.1, "{report:?}");
+    }
+}
+
+#[test]
+fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
+    let map = shipped("warehouse");
+    let trajectory = plan_from(&map, &readme_request()).unwrap();
+    let checker = default_checker(&map);
+    let strict = MonitorConfig {
+        slow_share: 0.01,
+        stop_share: 0.02,
+        min_room: 0.0,
+        ..MonitorConfig::default()
+    };
+    let mut refuse = |_: Pose2| -> Result<Trajectory, String> { Err("no way on".into()) };
+    let (report, events) = simulate_monitored(
+        &trajectory,
+        &Vehicle::default(),
+        &checker,
+        &perturbed("start=0.2/10", 0),
+        &strict,
+        &mut refuse,
+    )
+    .unwrap();
+    assert_eq!(events.stops, 1, "{events:?}");
+    assert_eq!(events.gave_up.as_deref(), Some("no way on"));
+    // Stopped within a few seconds of the start, then held for the settle time: far short
+    // of the trajectory's own duration.
+    assert!(report.simulated_s < 10.0, "{report:?}");
+    // Settings that cannot work are refused by name.
+    for (bad, field) in [
+        (
+            MonitorConfig {
+                slow_share: 0.9,
+                ..MonitorConfig::default()
+            },
+            "slow_share",
+        ),
+        (
+            MonitorConfig {
+                min_scale: 0.0,
+                ..MonitorConfig::default()
+            },
+            "min_scale",
+        ),
+        (
+            MonitorConfig {
+                stop_decel: f64::NAN,
+                ..MonitorConfig::default()
+            },
+            "stop_decel",
+        ),
+        (
+            MonitorConfig {
+                min_room: 2.0,
+                ..MonitorConfig::default()
+            },
+            "min_room",
+        ),
+    ] {
+        match bad.validate() {
+            Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+}
