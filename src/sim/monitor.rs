@@ -156,6 +156,130 @@ fn scaled(r: Reference, scale: f64, rate: f64) -> Reference {
     }
 }
 
+/// The monitor's state over one run: its mode, the reference's time scale and what it did.
+struct Monitor<'a> {
+    config: &'a MonitorConfig,
+    /// Circumscribed radius of the footprint (m).
+    radius: f64,
+    mode: Mode,
+    /// Time scale `s` of the reference (dimensionless) and its rate of change (1/s).
+    scale: f64,
+    rate: f64,
+    /// True from a slowdown's start until the scale is back at 1.
+    slowed: bool,
+    /// Time at rest stopped, waiting to replan (s).
+    waited: f64,
+    /// Steps taken and steps slowed or stopped (counts).
+    steps: usize,
+    slowed_steps: usize,
+    report: MonitorReport,
+}
+
+impl<'a> Monitor<'a> {
+    fn new(config: &'a MonitorConfig, radius: f64) -> Self {
+        Self {
+            config,
+            radius,
+            mode: Mode::Tracking,
+            scale: 1.0,
+            rate: 0.0,
+            slowed: false,
+            waited: 0.0,
+            steps: 0,
+            slowed_steps: 0,
+            report: MonitorReport::default(),
+        }
+    }
+
+    /// The share of the room at the reference `r` that the displacement of `seen` uses.
+    fn used(&self, checker: &CollisionChecker, r: &Reference, seen: Pose2) -> f64 {
+        let displacement = seen.position().distance(r.pose.position())
+            + self.radius * angle_diff(r.pose.yaw, seen.yaw).abs();
+        let room = checker
+            .pose_clearance(r.pose)
+            .0
+            .clamp(self.config.min_room, self.config.clearance_cap);
+        if room > 0.0 {
+            displacement / room
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// One step's decision from the share `used`, whether the reference moves, and its
+    /// planned path speed there (m/s): the time scale for the next step, or a stop.
+    fn decide(&mut self, used: f64, moving: bool, pace: f64, dt: f64) {
+        let c = self.config;
+        let before = self.scale;
+        match self.mode {
+            Mode::Tracking if used >= c.stop_share && moving => {
+                self.mode = Mode::Stopping;
+                self.report.stops += 1;
+            }
+            Mode::Tracking => {
+                let over = (used - c.slow_share) / (c.stop_share - c.slow_share);
+                let target = 1.0 - (1.0 - c.min_scale) * over.clamp(0.0, 1.0);
+                if target < 1.0 && !self.slowed {
+                    self.report.slowdowns += 1;
+                    self.slowed = true;
+                }
+                let step = c.scale_rate * dt;
+                self.scale = target.clamp(self.scale - step, self.scale + step);
+                if self.scale >= 1.0 {
+                    self.slowed = false;
+                }
+            }
+            Mode::Stopping | Mode::Parked => {
+                self.scale = (self.scale - c.stop_decel / pace.abs().max(0.05) * dt).max(0.0);
+            }
+        }
+        self.rate = (self.scale - before) / dt;
+        self.steps += 1;
+        self.slowed_steps += usize::from(self.scale < 1.0);
+    }
+
+    /// True when a stopped robot is to be replanned: the reference at rest, and the robot
+    /// too or [`REST_WAIT`] later.
+    fn replan_due(&mut self, at_rest: bool, dt: f64) -> bool {
+        if !(self.mode == Mode::Stopping && self.scale == 0.0) {
+            return false;
+        }
+        self.waited += dt;
+        let due = at_rest || self.waited >= REST_WAIT;
+        if due {
+            self.waited = 0.0;
+        }
+        due
+    }
+
+    /// Asks `replanner` from `seen` unless the replan limit is reached; the new trajectory
+    /// to follow, or `None` with the robot parked.
+    fn replan(&mut self, replanner: &mut RestReplanner, seen: Pose2) -> Option<Trajectory> {
+        if self.report.replans >= self.config.max_replans {
+            self.report.gave_up = Some(format!("{} replans made", self.report.replans));
+            self.mode = Mode::Parked;
+            return None;
+        }
+        match replanner(seen) {
+            Ok(next) => {
+                self.report.replans += 1;
+                (self.scale, self.rate, self.mode, self.slowed) = (1.0, 0.0, Mode::Tracking, false);
+                Some(next)
+            }
+            Err(e) => {
+                self.report.gave_up = Some(e);
+                self.mode = Mode::Parked;
+                None
+            }
+        }
+    }
+
+    fn finish(mut self) -> MonitorReport {
+        self.report.slowed_fraction = self.slowed_steps as f64 / self.steps.max(1) as f64;
+        self.report
+    }
+}
+
 /// [`super::simulate`] with the safety monitor: the robot's footprint checked against
 /// `checker`, stops replanned by `replanner`. Gives the run's figures (against the last
 /// trajectory followed) and what the monitor did.
@@ -182,97 +306,35 @@ pub fn simulate_monitored(
     let mut controller = new_controller()?;
     let p = &config.perturbations;
     let start = p.start_pose(trajectory.reference(0.0).pose);
-    let mut plant = build_plant(
-        vehicle,
-        p,
-        config.sprocket_lag,
-        start,
-        trajectory.sprockets(0.0)?,
-    );
+    let sprockets = trajectory.sprockets(0.0)?;
+    let mut plant = build_plant(vehicle, p, config.sprocket_lag, start, sprockets);
     let mut noise = Noise::new(config.seed);
     let mut rec = Recorder::new(trajectory, Some(checker), config.record);
-    let radius = checker.footprint().circumscribed_radius();
+    let mut watch = Monitor::new(monitor, checker.footprint().circumscribed_radius());
     let mut followed = trajectory.clone();
-    let mut report = MonitorReport::default();
-    let (mut tau, mut scale, mut rate) = (0.0_f64, 1.0_f64, 0.0_f64);
-    let mut mode = Mode::Tracking;
-    let mut slowed = false;
-    let (mut settled, mut waited) = (0.0, 0.0);
-    let (mut steps, mut slowed_steps) = (0usize, 0usize);
+    let (mut tau, mut settled) = (0.0_f64, 0.0);
     let max_steps = (MAX_SIMULATED_S / dt).ceil() as usize;
-    while steps <= max_steps {
-        let t = steps as f64 * dt;
-        let r = scaled(followed.reference(tau), scale, rate);
+    for step in 0..=max_steps {
+        let t = step as f64 * dt;
+        let planned = followed.reference(tau);
+        let r = scaled(planned, watch.scale, watch.rate);
         let s = plant.state;
         let seen = measure(&s, p.noise, &mut noise);
-        let displacement = seen.position().distance(r.pose.position())
-            + radius * angle_diff(r.pose.yaw, seen.yaw).abs();
-        let room = checker
-            .pose_clearance(r.pose)
-            .0
-            .clamp(monitor.min_room, monitor.clearance_cap);
-        let used = if room > 0.0 {
-            displacement / room
-        } else {
-            f64::INFINITY
-        };
         let moving = r.v != 0.0 || r.w != 0.0;
-        let before = scale;
-        match mode {
-            Mode::Tracking if used >= monitor.stop_share && moving => {
-                mode = Mode::Stopping;
-                report.stops += 1;
-            }
-            Mode::Tracking => {
-                let over = (used - monitor.slow_share) / (monitor.stop_share - monitor.slow_share);
-                let target = 1.0 - (1.0 - monitor.min_scale) * over.clamp(0.0, 1.0);
-                if target < 1.0 && !slowed {
-                    report.slowdowns += 1;
-                    slowed = true;
-                }
-                let step = monitor.scale_rate * dt;
-                scale = target.clamp(scale - step, scale + step);
-                if scale >= 1.0 {
-                    slowed = false;
-                }
-            }
-            Mode::Stopping | Mode::Parked => {
-                let pace = followed.reference(tau).v.abs().max(0.05);
-                scale = (scale - monitor.stop_decel / pace * dt).max(0.0);
-            }
-        }
-        rate = (scale - before) / dt;
-        slowed_steps += usize::from(scale < 1.0);
+        watch.decide(watch.used(checker, &r, seen), moving, planned.v, dt);
         let cmd = controller.step(&r, seen, dt)?;
         rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
         let at_rest = s.left.abs().max(s.right.abs()) < AT_REST;
-        if mode == Mode::Stopping && scale == 0.0 {
-            waited += dt;
-        }
-        if mode == Mode::Stopping && scale == 0.0 && (at_rest || waited >= REST_WAIT) {
-            waited = 0.0;
-            match (report.replans < monitor.max_replans).then(|| replanner(seen)) {
-                Some(Ok(next)) => {
-                    report.replans += 1;
-                    rec.follow(&next);
-                    followed = next;
-                    controller = new_controller()?;
-                    (tau, scale, rate, mode, slowed) = (0.0, 1.0, 0.0, Mode::Tracking, false);
-                }
-                Some(Err(e)) => {
-                    report.gave_up = Some(e);
-                    mode = Mode::Parked;
-                }
-                None => {
-                    report.gave_up = Some(format!("{} replans made", report.replans));
-                    mode = Mode::Parked;
-                }
+        if watch.replan_due(at_rest, dt) {
+            if let Some(next) = watch.replan(replanner, seen) {
+                rec.follow(&next);
+                followed = next;
+                controller = new_controller()?;
+                tau = 0.0;
             }
         }
-        steps += 1;
-        tau = (tau + scale * dt).min(followed.duration());
-        let ended = tau >= followed.duration() || mode == Mode::Parked;
-        if ended {
+        tau = (tau + watch.scale * dt).min(followed.duration());
+        if tau >= followed.duration() || watch.mode == Mode::Parked {
             settled += dt;
             if settled > config.settle {
                 break;
@@ -282,6 +344,5 @@ pub fn simulate_monitored(
         }
         plant.step(cmd.sprockets, dt);
     }
-    report.slowed_fraction = slowed_steps as f64 / steps.max(1) as f64;
-    Ok((rec.finish(plant.failures), report))
+    Ok((rec.finish(plant.failures), watch.finish()))
 }
