@@ -126,10 +126,15 @@ fn a_growing_error_slows_the_reference_and_past_the_limit_stops_and_replans() {
         events.stops.min(strict.max_replans),
         "{events:?}"
     );
-    if events.gave_up.is_none() {
-        // Every stop replanned: the robot still ends at the goal.
-        assert!(report.final_position_error_m < 0.1, "{report:?}");
-    }
+    // Limits this strict stop the robot again after every replan, until the replan limit
+    // parks it: one stop more than replans, and no replan asked past the limit.
+    assert_eq!(events.replans, strict.max_replans, "{events:?}");
+    assert_eq!(events.stops, strict.max_replans + 1, "{events:?}");
+    assert_eq!(events.gave_up.as_deref(), Some("5 replans made"));
+    assert!(
+        report.simulated_s < trajectory.duration() / strict.min_scale,
+        "{report:?}"
+    );
 }
 
 #[test]
