@@ -4,7 +4,7 @@ mod artifacts;
 
 use super::plan::{PlanSetup, StartStateArgs};
 use super::progress;
-use super::routes::{finite, mean, percentile, RouteArgs};
+use super::routes::{check_start_state, finite, mean, percentile, RouteArgs};
 use super::{emit_json, outln, value, CliError};
 use clap::{ArgGroup, Args};
 use serde_json::json;
@@ -125,24 +125,14 @@ impl ShapeRow {
 /// Runs `trackplan bench`.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let setup = &args.setup;
-    let mut probe = setup.request(Pose2::default(), Pose2::default(), false)?;
-    probe.start_state = args.start_state.motion();
-    let bad_state = |e: trackplan::plan::RequestError| {
-        CliError::from(format!(
-            "--start-speed, --start-curvature: {e} (every pair starts in this state)"
-        ))
-    };
-    probe.validate().map_err(bad_state)?;
+    // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
+    let planner = setup.planner()?;
+    check_start_state(setup, &planner, args.start_state.motion())?;
     let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
     let pairs = args.routes.load(&base)?;
     let map = source.finish(&base)?;
-    // Per-vehicle tables and per-map fields are start-up work, not per-plan work.
-    let planner = setup.planner()?;
-    planner
-        .check_start_state(args.start_state.motion())
-        .map_err(bad_state)?;
     progress::during("preparing the map", || planner.prepare(&map));
     let checker = CollisionChecker::new(map.clone(), planner.footprint().clone());
 

@@ -3,12 +3,15 @@
 //! statistics their summaries share.
 
 use super::map::check_yaw;
+use super::plan::PlanSetup;
 use super::{value, CliError};
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use trackplan::geometry::Pose2;
 use trackplan::map::OccupancyGrid;
+use trackplan::path::MotionState;
+use trackplan::plan::{Planner, RequestError};
 use trackplan::tools::pairs::read_pairs;
 use trackplan::tools::scenario::load_scen;
 
@@ -66,6 +69,25 @@ impl RouteArgs {
         }
         Ok(pairs)
     }
+}
+
+/// Refuses `motion`, the start state every route starts in (`--start-speed`,
+/// `--start-curvature`), before any route is planned: when a request cannot have it, or
+/// `planner`'s vehicle cannot drive it.
+pub fn check_start_state(
+    setup: &PlanSetup,
+    planner: &Planner,
+    motion: MotionState,
+) -> Result<(), CliError> {
+    let bad = |e: RequestError| {
+        CliError::from(format!(
+            "--start-speed, --start-curvature: {e} (every route starts in this state)"
+        ))
+    };
+    let mut probe = setup.request(Pose2::default(), Pose2::default(), false)?;
+    probe.start_state = motion;
+    probe.validate().map_err(bad)?;
+    planner.check_start_state(motion).map_err(bad)
 }
 
 /// The `q` quantile of sorted values, interpolating linearly between neighbours (so the

@@ -214,8 +214,8 @@ impl Drive {
     }
 }
 
-/// Plans `request` again from `pose` at rest and times it: what the monitor asks for after a
-/// stop.
+/// Plans `request` again from `pose` at rest and times it ([`pipeline::replan`]): what the
+/// monitor asks for after a stop.
 fn rest_replanner<'a>(
     planner: &'a trackplan::plan::Planner,
     map: &'a trackplan::map::MapHandle,
@@ -223,13 +223,9 @@ fn rest_replanner<'a>(
     request: &'a trackplan::plan::PlanRequest,
 ) -> impl FnMut(trackplan::geometry::Pose2) -> Result<Trajectory, String> + 'a {
     move |pose| {
-        let mut again = request.clone();
-        again.start = pose;
-        again.start_state = trackplan::path::MotionState::REST;
-        plan_and_time(planner, map, None, &again, Some(profiler))
+        let rest = (pose, trackplan::path::MotionState::REST);
+        pipeline::replan(planner, map, profiler, request, rest, &[])
             .map_err(|e| e.to_string())?
-            .timed
-            .map(|t| t.trajectory)
             .ok_or_else(|| "already at the goal".to_string())
     }
 }
@@ -261,6 +257,9 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let map = args.setup.source().load()?;
     let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
     let drive = Drive::new(&args, &vehicle)?;
+    if drive.open_loop && !args.obstacles.is_empty() {
+        return Err("--obstacle needs feedback: replanning splices trajectories a controller follows; use a --controller other than open-loop".into());
+    }
     let model = Arc::new(planner.model().clone());
     let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
     let (plan, timed) = match plan_and_time(&planner, &map, None, &request, Some(&profiler)) {
@@ -288,8 +287,6 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         let (report, events) = drive.run(&trajectory, &checker, args.seed, &mut replan)?;
         monitored = events;
         (report, None)
-    } else if drive.open_loop {
-        return Err("--obstacle needs feedback: replanning splices trajectories a controller follows; use a --controller other than open-loop".into());
     } else {
         let config_replan = ReplanConfig {
             rate_hz: args.replan_hz,

@@ -4,7 +4,7 @@
 //! seed, so the rows do not depend on how many ran at once.
 
 use super::{monitor_json, report_json, rest_replanner, Drive, SimulateArgs};
-use crate::cli::routes::{finite, mean};
+use crate::cli::routes::{check_start_state, finite, mean};
 use crate::cli::{emit_json, outln, progress, CliError};
 use serde_json::json;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -109,21 +109,13 @@ impl Shared {
 pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let setup = &args.setup;
     let motion = args.start_state.motion();
-    let bad_state = |e: trackplan::plan::RequestError| {
-        CliError::from(format!(
-            "--start-speed, --start-curvature: {e} (every route starts in this state)"
-        ))
-    };
-    let mut probe = setup.request(Pose2::default(), Pose2::default(), false)?;
-    probe.start_state = motion;
-    probe.validate().map_err(bad_state)?;
+    let planner = setup.planner()?;
+    check_start_state(setup, &planner, motion)?;
     let source = setup.source();
     let base = source.load_base()?;
     // Scenario cells refer to the file's own grid, before any upsampling.
     let routes = args.routes.load(&base)?;
     let map = source.finish(&base)?;
-    let planner = setup.planner()?;
-    planner.check_start_state(motion).map_err(bad_state)?;
     progress::during("preparing the map", || planner.prepare(&map));
     let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
     let profiler = Profiler::new(
