@@ -243,3 +243,57 @@ fn straight_requests_give_equal_tracks() {
         assert!((back.left + s.left).abs() < 1e-9);
     }
 }
+
+/// A profile's measured `[turning]` table replaces the fit: its constants are the model's,
+/// and the ICR offset is where the body turns about, so that point slides nowhere.
+#[test]
+fn measured_constants_replace_the_fit_and_place_the_icr() {
+    let measured = trackplan::model::MeasuredTurning {
+        c1: 1.45,
+        c2: 0.05,
+        c3: 0.68,
+        c4: 3.5e-4,
+        icr_offset: 0.12,
+    };
+    let v = Vehicle {
+        turning: Some(measured),
+        ..Vehicle::default()
+    };
+    let TurningModel::Fitted(m) = TurningModel::build(ModelKind::Fitted, &v).unwrap() else {
+        panic!("a fitted model");
+    };
+    assert_eq!(
+        (
+            m.coefficients.c1,
+            m.coefficients.c2,
+            m.coefficients.c3,
+            m.coefficients.c4
+        ),
+        (1.45, 0.05, 0.68, 3.5e-4)
+    );
+    let plain = trackplan::model::FittedModel {
+        icr_offset: 0.0,
+        ..m
+    };
+    for s in [
+        SprocketSpeeds::new(5.0, 12.0),
+        SprocketSpeeds::new(-9.0, -3.0),
+        SprocketSpeeds::new(10.0, 10.0),
+    ] {
+        let (with, without) = (m.forward(s).unwrap(), plain.forward(s).unwrap());
+        assert_eq!(with.yaw_rate, without.yaw_rate);
+        assert_eq!(with.forward_speed, without.forward_speed);
+        // v_y(p) = v_y(0) + w_z p_x: the dynamic slip alone is left at p_x = icr_offset.
+        let at_icr = with.lateral_speed + with.yaw_rate * measured.icr_offset;
+        assert!((at_icr - without.lateral_speed).abs() < 1e-12);
+    }
+    // A pivot turns about the ICR: the body origin circles it.
+    let pivot = m.motion(SprocketSpeeds::new(-6.0, 6.0));
+    assert_eq!(pivot.forward_speed, 0.0);
+    assert!((pivot.lateral_speed + 0.12 * pivot.yaw_rate).abs() < 1e-15);
+    // The physics table is the profile's physics, which the measured table does not change.
+    let physics = TurningModel::build(ModelKind::Physics, &v).unwrap();
+    let unmeasured = TurningModel::build(ModelKind::Physics, &Vehicle::default()).unwrap();
+    let s = SprocketSpeeds::new(5.0, 12.0);
+    assert_eq!(physics.forward(s).unwrap(), unmeasured.forward(s).unwrap());
+}

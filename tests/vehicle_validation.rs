@@ -270,3 +270,56 @@ fn short(v: f64) -> String {
         format!("{v}")
     }
 }
+
+/// The default profile with a `[turning]` table whose `key` is `value`.
+fn with_turning(key: &str, value: &str) -> String {
+    let mut table = [
+        ("c1", "1.45"),
+        ("c2", "0.05"),
+        ("c3", "0.68"),
+        ("c4", "0.00035"),
+        ("icr_offset", "-0.06"),
+    ]
+    .map(|(k, v)| (k, v.to_string()));
+    for entry in table.iter_mut() {
+        if entry.0 == key {
+            entry.1 = value.to_string();
+        }
+    }
+    let lines: Vec<String> = table.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+    format!("{DEFAULT_VEHICLE_TOML}\n[turning]\n{}\n", lines.join("\n"))
+}
+
+#[test]
+fn a_measured_turning_table_parses_and_every_bad_constant_is_named() {
+    let v = Vehicle::from_toml_str(&with_turning("c1", "1.45")).unwrap();
+    let t = v.turning.expect("the table is read");
+    assert_eq!((t.c1, t.c3, t.icr_offset), (1.45, 0.68, -0.06));
+    assert_eq!(Vehicle::from_toml_str(&v.to_toml_string()).unwrap(), v);
+    for (key, value) in [
+        ("c1", "0.1"),
+        ("c1", "inf"),
+        ("c1", "2.5"),  // c1 c3 = 1.7: faster than the tracks on a straight
+        ("c2", "-0.8"), // the tightest arc's radius would be negative
+        ("c2", "nan"),
+        ("c3", "0.1"),
+        ("c3", "1.6"),
+        ("c4", "0.2"),
+        ("icr_offset", "0.5"), // beyond half the 0.7 m contact
+        ("icr_offset", "-1e300"),
+    ] {
+        let field = field_of(&with_turning(key, value));
+        assert_eq!(field, format!("turning.{key}"), "{key} = {value}");
+    }
+    // An incomplete or misspelt table is a parse error at its line.
+    let missing = format!("{DEFAULT_VEHICLE_TOML}\n[turning]\nc1 = 1.4\n");
+    assert!(matches!(
+        Vehicle::from_toml_str(&missing),
+        Err(VehicleError::Parse { .. })
+    ));
+    let unknown = with_turning("c1", "1.45") + "c5 = 1\n";
+    match Vehicle::from_toml_str(&unknown) {
+        Err(VehicleError::Parse { message, .. }) => assert!(message.contains("c5"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+}

@@ -2,6 +2,7 @@
 //! arguments and printing its own output. Errors become one line on stderr and exit code 2.
 
 pub mod bench;
+mod calibrate;
 pub mod export;
 pub mod loadtest;
 pub mod map;

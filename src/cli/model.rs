@@ -1,4 +1,4 @@
-//! `trackplan model solve` and `trackplan model fit`.
+//! `trackplan model solve`, `trackplan model fit` and `trackplan model calibrate`.
 
 use super::{emit_json, outln, short, value, CliError};
 use clap::Subcommand;
@@ -45,11 +45,14 @@ pub enum ModelCmd {
         #[arg(long)]
         json: bool,
     },
+    /// Measure the turning constants from driving logs and write a calibrated profile.
+    Calibrate(super::calibrate::CalibrateArgs),
 }
 
 /// Runs a model command.
 pub fn run(cmd: ModelCmd) -> Result<(), CliError> {
     match cmd {
+        ModelCmd::Calibrate(args) => super::calibrate::run(args),
         ModelCmd::Solve {
             wl,
             wr,

@@ -106,6 +106,11 @@ struct Sample {
 }
 
 impl FitGrid {
+    /// The smallest slow/fast sprocket ratio the sweep covers (dimensionless, in [0, 1)).
+    pub fn min_ratio(&self) -> f64 {
+        (self.min_speed / self.max_speed).clamp(0.0, 0.999)
+    }
+
     /// Checks the grid and lists its `(w_l, w_r)` points, `w_l < w_r`.
     pub fn points(&self) -> Result<Vec<SprocketSpeeds>, FitError> {
         let ok = self.min_speed.is_finite()

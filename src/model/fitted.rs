@@ -10,6 +10,7 @@
 use super::ddv;
 use super::fit::{FitCoefficients, FitGrid};
 use super::kind::{check_limit, ModelError, ModelKind};
+use super::measured::MeasuredTurning;
 use super::motion::{BodyMotion, SprocketSpeeds};
 use super::vehicle::Vehicle;
 
@@ -27,6 +28,9 @@ pub struct FittedModel {
     /// Smallest slow/fast sprocket ratio in the fit data (dimensionless, in [0, 1)); commands
     /// below it would extrapolate toward counter-rotation and are outside the domain.
     pub min_speed_ratio: f64,
+    /// Longitudinal position of the instantaneous centre of rotation (m, body x): the body
+    /// origin slides sideways at `-icr_offset w_z`. Zero for the MWD fit (uniform loads).
+    pub icr_offset: f64,
 }
 
 impl FittedModel {
@@ -37,7 +41,22 @@ impl FittedModel {
             gauge: vehicle.gauge,
             sprocket_radius: vehicle.sprocket_radius,
             max_sprocket_speed: vehicle.max_sprocket_speed,
-            min_speed_ratio: (grid.min_speed / grid.max_speed).clamp(0.0, 0.999),
+            min_speed_ratio: grid.min_ratio(),
+            icr_offset: 0.0,
+        }
+    }
+
+    /// The model with constants measured on the robot, valid over the default grid's ratios.
+    pub fn measured(vehicle: &Vehicle, measured: &MeasuredTurning) -> Self {
+        let coefficients = FitCoefficients {
+            c1: measured.c1,
+            c2: measured.c2,
+            c3: measured.c3,
+            c4: measured.c4,
+        };
+        Self {
+            icr_offset: measured.icr_offset,
+            ..Self::new(vehicle, coefficients, &FitGrid::default())
         }
     }
 
@@ -71,6 +90,13 @@ impl FittedModel {
                 },
             });
         }
+        Ok(self.motion(s))
+    }
+
+    /// The closed forms for `s` without the domain checks, for replaying logged commands:
+    /// below the fitted ratios they extrapolate, and counter-rotating tracks get the fitted
+    /// yaw gain (as [`Self::pivot`] assumes) and the speed `c3 c1 r (w_l + w_r) / 2`.
+    pub fn motion(&self, s: SprocketSpeeds) -> BodyMotion {
         let c = self.coefficients;
         let r = self.sprocket_radius;
         let diff = s.right - s.left;
@@ -78,12 +104,21 @@ impl FittedModel {
         // v_x = w_z R_y, written so it stays finite as the path straightens.
         let forward_speed = c.c3 * c.c1 * r * 0.5 * (s.left + s.right)
             + c.c3 * c.c2 * r * diff.abs() / self.gauge * (s.left + s.right).signum();
+        if s.left * s.right < 0.0 {
+            // Counter-rotation: no ICR outside the tracks, so neither the offset c2 nor the
+            // dynamic slip of the arcs applies.
+            return BodyMotion {
+                forward_speed: c.c3 * c.c1 * r * 0.5 * (s.left + s.right),
+                lateral_speed: -self.icr_offset * yaw_rate,
+                yaw_rate,
+            };
+        }
         let alpha = c.c4 * diff * diff.abs();
-        Ok(BodyMotion {
+        BodyMotion {
             forward_speed,
-            lateral_speed: -forward_speed * alpha.tan(),
+            lateral_speed: -forward_speed * alpha.tan() - self.icr_offset * yaw_rate,
             yaw_rate,
-        })
+        }
     }
 
     /// Sprockets for curvature `kappa = 1 / R_y` (1/m) at forward speed `speed` (m/s).

@@ -1,11 +1,13 @@
 //! The tracked-vehicle turning model: vehicle profile, MWD physics, DDV closed forms,
 //! the fitted model and its inverse.
 
+pub mod calibrate;
 pub mod ddv;
 pub(crate) mod fit;
 pub(crate) mod fitted;
 pub(crate) mod ideal;
 pub(crate) mod kind;
+pub(crate) mod measured;
 pub(crate) mod motion;
 pub(crate) mod physics;
 pub mod sizing;
@@ -16,6 +18,7 @@ pub(crate) mod vehicle;
 pub use fit::{fit, FitCoefficients, FitError, FitGrid, FitReport};
 pub use fitted::FittedModel;
 pub use ideal::IdealModel;
+pub use measured::MeasuredTurning;
 pub use motion::{BodyMotion, SprocketSpeeds};
 pub use physics::{MwdSolver, PhysicsError, Side, SolverOptions, SteadyTurn, WheelForce};
 pub use table::PhysicsTable;

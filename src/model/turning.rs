@@ -28,11 +28,17 @@ pub enum TurningModel {
 }
 
 impl TurningModel {
-    /// Builds the model of `kind` for `vehicle`; `Fitted` runs the fit over the paper's grid
-    /// (about a millisecond), `Physics` solves a table (tens of milliseconds).
+    /// Builds the model of `kind` for `vehicle`; `Fitted` takes the profile's measured
+    /// `[turning]` constants when it has them and otherwise runs the fit over the paper's grid
+    /// (about a millisecond), `Physics` solves a table (tens of milliseconds) of the profile's
+    /// physics, which measured constants do not change.
     pub fn build(kind: ModelKind, vehicle: &Vehicle) -> Result<Self, ModelError> {
         Ok(match kind {
             ModelKind::Ideal => TurningModel::Ideal(IdealModel::new(vehicle)),
+            ModelKind::Fitted if vehicle.turning.is_some() => {
+                let measured = vehicle.turning.as_ref().expect("checked");
+                TurningModel::Fitted(FittedModel::measured(vehicle, measured))
+            }
             ModelKind::Fitted => {
                 let grid = FitGrid::default();
                 let report = fit(vehicle, &grid)?;

@@ -3,6 +3,7 @@
 //! The built-in default is Table 1 of the tracked-vehicle paper, kept as a TOML file
 //! (`default_vehicle.toml`) that the binary embeds so users can read and copy the format.
 
+use super::measured::MeasuredTurning;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use thiserror::Error;
@@ -145,6 +146,10 @@ pub struct Vehicle {
     /// Largest sprocket angular acceleration magnitude (rad/s²).
     #[serde(default = "default_max_sprocket_accel")]
     pub max_sprocket_accel: f64,
+    /// Turning constants measured on the robot (`trackplan model calibrate`); when set, the
+    /// fitted turning model uses them instead of fitting `c1..c4` to this profile's physics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turning: Option<MeasuredTurning>,
 }
 
 fn default_footprint_length() -> f64 {
@@ -380,6 +385,9 @@ impl Vehicle {
                 self.footprint_width,
                 "must be at least gauge (the tracks lie inside the footprint)",
             ));
+        }
+        if let Some(t) = &self.turning {
+            t.validate(self.gauge, self.contact_length)?;
         }
         Ok(())
     }

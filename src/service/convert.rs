@@ -10,7 +10,8 @@ use super::status::FieldViolation;
 use crate::geometry::{Point2, Pose2};
 use crate::map::{Cell, MapError, OccupancyGrid};
 use crate::model::{
-    FitCoefficients, FitReport, ModelKind, SprocketSpeeds, SteadyTurn, Vehicle, VehicleError,
+    FitCoefficients, FitReport, MeasuredTurning, ModelKind, SprocketSpeeds, SteadyTurn, Vehicle,
+    VehicleError,
 };
 use crate::path::{Direction, MotionState};
 use crate::plan::{
@@ -175,6 +176,13 @@ pub(crate) fn vehicle_from_profile(
         footprint_width: p.footprint_width,
         max_sprocket_speed: p.max_sprocket_speed,
         max_sprocket_accel: p.max_sprocket_accel,
+        turning: p.turning.as_ref().map(|t| MeasuredTurning {
+            c1: t.c1,
+            c2: t.c2,
+            c3: t.c3,
+            c4: t.c4,
+            icr_offset: t.icr_offset,
+        }),
     };
     match vehicle.validate() {
         Ok(()) => Ok(vehicle),
@@ -681,6 +689,13 @@ pub fn profile_msg(v: &Vehicle) -> proto::VehicleProfile {
         footprint_width: v.footprint_width,
         max_sprocket_speed: v.max_sprocket_speed,
         max_sprocket_accel: v.max_sprocket_accel,
+        turning: v.turning.as_ref().map(|t| proto::MeasuredTurning {
+            c1: t.c1,
+            c2: t.c2,
+            c3: t.c3,
+            c4: t.c4,
+            icr_offset: t.icr_offset,
+        }),
     }
 }
 

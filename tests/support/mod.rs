@@ -6,6 +6,7 @@
 //! - [`plan`]: the planner and profiler factories, test maps and an independent path checker.
 //! - [`geometry`]: independent brute-force geometry for the map tests.
 //! - [`fuzz`]: the fuzz tests' mutations, time bound and allocation count.
+//! - [`logs`]: driving logs of a perturbed robot for the calibration tests.
 //! - `cli` (feature `cli`): running the `trackplan` binary.
 //! - `service` (feature `service`): a real gRPC server in process, clients, an HTTP client
 //!   and test maps; `browser`: a headless Chromium for the viewer.
@@ -21,6 +22,7 @@ pub mod cli;
 pub mod data;
 pub mod fuzz;
 pub mod geometry;
+pub mod logs;
 pub mod plan;
 #[cfg(feature = "service")]
 pub mod service;
