@@ -5,9 +5,8 @@
 mod support;
 
 use std::path::Path;
-use support::service::{channel, config, planner, warehouse_request, TestServer};
+use support::service::{bad_fields, channel, config, planner, warehouse_request, TestServer};
 use support::{scratch, shipped_path, write};
-use tonic_types::StatusExt;
 use trackplan::map::filters::{load_map_in_dir, load_map_with_masks, MaskFiles};
 use trackplan::map::{LoadOptions, MapRegistry, SpeedUnit};
 use trackplan::service::proto;
@@ -136,13 +135,6 @@ fn small_grid() -> proto::OccupancyGrid {
         cells: vec![0; 800],
         ..Default::default()
     }
-}
-
-fn bad_fields(status: &tonic::Status) -> Vec<String> {
-    status
-        .get_details_bad_request()
-        .map(|b| b.field_violations.into_iter().map(|v| v.field).collect())
-        .unwrap_or_default()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -18,14 +18,6 @@ use trackplan::service::proto::maps_client::MapsClient;
 use trackplan::service::proto::turning_model_client::TurningModelClient;
 use trackplan::service::proto::vehicles_client::VehiclesClient;
 
-/// The field names of a status's BadRequest detail.
-fn bad_fields(status: &tonic::Status) -> Vec<String> {
-    status
-        .get_details_bad_request()
-        .map(|b| b.field_violations.into_iter().map(|v| v.field).collect())
-        .unwrap_or_default()
-}
-
 /// The ErrorInfo reason of a status.
 fn info_reason(status: &tonic::Status) -> Option<String> {
     status.get_details_error_info().map(|i| i.reason)

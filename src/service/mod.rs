@@ -19,6 +19,7 @@
 //! A server needs [`ServiceConfig`] and [`start`]; a Rust client needs [`proto`]. The other
 //! public modules are advanced API for the `trackplan` binary and the service tests.
 
+pub(crate) mod calibrate;
 pub(crate) mod caller_codes;
 pub(crate) mod config;
 pub mod convert;

@@ -1,13 +1,15 @@
-//! `trackplan.v1.TurningModel`: Solve and Fit on the MWD physics.
+//! `trackplan.v1.TurningModel`: Solve and Fit on the MWD physics, and Calibrate (in
+//! `calibrate.rs`).
 
 use super::convert::{self, VehicleChoice};
+use super::deadline::parse_grpc_timeout;
 use super::proto;
 use super::state::ServiceState;
 use super::status::{self, FieldViolation};
 use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
 use std::sync::Arc;
 use std::time::Instant;
-use tonic::{Code, Request, Response, Status};
+use tonic::{Code, Request, Response, Status, Streaming};
 
 /// Largest number of sweep points a Fit call may ask for (about a second of solving).
 pub(crate) const MAX_FIT_POINTS: usize = 200_000;
@@ -153,6 +155,27 @@ impl proto::turning_model_server::TurningModel for TurningModelService {
         self.state
             .metrics
             .record_outcome("TurningModel.Fit", started, &outcome);
+        outcome
+    }
+
+    async fn calibrate(
+        &self,
+        request: Request<Streaming<proto::TurningModelCalibrateRequest>>,
+    ) -> Result<Response<proto::TurningModelCalibrateResponse>, Status> {
+        let started = Instant::now();
+        let timeout = request
+            .metadata()
+            .get("grpc-timeout")
+            .and_then(|v| v.to_str().ok())
+            .and_then(parse_grpc_timeout);
+        let stream = request.into_inner();
+        let outcome =
+            super::calibrate::calibrate_call(&self.state, stream, timeout, |s| self.vehicle(s))
+                .await
+                .map(Response::new);
+        self.state
+            .metrics
+            .record_outcome("TurningModel.Calibrate", started, &outcome);
         outcome
     }
 }

@@ -214,6 +214,15 @@ pub fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
     f()
 }
 
+/// The field names of a status's BadRequest detail.
+pub fn bad_fields(status: &tonic::Status) -> Vec<String> {
+    use tonic_types::StatusExt;
+    status
+        .get_details_bad_request()
+        .map(|b| b.field_violations.into_iter().map(|v| v.field).collect())
+        .unwrap_or_default()
+}
+
 /// The reason metadata of a status (set by the server, never by the client library).
 pub fn reason(status: &tonic::Status) -> Option<String> {
     trackplan::service::status::reason_of(status)
