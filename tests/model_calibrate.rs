@@ -135,6 +135,21 @@ fn logs_of_a_loaded_robot_recover_what_its_physics_implies() {
     let cal = calibrate(&v, perturbed_logs(), &CalibrationOptions::default()).unwrap();
     eprintln!("{:#?}", cal.estimates);
     assert_close_to(&cal, oracle(&v, 0.1, 0.7), false);
+    // The physics explains the logs with the load and friction they were made with.
+    let physics = cal.physics.as_ref().expect("the loaded physics solves");
+    assert!(physics.com_x.identified && physics.com_y.identified && physics.friction.identified);
+    assert!(
+        (physics.com_x.value - 0.1).abs() <= 0.01,
+        "{:?}",
+        physics.com_x
+    );
+    assert!(physics.com_y.value.abs() <= 0.01, "{:?}", physics.com_y);
+    let friction = 0.7 * v.friction;
+    assert!(
+        (physics.friction.value - friction).abs() <= 0.05 * friction,
+        "{:?}",
+        physics.friction
+    );
     // The base model does not have these constants: the comparison is not vacuous.
     let base = base_constants();
     assert!((base.c3 - cal.turning.c3).abs() > 0.05);
@@ -169,6 +184,9 @@ fn logs_of_the_nominal_robot_give_back_its_fit() {
         cal.turning
     );
     assert!(cal.turning.icr_offset.abs() <= 0.002, "{:?}", cal.turning);
+    let physics = cal.physics.as_ref().unwrap();
+    assert!(physics.com_x.value.abs() <= 0.005 && physics.com_y.value.abs() <= 0.005);
+    assert!((physics.friction.value - v.friction).abs() <= 0.05 * v.friction);
 }
 
 /// A standard normal draw (Box-Muller).
@@ -209,6 +227,16 @@ fn noisy_logs_say_what_they_cannot_determine_and_keep_the_base_for_it() {
         match calibrate(&v, &logs, &CalibrationOptions::default()) {
             Ok(cal) => {
                 assert_close_to(&cal, oracle, true);
+                if let Some(p) = &cal.physics {
+                    for (e, want) in [(&p.com_x, 0.1), (&p.com_y, 0.0)] {
+                        let ok = if e.identified {
+                            (e.value - want).abs() <= 0.01
+                        } else {
+                            e.value == 0.0
+                        };
+                        assert!(ok, "{e:?}");
+                    }
+                }
                 held += cal.estimates.iter().filter(|e| !e.identified).count();
             }
             Err(CalibrateError::NothingIdentified(why)) => {

@@ -68,6 +68,16 @@ async fn streamed_logs_calibrate_as_the_library_does_and_the_profile_plans() {
     assert_eq!(answer.replays.len(), 3);
     assert_eq!(answer.estimates.len(), 5);
     assert!(answer.estimates.iter().all(|e| e.identified));
+    let physics = answer.physics.as_ref().unwrap();
+    let local_physics = local.physics.as_ref().unwrap();
+    assert_eq!(
+        physics.com_x.as_ref().unwrap().value,
+        local_physics.com_x.value
+    );
+    assert_eq!(
+        physics.friction.as_ref().unwrap().value,
+        local_physics.friction.value
+    );
     let toml = Vehicle::from_toml_str(&answer.profile_toml).unwrap();
     assert_eq!(toml, local.vehicle);
 

@@ -69,6 +69,7 @@ pub fn run(args: CalibrateArgs) -> Result<(), CliError> {
             "base_residuals": result.base_residuals,
             "residuals": result.residuals,
             "replays": result.replays,
+            "physics": result.physics,
             "options": result.options,
         }))?;
     } else {
@@ -143,6 +144,22 @@ fn print_text(out: &Path, r: &Calibration) -> Result<(), CliError> {
         outln!(
             "  pivots show a yaw gain of {g:.4} (c3 {:.4})",
             r.turning.c3
+        )?;
+    }
+    if let Some(p) = &r.physics {
+        let shown = |e: &trackplan::model::calibrate::Estimate| match e.identified {
+            true => format!("{:.3} (+-{:.1e})", e.value, e.std_error.unwrap_or(0.0)),
+            false => format!("not determined, {:.3} kept", e.base),
+        };
+        outln!(
+            "  the physics explains the logs with friction {} (profile {:.3}), centre of mass {} m forward, {} m left; twist residual rms v_x {:.4} m/s, v_y {:.4} m/s, w_z {:.4} rad/s",
+            shown(&p.friction),
+            p.friction.base,
+            shown(&p.com_x),
+            shown(&p.com_y),
+            p.residuals.forward_speed,
+            p.residuals.lateral_speed,
+            p.residuals.yaw_rate
         )?;
     }
     let (b, c) = (r.base_residuals, r.residuals);

@@ -9,8 +9,8 @@ use super::proto;
 use super::state::ServiceState;
 use super::status::{self, FieldViolation};
 use crate::model::calibrate::{
-    calibrate, CalibrateError, Calibration, CalibrationOptions, DrivingLog, LogSample, MAX_LOGS,
-    MAX_LOG_ROWS,
+    calibrate, CalibrateError, Calibration, CalibrationOptions, DrivingLog, Estimate, LogSample,
+    MAX_LOGS, MAX_LOG_ROWS,
 };
 use crate::model::Vehicle;
 use std::sync::Arc;
@@ -182,23 +182,23 @@ fn residuals(r: &crate::model::calibrate::TwistResiduals) -> proto::TwistResidua
     }
 }
 
+fn estimate(e: &Estimate) -> proto::CalibrationEstimate {
+    proto::CalibrationEstimate {
+        name: e.name.to_string(),
+        unit: e.unit.to_string(),
+        value: e.value,
+        base: e.base,
+        std_error: e.std_error,
+        tolerance: e.tolerance,
+        identified: e.identified,
+    }
+}
+
 fn response(c: &Calibration) -> proto::TurningModelCalibrateResponse {
     proto::TurningModelCalibrateResponse {
         profile: Some(convert::profile_msg(&c.vehicle)),
         profile_toml: c.vehicle.to_toml_string(),
-        estimates: c
-            .estimates
-            .iter()
-            .map(|e| proto::CalibrationEstimate {
-                name: e.name.to_string(),
-                unit: e.unit.to_string(),
-                value: e.value,
-                base: e.base,
-                std_error: e.std_error,
-                tolerance: e.tolerance,
-                identified: e.identified,
-            })
-            .collect(),
+        estimates: c.estimates.iter().map(estimate).collect(),
         pivot_yaw_gain: c.pivot_yaw_gain,
         rows: c.samples.rows as u64,
         arcs: c.samples.arcs as u64,
@@ -222,5 +222,12 @@ fn response(c: &Calibration) -> proto::TurningModelCalibrateResponse {
                 heading_error: r.heading_error,
             })
             .collect(),
+        physics: c.physics.as_ref().map(|p| proto::PhysicsExplanation {
+            friction: Some(estimate(&p.friction)),
+            com_x: Some(estimate(&p.com_x)),
+            com_y: Some(estimate(&p.com_y)),
+            residuals: Some(residuals(&p.residuals)),
+            samples: p.samples as u64,
+        }),
     }
 }

@@ -22,10 +22,11 @@ pub(crate) mod perturb;
 pub(crate) mod plant;
 pub(crate) mod replan;
 
+pub use crate::model::LoadedMwd;
 pub use metrics::{SimReport, SimSample};
 pub use monitor::{simulate_monitored, MonitorConfig, MonitorReport, RestReplanner};
 pub use perturb::{Noise, PerturbError, Perturbations};
-pub use plant::{Actuator, LoadedMwd, Plant, PlantState};
+pub use plant::{Actuator, Plant, PlantState};
 pub use replan::{
     outline_points, simulate_replanning, AppearingDisc, ReplanConfig, ReplanQuery, ReplanReport,
 };

@@ -14,6 +14,10 @@
 //!    keeps the base profile's value and the fit is redone without it (`c1` and `c2` count
 //!    as determined only with `c3`, since the speed fit measures their products with it).
 //!
+//! Beside the constants, the physics is fitted too: the friction coefficient and the load
+//! centre with which the MWD model with uneven axle loads reproduces the twists
+//! (`physics.rs`).
+//!
 //! The result reproduces the logs by dead reckoning (reported per log beside the base
 //! model's), which is the test that matters for planning: the planner's arcs are what the
 //! robot then drives.
@@ -21,6 +25,7 @@
 mod fits;
 mod log;
 mod observe;
+mod physics;
 mod robust;
 
 pub use log::{
@@ -35,6 +40,7 @@ use super::motion::{BodyMotion, SprocketSpeeds};
 use super::vehicle::{Vehicle, VehicleError, MAX_NAME_CHARS};
 use fits::{replay, residuals, Fits};
 use observe::observe;
+pub use physics::{PhysicsFit, MAX_SAMPLES as MAX_PHYSICS_SAMPLES};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -192,6 +198,10 @@ pub struct Calibration {
     pub residuals: TwistResiduals,
     /// Dead-reckoning replays, one per log.
     pub replays: Vec<Replay>,
+    /// The friction and load centre with which the profile's MWD physics (with uneven axle
+    /// loads) reproduces the logs; `None` when the physics does not solve for them. The
+    /// profile's physics is kept as it was: it has no load-centre field.
+    pub physics: Option<PhysicsFit>,
     /// The options used.
     pub options: CalibrationOptions,
 }
@@ -334,6 +344,7 @@ pub fn calibrate(
         base_residuals: residuals(&model0, &observations),
         residuals: residuals(&model, &observations),
         replays,
+        physics: physics::explain(base, &observations, correlation),
         options: *options,
     })
 }
