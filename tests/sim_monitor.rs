@@ -61,6 +61,7 @@ fn on_the_planned_vehicle_the_monitor_never_acts_and_changes_nothing() {
     )
     .unwrap();
     assert_eq!((events.slowdowns, events.stops, events.replans), (0, 0, 0));
+    assert!(!events.rejoined);
     assert_eq!(events.slowed_fraction, 0.0);
     // The same run, to rounding: the monitored clock adds its steps up, and the final hold
     // counts from when the reference ends.
@@ -193,10 +194,85 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
             },
             "min_room",
         ),
+        (
+            MonitorConfig {
+                rejoin_displacement: f64::NAN,
+                ..MonitorConfig::default()
+            },
+            "rejoin_displacement",
+        ),
+        (
+            MonitorConfig {
+                rejoin_displacement: 0.0,
+                ..MonitorConfig::default()
+            },
+            "rejoin_displacement",
+        ),
     ] {
         match bad.validate() {
             Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
             other => panic!("{field}: {other:?}"),
         }
     }
+}
+
+/// A robot that starts 0.2 m and 10 degrees off the plan's start is replanned from where it is
+/// before it moves, and then holds the new path as the nominal loop does; left to the
+/// controller, the same offset is still there after 3 s. Off by less than the limit (pose
+/// noise), nothing is replanned.
+#[test]
+fn a_displaced_start_is_replanned_from_the_measured_pose_before_the_robot_moves() {
+    let map = shipped("warehouse");
+    let request = readme_request();
+    let trajectory = plan_from(&map, &request).unwrap();
+    let checker = default_checker(&map);
+    let vehicle = Vehicle::default();
+    let config = perturbed("start=0.2/10", 0);
+    let asked = Cell::new(None);
+    let mut replanner = |from: Pose2| {
+        asked.set(Some(from));
+        let mut again = request.clone();
+        again.start = from;
+        plan_from(&map, &again)
+    };
+    let monitor = MonitorConfig::default();
+    let (rejoined, events) = simulate_monitored(
+        &trajectory,
+        &vehicle,
+        &checker,
+        &config,
+        &monitor,
+        &mut replanner,
+    )
+    .unwrap();
+    let plain = simulate(&trajectory, &vehicle, Some(&checker), &config).unwrap();
+    assert!(events.rejoined, "{events:?}");
+    assert_eq!((events.stops, events.replans), (0, 0), "{events:?}");
+    // The replan started where the perturbation put the robot.
+    let from = asked.get().expect("replanned");
+    let want = config
+        .perturbations
+        .start_pose(trajectory.reference(0.0).pose);
+    assert!(from.position().distance(want.position()) < 1e-9);
+    eprintln!(
+        "after 3 s: re-joined {:.4} m, left to the controller {:.4} m",
+        rejoined.max_cross_track_after_3s_m, plain.max_cross_track_after_3s_m
+    );
+    assert!(rejoined.max_cross_track_m <= 0.03, "{rejoined:?}");
+    assert!(plain.max_cross_track_after_3s_m >= 3.0 * rejoined.max_cross_track_after_3s_m);
+    assert_eq!(rejoined.collision_free, Some(true));
+
+    // Within the limit: noise alone never triggers it.
+    let noisy = perturbed("noise=0.01", 3);
+    let mut never = |_: Pose2| -> Result<Trajectory, String> { panic!("no re-join") };
+    let (_, events) = simulate_monitored(
+        &trajectory,
+        &vehicle,
+        &checker,
+        &noisy,
+        &monitor,
+        &mut never,
+    )
+    .unwrap();
+    assert!(!events.rejoined);
 }

@@ -63,8 +63,9 @@ pub struct SimulateArgs {
     /// `--perturb` applies to it.
     #[arg(long, value_name = "FILE")]
     pub plant_vehicle: Option<PathBuf>,
-    /// Run the safety monitor: slow the reference when the tracking error uses 40 % of the
-    /// path's clearance there, stop and replan from the robot's pose at 80 %.
+    /// Run the safety monitor: replan from the robot's pose before it moves when it starts
+    /// more than 0.05 m off the plan's start, slow the reference when the tracking error uses
+    /// 40 % of the path's clearance there, stop and replan from the robot's pose at 80 %.
     #[arg(long, conflicts_with = "obstacles")]
     pub monitor: bool,
     /// Write every simulation step to this CSV file.
@@ -236,6 +237,7 @@ fn monitor_json(m: &MonitorReport) -> serde_json::Value {
         "slowdowns": m.slowdowns,
         "stops": m.stops,
         "replans": m.replans,
+        "rejoined": m.rejoined,
         "slowed_fraction": m.slowed_fraction,
         "gave_up": m.gave_up,
     })

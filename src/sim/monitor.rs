@@ -21,6 +21,13 @@
 //! measured pose (at most [`MonitorConfig::max_replans`] times). Slowing helps because the
 //! tracking errors a model mismatch causes grow with speed; the stop bounds what slowing
 //! cannot.
+//!
+//! Before the robot moves, the monitor also checks where it is: when the measured pose is
+//! displaced from the trajectory's start (at rest) by more than
+//! [`MonitorConfig::rejoin_displacement`], the trajectory is replanned from the measured pose
+//! first (a *re-join*), rather than left to the controller, which can only correct a lateral
+//! offset while the reference drives and overshoots it when the trajectory starts with a
+//! pivot at the sprocket limit.
 
 use super::metrics::Recorder;
 use super::{build_plant, measure, Noise, SimConfig, SimError, SimReport};
@@ -53,6 +60,10 @@ pub struct MonitorConfig {
     pub min_room: f64,
     /// Most replans after stops (count).
     pub max_replans: usize,
+    /// Displacement from the trajectory's start beyond which the robot is replanned from its
+    /// measured pose before it moves (m, > 0; infinite turns the re-join off). Above the
+    /// displacement pose noise gives (about 0.02 m at 0.01 m and 0.01 rad).
+    pub rejoin_displacement: f64,
 }
 
 impl Default for MonitorConfig {
@@ -66,6 +77,7 @@ impl Default for MonitorConfig {
             clearance_cap: 1.0,
             min_room: 0.1,
             max_replans: 5,
+            rejoin_displacement: 0.05,
         }
     }
 }
@@ -98,6 +110,13 @@ impl MonitorConfig {
                 return bad(field, value, "must be finite and positive");
             }
         }
+        if self.rejoin_displacement.is_nan() || self.rejoin_displacement <= 0.0 {
+            return bad(
+                "rejoin_displacement",
+                self.rejoin_displacement,
+                "must be positive (infinite turns the re-join off)",
+            );
+        }
         if !(self.min_room >= 0.0 && self.min_room < self.clearance_cap) {
             return bad("min_room", self.min_room, "must be in [0, clearance_cap)");
         }
@@ -114,6 +133,8 @@ pub struct MonitorReport {
     pub stops: usize,
     /// Replans after stops that gave a trajectory (count).
     pub replans: usize,
+    /// True when the robot started displaced and was replanned from its pose before moving.
+    pub rejoined: bool,
     /// Share of the run's steps with the reference slowed or stopped (dimensionless).
     pub slowed_fraction: f64,
     /// Why the robot stayed stopped, when it did: the replanner's error, or the replan limit.
@@ -274,6 +295,27 @@ impl<'a> Monitor<'a> {
         }
     }
 
+    /// The trajectory replanned from `seen` when the robot, at rest before it starts, is
+    /// displaced from `trajectory`'s start beyond the limit; `None` to follow `trajectory`
+    /// (also when the replanner fails: the controller then closes the gap).
+    fn rejoin(
+        &mut self,
+        trajectory: &Trajectory,
+        seen: Pose2,
+        replanner: &mut RestReplanner,
+    ) -> Option<Trajectory> {
+        let start = trajectory.reference(0.0);
+        let at_rest = start.v == 0.0 && start.w == 0.0;
+        let displacement = seen.position().distance(start.pose.position())
+            + self.radius * angle_diff(start.pose.yaw, seen.yaw).abs();
+        if !at_rest || displacement <= self.config.rejoin_displacement {
+            return None;
+        }
+        let next = replanner(seen).ok()?;
+        self.report.rejoined = true;
+        Some(next)
+    }
+
     fn finish(mut self) -> MonitorReport {
         self.report.slowed_fraction = self.slowed_steps as f64 / self.steps.max(1) as f64;
         self.report
@@ -312,6 +354,13 @@ pub fn simulate_monitored(
     let mut rec = Recorder::new(trajectory, Some(checker), config.record);
     let mut watch = Monitor::new(monitor, checker.footprint().circumscribed_radius());
     let mut followed = trajectory.clone();
+    // The first step's measurement, drawn ahead (the noise source is cloned, so the run's
+    // draws are the same with and without a re-join).
+    let seen = measure(&plant.state, p.noise, &mut noise.clone());
+    if let Some(next) = watch.rejoin(&followed, seen, replanner) {
+        rec.follow(&next);
+        followed = next;
+    }
     let (mut tau, mut settled) = (0.0_f64, 0.0);
     let max_steps = (MAX_SIMULATED_S / dt).ceil() as usize;
     for step in 0..=max_steps {

@@ -228,6 +228,7 @@ fn batch_json(rows: &[Row]) -> serde_json::Value {
     if let Some(m) = monitor_totals(rows) {
         value["monitor"] = json!({
             "slowdowns": m.slowdowns, "stops": m.stops, "replans": m.replans,
+            "rejoins": m.rejoins,
             "routes_stopped": m.routes_stopped, "routes_given_up": m.routes_given_up,
         });
     }
@@ -239,6 +240,8 @@ struct MonitorTotals {
     slowdowns: usize,
     stops: usize,
     replans: usize,
+    /// Routes replanned from the robot's pose before they started.
+    rejoins: usize,
     /// Routes with at least one stop.
     routes_stopped: usize,
     /// Routes whose robot stayed stopped.
@@ -252,6 +255,7 @@ fn monitor_totals(rows: &[Row]) -> Option<MonitorTotals> {
         slowdowns: ran.iter().map(|m| m.slowdowns).sum(),
         stops: ran.iter().map(|m| m.stops).sum(),
         replans: ran.iter().map(|m| m.replans).sum(),
+        rejoins: ran.iter().filter(|m| m.rejoined).count(),
         routes_stopped: ran.iter().filter(|m| m.stops > 0).count(),
         routes_given_up: ran.iter().filter(|m| m.gave_up.is_some()).count(),
     })
@@ -319,7 +323,8 @@ fn print_batch(rows: &[Row]) -> Result<(), CliError> {
     }
     if let Some(m) = monitor_totals(rows) {
         outln!(
-            "monitor: {} slowdowns, {} stops on {} routes, {} replans, {} routes left stopped",
+            "monitor: {} re-joins at the start, {} slowdowns, {} stops on {} routes, {} replans, {} routes left stopped",
+            m.rejoins,
             m.slowdowns,
             m.stops,
             m.routes_stopped,
