@@ -1,5 +1,6 @@
 //! The tracked-vehicle turning model: vehicle profile, MWD physics, DDV closed forms,
-//! the fitted model and its inverse.
+//! the fitted model and its inverse; calibration from logs; drive sizing; and the
+//! front-steer tricycle's kinematics (`tricycle`).
 
 pub mod calibrate;
 pub mod ddv;
@@ -13,6 +14,7 @@ pub(crate) mod motion;
 pub(crate) mod physics;
 pub mod sizing;
 pub(crate) mod table;
+pub mod tricycle;
 pub(crate) mod turning;
 pub(crate) mod vehicle;
 
