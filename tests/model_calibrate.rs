@@ -5,7 +5,7 @@
 mod support;
 
 use nalgebra::{DMatrix, DVector};
-use support::logs::{perturbed_logs, routes};
+use support::logs::{perturbed_logs, routes, routes_of};
 use support::SplitMix64;
 use trackplan::model::calibrate::{
     calibrate, CalibrateError, Calibration, CalibrationOptions, DrivingLog, LogError, LogSample,
@@ -227,12 +227,13 @@ fn noisy_logs_say_what_they_cannot_determine_and_keep_the_base_for_it() {
         match calibrate(&v, &logs, &CalibrationOptions::default()) {
             Ok(cal) => {
                 assert_close_to(&cal, oracle, true);
+                // A load centre the noisy logs determine is within three of its standard
+                // errors of the truth; one they do not is reported at the centre.
                 if let Some(p) = &cal.physics {
                     for (e, want) in [(&p.com_x, 0.1), (&p.com_y, 0.0)] {
-                        let ok = if e.identified {
-                            (e.value - want).abs() <= 0.01
-                        } else {
-                            e.value == 0.0
+                        let ok = match (e.identified, e.std_error) {
+                            (true, Some(se)) => (e.value - want).abs() <= 3.0 * se + 0.002,
+                            _ => e.value == 0.0,
                         };
                         assert!(ok, "{e:?}");
                     }
@@ -463,4 +464,33 @@ fn a_log_in_the_wrong_units_gives_an_implausible_model_not_a_profile() {
     let err = calibrate(&Vehicle::default(), &logs, &CalibrationOptions::default()).unwrap_err();
     assert!(matches!(err, CalibrateError::Implausible(_)), "{err}");
     assert!(err.to_string().contains("units"), "{err}");
+}
+
+/// A robot whose tracks touch the ground over 0.55 m instead of its profile's 0.7 m turns more
+/// readily; the physics fit measures the contact, and finds no load shift.
+#[test]
+fn shorter_tracks_are_measured_as_such() {
+    let base = Vehicle::default();
+    let plant = Vehicle {
+        contact_length: 0.55,
+        ..Vehicle::default()
+    };
+    let cal = calibrate(
+        &base,
+        &routes_of(&plant, 0.0, 1.0),
+        &CalibrationOptions::default(),
+    )
+    .unwrap();
+    let physics = cal.physics.as_ref().unwrap();
+    assert!(physics.contact_length.identified, "{physics:?}");
+    assert!(
+        (physics.contact_length.value - 0.55).abs() <= 0.01,
+        "{physics:?}"
+    );
+    assert!(physics.com_x.value.abs() <= 0.01 && physics.com_y.value.abs() <= 0.01);
+    // Shorter tracks skid less: the yaw gain rises toward the ideal drive's 1, as the grid
+    // fit of that plant's own physics says.
+    let (truth, icr) = oracle(&plant, 0.0, 1.0);
+    assert!(truth.c3 > base_constants().c3 + 0.05);
+    assert_close_to(&cal, (truth, icr), false);
 }

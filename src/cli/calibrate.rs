@@ -152,11 +152,13 @@ fn print_text(out: &Path, r: &Calibration) -> Result<(), CliError> {
             false => format!("not determined, {:.3} kept", e.base),
         };
         outln!(
-            "  the physics explains the logs with friction {} (profile {:.3}), centre of mass {} m forward, {} m left; twist residual rms v_x {:.4} m/s, v_y {:.4} m/s, w_z {:.4} rad/s",
+            "  the physics explains the logs with friction {} (profile {:.3}), centre of mass {} m forward, {} m left, track contact {} m (profile {:.3}); twist residual rms v_x {:.4} m/s, v_y {:.4} m/s, w_z {:.4} rad/s",
             shown(&p.friction),
             p.friction.base,
             shown(&p.com_x),
             shown(&p.com_y),
+            shown(&p.contact_length),
+            p.contact_length.base,
             p.residuals.forward_speed,
             p.residuals.lateral_speed,
             p.residuals.yaw_rate

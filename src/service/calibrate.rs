@@ -226,6 +226,7 @@ fn response(c: &Calibration) -> proto::TurningModelCalibrateResponse {
             friction: Some(estimate(&p.friction)),
             com_x: Some(estimate(&p.com_x)),
             com_y: Some(estimate(&p.com_y)),
+            contact_length: Some(estimate(&p.contact_length)),
             residuals: Some(residuals(&p.residuals)),
             samples: p.samples as u64,
         }),

@@ -10,10 +10,16 @@ use trackplan::plan::segment::to_path;
 use trackplan::plan::PlanRequest;
 use trackplan::sim::{simulate, Perturbations, SimConfig};
 
-/// The closed-loop run from `start` to `goal` on the shipped warehouse with the centre of mass
-/// `com_x` forward and friction scaled by `friction`, as a driving log of the plant's pose and
-/// sprocket speeds.
-pub fn drive(name: &str, start: Pose2, goal: Pose2, com_x: f64, friction: f64) -> DrivingLog {
+/// The closed-loop run from `start` to `goal` on the shipped warehouse, planned for the
+/// default vehicle and driven by `plant` with the centre of mass `com_x` forward and friction
+/// scaled by `friction`, as a driving log of the plant's pose and sprocket speeds.
+pub fn drive(
+    name: &str,
+    (start, goal): (Pose2, Pose2),
+    plant: &Vehicle,
+    com_x: f64,
+    friction: f64,
+) -> DrivingLog {
     let map = super::plan::shipped("warehouse");
     let mut req = PlanRequest::new(start, goal);
     req.time_budget = std::time::Duration::from_secs(20);
@@ -29,7 +35,7 @@ pub fn drive(name: &str, start: Pose2, goal: Pose2, com_x: f64, friction: f64) -
         record: true,
         ..SimConfig::default()
     };
-    let report = simulate(&trajectory, &Vehicle::default(), None, &config).unwrap();
+    let report = simulate(&trajectory, plant, None, &config).unwrap();
     DrivingLog {
         name: name.to_string(),
         samples: report
@@ -47,9 +53,15 @@ pub fn drive(name: &str, start: Pose2, goal: Pose2, com_x: f64, friction: f64) -
     }
 }
 
-/// Three warehouse routes (the shipped pairs file's first, seventh and eighth).
-#[allow(clippy::approx_constant)] // the pairs file's poses, verbatim
+/// Three warehouse routes (the shipped pairs file's first, seventh and eighth), driven by the
+/// default vehicle with the centre of mass `com_x` forward and friction scaled by `friction`.
 pub fn routes(com_x: f64, friction: f64) -> Vec<DrivingLog> {
+    routes_of(&Vehicle::default(), com_x, friction)
+}
+
+/// [`routes`] driven by `plant`.
+#[allow(clippy::approx_constant)] // the pairs file's poses, verbatim
+pub fn routes_of(plant: &Vehicle, com_x: f64, friction: f64) -> Vec<DrivingLog> {
     let pose = Pose2::new;
     [
         (pose(2.0, 3.0, 1.5708), pose(20.0, 16.0, 0.0)),
@@ -58,7 +70,7 @@ pub fn routes(com_x: f64, friction: f64) -> Vec<DrivingLog> {
     ]
     .iter()
     .enumerate()
-    .map(|(i, (a, b))| drive(&format!("route {i}"), *a, *b, com_x, friction))
+    .map(|(i, &pair)| drive(&format!("route {i}"), pair, plant, com_x, friction))
     .collect()
 }
 

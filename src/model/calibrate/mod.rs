@@ -14,8 +14,9 @@
 //!    keeps the base profile's value and the fit is redone without it (`c1` and `c2` count
 //!    as determined only with `c3`, since the speed fit measures their products with it).
 //!
-//! Beside the constants, the physics is fitted too: the friction coefficient and the load
-//! centre with which the MWD model with uneven axle loads reproduces the twists
+//! Beside the constants, the physics is fitted too: the friction coefficient, the load centre
+//! and the track contact length with which the MWD model with uneven axle loads reproduces
+//! the twists
 //! (`physics.rs`).
 //!
 //! The result reproduces the logs by dead reckoning (reported per log beside the base
@@ -198,8 +199,8 @@ pub struct Calibration {
     pub residuals: TwistResiduals,
     /// Dead-reckoning replays, one per log.
     pub replays: Vec<Replay>,
-    /// The friction and load centre with which the profile's MWD physics (with uneven axle
-    /// loads) reproduces the logs; `None` when the physics does not solve for them. The
+    /// The friction, load centre and track contact length with which the profile's MWD
+    /// physics (with uneven axle loads) reproduces the logs; `None` when the physics does not solve for them. The
     /// profile's physics is kept as it was: it has no load-centre field.
     pub physics: Option<PhysicsFit>,
     /// The options used.

@@ -1,7 +1,7 @@
-//! What the physics explains: the load centre and the friction coefficient with which the
-//! loaded MWD model ([`LoadedMwd`]) reproduces the logs' twists.
+//! What the physics explains: the load centre, the friction coefficient and the track contact
+//! length with which the loaded MWD model ([`LoadedMwd`]) reproduces the logs' twists.
 //!
-//! Levenberg-Marquardt on `(ln mu, c_x, c_y)` over at most [`MAX_SAMPLES`] observations spread
+//! Levenberg-Marquardt on `(ln mu, c_x, c_y, b)` over at most [`MAX_SAMPLES`] observations spread
 //! evenly through the logs, with Huber weights recomputed each round and a forward-difference
 //! Jacobian (four physics solves per sample and round). Yaw-rate residuals are scaled by half
 //! the gauge, so all three components are speeds at the tracks (m/s).
@@ -10,7 +10,7 @@ use super::{Estimate, Observation, TwistResiduals};
 use crate::model::loaded::LoadedMwd;
 use crate::model::motion::BodyMotion;
 use crate::model::vehicle::Vehicle;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 use serde::Serialize;
 
 /// The most observations the physics fit uses: it solves the physics for each, every round.
@@ -19,9 +19,10 @@ pub const MAX_SAMPLES: usize = 400;
 /// Rounds at most.
 const MAX_ROUNDS: usize = 30;
 
-/// Standard-error tolerances: friction (relative), load-centre offsets (m).
+/// Standard-error tolerances: friction (relative), load-centre offsets and contact length (m).
 const FRICTION_TOLERANCE: f64 = 0.1;
 const COM_TOLERANCE: f64 = 0.01;
+const CONTACT_TOLERANCE: f64 = 0.01;
 
 /// The physics fit's answer.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -32,17 +33,20 @@ pub struct PhysicsFit {
     pub com_x: Estimate,
     /// Centre of mass left of the geometric centre, body y (m).
     pub com_y: Estimate,
+    /// Track contact length `b`: first to last axle (m).
+    pub contact_length: Estimate,
     /// The loaded physics' twist residuals with these values over the samples it used.
     pub residuals: TwistResiduals,
     /// The samples it used.
     pub samples: usize,
 }
 
-/// The model's twist residuals `(v_x, v_y, w_z d/2)` (m/s) for `theta = (ln mu, c_x, c_y)`;
-/// `None` where the physics does not solve.
-fn residuals(base: &Vehicle, theta: &Vector3<f64>, obs: &[&Observation]) -> Vec<Option<[f64; 3]>> {
+/// The model's twist residuals `(v_x, v_y, w_z d/2)` (m/s) for
+/// `theta = (ln mu, c_x, c_y, b)`; `None` where the physics does not solve.
+fn residuals(base: &Vehicle, theta: &Vector4<f64>, obs: &[&Observation]) -> Vec<Option<[f64; 3]>> {
     let vehicle = Vehicle {
         friction: theta[0].exp(),
+        contact_length: theta[3],
         ..base.clone()
     };
     let physics = LoadedMwd::new(&vehicle, theta[1], theta[2]);
@@ -96,7 +100,7 @@ fn cost(r: &[Option<[f64; 3]>], w: &[f64]) -> f64 {
         .sum()
 }
 
-/// Fits the friction and the load centre of `base` to `obs`; `None` when the physics does
+/// Fits the friction, the load centre and the contact length of `base` to `obs`; `None` when the physics does
 /// not solve for most samples or the fit does not settle.
 pub(super) fn explain(base: &Vehicle, obs: &[Observation], correlation: f64) -> Option<PhysicsFit> {
     let stride = obs.len().div_ceil(MAX_SAMPLES).max(1);
@@ -108,24 +112,25 @@ pub(super) fn explain(base: &Vehicle, obs: &[Observation], correlation: f64) -> 
         (0.01f64.ln(), 10f64.ln()),
         (-0.5 * base.contact_length, 0.5 * base.contact_length),
         (-0.5 * base.gauge, 0.5 * base.gauge),
+        (0.1 * base.contact_length, base.footprint_length),
     ];
-    let clamp = |t: Vector3<f64>| Vector3::from_fn(|i, _| t[i].clamp(limits[i].0, limits[i].1));
-    let mut theta = Vector3::new(base.friction.ln(), 0.0, 0.0);
+    let clamp = |t: Vector4<f64>| Vector4::from_fn(|i, _| t[i].clamp(limits[i].0, limits[i].1));
+    let mut theta = Vector4::new(base.friction.ln(), 0.0, 0.0, base.contact_length);
     let mut r = residuals(base, &theta, &used);
     let mut w = weights(&r);
     let mut lambda = 1e-3;
-    let steps = [1e-4, 1e-4, 1e-4];
-    let mut normal = Matrix3::zeros();
+    let steps = [1e-4; 4];
+    let mut normal = Matrix4::zeros();
     for _ in 0..MAX_ROUNDS {
         // Forward-difference Jacobian, rows per sample and component.
-        let columns: Vec<Vec<Option<[f64; 3]>>> = (0..3)
+        let columns: Vec<Vec<Option<[f64; 3]>>> = (0..4)
             .map(|k| {
                 let mut t = theta;
                 t[k] += steps[k];
                 residuals(base, &t, &used)
             })
             .collect();
-        let mut j = DMatrix::zeros(3 * n, 3);
+        let mut j = DMatrix::zeros(3 * n, 4);
         let mut rv = DVector::zeros(3 * n);
         let mut wv = DVector::zeros(3 * n);
         for i in 0..n {
@@ -139,15 +144,15 @@ pub(super) fn explain(base: &Vehicle, obs: &[Observation], correlation: f64) -> 
                 }
             }
         }
-        let jw = DMatrix::from_fn(3 * n, 3, |i, k| j[(i, k)] * wv[i]);
+        let jw = DMatrix::from_fn(3 * n, 4, |i, k| j[(i, k)] * wv[i]);
         let jtj = jw.transpose() * &j;
-        normal = Matrix3::from_fn(|a, b| jtj[(a, b)]);
+        normal = Matrix4::from_fn(|a, b| jtj[(a, b)]);
         let gradient = j.transpose() * rv.component_mul(&wv);
-        let g = Vector3::new(gradient[0], gradient[1], gradient[2]);
+        let g = Vector4::from_fn(|i, _| gradient[i]);
         let before = cost(&r, &w);
         let mut improved = false;
         for _ in 0..10 {
-            let damped = normal + Matrix3::from_diagonal(&normal.diagonal()) * lambda;
+            let damped = normal + Matrix4::from_diagonal(&normal.diagonal()) * lambda;
             let Some(step) = damped.lu().solve(&(-g)) else {
                 lambda *= 10.0;
                 continue;
@@ -174,7 +179,7 @@ pub(super) fn explain(base: &Vehicle, obs: &[Observation], correlation: f64) -> 
         return None;
     }
     let weight_sum: f64 = w.iter().sum::<f64>() * 3.0;
-    let sigma2 = cost(&r, &w) / (weight_sum - 3.0).max(1.0);
+    let sigma2 = cost(&r, &w) / (weight_sum - 4.0).max(1.0);
     let covariance = normal.try_inverse()?;
     let se = |k: usize| {
         (sigma2 * covariance[(k, k)] * correlation.max(1.0))
@@ -209,6 +214,14 @@ pub(super) fn explain(base: &Vehicle, obs: &[Observation], correlation: f64) -> 
         ),
         com_x: estimate("com_x", "m", theta[1], 0.0, se(1), COM_TOLERANCE),
         com_y: estimate("com_y", "m", theta[2], 0.0, se(2), COM_TOLERANCE),
+        contact_length: estimate(
+            "contact_length",
+            "m",
+            theta[3],
+            base.contact_length,
+            se(3),
+            CONTACT_TOLERANCE,
+        ),
         residuals: TwistResiduals {
             forward_speed: rms(0),
             lateral_speed: rms(1),
