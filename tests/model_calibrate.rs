@@ -494,3 +494,36 @@ fn shorter_tracks_are_measured_as_such() {
     assert!(truth.c3 > base_constants().c3 + 0.05);
     assert_close_to(&cal, (truth, icr), false);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Whatever a log holds (wild coordinates, sprocket speeds far beyond any limit, uneven
+    /// rates, jumps), calibration answers with a profile that validates or a typed error,
+    /// never a panic.
+    #[test]
+    fn any_log_gives_a_valid_profile_or_an_error(
+        seed in 0u64..u64::MAX,
+        rows in 0usize..3000,
+        scale in proptest::sample::select(vec![1e-3, 1.0, 1e3, 1e150, 1e300]),
+    ) {
+        let mut rng = SplitMix64::new(seed);
+        let mut t = 0.0;
+        let mut log = DrivingLog::new("fuzz");
+        for _ in 0..rows {
+            t += rng.uniform(1e-4, 0.2);
+            let sample = LogSample {
+                t,
+                x: scale * rng.uniform(-1.0, 1.0),
+                y: scale * rng.uniform(-1.0, 1.0),
+                yaw: rng.uniform(-10.0, 10.0),
+                left: rng.uniform(-1.0, 1.0) * scale.min(1e6),
+                right: rng.uniform(-1.0, 1.0) * scale.min(1e6),
+            };
+            log.push(sample).unwrap();
+        }
+        let v = Vehicle::default();
+        if let Ok(cal) = calibrate(&v, &[log], &CalibrationOptions::default()) {
+            proptest::prop_assert!(cal.vehicle.validate().is_ok());
+        }
+    }
+}

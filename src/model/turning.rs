@@ -33,18 +33,17 @@ impl TurningModel {
     /// (about a millisecond), `Physics` solves a table (tens of milliseconds) of the profile's
     /// physics, which measured constants do not change.
     pub fn build(kind: ModelKind, vehicle: &Vehicle) -> Result<Self, ModelError> {
-        Ok(match kind {
-            ModelKind::Ideal => TurningModel::Ideal(IdealModel::new(vehicle)),
-            ModelKind::Fitted if vehicle.turning.is_some() => {
-                let measured = vehicle.turning.as_ref().expect("checked");
+        Ok(match (kind, &vehicle.turning) {
+            (ModelKind::Ideal, _) => TurningModel::Ideal(IdealModel::new(vehicle)),
+            (ModelKind::Fitted, Some(measured)) => {
                 TurningModel::Fitted(FittedModel::measured(vehicle, measured))
             }
-            ModelKind::Fitted => {
+            (ModelKind::Fitted, None) => {
                 let grid = FitGrid::default();
                 let report = fit(vehicle, &grid)?;
                 TurningModel::Fitted(FittedModel::new(vehicle, report.coefficients, &grid))
             }
-            ModelKind::Physics => TurningModel::Physics(Box::new(PhysicsTable::new(vehicle)?)),
+            (ModelKind::Physics, _) => TurningModel::Physics(Box::new(PhysicsTable::new(vehicle)?)),
         })
     }
 
