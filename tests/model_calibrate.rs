@@ -527,3 +527,50 @@ proptest::proptest! {
         }
     }
 }
+
+/// The facts the tolerances above and docs/model.md rest on. A 0.1 m forward load raises
+/// `c3` from 0.617 to about 0.70 and lowers `c1` from 1.62 to about 1.43; friction x0.7
+/// raises `c4` from 2.8e-4 to about 4.0e-4. On the loaded plant with both, the local yaw gain
+/// `w_z / w_zdd` varies by about 3.6 % and the ICR offset grows from 0.13 m at walking speed
+/// to 0.18 m in the fastest tight turns, so no single constant fits it exactly.
+#[test]
+fn a_load_shift_changes_the_constants_and_makes_them_speed_dependent() {
+    let v = Vehicle::default();
+    let (nominal, _) = oracle(&v, 0.0, 1.0);
+    let (loaded, icr) = oracle(&v, 0.1, 1.0);
+    let (slippery, _) = oracle(&v, 0.0, 0.7);
+    assert!((nominal.c3 - 0.617).abs() < 0.003 && (nominal.c1 - 1.62).abs() < 0.01);
+    assert!((loaded.c3 - 0.70).abs() < 0.01 && (loaded.c1 - 1.43).abs() < 0.015);
+    assert!((icr - 0.126).abs() < 0.002, "{icr}");
+    assert!((nominal.c4 - 2.8e-4).abs() < 0.05e-4 && (slippery.c4 - 4.0e-4).abs() < 0.1e-4);
+
+    let plant = Vehicle {
+        friction: 0.7 * v.friction,
+        ..v.clone()
+    };
+    let physics = LoadedMwd::new(&plant, 0.1, 0.0);
+    let (mut gains, mut offsets) = (Vec::new(), Vec::new());
+    for fast in [5.0, 10.0, 20.0] {
+        for ratio in [0.05, 0.2, 0.4, 0.6, 0.8, 0.95] {
+            let s = SprocketSpeeds::new(ratio * fast, fast);
+            let m = physics.solve(s, None).unwrap();
+            let (_, vy) = physics.centre_velocity(m);
+            let ideal = v.sprocket_radius * (s.right - s.left) / v.gauge;
+            gains.push(m.yaw_rate / ideal);
+            offsets.push((fast, ratio, -vy / m.yaw_rate));
+        }
+    }
+    let (lo, hi) = gains.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &g| {
+        (lo.min(g), hi.max(g))
+    });
+    let spread = hi / lo - 1.0;
+    assert!((0.03..0.045).contains(&spread), "yaw gain spread {spread}");
+    for (fast, ratio, x0) in offsets {
+        if fast == 5.0 {
+            assert!((0.12..0.135).contains(&x0), "{fast} {ratio}: {x0}");
+        }
+        if fast == 20.0 && ratio == 0.05 {
+            assert!((0.17..0.19).contains(&x0), "{x0}");
+        }
+    }
+}

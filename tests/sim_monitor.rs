@@ -165,49 +165,21 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
     // of the trajectory's own duration.
     assert!(report.simulated_s < 10.0, "{report:?}");
     // Settings that cannot work are refused by name.
+    let with = |edit: fn(&mut MonitorConfig)| {
+        let mut config = MonitorConfig::default();
+        edit(&mut config);
+        config
+    };
     for (bad, field) in [
+        (with(|c| c.slow_share = 0.9), "slow_share"),
+        (with(|c| c.min_scale = 0.0), "min_scale"),
+        (with(|c| c.stop_decel = f64::NAN), "stop_decel"),
+        (with(|c| c.min_room = 2.0), "min_room"),
         (
-            MonitorConfig {
-                slow_share: 0.9,
-                ..MonitorConfig::default()
-            },
-            "slow_share",
-        ),
-        (
-            MonitorConfig {
-                min_scale: 0.0,
-                ..MonitorConfig::default()
-            },
-            "min_scale",
-        ),
-        (
-            MonitorConfig {
-                stop_decel: f64::NAN,
-                ..MonitorConfig::default()
-            },
-            "stop_decel",
-        ),
-        (
-            MonitorConfig {
-                min_room: 2.0,
-                ..MonitorConfig::default()
-            },
-            "min_room",
-        ),
-        (
-            MonitorConfig {
-                rejoin_displacement: f64::NAN,
-                ..MonitorConfig::default()
-            },
+            with(|c| c.rejoin_displacement = f64::NAN),
             "rejoin_displacement",
         ),
-        (
-            MonitorConfig {
-                rejoin_displacement: 0.0,
-                ..MonitorConfig::default()
-            },
-            "rejoin_displacement",
-        ),
+        (with(|c| c.rejoin_displacement = 0.0), "rejoin_displacement"),
     ] {
         match bad.validate() {
             Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),

@@ -8,7 +8,7 @@
 //! the sign of `R_ydd` and `alpha` the sign of `w_z`.
 
 use super::ddv;
-use super::fit::{FitCoefficients, FitGrid};
+use super::fit::{fit, FitCoefficients, FitGrid};
 use super::kind::{check_limit, ModelError, ModelKind};
 use super::measured::MeasuredTurning;
 use super::motion::{BodyMotion, SprocketSpeeds};
@@ -44,6 +44,18 @@ impl FittedModel {
             min_speed_ratio: grid.min_ratio(),
             icr_offset: 0.0,
         }
+    }
+
+    /// The profile's fitted model: its measured `[turning]` constants when it has them, else
+    /// `c1..c4` fitted to its MWD physics over the paper's grid (about a millisecond).
+    pub fn for_vehicle(vehicle: &Vehicle) -> Result<Self, ModelError> {
+        Ok(match &vehicle.turning {
+            Some(measured) => Self::measured(vehicle, measured),
+            None => {
+                let grid = FitGrid::default();
+                Self::new(vehicle, fit(vehicle, &grid)?.coefficients, &grid)
+            }
+        })
     }
 
     /// The model with constants measured on the robot, valid over the default grid's ratios.

@@ -47,22 +47,17 @@ impl LoadedMwd {
     /// A solver for `vehicle` with its centre of mass at body `(com_x, com_y)` (m) from the
     /// geometric centre. Loads are clamped at zero (an offset that large tips the vehicle).
     pub fn new(vehicle: &Vehicle, com_x: f64, com_y: f64) -> Self {
-        let k = vehicle.axles.max(1) as usize;
-        let b = vehicle.contact_length;
-        let xs: Vec<f64> = if k == 1 {
-            vec![0.0]
-        } else {
-            (0..k)
-                .map(|i| -0.5 * b + b * i as f64 / (k - 1) as f64)
-                .collect()
-        };
+        let uniform = MwdSolver::new(vehicle);
+        // The same axles as the uniform-load solver's.
+        let xs = uniform.wheel_positions();
+        let k = xs.len();
         let half = 0.5 * vehicle.gauge;
         let sum_x2: f64 = 2.0 * xs.iter().map(|x| x * x).sum::<f64>();
         let sum_y2 = 2.0 * k as f64 * half * half;
         let w = vehicle.weight;
         let mut wheels = Vec::with_capacity(2 * k);
         for (left, y) in [(true, half), (false, -half)] {
-            for &x in &xs {
+            for &x in xs {
                 let mut n = w / (2 * k) as f64 + w * com_y * y / sum_y2;
                 if sum_x2 > 0.0 {
                     n += w * com_x * x / sum_x2;
@@ -82,7 +77,7 @@ impl LoadedMwd {
             radius: vehicle.sprocket_radius,
             force_scale: vehicle.friction * vehicle.weight,
             com: (com_x, com_y),
-            uniform: MwdSolver::new(vehicle),
+            uniform,
         }
     }
 

@@ -1,7 +1,7 @@
 //! Turning constants measured on a robot rather than fitted to its MWD physics: the
 //! optional `[turning]` table of a vehicle profile, written by `trackplan model calibrate`.
 
-use super::vehicle::VehicleError;
+use super::vehicle::{invalid, range, FieldRange, VehicleError};
 use serde::{Deserialize, Serialize};
 
 /// The fitted model's constants as measured on the robot, plus the longitudinal offset of
@@ -25,53 +25,36 @@ pub struct MeasuredTurning {
     pub icr_offset: f64,
 }
 
-/// One checked field: TOML key under `[turning]`, bounds (inclusive), rule in words.
-struct Bound {
-    field: &'static str,
-    min: f64,
-    max: f64,
-    allowed: &'static str,
-    value: fn(&MeasuredTurning) -> f64,
-}
-
 /// Generous physical bounds: a robot outside them is not the skid-steer the model describes,
 /// and inside them every derived radius and speed stays finite.
-const BOUNDS: [Bound; 5] = [
-    Bound {
-        field: "turning.c1",
-        min: 0.2,
-        max: 20.0,
-        allowed: "must be within [0.2, 20]",
-        value: |t| t.c1,
-    },
-    Bound {
-        field: "turning.c2",
-        min: -100.0,
-        max: 100.0,
-        allowed: "must be within [-100, 100] m",
-        value: |t| t.c2,
-    },
-    Bound {
-        field: "turning.c3",
-        min: 0.2,
-        max: 1.5,
-        allowed: "must be within [0.2, 1.5]",
-        value: |t| t.c3,
-    },
-    Bound {
-        field: "turning.c4",
-        min: -0.1,
-        max: 0.1,
-        allowed: "must be within [-0.1, 0.1] rad per (rad/s)²",
-        value: |t| t.c4,
-    },
-    Bound {
-        field: "turning.icr_offset",
-        min: -100.0,
-        max: 100.0,
-        allowed: "must be within [-100, 100] m",
-        value: |t| t.icr_offset,
-    },
+const BOUNDS: [FieldRange<MeasuredTurning>; 5] = [
+    range("turning.c1", 0.2, 20.0, "must be within [0.2, 20]", |t| {
+        t.c1
+    }),
+    range(
+        "turning.c2",
+        -100.0,
+        100.0,
+        "must be within [-100, 100] m",
+        |t| t.c2,
+    ),
+    range("turning.c3", 0.2, 1.5, "must be within [0.2, 1.5]", |t| {
+        t.c3
+    }),
+    range(
+        "turning.c4",
+        -0.1,
+        0.1,
+        "must be within [-0.1, 0.1] rad per (rad/s)²",
+        |t| t.c4,
+    ),
+    range(
+        "turning.icr_offset",
+        -100.0,
+        100.0,
+        "must be within [-100, 100] m",
+        |t| t.icr_offset,
+    ),
 ];
 
 impl MeasuredTurning {
@@ -80,14 +63,8 @@ impl MeasuredTurning {
     /// tightest arc (`w_l / w_r = 1/20`) must keep a positive radius, and the ICR must lie
     /// within the track contact.
     pub fn validate(&self, gauge: f64, contact_length: f64) -> Result<(), VehicleError> {
-        for b in &BOUNDS {
-            let value = (b.value)(self);
-            if !value.is_finite() {
-                return Err(invalid(b.field, value, "must be a finite number"));
-            }
-            if !(b.min..=b.max).contains(&value) {
-                return Err(invalid(b.field, value, b.allowed));
-            }
+        for bound in &BOUNDS {
+            bound.check(self)?;
         }
         // Straight ahead the tracks barely slip, so the speed is close to r w.
         let straight = self.c1 * self.c3;
@@ -115,13 +92,5 @@ impl MeasuredTurning {
             ));
         }
         Ok(())
-    }
-}
-
-fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
-    VehicleError::Invalid {
-        field,
-        value: format!("{value:?}"),
-        reason,
     }
 }

@@ -7,7 +7,6 @@
 //! `kappa = w_z / v_x = 1 / R_y` (1/m, left positive), so a reverse arc with the same
 //! `kappa` traces the same circle backwards.
 
-use super::fit::{fit, FitGrid};
 use super::fitted::FittedModel;
 use super::ideal::IdealModel;
 pub(crate) use super::kind::check_finite;
@@ -33,17 +32,10 @@ impl TurningModel {
     /// (about a millisecond), `Physics` solves a table (tens of milliseconds) of the profile's
     /// physics, which measured constants do not change.
     pub fn build(kind: ModelKind, vehicle: &Vehicle) -> Result<Self, ModelError> {
-        Ok(match (kind, &vehicle.turning) {
-            (ModelKind::Ideal, _) => TurningModel::Ideal(IdealModel::new(vehicle)),
-            (ModelKind::Fitted, Some(measured)) => {
-                TurningModel::Fitted(FittedModel::measured(vehicle, measured))
-            }
-            (ModelKind::Fitted, None) => {
-                let grid = FitGrid::default();
-                let report = fit(vehicle, &grid)?;
-                TurningModel::Fitted(FittedModel::new(vehicle, report.coefficients, &grid))
-            }
-            (ModelKind::Physics, _) => TurningModel::Physics(Box::new(PhysicsTable::new(vehicle)?)),
+        Ok(match kind {
+            ModelKind::Ideal => TurningModel::Ideal(IdealModel::new(vehicle)),
+            ModelKind::Fitted => TurningModel::Fitted(FittedModel::for_vehicle(vehicle)?),
+            ModelKind::Physics => TurningModel::Physics(Box::new(PhysicsTable::new(vehicle)?)),
         })
     }
 

@@ -17,9 +17,10 @@ pub(crate) const MAX_AXLES: u32 = 4096;
 /// The longest vehicle name (characters).
 pub const MAX_NAME_CHARS: usize = 128;
 
-/// The range one numeric vehicle field may take (inclusive, SI units).
+/// The range one numeric field of a profile (or of its `[turning]` table, `T`) may take
+/// (inclusive, SI units).
 #[derive(Debug, Clone, Copy)]
-pub struct FieldRange {
+pub struct FieldRange<T = Vehicle> {
     /// The TOML key (and gRPC `VehicleProfile` field).
     pub field: &'static str,
     /// Smallest value accepted.
@@ -28,13 +29,25 @@ pub struct FieldRange {
     pub max: f64,
     /// The rule in words, with its unit.
     pub allowed: &'static str,
-    value: fn(&Vehicle) -> f64,
+    value: fn(&T) -> f64,
 }
 
-impl FieldRange {
-    /// This field's value in `vehicle`.
-    pub fn value(&self, vehicle: &Vehicle) -> f64 {
-        (self.value)(vehicle)
+impl<T> FieldRange<T> {
+    /// This field's value in `item`.
+    pub fn value(&self, item: &T) -> f64 {
+        (self.value)(item)
+    }
+
+    /// Checks this field of `item`: finite and within the range, else an error naming it.
+    pub fn check(&self, item: &T) -> Result<(), VehicleError> {
+        let value = self.value(item);
+        if !value.is_finite() {
+            return Err(invalid(self.field, value, "must be a finite number"));
+        }
+        if !(self.min..=self.max).contains(&value) {
+            return Err(invalid(self.field, value, self.allowed));
+        }
+        Ok(())
     }
 }
 
@@ -96,13 +109,13 @@ pub const FIELD_RANGES: [FieldRange; 9] = [
     ),
 ];
 
-const fn range(
+pub(crate) const fn range<T>(
     field: &'static str,
     min: f64,
     max: f64,
     allowed: &'static str,
-    value: fn(&Vehicle) -> f64,
-) -> FieldRange {
+    value: fn(&T) -> f64,
+) -> FieldRange<T> {
     FieldRange {
         field,
         min,
@@ -350,13 +363,7 @@ impl Vehicle {
             });
         }
         for range in &FIELD_RANGES {
-            let value = range.value(self);
-            if !value.is_finite() {
-                return Err(invalid(range.field, value, "must be a finite number"));
-            }
-            if !(range.min..=range.max).contains(&value) {
-                return Err(invalid(range.field, value, range.allowed));
-            }
+            range.check(self)?;
         }
         if self.axles == 0 {
             return Err(VehicleError::Invalid {
@@ -418,7 +425,7 @@ impl Vehicle {
     }
 }
 
-fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
+pub(crate) fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
     VehicleError::Invalid {
         field,
         // Debug: the shortest round-trip form, and 1e308 rather than 309 digits.

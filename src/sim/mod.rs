@@ -101,16 +101,18 @@ pub enum SimError {
     Model(#[from] ModelError),
 }
 
+/// The error for a setting `field` of `value` that breaks `reason`.
+pub(crate) fn bad(field: &'static str, value: f64, reason: &'static str) -> Result<(), SimError> {
+    Err(SimError::InvalidConfig {
+        field,
+        value,
+        reason,
+    })
+}
+
 impl SimConfig {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |field, value, reason| {
-            Err(SimError::InvalidConfig {
-                field,
-                value,
-                reason,
-            })
-        };
         if !(self.dt > 0.0 && self.dt <= 0.01) {
             return bad("dt", self.dt, "must be in (0, 0.01] s (at least 100 Hz)");
         }
@@ -228,11 +230,7 @@ pub fn simulate_open_loop(
     config.validate()?;
     let dt = config.dt;
     if !(period.is_finite() && period >= dt) {
-        return Err(SimError::InvalidConfig {
-            field: "period",
-            value: period,
-            reason: "must be at least dt (s)",
-        });
+        bad("period", period, "must be at least dt (s)")?;
     }
     let p = &config.perturbations;
     let start = p.start_pose(trajectory.reference(0.0).pose);

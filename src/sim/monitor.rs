@@ -30,7 +30,7 @@
 //! pivot at the sprocket limit.
 
 use super::metrics::Recorder;
-use super::{build_plant, measure, Noise, SimConfig, SimError, SimReport};
+use super::{bad, build_plant, measure, Noise, SimConfig, SimError, SimReport};
 use crate::control::Controller;
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
@@ -85,13 +85,6 @@ impl Default for MonitorConfig {
 impl MonitorConfig {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |field, value, reason| {
-            Err(SimError::InvalidConfig {
-                field,
-                value,
-                reason,
-            })
-        };
         if !(self.slow_share > 0.0 && self.slow_share < self.stop_share) {
             return bad("slow_share", self.slow_share, "must be in (0, stop_share)");
         }

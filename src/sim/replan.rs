@@ -13,7 +13,7 @@
 //! needs nothing of `plan`.
 
 use super::metrics::Recorder;
-use super::{build_plant, measure, Noise, SimConfig, SimError, SimReport};
+use super::{bad, build_plant, measure, Noise, SimConfig, SimError, SimReport};
 use crate::control::Controller;
 use crate::geometry::{Point2, Pose2};
 use crate::map::CollisionChecker;
@@ -146,13 +146,6 @@ fn blocked(
 impl ReplanConfig {
     /// Checks every field, naming the first bad one.
     fn validate(&self) -> Result<(), SimError> {
-        let bad = |field, value: f64, reason| {
-            Err(SimError::InvalidConfig {
-                field,
-                value,
-                reason,
-            })
-        };
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 1000.0) {
             return bad("replan_hz", self.rate_hz, "must be in (0, 1000] Hz");
         }

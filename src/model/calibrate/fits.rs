@@ -9,12 +9,19 @@ use crate::model::fitted::FittedModel;
 use crate::model::motion::{BodyMotion, SprocketSpeeds};
 use nalgebra::{DMatrix, DVector};
 
-/// What the fits found: each constant's value and standard error (`None`: not excited).
+/// One constant as a fit found it.
+#[derive(Debug, Clone, Copy)]
+struct Constant {
+    value: f64,
+    /// `None`: not excited.
+    std_error: Option<f64>,
+    identified: bool,
+}
+
+/// What the fits found: c1, c2, c3, c4, icr_offset.
 #[derive(Debug, Clone)]
 pub(super) struct Fits {
-    value: [f64; 5],
-    std_error: [Option<f64>; 5],
-    identified: [bool; 5],
+    constants: [Constant; 5],
     /// The pivots' own yaw gain, when there are pivots.
     pub pivot_gain: Option<f64>,
     /// The most rows one fit down-weighted.
@@ -27,6 +34,16 @@ struct Group {
     std_error: Vec<Option<f64>>,
     identified: Vec<bool>,
     downweighted: usize,
+}
+
+impl Group {
+    fn constant(&self, column: usize) -> Constant {
+        Constant {
+            value: self.value[column],
+            std_error: self.std_error[column],
+            identified: self.identified[column],
+        }
+    }
 }
 
 /// Fits `y = sum_j theta_j x_j` robustly; `base` holds each column's value when the logs
@@ -170,24 +187,19 @@ impl Fits {
             })
             .flatten();
 
-        let se_ratio = |se: Option<f64>| se.map(|s| s / c3);
         // The speed fit measures c3 c1 and c3 c2: without c3 neither factor is known.
-        let with_c3 = |identified: bool| identified && yaw.identified[0];
+        let over_c3 = |c: Constant| Constant {
+            value: c.value / c3,
+            std_error: c.std_error.map(|s| s / c3),
+            identified: c.identified && yaw.identified[0],
+        };
         Fits {
-            value: [c1, c2, c3, lateral.value[1], lateral.value[0]],
-            std_error: [
-                se_ratio(forward.std_error[0]),
-                se_ratio(forward.std_error[1]),
-                yaw.std_error[0],
-                lateral.std_error[1],
-                lateral.std_error[0],
-            ],
-            identified: [
-                with_c3(forward.identified[0]),
-                with_c3(forward.identified[1]),
-                yaw.identified[0],
-                lateral.identified[1],
-                lateral.identified[0],
+            constants: [
+                over_c3(forward.constant(0)),
+                over_c3(forward.constant(1)),
+                yaw.constant(0),
+                lateral.constant(1),
+                lateral.constant(0),
             ],
             pivot_gain,
             downweighted: yaw
@@ -202,18 +214,21 @@ impl Fits {
         let c = base.coefficients;
         let base_values = [c.c1, c.c2, c.c3, c.c4, base.icr_offset];
         (0..5)
-            .map(|j| Estimate {
-                name: NAMES[j],
-                unit: UNITS[j],
-                value: if self.identified[j] {
-                    self.value[j]
-                } else {
-                    base_values[j]
-                },
-                base: base_values[j],
-                std_error: self.std_error[j],
-                tolerance: TOLERANCE[j],
-                identified: self.identified[j],
+            .map(|j| {
+                let c = self.constants[j];
+                Estimate {
+                    name: NAMES[j],
+                    unit: UNITS[j],
+                    value: if c.identified {
+                        c.value
+                    } else {
+                        base_values[j]
+                    },
+                    base: base_values[j],
+                    std_error: c.std_error,
+                    tolerance: TOLERANCE[j],
+                    identified: c.identified,
+                }
             })
             .collect()
     }

@@ -91,9 +91,9 @@ pub enum LogError {
     },
 }
 
-/// Reads logs row by row, in pieces if need be (a gRPC stream sends its CSV in chunks).
+/// Reads a CSV log line by line.
 #[derive(Debug)]
-pub struct LogReader {
+struct LogReader {
     log: DrivingLog,
     columns: Option<[usize; 6]>,
     width: usize,
@@ -103,7 +103,7 @@ pub struct LogReader {
 
 impl LogReader {
     /// A reader for the log called `name`, allowed `budget` rows (at most [`MAX_LOG_ROWS`]).
-    pub fn new(name: &str, budget: usize) -> Self {
+    fn new(name: &str, budget: usize) -> Self {
         Self {
             log: DrivingLog {
                 name: name.to_string(),
@@ -117,7 +117,7 @@ impl LogReader {
     }
 
     /// Takes one line of the CSV text (without its line break).
-    pub fn line(&mut self, text: &str) -> Result<(), LogError> {
+    fn line(&mut self, text: &str) -> Result<(), LogError> {
         self.line += 1;
         let text = text.trim_end_matches('\r').trim();
         if text.is_empty() || text.starts_with('#') {
@@ -186,13 +186,8 @@ impl LogReader {
         }
     }
 
-    /// The rows read so far.
-    pub fn rows(&self) -> usize {
-        self.log.samples.len()
-    }
-
     /// The log read; an error if not even the header came.
-    pub fn finish(self) -> Result<DrivingLog, LogError> {
+    fn finish(self) -> Result<DrivingLog, LogError> {
         if self.columns.is_none() {
             return Err(LogError::MissingColumn {
                 log: self.log.name,

@@ -29,11 +29,8 @@ mod observe;
 mod physics;
 mod robust;
 
-pub use log::{
-    DrivingLog, LogError, LogReader, LogSample, LOG_COLUMNS, MAX_LINE_BYTES, MAX_LOG_ROWS,
-};
+pub use log::{DrivingLog, LogError, LogSample, LOG_COLUMNS, MAX_LINE_BYTES, MAX_LOG_ROWS};
 
-use super::fit::{fit, FitGrid};
 use super::fitted::FittedModel;
 use super::kind::ModelError;
 use super::measured::MeasuredTurning;
@@ -257,17 +254,6 @@ struct Observation {
     duration: f64,
 }
 
-/// The base model: the profile's measured constants, else the fit to its physics.
-fn base_model(vehicle: &Vehicle) -> Result<FittedModel, ModelError> {
-    Ok(match &vehicle.turning {
-        Some(t) => FittedModel::measured(vehicle, t),
-        None => {
-            let grid = FitGrid::default();
-            FittedModel::new(vehicle, fit(vehicle, &grid)?.coefficients, &grid)
-        }
-    })
-}
-
 /// Calibrates `base` (its geometry, limits and physics are kept) from `logs`.
 pub fn calibrate(
     base: &Vehicle,
@@ -282,7 +268,7 @@ pub fn calibrate(
     if rows > MAX_LOG_ROWS {
         return Err(LogError::TooManyRows.into());
     }
-    let model0 = base_model(base)?;
+    let model0 = FittedModel::for_vehicle(base)?;
     let mut observations = Vec::new();
     let mut per_window = Vec::new();
     for log in logs {
