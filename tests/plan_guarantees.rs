@@ -9,9 +9,9 @@ use support::plan::{
 };
 use support::{data, default_checker};
 use trackplan::geometry::Pose2;
-use trackplan::map::{MapHandle, PointObstacles};
+use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
-use trackplan::plan::{PlanError, PlanMode, PlanRequest, SegmentKind};
+use trackplan::plan::{PlanError, PlanMode, PlanRequest, Planner, PlannerConfig, SegmentKind};
 
 #[test]
 fn a_straight_goal_ahead_in_free_space_is_exactly_one_line() {
@@ -244,6 +244,63 @@ fn a_dead_end_corridor_needs_the_tracked_mode() {
         planner().plan(&map, None, &forward),
         Err(PlanError::NoValidPath { .. })
     ));
+}
+
+#[test]
+fn an_offset_footprint_turns_about_the_body_origin() {
+    // A 1.3 m wide dead-end corridor and a 1.0 m x 0.6 m footprint: centred, its pivot
+    // circle (radius 0.583 m) fits; 0.15 m ahead of the origin (0.716 m) it does not, so the
+    // offset robot must turn back some other way.
+    let mut g = open_map(12.0, 6.0);
+    block(&mut g, 0.0, 0.0, 12.0, 2.35);
+    block(&mut g, 0.0, 3.65, 12.0, 6.0);
+    block(&mut g, 0.0, 0.0, 0.5, 6.0);
+    let corridor = MapHandle::new(g);
+    let warehouse = shipped("warehouse");
+    let vehicle = |offset: f64| Vehicle {
+        footprint_length: 1.0,
+        footprint_offset: offset,
+        ..Vehicle::default()
+    };
+    let centred = default_checker_for(&corridor, &vehicle(0.0));
+    // Free when the rectangle is moved 0.15 m ahead along the heading (checked with a
+    // centred footprint there: independent of the offset code).
+    let free_ahead = |checker: &CollisionChecker, p: Pose2| {
+        checker.pose_free(Pose2::new(
+            p.x + 0.15 * p.yaw.cos(),
+            p.y + 0.15 * p.yaw.sin(),
+            p.yaw,
+        ))
+    };
+    let plan = |offset: f64, map: &MapHandle, request: &PlanRequest| {
+        let v = vehicle(offset);
+        v.validate().unwrap();
+        Planner::new(&v, ModelKind::Fitted, PlannerConfig::default())
+            .unwrap()
+            .plan(map, None, request)
+            .unwrap()
+    };
+    let turn_back = PlanRequest::new(Pose2::new(8.0, 3.0, 0.0), Pose2::new(3.0, 3.0, PI));
+    let route = PlanRequest::new(Pose2::new(2.0, 3.0, PI / 2.0), Pose2::new(20.0, 16.0, 0.0));
+    // The centred robot's turn would hit the wall with the rectangle moved ahead.
+    let mut hits = 0;
+    for_each_dense_pose(&plan(0.0, &corridor, &turn_back), |p| {
+        hits += usize::from(!free_ahead(&centred, p))
+    });
+    assert!(hits > 0);
+    for (map, request) in [(&corridor, &turn_back), (&warehouse, &route)] {
+        let checker = default_checker_for(map, &vehicle(0.0));
+        let mut poses = 0;
+        for_each_dense_pose(&plan(0.15, map, request), |p| {
+            assert!(free_ahead(&checker, p), "collision at {p:?}");
+            poses += 1;
+        });
+        assert!(poses > 500, "{poses}");
+    }
+}
+
+fn default_checker_for(map: &MapHandle, vehicle: &Vehicle) -> CollisionChecker {
+    CollisionChecker::new(map.clone(), Footprint::from_vehicle(vehicle).unwrap())
 }
 
 #[test]

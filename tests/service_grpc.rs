@@ -806,6 +806,14 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
             },
             "profile.axles",
         ),
+        (
+            "light",
+            proto::VehicleProfile {
+                footprint_offset: 0.051,
+                ..profile.clone()
+            },
+            "profile.footprint_offset",
+        ),
     ] {
         let e = vehicles
             .put(proto::VehiclesPutRequest {

@@ -77,6 +77,20 @@ fn the_footprint_must_contain_the_tracks() {
         "footprint_length"
     );
     assert_eq!(field_of(&with("footprint_width", "0.4")), "footprint_width");
+    // 0.8 m of footprint around 0.7 m of track: the centre may move 5 cm either way.
+    for offset in ["0.05001", "-0.05001", "nan", "inf"] {
+        let text = format!("{DEFAULT_VEHICLE_TOML}\nfootprint_offset = {offset}\n");
+        assert_eq!(field_of(&text), "footprint_offset", "{offset}");
+    }
+    for offset in [0.05, -0.05, 0.0, 0.02] {
+        let text = format!("{DEFAULT_VEHICLE_TOML}\nfootprint_offset = {offset:?}\n");
+        let v = Vehicle::from_toml_str(&text).unwrap();
+        assert_eq!(v.footprint_offset, offset);
+        // It round-trips, and a centred footprint writes no key at all.
+        let written = v.to_toml_string();
+        assert_eq!(written.contains("footprint_offset"), offset != 0.0);
+        assert_eq!(Vehicle::from_toml_str(&written).unwrap(), v);
+    }
 }
 
 #[test]

@@ -12,9 +12,9 @@
 //! 1e-9 m band may be reported either way; there is no other conservatism. (The band is
 //! absolute: for maps whose coordinates run to millions of metres, float rounding exceeds it.)
 //!
-//! Most poses are settled in O(1) from the clearance field (the overlay's, near the points): free if the centre is farther
-//! than the circumscribed radius from every obstacle, in collision if an obstacle cell centre
-//! lies inside the inscribed circle. The rest get the exact check: for each cell row the
+//! Most poses are settled in O(1) from the clearance field (the overlay's, near the points):
+//! free if the rectangle's centre is farther than its circumscribed radius from every
+//! obstacle, in collision if an obstacle cell centre lies inside its inscribed circle. The rest get the exact check: for each cell row the
 //! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
 //! exactly and the row's blocked-cell bits (and the overlay's) answer whether any cell in it
 //! is blocked.
@@ -190,6 +190,8 @@ impl CollisionChecker {
             return false;
         }
         let margin = margin.max(0.0);
+        // The exact tests below are about the rectangle's own centre.
+        let pose = self.footprint.centre(pose);
         let p = pose.position();
         let field = self.map.clearance();
         let upper = match &self.overlay {
@@ -199,7 +201,7 @@ impl CollisionChecker {
         let Some(upper) = upper else {
             return false;
         };
-        let r_in = self.footprint.inscribed_radius();
+        let r_in = self.footprint.centred_inscribed_radius();
         if upper < r_in {
             // A blocked cell centre lies inside the inscribed circle.
             return false;
@@ -266,6 +268,7 @@ impl CollisionChecker {
         if !pose.is_finite() {
             return LowerBound(f64::NEG_INFINITY);
         }
+        // About the body origin: the discs give the tight bound, this one is the cheap one.
         let centre = self.clearance_at(pose.position()).0 - self.footprint.circumscribed_radius();
         let (s, c) = pose.yaw.sin_cos();
         let mut cover = f64::INFINITY;
@@ -279,7 +282,7 @@ impl CollisionChecker {
         LowerBound(cover.max(centre))
     }
 
-    /// Exact test of the rectangle with half sides `hl` x `hw` (m) at `pose` against blocked
+    /// Exact test of the rectangle with half sides `hl` x `hw` (m) centred at `pose` against blocked
     /// cells and sensor point cells (outside of the grid is blocked).
     fn cells_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
         let grid = self.map.grid();

@@ -49,6 +49,7 @@ impl CollisionChecker {
         }
         let reach = (lower + 2.0 * res).min(cap.max(0.0));
         let corners = self.footprint().corners(pose);
+        let middle = self.footprint().centre(pose);
         let (hl, hw) = (
             self.footprint().half_length(),
             self.footprint().half_width(),
@@ -103,7 +104,7 @@ impl CollisionChecker {
                     Point2::new(x0, y1),
                     Point2::new(x1, y1),
                 ] {
-                    let b = pose.to_body(q);
+                    let b = middle.to_body(q);
                     d = d.min(point_box(b, -hl, hl, -hw, hw));
                 }
                 best = best.min(d);

@@ -1,5 +1,10 @@
-//! The robot's collision footprint: an oriented rectangle centred on the body origin, plus
-//! a cover of discs used for cheap clearance bounds.
+//! The robot's collision footprint: an oriented rectangle whose centre lies on the body x axis
+//! at `offset` from the body origin (the reference point poses describe: the point the
+//! planner moves and the controller tracks), plus a cover of discs used for cheap clearance
+//! bounds. A robot whose reference point is not the middle of its outline, such as a
+//! tricycle referenced at its rear axle or a tracked robot planned about its turning
+//! centre, has a non-zero offset; everything measured *about the reference point* (radii,
+//! corner speeds) accounts for it.
 
 use crate::geometry::{Point2, Pose2};
 use crate::model::Vehicle;
@@ -19,6 +24,14 @@ pub enum FootprintError {
         /// Width along body y (m).
         width: f64,
     },
+    /// The offset puts the body origin outside the rectangle, or is not finite.
+    #[error("footprint offset {offset} m is invalid: it must be finite and at most half the length ({half_length} m), so the body origin lies within the footprint")]
+    InvalidOffset {
+        /// Rectangle centre along body x (m).
+        offset: f64,
+        /// Half the footprint length (m).
+        half_length: f64,
+    },
 }
 
 /// A disc in the body frame.
@@ -32,12 +45,13 @@ pub struct CoverDisc {
     pub radius: f64,
 }
 
-/// A `length` x `width` rectangle centred on the body origin, long side along body x when
-/// `length >= width`.
+/// A `length` x `width` rectangle with its centre at `offset` along body x from the body
+/// origin, long side along body x when `length >= width`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Footprint {
     half_length: f64,
     half_width: f64,
+    offset: f64,
     cover: Vec<CoverDisc>,
 }
 
@@ -52,14 +66,55 @@ impl Footprint {
         Ok(Self {
             half_length: 0.5 * length,
             half_width: 0.5 * width,
+            offset: 0.0,
             cover: cover_discs(length, width, 0.02),
         })
     }
 
-    /// The vehicle's `footprint_length` x `footprint_width`. Fails only for a vehicle built
-    /// field by field with a non-positive or non-finite side (validated profiles never do).
+    /// This footprint with its centre at `offset` (m) along body x from the body origin
+    /// (positive: ahead of it); `|offset|` at most half the length.
+    pub fn with_offset(mut self, offset: f64) -> Result<Self, FootprintError> {
+        if !(offset.is_finite() && offset.abs() <= self.half_length) {
+            return Err(FootprintError::InvalidOffset {
+                offset,
+                half_length: self.half_length,
+            });
+        }
+        let shift = offset - self.offset;
+        for d in &mut self.cover {
+            d.offset_x += shift;
+        }
+        self.offset = offset;
+        Ok(self)
+    }
+
+    /// The vehicle's `footprint_length` x `footprint_width` at its `footprint_offset`. Fails
+    /// only for a vehicle built field by field with a bad side or offset (validated profiles
+    /// never do).
     pub fn from_vehicle(vehicle: &Vehicle) -> Result<Self, FootprintError> {
-        Self::new(vehicle.footprint_length, vehicle.footprint_width)
+        Self::new(vehicle.footprint_length, vehicle.footprint_width)?
+            .with_offset(vehicle.footprint_offset)
+    }
+
+    /// This footprint grown by `margin` (m, >= 0) on every side, at the same offset.
+    pub fn grown(&self, margin: f64) -> Result<Self, FootprintError> {
+        Self::new(self.length() + 2.0 * margin, self.width() + 2.0 * margin)?
+            .with_offset(self.offset)
+    }
+
+    /// The rectangle centre's offset along body x from the body origin (m).
+    pub fn offset(&self) -> f64 {
+        self.offset
+    }
+
+    /// The pose of the rectangle's centre when the body origin is at `pose`.
+    #[inline]
+    pub fn centre(&self, pose: Pose2) -> Pose2 {
+        if self.offset == 0.0 {
+            return pose;
+        }
+        let (s, c) = pose.yaw.sin_cos();
+        Pose2::new(pose.x + c * self.offset, pose.y + s * self.offset, pose.yaw)
     }
 
     /// Length along body x (m).
@@ -82,17 +137,24 @@ impl Footprint {
         self.half_width
     }
 
-    /// Radius of the enclosing circle: half the diagonal (m).
+    /// Radius of the smallest circle about the body origin that holds the rectangle (m):
+    /// half the diagonal when the offset is 0.
     pub fn circumscribed_radius(&self) -> f64 {
-        self.half_length.hypot(self.half_width)
+        (self.half_length + self.offset.abs()).hypot(self.half_width)
     }
 
-    /// Radius of the largest inscribed circle: half the shorter side (m).
+    /// Radius of the largest circle about the body origin inside the rectangle (m): half the
+    /// shorter side when the offset is 0.
     pub fn inscribed_radius(&self) -> f64 {
+        (self.half_length - self.offset.abs()).min(self.half_width)
+    }
+
+    /// [`Footprint::inscribed_radius`] about the rectangle's own centre (m).
+    pub(crate) fn centred_inscribed_radius(&self) -> f64 {
         self.half_length.min(self.half_width)
     }
 
-    /// Discs whose union covers the rectangle (body frame).
+    /// Discs whose union covers the rectangle (body frame, about the body origin).
     pub fn cover(&self) -> &[CoverDisc] {
         &self.cover
     }
@@ -100,9 +162,9 @@ impl Footprint {
     /// World corners at `pose`, counter-clockwise from front-left.
     pub fn corners(&self, pose: Pose2) -> [Point2; 4] {
         let (s, c) = pose.yaw.sin_cos();
-        let (l, w) = (self.half_length, self.half_width);
+        let (l, w, o) = (self.half_length, self.half_width, self.offset);
         let at = |x: f64, y: f64| Point2::new(pose.x + c * x - s * y, pose.y + s * x + c * y);
-        [at(l, w), at(-l, w), at(-l, -w), at(l, -w)]
+        [at(o + l, w), at(o - l, w), at(o - l, -w), at(o + l, -w)]
     }
 
     /// True when world point `p` lies in the rectangle at `pose` grown by `margin` (m) on
@@ -110,14 +172,24 @@ impl Footprint {
     #[inline]
     pub fn contains(&self, pose: Pose2, p: Point2, margin: f64) -> bool {
         let b = pose.to_body(p);
-        b.x.abs() <= self.half_length + margin && b.y.abs() <= self.half_width + margin
+        (b.x - self.offset).abs() <= self.half_length + margin
+            && b.y.abs() <= self.half_width + margin
     }
 
-    /// Largest speed of any footprint point per unit of arc length along a motion of signed
-    /// `curvature` (1/m): `max |(1 - k y, k x)|` over the corners (dimensionless).
+    /// Distance (m) from world point `p` to the rectangle at `pose`; 0 inside.
+    pub fn distance_to(&self, pose: Pose2, p: Point2) -> f64 {
+        let b = pose.to_body(p);
+        let outside_x = ((b.x - self.offset).abs() - self.half_length).max(0.0);
+        let outside_y = (b.y.abs() - self.half_width).max(0.0);
+        outside_x.hypot(outside_y)
+    }
+
+    /// Largest speed of any footprint point per unit of arc length of the body origin along
+    /// a motion of signed `curvature` (1/m): `max |(1 - k y, k x)|` over the corners, body
+    /// frame about the origin (dimensionless).
     pub fn corner_speed_per_metre(&self, curvature: f64) -> f64 {
         let k = curvature.abs();
-        (1.0 + k * self.half_width).hypot(k * self.half_length)
+        (1.0 + k * self.half_width).hypot(k * (self.half_length + self.offset.abs()))
     }
 }
 
@@ -147,4 +219,25 @@ fn cover_discs(length: f64, width: f64, slack: f64) -> Vec<CoverDisc> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_is_zero_inside_and_euclidean_outside() {
+        let f = Footprint::new(0.8, 0.6).unwrap();
+        let pose = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        // Body x is world +y: the 0.8 m side runs along y.
+        assert_eq!(f.distance_to(pose, Point2::new(1.0, 2.3)), 0.0);
+        assert!((f.distance_to(pose, Point2::new(1.0, 3.0)) - 0.6).abs() < 1e-12);
+        assert!((f.distance_to(pose, Point2::new(2.0, 2.0)) - 0.7).abs() < 1e-12);
+        // Off a corner: (0.3, 0.4) beyond it is 0.5 away.
+        let corner = Point2::new(1.0 + 0.3 + 0.3, 2.0 + 0.4 + 0.4);
+        assert!((f.distance_to(pose, corner) - 0.5).abs() < 1e-12);
+        // 0.1 m ahead, the rectangle's far end moves 0.1 m closer to a point ahead.
+        let ahead = f.with_offset(0.1).unwrap();
+        assert!((ahead.distance_to(pose, Point2::new(1.0, 3.0)) - 0.5).abs() < 1e-12);
+    }
 }

@@ -147,12 +147,17 @@ pub struct Vehicle {
     pub weight: f64,
     /// Effective Coulomb friction coefficient `mu` (dimensionless).
     pub friction: f64,
-    /// Collision footprint length along body x (m), centred on the body origin.
+    /// Collision footprint length along body x (m), centred at `footprint_offset`.
     #[serde(default = "default_footprint_length")]
     pub footprint_length: f64,
-    /// Collision footprint width along body y (m), centred on the body origin.
+    /// Collision footprint width along body y (m), centred on the body x axis.
     #[serde(default = "default_footprint_width")]
     pub footprint_width: f64,
+    /// Where the footprint's centre lies along body x from the body origin (m, positive:
+    /// ahead). 0 centres the footprint on the origin; a robot whose pose is reported at
+    /// another point (a sensor mount, an axle) sets it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub footprint_offset: f64,
     /// Largest sprocket speed magnitude (rad/s).
     #[serde(default = "default_max_sprocket_speed")]
     pub max_sprocket_speed: f64,
@@ -163,6 +168,10 @@ pub struct Vehicle {
     /// fitted turning model uses them instead of fitting `c1..c4` to this profile's physics.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turning: Option<MeasuredTurning>,
+}
+
+fn is_zero(value: &f64) -> bool {
+    *value == 0.0
 }
 
 fn default_footprint_length() -> f64 {
@@ -386,6 +395,15 @@ impl Vehicle {
                 "must be at least contact_length (the tracks lie inside the footprint)",
             ));
         }
+        if !(self.footprint_offset.is_finite()
+            && 2.0 * self.footprint_offset.abs() <= self.footprint_length - self.contact_length)
+        {
+            return Err(invalid(
+                "footprint_offset",
+                self.footprint_offset,
+                "must be finite and keep the tracks inside the footprint: |footprint_offset| <= (footprint_length - contact_length) / 2",
+            ));
+        }
         if self.footprint_width < self.gauge {
             return Err(invalid(
                 "footprint_width",
@@ -409,14 +427,17 @@ impl Vehicle {
         self.sprocket_radius * self.max_sprocket_speed
     }
 
-    /// Radius of the circle that encloses the footprint (m): half its diagonal.
+    /// Radius of the smallest circle about the body origin that encloses the footprint (m):
+    /// half its diagonal when the footprint is centred.
     pub fn circumscribed_radius(&self) -> f64 {
-        0.5 * self.footprint_length.hypot(self.footprint_width)
+        (0.5 * self.footprint_length + self.footprint_offset.abs())
+            .hypot(0.5 * self.footprint_width)
     }
 
-    /// Radius of the largest circle inside the footprint (m): half its smaller side.
+    /// Radius of the largest circle about the body origin inside the footprint (m): half its
+    /// smaller side when the footprint is centred.
     pub fn inscribed_radius(&self) -> f64 {
-        0.5 * self.footprint_length.min(self.footprint_width)
+        (0.5 * self.footprint_length - self.footprint_offset.abs()).min(0.5 * self.footprint_width)
     }
 
     /// The profile as TOML text (round-trips through [`Vehicle::from_toml_str`]).

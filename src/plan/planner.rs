@@ -394,11 +394,9 @@ impl Planner {
         if margin <= 0.0 {
             return Ok(self.footprint.clone());
         }
-        Footprint::new(
-            self.footprint.length() + 2.0 * margin,
-            self.footprint.width() + 2.0 * margin,
-        )
-        .map_err(|e| PlanError::Internal(e.into()))
+        self.footprint
+            .grown(margin)
+            .map_err(|e| PlanError::Internal(e.into()))
     }
 
     /// The 2D distance field to the goal, and the shared cached field it was copied from.

@@ -174,6 +174,7 @@ pub(crate) fn vehicle_from_profile(
         friction: p.friction,
         footprint_length: p.footprint_length,
         footprint_width: p.footprint_width,
+        footprint_offset: p.footprint_offset,
         max_sprocket_speed: p.max_sprocket_speed,
         max_sprocket_accel: p.max_sprocket_accel,
         turning: p.turning.as_ref().map(|t| MeasuredTurning {
@@ -687,6 +688,7 @@ pub fn profile_msg(v: &Vehicle) -> proto::VehicleProfile {
         friction: v.friction,
         footprint_length: v.footprint_length,
         footprint_width: v.footprint_width,
+        footprint_offset: v.footprint_offset,
         max_sprocket_speed: v.max_sprocket_speed,
         max_sprocket_accel: v.max_sprocket_accel,
         turning: v.turning.as_ref().map(|t| proto::MeasuredTurning {

@@ -99,6 +99,9 @@ pub enum SimError {
     /// The turning model failed on a command.
     #[error("the turning model failed on a control command: {0}")]
     Model(#[from] ModelError),
+    /// The vehicle's footprint is unusable (only for a profile built field by field).
+    #[error(transparent)]
+    Footprint(#[from] crate::map::FootprintError),
 }
 
 /// The error for a setting `field` of `value` that breaks `reason`.

@@ -16,7 +16,7 @@ use super::metrics::Recorder;
 use super::{bad, build_plant, measure, Noise, SimConfig, SimError, SimReport};
 use crate::control::Controller;
 use crate::geometry::{Point2, Pose2};
-use crate::map::CollisionChecker;
+use crate::map::{CollisionChecker, Footprint};
 use crate::model::Vehicle;
 use crate::path::MotionState;
 use crate::profile::Trajectory;
@@ -103,29 +103,18 @@ pub struct ReplanReport {
 /// vehicle's top speed, s otherwise).
 const CHECK_STEP: f64 = 0.05;
 
-/// Smallest distance (m) from `p` to the footprint rectangle `length` x `width` centred at
-/// `pose` (0 inside).
-fn rectangle_distance(pose: Pose2, length: f64, width: f64, p: Point2) -> f64 {
-    let (dx, dy) = (p.x - pose.x, p.y - pose.y);
-    let (c, s) = (pose.yaw.cos(), pose.yaw.sin());
-    let (bx, by) = (c * dx + s * dy, -s * dx + c * dy);
-    let ox = (bx.abs() - 0.5 * length).max(0.0);
-    let oy = (by.abs() - 0.5 * width).max(0.0);
-    ox.hypot(oy)
-}
-
 /// True when the footprint at `pose` meets a disc.
-fn meets(pose: Pose2, footprint: (f64, f64), discs: &[AppearingDisc]) -> bool {
+fn meets(pose: Pose2, footprint: &Footprint, discs: &[AppearingDisc]) -> bool {
     discs
         .iter()
-        .any(|d| rectangle_distance(pose, footprint.0, footprint.1, d.centre) <= d.radius)
+        .any(|d| footprint.distance_to(pose, d.centre) <= d.radius)
 }
 
 /// True when the reference footprint along `trajectory` from `from` (s) meets a disc.
 fn blocked(
     trajectory: &Trajectory,
     from: f64,
-    footprint: (f64, f64),
+    footprint: &Footprint,
     discs: &[AppearingDisc],
 ) -> bool {
     let mut t = from.max(0.0);
@@ -171,7 +160,7 @@ impl ReplanConfig {
 /// did so far.
 struct Follower<'a> {
     replan: &'a ReplanConfig,
-    footprint: (f64, f64),
+    footprint: Footprint,
     trajectory: Trajectory,
     /// Simulated time of the trajectory's `t = 0` (s).
     t0: f64,
@@ -215,7 +204,7 @@ impl Follower<'_> {
         let short = self.trajectory.path().end().position().distance(goal) > reach;
         if self.pending.is_some()
             || seen.is_empty()
-            || !(short || blocked(&self.trajectory, at - self.t0, self.footprint, seen))
+            || !(short || blocked(&self.trajectory, at - self.t0, &self.footprint, seen))
         {
             return;
         }
@@ -271,7 +260,7 @@ pub fn simulate_replanning(
     let mut rec = Recorder::new(&first, collision, config.record);
     let mut follow = Follower {
         replan,
-        footprint: (vehicle.footprint_length, vehicle.footprint_width),
+        footprint: Footprint::from_vehicle(vehicle)?,
         trajectory: first,
         t0: 0.0,
         pending: None,
@@ -313,7 +302,7 @@ pub fn simulate_replanning(
         let cmd = controller.step(&r, measure(&s, p.noise, &mut noise), config.dt)?;
         rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
         let report = &mut follow.report;
-        if meets(Pose2::new(s.x, s.y, s.yaw), follow.footprint, &seen) {
+        if meets(Pose2::new(s.x, s.y, s.yaw), &follow.footprint, &seen) {
             report.clear_of_obstacles = false;
         }
         if k > 0 && (first_seen..=first_seen + 3.0).contains(&t) {
@@ -330,24 +319,4 @@ pub fn simulate_replanning(
     let mut report = follow.report;
     report.reached_goal = Point2::new(rest.x, rest.y).distance(replan.goal.0) <= replan.goal.1;
     Ok((rec.finish(plant.failures), report))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rectangle_distance_is_zero_inside_and_euclidean_outside() {
-        let pose = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
-        // Body x is world +y: the 0.8 m side runs along y.
-        assert_eq!(
-            rectangle_distance(pose, 0.8, 0.6, Point2::new(1.0, 2.3)),
-            0.0
-        );
-        assert!((rectangle_distance(pose, 0.8, 0.6, Point2::new(1.0, 3.0)) - 0.6).abs() < 1e-12);
-        assert!((rectangle_distance(pose, 0.8, 0.6, Point2::new(2.0, 2.0)) - 0.7).abs() < 1e-12);
-        // Off a corner: (0.3, 0.4) beyond it is 0.5 away.
-        let corner = Point2::new(1.0 + 0.3 + 0.3, 2.0 + 0.4 + 0.4);
-        assert!((rectangle_distance(pose, 0.8, 0.6, corner) - 0.5).abs() < 1e-12);
-    }
 }
