@@ -45,6 +45,15 @@ pub const SIGN_DEADBAND: f64 = crate::plan::tuning::TUNING.sign_deadband;
 /// [`crate::plan::Tuning::clearance_step`].
 pub const CLEARANCE_STEP: f64 = crate::plan::tuning::TUNING.clearance_step;
 
+/// `before` with no turn owed: how lattice moves are priced.
+fn no_turn(before: Arrival) -> Arrival {
+    Arrival {
+        turn: 0,
+        pivot: 0,
+        ..before
+    }
+}
+
 /// How a path arrives at the motion being priced: what the costs of direction and turn
 /// changes depend on.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -183,12 +192,13 @@ impl<'a> CostModel<'a> {
     /// above the 2D heuristic (blind to turn changes), so the search would widen for no fewer
     /// sign changes in the answer. Analytic shots, shortcuts and smoothing pay them.
     pub fn lattice_move(&self, seg: &Segment, before: Arrival) -> f64 {
-        let no_turn = Arrival {
-            turn: 0,
-            pivot: 0,
-            ..before
-        };
-        self.segment(seg, no_turn)
+        self.segment(seg, no_turn(before))
+    }
+
+    /// A lower bound of [`CostModel::lattice_move`] (m) without the map: the same move priced
+    /// by [`geometric_cost`], which the map terms (each >= 0) only add to.
+    pub fn lattice_move_lower(&self, seg: &Segment, before: Arrival) -> f64 {
+        geometric_cost(std::slice::from_ref(seg), self.costs, no_turn(before))
     }
 
     /// Cost of `seg` (m) after arriving as `before`.

@@ -91,6 +91,8 @@ pub(crate) struct HybridProblem<'a> {
     pub(crate) spent: usize,
     /// Scratch list of fine motions (no allocation per expansion).
     scratch: Vec<Segment>,
+    /// Scratch list of the primitives an expansion skipped unchecked.
+    skipped: Vec<Segment>,
 }
 
 impl<'a> HybridProblem<'a> {
@@ -132,6 +134,7 @@ impl<'a> HybridProblem<'a> {
             targets: goal_targets(checker, request.goal, request.tolerance, deadline),
             spent: 0,
             scratch: Vec::new(),
+            skipped: Vec::new(),
         }
     }
 
@@ -196,15 +199,23 @@ impl<'a> HybridProblem<'a> {
         CostModel::new(&self.request.costs, self.checker)
     }
 
-    /// Appends the free primitive moves from `s`; `careful` checks rejected ones finely.
-    fn push_primitives(&mut self, s: &State, careful: bool, out: &mut Vec<(State, Move, f64)>) {
+    /// Appends the free primitive moves from `s` that the search can use (see
+    /// [`SearchProblem::successors`]); `careful` checks rejected ones finely. Returns whether
+    /// any primitive is free, used or not: a state is stuck only when none is.
+    fn push_primitives(
+        &mut self,
+        s: &State,
+        careful: bool,
+        useless: &dyn Fn(u64, f64) -> bool,
+        out: &mut Vec<(State, Move, f64)>,
+    ) -> bool {
+        let mut skipped = std::mem::take(&mut self.skipped);
+        skipped.clear();
+        let mut any_free = false;
         for i in 0..self.primitives.primitives.len() {
             let seg = self.segment(s.pose, Move::Primitive(i as u16));
             let end = seg.end();
             if !seg.is_pivot() && !self.checker.in_bounds(end.position()) {
-                continue;
-            }
-            if !self.free(&seg, careful) {
                 continue;
             }
             // Primitives lead back to the lattice (keeping tight poses on the fine lattice, a
@@ -214,12 +225,27 @@ impl<'a> HybridProblem<'a> {
                 arrival: s.arrival.after(std::slice::from_ref(&seg)),
                 fine: 0,
             };
+            // The map-free cost is a lower bound of the move's cost (map terms add >= 0).
+            if useless(
+                self.key(&next),
+                self.cost_model().lattice_move_lower(&seg, s.arrival),
+            ) {
+                skipped.push(seg);
+                continue;
+            }
+            if !self.free(&seg, careful) {
+                continue;
+            }
+            any_free = true;
             out.push((
                 next,
                 Move::Primitive(i as u16),
                 self.step_cost(s.arrival, &seg),
             ));
         }
+        any_free = any_free || skipped.iter().any(|seg| self.free(seg, careful));
+        self.skipped = skipped;
+        any_free
     }
 
     /// Appends the free fine motions from `s`; the states they reach are fine.
@@ -325,14 +351,18 @@ impl SearchProblem for HybridProblem<'_> {
         planar.max(self.curve_heuristic(s.pose))
     }
 
-    fn successors(&mut self, s: &State, out: &mut Vec<(State, Move, f64)>) {
+    fn successors(
+        &mut self,
+        s: &State,
+        useless: &dyn Fn(u64, f64) -> bool,
+        out: &mut Vec<(State, Move, f64)>,
+    ) {
         // Ordinary states: primitives by the normal sweep. Fine states and the refining pass
         // check what it rejects finely; a state nothing leaves gets the fine treatment too.
         // Fine motions where nothing else leaves, or from tight fine states (and from every
         // tight state in the refining pass), a bounded number in a row.
         let careful = s.fine > 0 || self.refine;
-        self.push_primitives(s, careful, out);
-        let stuck = out.is_empty();
+        let stuck = !self.push_primitives(s, careful, useless, out);
         let tight = (careful || stuck) && FineMoves::is_tight(self.checker, s.pose);
         if stuck && !careful {
             // A tight lattice state nothing leaves: refine it later, when the search gets to

@@ -33,8 +33,16 @@ pub(crate) trait SearchProblem {
     fn key(&self, state: &Self::State) -> u64;
     /// Estimated cost to go; `f64::INFINITY` prunes the state.
     fn heuristic(&mut self, state: &Self::State) -> f64;
-    /// Appends `(next state, action, step cost)` for every feasible move from `state`.
-    fn successors(&mut self, state: &Self::State, out: &mut Vec<(Self::State, Self::Action, f64)>);
+    /// Appends `(next state, action, step cost)` for every feasible move from `state`. A move
+    /// may be left out, before any feasibility check, when `useless(key, lower)` says a state
+    /// with that key reached at a step cost of at least `lower` cannot enter the open list
+    /// (its node is closed or already as cheap): the search would drop it anyway.
+    fn successors(
+        &mut self,
+        state: &Self::State,
+        useless: &dyn Fn(u64, f64) -> bool,
+        out: &mut Vec<(Self::State, Self::Action, f64)>,
+    );
     /// True when `state` satisfies the goal on its own.
     fn is_goal(&self, state: &Self::State) -> bool;
     /// Tries to finish from `state` (heuristic `h`) with a tail the problem remembers;
@@ -170,7 +178,15 @@ pub(crate) fn search<P: SearchProblem>(
         }
         expansions += 1;
         succ.clear();
-        problem.successors(&state, &mut succ);
+        // A successor whose node is closed or already reached at most `g + lower` is dropped
+        // below whatever it costs: the problem may skip its checks and pricing.
+        let useless = |key: u64, lower: f64| {
+            index.get(&key).is_some_and(|&m| {
+                let m = &nodes[m as usize];
+                m.closed || m.g <= g + lower
+            })
+        };
+        problem.successors(&state, &useless, &mut succ);
         for &(next, action, cost) in &succ {
             let g2 = g + cost;
             let key = problem.key(&next);
@@ -263,6 +279,24 @@ mod tests {
     struct Line {
         goal: i64,
         wall: i64,
+        /// Skip the moves the search calls useless.
+        prune: bool,
+        /// Moves skipped so.
+        skipped: usize,
+        /// Multiplies the exact distance heuristic (0: Dijkstra).
+        informed: f64,
+    }
+
+    impl Line {
+        fn new(goal: i64, wall: i64) -> Self {
+            Self {
+                goal,
+                wall,
+                prune: true,
+                skipped: 0,
+                informed: 1.0,
+            }
+        }
     }
 
     impl SearchProblem for Line {
@@ -272,11 +306,21 @@ mod tests {
             *s as u64
         }
         fn heuristic(&mut self, s: &i64) -> f64 {
-            (self.goal - s).abs() as f64
+            self.informed * (self.goal - s).abs() as f64
         }
-        fn successors(&mut self, s: &i64, out: &mut Vec<(i64, i64, f64)>) {
+        fn successors(
+            &mut self,
+            s: &i64,
+            useless: &dyn Fn(u64, f64) -> bool,
+            out: &mut Vec<(i64, i64, f64)>,
+        ) {
             for d in [-1, 1, 3] {
                 let n = s + d;
+                let cost = d.abs() as f64;
+                if self.prune && useless(self.key(&n), cost) {
+                    self.skipped += 1;
+                    continue;
+                }
                 if n != self.wall && n.abs() < 100 {
                     out.push((n, d, d.abs() as f64));
                 }
@@ -296,7 +340,7 @@ mod tests {
     #[test]
     fn finds_the_cheapest_path_around_a_wall() {
         // From 0 to 7 with 3 blocked: 0 -> 1 -> 2 then a jump of 3 to 5, then 6, 7 (cost 7).
-        let mut p = Line { goal: 7, wall: 3 };
+        let mut p = Line::new(7, 3);
         match search(&mut p, 0, 1.0) {
             Outcome::Found { path, .. } => {
                 assert_eq!(path.first().unwrap().0, 0);
@@ -310,22 +354,42 @@ mod tests {
     }
 
     #[test]
+    fn skipping_useless_moves_changes_nothing_but_the_work() {
+        // Backward steps land on closed nodes and the +3 jumps on nodes already as cheap:
+        // skipping them must give the same path and expansions as checking them.
+        let run = |prune: bool| {
+            let mut p = Line {
+                prune,
+                informed: 0.0,
+                ..Line::new(40, 3)
+            };
+            let outcome = format!("{:?}", search(&mut p, 0, 1.0));
+            (outcome, p.skipped)
+        };
+        let (pruned, skipped) = run(true);
+        let (checked, none) = run(false);
+        assert_eq!(pruned, checked);
+        assert_eq!(none, 0);
+        assert!(skipped > 10, "{skipped}");
+    }
+
+    #[test]
     fn unreachable_goals_exhaust() {
-        let mut p = Line { goal: 500, wall: 3 };
+        let mut p = Line::new(500, 3);
         assert!(matches!(search(&mut p, 0, 1.0), Outcome::Exhausted { .. }));
     }
 
     #[test]
     fn a_failed_search_reports_its_closest_approach() {
         // The line ends at 99 (|n| < 100): the closest reachable state to 500 is 99.
-        let mut p = Line { goal: 500, wall: 3 };
+        let mut p = Line::new(500, 3);
         match search(&mut p, 0, 1.0) {
             Outcome::Exhausted { closest, .. } => assert_eq!(closest, Some(99)),
             o => panic!("{o:?}"),
         }
         // Stopped by the budget on the way, the closest is the best state expanded so far:
         // beyond the wall, short of the goal.
-        let mut p = Line { goal: 50, wall: 3 };
+        let mut p = Line::new(50, 3);
         let mut budget = Budget {
             inner: &mut p,
             left: 5,
@@ -354,8 +418,13 @@ mod tests {
         fn heuristic(&mut self, s: &i64) -> f64 {
             self.inner.heuristic(s)
         }
-        fn successors(&mut self, s: &i64, out: &mut Vec<(i64, i64, f64)>) {
-            self.inner.successors(s, out)
+        fn successors(
+            &mut self,
+            s: &i64,
+            useless: &dyn Fn(u64, f64) -> bool,
+            out: &mut Vec<(i64, i64, f64)>,
+        ) {
+            self.inner.successors(s, useless, out)
         }
         fn is_goal(&self, s: &i64) -> bool {
             self.inner.is_goal(s)
