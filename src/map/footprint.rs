@@ -52,6 +52,8 @@ pub struct Footprint {
     half_length: f64,
     half_width: f64,
     offset: f64,
+    /// [`Footprint::circumscribed_radius`], read by every swept-check sample.
+    circumscribed: f64,
     cover: Vec<CoverDisc>,
 }
 
@@ -67,6 +69,7 @@ impl Footprint {
             half_length: 0.5 * length,
             half_width: 0.5 * width,
             offset: 0.0,
+            circumscribed: (0.5 * length).hypot(0.5 * width),
             cover: cover_discs(length, width, 0.02),
         })
     }
@@ -85,6 +88,7 @@ impl Footprint {
             d.offset_x += shift;
         }
         self.offset = offset;
+        self.circumscribed = (self.half_length + offset.abs()).hypot(self.half_width);
         Ok(self)
     }
 
@@ -139,8 +143,9 @@ impl Footprint {
 
     /// Radius of the smallest circle about the body origin that holds the rectangle (m):
     /// half the diagonal when the offset is 0.
+    #[inline]
     pub fn circumscribed_radius(&self) -> f64 {
-        (self.half_length + self.offset.abs()).hypot(self.half_width)
+        self.circumscribed
     }
 
     /// Radius of the largest circle about the body origin inside the rectangle (m): half the

@@ -52,6 +52,7 @@ pub use guarantee::{Estimate, Exact, LowerBound};
 pub use handle::MapHandle;
 pub(crate) use handle::WeakMapHandle;
 pub use load::{load_map, LoadOptions};
+pub(crate) use motion::SweepStart;
 pub use motion::DEFAULT_SWEEP_STEP;
 pub use obstacles::{ObstacleError, PointObstacles};
 pub use overlay::PointOverlay;

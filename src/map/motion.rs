@@ -16,7 +16,7 @@
 //! (and so for an end pose that close, even if [`CollisionChecker::pose_free`] accepts it).
 
 use super::{CollisionChecker, Estimate};
-use crate::geometry::{Direction, Pose2, Shape};
+use crate::geometry::{wrap_angle, Direction, Pose2, Shape};
 use std::f64::consts::TAU;
 
 /// The default largest corner travel between exact checks along a motion (m); see
@@ -70,6 +70,37 @@ fn max_abs_curvature(shape: &Shape) -> f64 {
             ..
         } => curvature.abs().max(curvature_end.abs()),
         Shape::Pivot { .. } => 0.0,
+    }
+}
+
+/// The start of swept checks: its pose and, once read, the quick clearance bound of the
+/// unslipped footprint there (the first sample of every sweep from it).
+pub(crate) struct SweepStart {
+    pose: Pose2,
+    quick: std::cell::Cell<Option<f64>>,
+}
+
+impl SweepStart {
+    /// Sweeps from `pose`.
+    pub(crate) fn new(pose: Pose2) -> Self {
+        Self {
+            pose,
+            quick: std::cell::Cell::new(None),
+        }
+    }
+
+    /// [`CollisionChecker::quick_clearance`] at the first sample of a sweep at slip scale 0:
+    /// the pose with its heading wrapped, as every shape's `pose_at(start, 0)` gives it.
+    fn quick(&self, checker: &CollisionChecker) -> f64 {
+        if let Some(c) = self.quick.get() {
+            return c;
+        }
+        let p = self.pose;
+        let c = checker
+            .quick_clearance(Pose2::new(p.x, p.y, wrap_angle(p.yaw)))
+            .0;
+        self.quick.set(Some(c));
+        c
     }
 }
 
@@ -149,13 +180,20 @@ impl CollisionChecker {
     /// docs), at every slip scale of [`CollisionChecker::slip_scales`]. Non-finite input is
     /// never free.
     pub fn motion_free(&self, start: Pose2, shape: &Shape) -> bool {
+        self.motion_free_from(&SweepStart::new(start), shape)
+    }
+
+    /// [`CollisionChecker::motion_free`] from `start`, whose first reading is shared by every
+    /// motion checked from it (the same answers, one clearance bound fewer per motion).
+    pub(crate) fn motion_free_from(&self, start: &SweepStart, shape: &Shape) -> bool {
         self.slip_scales(shape)
             .iter()
             .all(|&scale| self.sweep_free(start, shape, scale))
     }
 
     /// The swept check at one slip scale.
-    fn sweep_free(&self, start: Pose2, shape: &Shape, scale: f64) -> bool {
+    fn sweep_free(&self, start: &SweepStart, shape: &Shape, scale: f64) -> bool {
+        let (first, start) = (start, start.pose);
         if !finite(start, shape) {
             return false;
         }
@@ -165,7 +203,11 @@ impl CollisionChecker {
         let mut u = 0.0;
         loop {
             let pose = self.footprint_pose_scaled(start, shape, u, scale);
-            let c = self.quick_clearance(pose).0;
+            let c = if u == 0.0 && scale == 0.0 {
+                first.quick(self)
+            } else {
+                self.quick_clearance(pose).0
+            };
             let travel = if c >= step {
                 c
             } else {

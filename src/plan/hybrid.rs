@@ -14,7 +14,7 @@ use super::segment::Segment;
 use super::shots::candidates;
 use super::tight::{goal_targets, FineMoves, GoalTarget};
 use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
-use crate::map::CollisionChecker;
+use crate::map::{CollisionChecker, SweepStart};
 use std::f64::consts::TAU;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -179,13 +179,13 @@ impl<'a> HybridProblem<'a> {
         self.tail.clear();
     }
 
-    /// The swept check, fine when `careful`.
-    fn free(&self, seg: &Segment, careful: bool) -> bool {
+    /// The swept check from `start` (the segment's start), fine when `careful`.
+    fn free(&self, start: &SweepStart, seg: &Segment, careful: bool) -> bool {
         let shape = seg.shape;
         if careful {
             self.checker.motion_free_fine(seg.start, &shape)
         } else {
-            self.checker.motion_free(seg.start, &shape)
+            self.checker.motion_free_from(start, &shape)
         }
     }
 
@@ -212,6 +212,7 @@ impl<'a> HybridProblem<'a> {
         let mut skipped = std::mem::take(&mut self.skipped);
         skipped.clear();
         let mut any_free = false;
+        let from = SweepStart::new(s.pose);
         for i in 0..self.primitives.primitives.len() {
             let seg = self.segment(s.pose, Move::Primitive(i as u16));
             let end = seg.end();
@@ -233,7 +234,7 @@ impl<'a> HybridProblem<'a> {
                 skipped.push(seg);
                 continue;
             }
-            if !self.free(&seg, careful) {
+            if !self.free(&from, &seg, careful) {
                 continue;
             }
             any_free = true;
@@ -243,7 +244,7 @@ impl<'a> HybridProblem<'a> {
                 self.step_cost(s.arrival, &seg),
             ));
         }
-        any_free = any_free || skipped.iter().any(|seg| self.free(seg, careful));
+        any_free = any_free || skipped.iter().any(|seg| self.free(&from, seg, careful));
         self.skipped = skipped;
         any_free
     }
@@ -324,7 +325,7 @@ impl<'a> HybridProblem<'a> {
     /// shot's swept checks take a while).
     fn shot_allowed(&self, segs: &[Segment], careful: bool) -> bool {
         segs.iter()
-            .all(|s| !past(self.deadline) && self.free(s, careful))
+            .all(|s| !past(self.deadline) && self.free(&SweepStart::new(s.start), s, careful))
     }
 }
 
