@@ -7,7 +7,7 @@
 //! [`ClearanceField::clearance_at`] and [`ClearanceField::disc_fits`] subtract that.
 
 use super::{Cell, OccupancyGrid};
-use crate::geometry::{fast_floor, Point2};
+use crate::geometry::Point2;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -158,9 +158,9 @@ impl ClearanceField {
     /// non-finite point.
     #[inline]
     pub(crate) fn locate(&self, p: Point2) -> Option<(usize, usize)> {
-        let fx = fast_floor((p.x - self.origin.x) / self.resolution);
-        let fy = fast_floor((p.y - self.origin.y) / self.resolution);
-        // The negated comparison also rejects NaN.
+        let fx = (p.x - self.origin.x) / self.resolution;
+        let fy = (p.y - self.origin.y) / self.resolution;
+        // The negated comparison also rejects NaN; past it the truncating casts are floors.
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
             return None;
         }
