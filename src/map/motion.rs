@@ -73,8 +73,8 @@ fn max_abs_curvature(shape: &Shape) -> f64 {
     }
 }
 
-/// The start of swept checks: its pose and, once read, the quick clearance bound of the
-/// unslipped footprint there (the first sample of every sweep from it).
+/// The start of swept checks by one checker: its pose and, once read, that checker's quick
+/// clearance bound of the unslipped footprint there (the first sample of every sweep).
 pub(crate) struct SweepStart {
     pose: Pose2,
     quick: std::cell::Cell<Option<f64>>,
