@@ -14,10 +14,10 @@
 //!
 //! Most poses are settled in O(1) from the clearance field (the overlay's, near the points):
 //! free if the rectangle's centre is farther than its circumscribed radius from every
-//! obstacle, in collision if an obstacle cell centre lies inside its inscribed circle. The rest get the exact check: for each cell row the
-//! rectangle crosses, the x-extent of the rectangle within that row's slab is computed
-//! exactly and the row's blocked-cell bits (and the overlay's) answer whether any cell in it
-//! is blocked.
+//! obstacle, in collision if an obstacle cell centre lies inside its inscribed circle. The
+//! rest get the exact check: for each cell row the rectangle crosses, the x-extent of the
+//! rectangle within that row's slab is computed exactly and the row's blocked-cell bits (and
+//! the overlay's) answer whether any cell in it is blocked.
 
 use super::guarantee::LowerBound;
 use super::motion::DEFAULT_SWEEP_STEP;

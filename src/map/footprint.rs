@@ -1,10 +1,9 @@
 //! The robot's collision footprint: an oriented rectangle whose centre lies on the body x axis
 //! at `offset` from the body origin (the reference point poses describe: the point the
 //! planner moves and the controller tracks), plus a cover of discs used for cheap clearance
-//! bounds. A robot whose reference point is not the middle of its outline, such as a
-//! tricycle referenced at its rear axle or a tracked robot planned about its turning
-//! centre, has a non-zero offset; everything measured *about the reference point* (radii,
-//! corner speeds) accounts for it.
+//! bounds. A robot whose reference point is not the middle of its outline (one referenced
+//! at an axle, or whose odometry frame sits off-centre) has a non-zero offset; everything
+//! measured *about the reference point* (radii, corner speeds) accounts for it.
 
 use crate::geometry::{Point2, Pose2};
 use crate::model::Vehicle;
