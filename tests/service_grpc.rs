@@ -893,6 +893,69 @@ async fn a_put_vehicle_plans_with_its_own_turning_model() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_put_vehicle_keeps_its_footprint_offset_and_plans_with_it() {
+    let server = shared();
+    let channel = channel(server.addr).await;
+    let mut vehicles = VehiclesClient::new(channel.clone());
+    let profile = proto::VehicleProfile {
+        name: "offset".into(),
+        footprint_offset: 0.05,
+        ..trackplan::service::convert::profile_msg(&Vehicle::default())
+    };
+    let put = vehicles
+        .put(proto::VehiclesPutRequest {
+            vehicle_id: "offset".into(),
+            profile: Some(profile),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+        .vehicle
+        .unwrap();
+    assert_eq!(put.profile.unwrap().footprint_offset, 0.05);
+    let mut client = planner(server.addr).await;
+    let r = client
+        .plan(proto::PlanRequest {
+            vehicle: Some(proto::VehicleSelector {
+                vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId("offset".into())),
+            }),
+            ..warehouse_request()
+        })
+        .await
+        .unwrap()
+        .into_inner();
+    // The answer is the library's plan for the same vehicle, not the centred one's: the
+    // footprint sits 5 cm further forward, so the clearance it keeps differs.
+    let local = |offset: f64| {
+        let v = Vehicle {
+            footprint_offset: offset,
+            ..Vehicle::default()
+        };
+        trackplan::plan::Planner::new(
+            &v,
+            trackplan::model::ModelKind::Fitted,
+            trackplan::plan::PlannerConfig::default(),
+        )
+        .unwrap()
+        .plan(
+            &support::plan::shipped("warehouse"),
+            None,
+            &trackplan::plan::PlanRequest::new(
+                trackplan::geometry::Pose2::new(2.0, 3.0, std::f64::consts::FRAC_PI_2),
+                trackplan::geometry::Pose2::new(20.0, 16.0, 0.0),
+            ),
+        )
+        .unwrap()
+        .stats
+    };
+    let (offset, centred) = (local(0.05), local(0.0));
+    let served = r.stats.unwrap();
+    assert!((served.min_clearance - offset.min_clearance).abs() < 1e-9);
+    assert!((served.length - offset.length).abs() < 1e-9);
+    assert!((offset.min_clearance - centred.min_clearance).abs() > 1e-3);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn turning_model_solve_and_fit_match_the_library_and_refuse_bad_commands() {
     let server = shared();
     let mut client = TurningModelClient::new(channel(server.addr).await);
