@@ -10,6 +10,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
 use trackplan::geometry::Point2;
+use trackplan::map::Footprint;
 use trackplan::model::Vehicle;
 use trackplan::tools::lower_bound::any_angle_length;
 
@@ -19,7 +20,9 @@ fn nav2(c: &mut Criterion) {
     let Some(sets) = support::data::nav2_all() else {
         return;
     };
-    let radius = Vehicle::default().inscribed_radius();
+    let radius = Footprint::from_vehicle(&Vehicle::default())
+        .unwrap()
+        .inscribed_radius();
     for set in sets {
         let (density, map) = (set.density, set.map);
         map.clearance(); // computed once per map, not part of the query

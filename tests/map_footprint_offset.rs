@@ -18,15 +18,6 @@ fn offset_footprint(offset: f64) -> Footprint {
     Footprint::new(L, W).unwrap().with_offset(offset).unwrap()
 }
 
-/// The rectangle's centre when the body origin is at `pose`, computed here from the offset.
-fn shifted(pose: Pose2, offset: f64) -> Pose2 {
-    Pose2::new(
-        pose.x + offset * pose.yaw.cos(),
-        pose.y + offset * pose.yaw.sin(),
-        pose.yaw,
-    )
-}
-
 #[test]
 fn single_pose_checks_are_those_of_the_shifted_rectangle() {
     let mut rng = SplitMix64::new(41);

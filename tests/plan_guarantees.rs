@@ -3,13 +3,14 @@
 mod support;
 
 use std::f64::consts::PI;
+use support::geometry::shifted;
 use support::plan::{
     assert_valid, block, for_each_dense_pose, new_planner, open_map, path_curvature, planner,
     shipped,
 };
-use support::{data, default_checker};
+use support::{checker_for, data, default_checker};
 use trackplan::geometry::Pose2;
-use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
+use trackplan::map::{CollisionChecker, MapHandle, PointObstacles};
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
 use trackplan::plan::{PlanError, PlanMode, PlanRequest, Planner, PlannerConfig, SegmentKind};
 
@@ -262,16 +263,10 @@ fn an_offset_footprint_turns_about_the_body_origin() {
         footprint_offset: offset,
         ..Vehicle::default()
     };
-    let centred = default_checker_for(&corridor, &vehicle(0.0));
+    let centred = checker_for(&corridor, &vehicle(0.0));
     // Free when the rectangle is moved 0.15 m ahead along the heading (checked with a
     // centred footprint there: independent of the offset code).
-    let free_ahead = |checker: &CollisionChecker, p: Pose2| {
-        checker.pose_free(Pose2::new(
-            p.x + 0.15 * p.yaw.cos(),
-            p.y + 0.15 * p.yaw.sin(),
-            p.yaw,
-        ))
-    };
+    let free_ahead = |checker: &CollisionChecker, p: Pose2| checker.pose_free(shifted(p, 0.15));
     let plan = |offset: f64, map: &MapHandle, request: &PlanRequest| {
         let v = vehicle(offset);
         v.validate().unwrap();
@@ -289,7 +284,7 @@ fn an_offset_footprint_turns_about_the_body_origin() {
     });
     assert!(hits > 0);
     for (map, request) in [(&corridor, &turn_back), (&warehouse, &route)] {
-        let checker = default_checker_for(map, &vehicle(0.0));
+        let checker = checker_for(map, &vehicle(0.0));
         let mut poses = 0;
         for_each_dense_pose(&plan(0.15, map, request), |p| {
             assert!(free_ahead(&checker, p), "collision at {p:?}");
@@ -297,10 +292,6 @@ fn an_offset_footprint_turns_about_the_body_origin() {
         });
         assert!(poses > 500, "{poses}");
     }
-}
-
-fn default_checker_for(map: &MapHandle, vehicle: &Vehicle) -> CollisionChecker {
-    CollisionChecker::new(map.clone(), Footprint::from_vehicle(vehicle).unwrap())
 }
 
 #[test]

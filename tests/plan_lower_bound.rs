@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use support::geometry::grid_with;
 use support::{data, SplitMix64};
 use trackplan::geometry::Point2;
-use trackplan::map::{Cell, MapHandle, OccupancyGrid};
+use trackplan::map::{Cell, Footprint, MapHandle, OccupancyGrid};
 use trackplan::model::Vehicle;
 use trackplan::plan::measures::polyline_sign_changes;
 use trackplan::tools::lower_bound::{any_angle_length, any_angle_route};
@@ -337,7 +337,9 @@ fn nav2_benchmark_pairs_have_a_reference_length() {
     let Some(nav2) = data::nav2(10) else {
         return;
     };
-    let radius = Vehicle::default().inscribed_radius();
+    let radius = Footprint::from_vehicle(&Vehicle::default())
+        .unwrap()
+        .inscribed_radius();
     for (start, goal) in nav2.pairs.iter().take(10) {
         let (s, g) = (start.position(), goal.position());
         let len = any_angle_length(&nav2.map, radius, s, g, BUDGET)

@@ -838,21 +838,17 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
     assert_eq!(e.code(), Code::NotFound);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_put_vehicle_plans_with_its_own_turning_model() {
-    let server = shared();
-    let channel = channel(server.addr).await;
-    let mut vehicles = VehiclesClient::new(channel.clone());
-    // A single-axle track does not skid: its fitted model is the ideal drive (c1 = c3 = 1).
-    let profile = proto::VehicleProfile {
-        name: "single axle".into(),
-        axles: 1,
-        contact_length: 0.0001,
-        ..trackplan::service::convert::profile_msg(&Vehicle::default())
-    };
+/// Puts `profile` as vehicle `id` on `server`, then plans the README warehouse request with
+/// it: the stored entry and the answer.
+async fn put_and_plan(
+    server: &TestServer,
+    id: &str,
+    profile: proto::VehicleProfile,
+) -> (proto::VehicleEntry, proto::PlanResponse) {
+    let mut vehicles = VehiclesClient::new(channel(server.addr).await);
     let put = vehicles
         .put(proto::VehiclesPutRequest {
-            vehicle_id: "single".into(),
+            vehicle_id: id.into(),
             profile: Some(profile),
         })
         .await
@@ -860,28 +856,42 @@ async fn a_put_vehicle_plans_with_its_own_turning_model() {
         .into_inner()
         .vehicle
         .unwrap();
-    let c = put.coefficients.unwrap();
-    assert!(
-        (c.c1 - 1.0).abs() < 1e-3 && (c.c3 - 1.0).abs() < 1e-3,
-        "{c:?}"
-    );
-    let listed = vehicles
-        .list(proto::VehiclesListRequest {})
+    let answer = planner(server.addr)
         .await
-        .unwrap()
-        .into_inner();
-    assert!(listed.vehicles.iter().any(|v| v.id == "single"));
-    let mut client = planner(server.addr).await;
-    let r = client
         .plan(proto::PlanRequest {
             vehicle: Some(proto::VehicleSelector {
-                vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId("single".into())),
+                vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId(id.into())),
             }),
             ..warehouse_request()
         })
         .await
         .unwrap()
         .into_inner();
+    (put, answer)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_put_vehicle_plans_with_its_own_turning_model() {
+    let server = shared();
+    // A single-axle track does not skid: its fitted model is the ideal drive (c1 = c3 = 1).
+    let profile = proto::VehicleProfile {
+        name: "single axle".into(),
+        axles: 1,
+        contact_length: 0.0001,
+        ..trackplan::service::convert::profile_msg(&Vehicle::default())
+    };
+    let (put, r) = put_and_plan(server, "single", profile).await;
+    let c = put.coefficients.unwrap();
+    assert!(
+        (c.c1 - 1.0).abs() < 1e-3 && (c.c3 - 1.0).abs() < 1e-3,
+        "{c:?}"
+    );
+    let listed = VehiclesClient::new(channel(server.addr).await)
+        .list(proto::VehiclesListRequest {})
+        .await
+        .unwrap()
+        .into_inner();
+    assert!(listed.vehicles.iter().any(|v| v.id == "single"));
     let model = r.model.unwrap();
     assert_eq!(model.vehicle_id, "single");
     // The ideal drive's tightest same-direction arc at the fitted ratio 1/20: (d/2)(21/19).
@@ -895,35 +905,13 @@ async fn a_put_vehicle_plans_with_its_own_turning_model() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_put_vehicle_keeps_its_footprint_offset_and_plans_with_it() {
     let server = shared();
-    let channel = channel(server.addr).await;
-    let mut vehicles = VehiclesClient::new(channel.clone());
     let profile = proto::VehicleProfile {
         name: "offset".into(),
         footprint_offset: 0.05,
         ..trackplan::service::convert::profile_msg(&Vehicle::default())
     };
-    let put = vehicles
-        .put(proto::VehiclesPutRequest {
-            vehicle_id: "offset".into(),
-            profile: Some(profile),
-        })
-        .await
-        .unwrap()
-        .into_inner()
-        .vehicle
-        .unwrap();
+    let (put, r) = put_and_plan(server, "offset", profile).await;
     assert_eq!(put.profile.unwrap().footprint_offset, 0.05);
-    let mut client = planner(server.addr).await;
-    let r = client
-        .plan(proto::PlanRequest {
-            vehicle: Some(proto::VehicleSelector {
-                vehicle: Some(proto::vehicle_selector::Vehicle::VehicleId("offset".into())),
-            }),
-            ..warehouse_request()
-        })
-        .await
-        .unwrap()
-        .into_inner();
     // The answer is the library's plan for the same vehicle, not the centred one's: the
     // footprint sits 5 cm further forward, so the clearance it keeps differs.
     let local = |offset: f64| {

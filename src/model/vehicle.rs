@@ -427,19 +427,6 @@ impl Vehicle {
         self.sprocket_radius * self.max_sprocket_speed
     }
 
-    /// Radius of the smallest circle about the body origin that encloses the footprint (m):
-    /// half its diagonal when the footprint is centred.
-    pub fn circumscribed_radius(&self) -> f64 {
-        (0.5 * self.footprint_length + self.footprint_offset.abs())
-            .hypot(0.5 * self.footprint_width)
-    }
-
-    /// Radius of the largest circle about the body origin inside the footprint (m): half its
-    /// smaller side when the footprint is centred.
-    pub fn inscribed_radius(&self) -> f64 {
-        (0.5 * self.footprint_length - self.footprint_offset.abs()).min(0.5 * self.footprint_width)
-    }
-
     /// The profile as TOML text (round-trips through [`Vehicle::from_toml_str`]).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a vehicle always serialises")

@@ -192,7 +192,7 @@ impl<'a> CostModel<'a> {
     /// above the 2D heuristic (blind to turn changes), so the search would widen for no fewer
     /// sign changes in the answer. Analytic shots, shortcuts and smoothing pay them.
     pub fn lattice_move(&self, seg: &Segment, before: Arrival) -> f64 {
-        self.segment(seg, no_turn(before))
+        self.lattice_move_above(seg, self.lattice_move_lower(seg, before))
     }
 
     /// A lower bound of [`CostModel::lattice_move`] (m) without the map: the same move priced
@@ -201,9 +201,10 @@ impl<'a> CostModel<'a> {
         geometric_cost(std::slice::from_ref(seg), self.costs, no_turn(before))
     }
 
-    /// Cost of `seg` (m) after arriving as `before`.
-    pub fn segment(&self, seg: &Segment, before: Arrival) -> f64 {
-        geometric_cost(std::slice::from_ref(seg), self.costs, before) + self.clearance_cost(seg)
+    /// [`CostModel::lattice_move`] of `seg` given its [`CostModel::lattice_move_lower`],
+    /// `lower` (m): the map terms added to it.
+    pub fn lattice_move_above(&self, seg: &Segment, lower: f64) -> f64 {
+        lower + self.clearance_cost(seg)
     }
 
     /// Cost of `segs` (m) after arriving as `before`.

@@ -227,10 +227,8 @@ impl<'a> HybridProblem<'a> {
                 fine: 0,
             };
             // The map-free cost is a lower bound of the move's cost (map terms add >= 0).
-            if useless(
-                self.key(&next),
-                self.cost_model().lattice_move_lower(&seg, s.arrival),
-            ) {
+            let lower = self.cost_model().lattice_move_lower(&seg, s.arrival);
+            if useless(self.key(&next), lower) {
                 skipped.push(seg);
                 continue;
             }
@@ -238,11 +236,8 @@ impl<'a> HybridProblem<'a> {
                 continue;
             }
             any_free = true;
-            out.push((
-                next,
-                Move::Primitive(i as u16),
-                self.step_cost(s.arrival, &seg),
-            ));
+            let cost = self.cost_model().lattice_move_above(&seg, lower);
+            out.push((next, Move::Primitive(i as u16), cost));
         }
         any_free = any_free || skipped.iter().any(|seg| self.free(&from, seg, careful));
         self.skipped = skipped;

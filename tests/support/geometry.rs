@@ -6,6 +6,15 @@ use super::SplitMix64;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{Cell, MapLimits, OccupancyGrid};
 
+/// `pose` moved `ahead` metres along its heading: where an offset footprint's centre is.
+pub fn shifted(pose: Pose2, ahead: f64) -> Pose2 {
+    Pose2::new(
+        pose.x + ahead * pose.yaw.cos(),
+        pose.y + ahead * pose.yaw.sin(),
+        pose.yaw,
+    )
+}
+
 pub fn corners(pose: Pose2, length: f64, width: f64) -> [Point2; 4] {
     let (l, w) = (length / 2.0, width / 2.0);
     let (s, c) = pose.yaw.sin_cos();

@@ -107,8 +107,10 @@ pub fn shipped_path(file: &str) -> PathBuf {
 
 /// The collision checker of the default vehicle's footprint on `map`.
 pub fn default_checker(map: &MapHandle) -> CollisionChecker {
-    CollisionChecker::new(
-        map.clone(),
-        Footprint::from_vehicle(&Vehicle::default()).unwrap(),
-    )
+    checker_for(map, &Vehicle::default())
+}
+
+/// A checker on `map` with `vehicle`'s footprint.
+pub fn checker_for(map: &MapHandle, vehicle: &Vehicle) -> CollisionChecker {
+    CollisionChecker::new(map.clone(), Footprint::from_vehicle(vehicle).unwrap())
 }
