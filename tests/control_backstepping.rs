@@ -1,40 +1,19 @@
 //! The backstepping law on an ideal unicycle integrated here (independent of the plant), its
 //! Lyapunov function, the critically damped linearisation, and the sprocket mapping.
 
+mod support;
+
 use std::sync::Arc;
+use support::control::unicycle_reference;
 use trackplan::control::{ControlError, Controller, Gains, Variant};
 use trackplan::geometry::Pose2;
 use trackplan::model::{ModelKind, TurningModel, Vehicle};
-use trackplan::path::Direction;
-use trackplan::profile::{body_to_sprockets, Reference};
+use trackplan::profile::body_to_sprockets;
 
 fn controller(variant: Variant) -> Controller {
     let v = Vehicle::default();
     let model = Arc::new(TurningModel::build(ModelKind::Ideal, &v).unwrap());
     Controller::new(model, Gains::default(), variant, v.max_sprocket_speed).unwrap()
-}
-
-/// A reference moving along a circle (or line, `w = 0`) at body speed `v`, at time `t`.
-fn unicycle_reference(v: f64, w: f64, t: f64) -> Reference {
-    let yaw = w * t;
-    let (x, y) = if w == 0.0 {
-        (v * t, 0.0)
-    } else {
-        ((v / w) * yaw.sin(), (v / w) * (1.0 - yaw.cos()))
-    };
-    Reference {
-        t,
-        pose: Pose2::new(x, y, yaw),
-        v,
-        w,
-        dv: 0.0,
-        dw: 0.0,
-        curvature: if v == 0.0 { 0.0 } else { w / v },
-        direction: Some(Direction::of(v)),
-        segment: 0,
-        travelled: v.abs() * t,
-        side_slip: 0.0,
-    }
 }
 
 /// Kanayama's Lyapunov function `V = (e_x² + e_y²)/2 + (1 - cos e_theta)/k_y`.

@@ -54,8 +54,9 @@ pub struct SimulateArgs {
     /// Seed of the measurement noise (of the first route with `--pairs` or `--scen`).
     #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     pub seed: u64,
-    /// Controller: full, plain, integral or pivot-safe; or open-loop, which replays the timed
-    /// profile (sampled every 20 ms) with no feedback.
+    /// Controller: full, adaptive (full plus an online estimate of the ICR offset), plain,
+    /// integral or pivot-safe; or open-loop, which replays the timed profile (sampled every
+    /// 20 ms) with no feedback.
     #[arg(long, default_value = "full")]
     pub controller: String,
     /// The vehicle the simulated robot really is (TOML): its physics, limits and footprint,
@@ -132,10 +133,11 @@ fn parse_variant(s: &str) -> Result<Option<Variant>, CliError> {
         "plain" => Variant::PLAIN,
         "integral" => Variant::INTEGRAL,
         "pivot-safe" => Variant::PIVOT_SAFE,
+        "adaptive" => Variant::ADAPTIVE,
         "open-loop" => return Ok(None),
         other => {
             return Err(format!(
-            "unknown controller `{other}`; expected full, plain, integral, pivot-safe or open-loop"
+            "unknown controller `{other}`; expected full, adaptive, plain, integral, pivot-safe or open-loop"
         )
             .into())
         }

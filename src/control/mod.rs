@@ -34,6 +34,26 @@
 //! with `z = ∫e_x`, critically damped at `k_i = k_x / 4 = 0.5 /s`; the integrals are clamped
 //! to `±integral_limit` (0.1 m s) against wind-up.
 //!
+//! **Adaptive variant.** A skid-steer robot whose centre of mass sits ahead of its geometric
+//! centre turns about a point ahead of it too: the centre slides sideways at `-x_0 w`, with
+//! `x_0` the ICR offset along the body x axis (about 0.12 m for a 0.1 m offset, whatever the
+//! sprocket ratio). The variant tracks the point `q = p + lambda x̂ h` (`h` the heading's unit
+//! vector) instead of the centre, with `lambda` moving toward 1 while the reference moves and
+//! toward 0 at rest (at `icr_blend_rate`), and subtracts the point's own speed along the body
+//! `d(lambda x̂)/dt` from `v`. For `q` the cross-track dynamics gain `(x_0 - x̂) w`; with
+//! `V_a = V + (x_0 - x̂)² / (2 gamma)` the update `x̂' = gamma e_y w` cancels that term, so
+//! `V_a' = V'` above (once `lambda = 1`). The update is gated, `x̂' = gamma lambda g e_y w`
+//! with `g = max(0, 1 - |e| / adapt_gate)`: large errors (a displaced start, a disturbance)
+//! are not the offset's, and learning from them winds the estimate up. The gate leaves
+//! `(1 - g)` of the term in `V_a'`, small where the errors are small. The cross-track
+//! integral takes the other share, `(1 - g) e_y`: it still works against a large error, but
+//! it does not absorb the offset's small steady one, which would stall the estimate (the
+//! update then uses the `e_y` the law does, integral included). On a turn of curvature
+//! `kappa` the estimate error decays over `k_y / (gamma k_theta kappa²)` m of travel;
+//! `gamma = 1` makes that `1 / kappa²`, slower than the lateral loop's 0.5 m for
+//! `kappa < 1.4 /m`, so the two do not interact. `x̂` is clamped to `±icr_limit` and
+//! survives [`Controller::reset`].
+//!
 //! Depends on `model` and `profile`, never on `plan`.
 
 use crate::geometry::{angle_diff, Pose2};
@@ -59,6 +79,17 @@ pub struct Gains {
     pub k_integral: f64,
     /// Clamp on each error integral (m s).
     pub integral_limit: f64,
+    /// Adaptation gain `gamma` of the ICR-offset estimate (dimensionless; see the module
+    /// notes); used by the adaptive variant.
+    pub k_adapt: f64,
+    /// Largest ICR offset the estimate may take, either way along the body x axis (m).
+    pub icr_limit: f64,
+    /// How fast the control point moves between the geometric centre and the estimated ICR
+    /// (share of the offset per second, > 0).
+    pub icr_blend_rate: f64,
+    /// Position error at which adaptation stops, fading in linearly below it (m, > 0): errors
+    /// this large come from a displaced start or a disturbance, not from the ICR offset.
+    pub adapt_gate: f64,
 }
 
 impl Default for Gains {
@@ -72,6 +103,10 @@ impl Default for Gains {
             pivot_fade_speed: 0.1,
             k_integral: 0.5,
             integral_limit: 0.1,
+            k_adapt: 1.0,
+            icr_limit: 0.3,
+            icr_blend_rate: 2.0,
+            adapt_gate: 0.1,
         }
     }
 }
@@ -83,6 +118,8 @@ pub struct Variant {
     pub integral: bool,
     /// Heading feedback that does not vanish at zero reference speed.
     pub pivot_safe: bool,
+    /// Online estimate of the ICR offset, tracked at the estimated ICR while moving.
+    pub adaptive: bool,
 }
 
 impl Variant {
@@ -90,21 +127,31 @@ impl Variant {
     pub const PLAIN: Variant = Variant {
         integral: false,
         pivot_safe: false,
+        adaptive: false,
     };
     /// Plain plus integral action.
     pub const INTEGRAL: Variant = Variant {
         integral: true,
         pivot_safe: false,
+        adaptive: false,
     };
     /// Plain plus heading feedback at rest.
     pub const PIVOT_SAFE: Variant = Variant {
         integral: false,
         pivot_safe: true,
+        adaptive: false,
     };
     /// Both extra terms; the default.
     pub const FULL: Variant = Variant {
         integral: true,
         pivot_safe: true,
+        adaptive: false,
+    };
+    /// [`Variant::FULL`] plus the ICR-offset estimate.
+    pub const ADAPTIVE: Variant = Variant {
+        integral: true,
+        pivot_safe: true,
+        adaptive: true,
     };
 }
 
@@ -179,6 +226,12 @@ pub struct Controller {
     limit: f64,
     /// `(∫e_x, ∫e_y)` (m s).
     integral: (f64, f64),
+    /// The ICR offset estimate `x̂` (m, ahead of the geometric centre).
+    icr: f64,
+    /// The share `lambda` of the estimate the control point sits at (0 at rest, 1 moving).
+    blend: f64,
+    /// The control point's last offset ahead of the geometric centre, `lambda x̂` (m).
+    offset: f64,
 }
 
 impl Controller {
@@ -197,6 +250,10 @@ impl Controller {
             ("pivot_fade_speed", gains.pivot_fade_speed),
             ("k_integral", gains.k_integral),
             ("integral_limit", gains.integral_limit),
+            ("k_adapt", gains.k_adapt),
+            ("icr_limit", gains.icr_limit),
+            ("icr_blend_rate", gains.icr_blend_rate),
+            ("adapt_gate", gains.adapt_gate),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ControlError::InvalidGain {
@@ -212,6 +269,18 @@ impl Controller {
                 value: gains.pivot_fade_speed,
                 reason: "must be positive (m/s)",
             });
+        }
+        for (field, value) in [
+            ("icr_blend_rate", gains.icr_blend_rate),
+            ("adapt_gate", gains.adapt_gate),
+        ] {
+            if value <= 0.0 {
+                return Err(ControlError::InvalidGain {
+                    field,
+                    value,
+                    reason: "must be positive",
+                });
+            }
         }
         if gains.k_y <= 0.0 {
             return Err(ControlError::InvalidGain {
@@ -229,12 +298,54 @@ impl Controller {
             variant,
             limit,
             integral: (0.0, 0.0),
+            icr: 0.0,
+            blend: 0.0,
+            offset: 0.0,
         })
     }
 
-    /// Clears the integral state.
+    /// Clears the integral state and puts the control point back at the geometric centre;
+    /// the ICR estimate, which describes the robot rather than the trajectory, is kept.
     pub fn reset(&mut self) {
         self.integral = (0.0, 0.0);
+        self.blend = 0.0;
+        self.offset = 0.0;
+    }
+
+    /// The ICR offset estimate `x̂` (m, ahead of the geometric centre; 0 unless adaptive).
+    pub fn icr_estimate(&self) -> f64 {
+        self.icr
+    }
+
+    /// Starts the estimate at `x̂` (m; clamped to the limit), e.g. from an earlier run.
+    pub fn set_icr_estimate(&mut self, icr: f64) {
+        let lim = self.gains.icr_limit;
+        self.icr = if icr.is_finite() {
+            icr.clamp(-lim, lim)
+        } else {
+            0.0
+        };
+    }
+
+    /// Where the control point sits ahead of the geometric centre this step (m), moving the
+    /// blend toward 1 while the reference moves and toward 0 at rest. Returns the offset and
+    /// its rate (m/s).
+    fn control_point(&mut self, r: &Reference, dt: f64) -> (f64, f64) {
+        if !self.variant.adaptive {
+            return (0.0, 0.0);
+        }
+        let target = if r.v != 0.0 || r.w != 0.0 { 1.0 } else { 0.0 };
+        let step = self.gains.icr_blend_rate * dt;
+        self.blend += (target - self.blend).clamp(-step, step);
+        let offset = self.blend * self.icr;
+        // Both the blend and the estimate move the point: its rate covers both.
+        let rate = if dt > 0.0 {
+            (offset - self.offset) / dt
+        } else {
+            0.0
+        };
+        self.offset = offset;
+        (offset, rate)
     }
 
     /// The body command `(v, w)` (m/s, rad/s) for reference `r` and measured `pose`, advancing
@@ -245,13 +356,26 @@ impl Controller {
         pose: Pose2,
         dt: f64,
     ) -> (f64, f64, TrackingError) {
+        let (offset, offset_rate) = self.control_point(r, dt);
         let g = &self.gains;
-        let e = TrackingError::between(r.pose, pose);
+        let point = Pose2::new(
+            pose.x + offset * pose.yaw.cos(),
+            pose.y + offset * pose.yaw.sin(),
+            pose.yaw,
+        );
+        let e = TrackingError::between(r.pose, point);
         let (mut ex, mut ey) = (e.along, e.cross);
+        // The gate `g`: the adaptation's share of the cross-track error (0 without it).
+        let gate = if self.variant.adaptive {
+            (1.0 - e.along.hypot(e.cross) / g.adapt_gate).max(0.0)
+        } else {
+            0.0
+        };
         if self.variant.integral {
             let lim = g.integral_limit;
             self.integral.0 = (self.integral.0 + e.along * dt).clamp(-lim, lim);
-            self.integral.1 = (self.integral.1 + e.cross * dt).clamp(-lim, lim);
+            let cross = (1.0 - gate) * e.cross;
+            self.integral.1 = (self.integral.1 + cross * dt).clamp(-lim, lim);
             ex += g.k_integral * self.integral.0;
             ey += g.k_integral * self.integral.1;
         }
@@ -261,8 +385,15 @@ impl Controller {
             0.0
         };
         let heading_gain = r.v.abs() * g.k_theta + at_rest;
-        let v = r.v * e.heading.cos() + g.k_x * ex;
+        // The control point moving along the body adds its own rate to the along-track error.
+        let v = r.v * e.heading.cos() + g.k_x * ex - offset_rate;
         let w = r.w + r.v * g.k_y * ey + heading_gain * e.heading.sin();
+        if self.variant.adaptive {
+            // x̂' = gamma lambda g e_y w: cancels the estimate error's term in V' (module notes).
+            let lim = g.icr_limit;
+            let rate = g.k_adapt * gate * self.blend * ey * w;
+            self.icr = (self.icr + rate * dt).clamp(-lim, lim);
+        }
         (v, w, e)
     }
 

@@ -3,6 +3,7 @@
 //!
 //! - [`data`]: the benchmark data sets in `../shared/bench-maps` (Nav2 maps and pairs, MovingAI
 //!   maps and scenarios), skipped with a note when absent unless `TRACKPLAN_REQUIRE_DATA=1`.
+//! - [`control`]: closed-form references for the controller tests.
 //! - [`plan`]: the planner and profiler factories, test maps and an independent path checker.
 //! - [`geometry`]: independent brute-force geometry for the map tests.
 //! - [`fuzz`]: the fuzz tests' mutations, time bound and allocation count.
@@ -19,6 +20,7 @@
 pub mod browser;
 #[cfg(feature = "cli")]
 pub mod cli;
+pub mod control;
 pub mod data;
 pub mod fuzz;
 pub mod geometry;
