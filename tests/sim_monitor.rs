@@ -7,6 +7,7 @@ mod support;
 use std::cell::Cell;
 use support::default_checker;
 use support::plan::{planner, profiler, shipped};
+use trackplan::control::{Gains, Variant};
 use trackplan::geometry::Pose2;
 use trackplan::map::MapHandle;
 use trackplan::model::{ModelKind, Vehicle};
@@ -180,6 +181,8 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
             "rejoin_displacement",
         ),
         (with(|c| c.rejoin_displacement = 0.0), "rejoin_displacement"),
+        (with(|c| c.lag_window = -0.1), "lag_window"),
+        (with(|c| c.lag_window = f64::INFINITY), "lag_window"),
     ] {
         match bad.validate() {
             Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
@@ -247,4 +250,49 @@ fn a_displaced_start_is_replanned_from_the_measured_pose_before_the_robot_moves(
     )
     .unwrap();
     assert!(!events.rejoined);
+}
+
+/// The adaptive controller runs the centre of a robot with its centre of mass 0.1 m forward
+/// about 0.12 m behind the reference (it tracks the ICR ahead of it). On the path, that lag
+/// leaves the footprint where the plan has room for it: with the lag window the monitor
+/// lets the robot drive; measuring from the current reference alone, it slows it more and
+/// for longer.
+#[test]
+fn lagging_on_the_path_is_not_leaving_it() {
+    let map = shipped("warehouse");
+    let trajectory = plan_from(&map, &readme_request()).unwrap();
+    let checker = default_checker(&map);
+    // A fast estimate, so that the lag is there from the first turn on.
+    let config = SimConfig {
+        variant: Variant::ADAPTIVE,
+        gains: Gains {
+            k_adapt: 4.0,
+            ..Gains::default()
+        },
+        ..perturbed("com=0.1", 0)
+    };
+    let run = |monitor: &MonitorConfig| {
+        let mut never = |_: Pose2| -> Result<Trajectory, String> { Err("no replan".into()) };
+        simulate_monitored(
+            &trajectory,
+            &Vehicle::default(),
+            &checker,
+            &config,
+            monitor,
+            &mut never,
+        )
+        .unwrap()
+    };
+    let (report, lagged) = run(&MonitorConfig::default());
+    let (_, strict) = run(&MonitorConfig {
+        lag_window: 0.0,
+        ..MonitorConfig::default()
+    });
+    eprintln!("lag window: {lagged:?}\nnone: {strict:?}");
+    assert_eq!(lagged.stops, 0, "{lagged:?}");
+    assert!(
+        lagged.slowed_fraction < 0.5 * strict.slowed_fraction,
+        "{lagged:?} vs {strict:?}"
+    );
+    assert_eq!(report.collision_free, Some(true));
 }

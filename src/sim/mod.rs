@@ -167,6 +167,21 @@ fn measure(s: &PlantState, level: f64, noise: &mut Noise) -> Pose2 {
     )
 }
 
+/// The controller `config` asks for, on `trajectory`'s turning model and `vehicle`'s sprocket
+/// limit.
+fn controller_for(
+    trajectory: &Trajectory,
+    vehicle: &Vehicle,
+    config: &SimConfig,
+) -> Result<Controller, SimError> {
+    Ok(Controller::new(
+        Arc::new(trajectory.model().clone()),
+        config.gains,
+        config.variant,
+        vehicle.max_sprocket_speed,
+    )?)
+}
+
 /// Runs the backstepping controller along `trajectory` on the MWD plant of `vehicle`
 /// (perturbed as configured), checking the footprint on `collision` at every step if given.
 pub fn simulate(
@@ -176,13 +191,7 @@ pub fn simulate(
     config: &SimConfig,
 ) -> Result<SimReport, SimError> {
     config.validate()?;
-    let model = Arc::new(trajectory.model().clone());
-    let mut controller = Controller::new(
-        model,
-        config.gains,
-        config.variant,
-        vehicle.max_sprocket_speed,
-    )?;
+    let mut controller = controller_for(trajectory, vehicle, config)?;
     let p = &config.perturbations;
     // The reference's first pose has the side slip a moving start already has.
     let start = p.start_pose(trajectory.reference(0.0).pose);

@@ -12,7 +12,13 @@
 //!   taken as at least [`MonitorConfig::min_room`], so that where a path passes close to an
 //!   obstacle (its ends, a door) measurement noise alone does not stop the robot.
 //!
-//! With `u = e / room`: up to [`MonitorConfig::slow_share`] the reference runs at its
+//! The share `u = e / room` is taken at the reference poses of the last
+//! [`MonitorConfig::lag_window`] of reference time as well, and the smallest counts: a robot
+//! behind its reference on the path is still where the plan has room for it (the adaptive
+//! controller runs the geometric centre behind the reference on purpose, tracking the
+//! estimated ICR instead).
+//!
+//! With that `u`: up to [`MonitorConfig::slow_share`] the reference runs at its
 //! planned pace; beyond it the reference's time runs slower (time scaling `d tau / dt = s`,
 //! `s` falling linearly to [`MonitorConfig::min_scale`] at [`MonitorConfig::stop_share`], and
 //! changing at most [`MonitorConfig::scale_rate`] per second, so speeds and accelerations scale
@@ -30,17 +36,15 @@
 //! pivot at the sprocket limit.
 
 use super::metrics::Recorder;
-use super::{bad, build_plant, measure, Noise, SimConfig, SimError, SimReport};
-use crate::control::Controller;
+use super::{bad, build_plant, controller_for, measure, Noise, SimConfig, SimError, SimReport};
 use crate::geometry::{angle_diff, Pose2};
 use crate::map::CollisionChecker;
 use crate::model::Vehicle;
 use crate::profile::{Reference, Trajectory};
-use std::sync::Arc;
 
 /// Monitor settings (see the module docs). Defaults: slow from 40 % of the room, stop at
 /// 80 %, down to a quarter of the planned pace at 0.5 per second, stops at 0.4 m/s², room
-/// read up to 1 m and taken as at least 0.1 m, at most 5 replans.
+/// read up to 1 m and taken as at least 0.1 m, at most 5 replans, lag window 0.5 s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MonitorConfig {
     /// Share of the room the displacement may use before the reference slows
@@ -64,7 +68,14 @@ pub struct MonitorConfig {
     /// measured pose before it moves (m, > 0; infinite turns the re-join off). Above the
     /// displacement pose noise gives (about 0.02 m at 0.01 m and 0.01 rad).
     pub rejoin_displacement: f64,
+    /// How far back along the reference (s of reference time, finite, >= 0) the displacement
+    /// may be measured from, sampled every [`LAG_SAMPLE`]: lagging on the path is not
+    /// leaving it.
+    pub lag_window: f64,
 }
+
+/// Spacing of the reference poses the lag window is sampled at (s of reference time).
+pub const LAG_SAMPLE: f64 = 0.05;
 
 impl Default for MonitorConfig {
     fn default() -> Self {
@@ -78,6 +89,7 @@ impl Default for MonitorConfig {
             min_room: 0.1,
             max_replans: 5,
             rejoin_displacement: 0.05,
+            lag_window: 0.5,
         }
     }
 }
@@ -108,6 +120,13 @@ impl MonitorConfig {
                 "rejoin_displacement",
                 self.rejoin_displacement,
                 "must be positive (infinite turns the re-join off)",
+            );
+        }
+        if !(self.lag_window.is_finite() && self.lag_window >= 0.0) {
+            return bad(
+                "lag_window",
+                self.lag_window,
+                "must be finite and non-negative",
             );
         }
         if !(self.min_room >= 0.0 && self.min_room < self.clearance_cap) {
@@ -220,6 +239,23 @@ impl<'a> Monitor<'a> {
         }
     }
 
+    /// The smallest share over the reference `r` at `tau` on `followed` and the poses of the
+    /// lag window behind it.
+    fn lagged_use(
+        &self,
+        checker: &CollisionChecker,
+        followed: &Trajectory,
+        tau: f64,
+        r: &Reference,
+        seen: Pose2,
+    ) -> f64 {
+        let samples = (self.config.lag_window.min(tau) / LAG_SAMPLE).ceil() as usize;
+        (1..=samples)
+            .map(|k| (tau - k as f64 * LAG_SAMPLE).max(0.0))
+            .map(|back| self.used(checker, &followed.reference(back), seen))
+            .fold(self.used(checker, r, seen), f64::min)
+    }
+
     /// One step's decision from the share `used`, whether the reference moves, and its
     /// planned path speed there (m/s): the time scale for the next step, or a stop.
     fn decide(&mut self, used: f64, moving: bool, pace: f64, dt: f64) {
@@ -329,16 +365,7 @@ pub fn simulate_monitored(
     config.validate()?;
     monitor.validate()?;
     let dt = config.dt;
-    let model = Arc::new(trajectory.model().clone());
-    let new_controller = || {
-        Controller::new(
-            model.clone(),
-            config.gains,
-            config.variant,
-            vehicle.max_sprocket_speed,
-        )
-    };
-    let mut controller = new_controller()?;
+    let mut controller = controller_for(trajectory, vehicle, config)?;
     let p = &config.perturbations;
     let start = p.start_pose(trajectory.reference(0.0).pose);
     let sprockets = trajectory.sprockets(0.0)?;
@@ -363,7 +390,8 @@ pub fn simulate_monitored(
         let s = plant.state;
         let seen = measure(&s, p.noise, &mut noise);
         let moving = r.v != 0.0 || r.w != 0.0;
-        watch.decide(watch.used(checker, &r, seen), moving, planned.v, dt);
+        let used = watch.lagged_use(checker, &followed, tau, &r, seen);
+        watch.decide(used, moving, planned.v, dt);
         let cmd = controller.step(&r, seen, dt)?;
         rec.record(t, &r, &s, cmd.sprockets, cmd.saturated);
         let at_rest = s.left.abs().max(s.right.abs()) < AT_REST;
@@ -371,7 +399,8 @@ pub fn simulate_monitored(
             if let Some(next) = watch.replan(replanner, seen) {
                 rec.follow(&next);
                 followed = next;
-                controller = new_controller()?;
+                // A new trajectory clears the integrals, not what was learned about the robot.
+                controller.reset();
                 tau = 0.0;
             }
         }

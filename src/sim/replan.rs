@@ -13,15 +13,13 @@
 //! needs nothing of `plan`.
 
 use super::metrics::Recorder;
-use super::{bad, build_plant, measure, Noise, SimConfig, SimError, SimReport};
-use crate::control::Controller;
+use super::{bad, build_plant, controller_for, measure, Noise, SimConfig, SimError, SimReport};
 use crate::geometry::{Point2, Pose2};
 use crate::map::{CollisionChecker, Footprint};
 use crate::model::Vehicle;
 use crate::path::MotionState;
 use crate::profile::Trajectory;
 use serde::Serialize;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// A disc obstacle that appears at time `at` (s) and stays.
@@ -246,12 +244,7 @@ pub fn simulate_replanning(
 ) -> Result<(SimReport, ReplanReport), SimError> {
     config.validate()?;
     replan.validate()?;
-    let mut controller = Controller::new(
-        Arc::new(first.model().clone()),
-        config.gains,
-        config.variant,
-        vehicle.max_sprocket_speed,
-    )?;
+    let mut controller = controller_for(&first, vehicle, config)?;
     let p = &config.perturbations;
     let start = p.start_pose(first.reference(0.0).pose);
     let sprockets = first.sprockets(0.0)?;
