@@ -36,8 +36,8 @@
 //!
 //! **Adaptive variant.** A skid-steer robot whose centre of mass sits ahead of its geometric
 //! centre turns about a point ahead of it too: the centre slides sideways at `-x_0 w`, with
-//! `x_0` the ICR offset along the body x axis (about 0.12 m for a 0.1 m offset, whatever the
-//! sprocket ratio). The variant tracks the point `q = p + lambda x̂ h` (`h` the heading's unit
+//! `x_0` the ICR offset along the body x axis (0.126 m at walking speed for a 0.1 m offset;
+//! docs/model.md). The variant tracks the point `q = p + lambda x̂ h` (`h` the heading's unit
 //! vector) instead of the centre, with `lambda` moving toward 1 while the reference moves and
 //! toward 0 at rest (at `icr_blend_rate`), and subtracts the point's own speed along the body
 //! `d(lambda x̂)/dt` from `v`. For `q` the cross-track dynamics gain `(x_0 - x̂) w`; with
