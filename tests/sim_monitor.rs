@@ -51,7 +51,8 @@ fn on_the_planned_vehicle_the_monitor_never_acts_and_changes_nothing() {
     let vehicle = Vehicle::default();
     let config = SimConfig::default();
     let plain = simulate(&trajectory, &vehicle, Some(&checker), &config).unwrap();
-    let mut never = |_: Pose2| -> Result<Trajectory, String> { panic!("no stop, no replan") };
+    let mut never =
+        |_: Pose2| -> Result<Option<Trajectory>, String> { panic!("no stop, no replan") };
     let (watched, events) = simulate_monitored(
         &trajectory,
         &vehicle,
@@ -82,7 +83,7 @@ fn a_growing_error_slows_the_reference_and_past_the_limit_stops_and_replans() {
     // A centre of mass 0.1 m forward: the error grows in the turns and the reference slows
     // there, for part of the run, without a stop.
     let config = perturbed("com=0.1", 0);
-    let mut never = |_: Pose2| -> Result<Trajectory, String> { Err("no replan".into()) };
+    let mut never = |_: Pose2| -> Result<Option<Trajectory>, String> { Err("no replan".into()) };
     let (_, events) = simulate_monitored(
         &trajectory,
         &vehicle,
@@ -111,7 +112,7 @@ fn a_growing_error_slows_the_reference_and_past_the_limit_stops_and_replans() {
         let mut again = request.clone();
         again.start = pose;
         again.start_state = MotionState::REST;
-        plan_from(&map, &again)
+        plan_from(&map, &again).map(Some)
     };
     let (report, events) = simulate_monitored(
         &trajectory,
@@ -150,7 +151,7 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
         min_room: 0.0,
         ..MonitorConfig::default()
     };
-    let mut refuse = |_: Pose2| -> Result<Trajectory, String> { Err("no way on".into()) };
+    let mut refuse = |_: Pose2| -> Result<Option<Trajectory>, String> { Err("no way on".into()) };
     let (report, events) = simulate_monitored(
         &trajectory,
         &Vehicle::default(),
@@ -162,6 +163,19 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
     .unwrap();
     assert_eq!(events.stops, 1, "{events:?}");
     assert_eq!(events.gave_up.as_deref(), Some("no way on"));
+    // A stop the replanner finds at the goal is an arrival: parked, not given up.
+    let mut arrived = |_: Pose2| -> Result<Option<Trajectory>, String> { Ok(None) };
+    let (_, events) = simulate_monitored(
+        &trajectory,
+        &Vehicle::default(),
+        &checker,
+        &perturbed("start=0.2/10", 0),
+        &strict,
+        &mut arrived,
+    )
+    .unwrap();
+    assert_eq!((events.stops, events.replans), (1, 0), "{events:?}");
+    assert_eq!(events.gave_up, None);
     // Stopped within a few seconds of the start, then held for the settle time: far short
     // of the trajectory's own duration.
     assert!(report.simulated_s < 10.0, "{report:?}");
@@ -208,7 +222,7 @@ fn a_displaced_start_is_replanned_from_the_measured_pose_before_the_robot_moves(
         asked.set(Some(from));
         let mut again = request.clone();
         again.start = from;
-        plan_from(&map, &again)
+        plan_from(&map, &again).map(Some)
     };
     let monitor = MonitorConfig::default();
     let (rejoined, events) = simulate_monitored(
@@ -239,7 +253,7 @@ fn a_displaced_start_is_replanned_from_the_measured_pose_before_the_robot_moves(
 
     // Within the limit: noise alone never triggers it.
     let noisy = perturbed("noise=0.01", 3);
-    let mut never = |_: Pose2| -> Result<Trajectory, String> { panic!("no re-join") };
+    let mut never = |_: Pose2| -> Result<Option<Trajectory>, String> { panic!("no re-join") };
     let (_, events) = simulate_monitored(
         &trajectory,
         &vehicle,
@@ -272,7 +286,8 @@ fn lagging_on_the_path_is_not_leaving_it() {
         ..perturbed("com=0.1", 0)
     };
     let run = |monitor: &MonitorConfig| {
-        let mut never = |_: Pose2| -> Result<Trajectory, String> { Err("no replan".into()) };
+        let mut never =
+            |_: Pose2| -> Result<Option<Trajectory>, String> { Err("no replan".into()) };
         simulate_monitored(
             &trajectory,
             &Vehicle::default(),

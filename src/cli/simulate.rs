@@ -224,12 +224,10 @@ fn rest_replanner<'a>(
     map: &'a trackplan::map::MapHandle,
     profiler: &'a Profiler,
     request: &'a trackplan::plan::PlanRequest,
-) -> impl FnMut(trackplan::geometry::Pose2) -> Result<Trajectory, String> + 'a {
+) -> impl FnMut(trackplan::geometry::Pose2) -> Result<Option<Trajectory>, String> + 'a {
     move |pose| {
         let rest = (pose, trackplan::path::MotionState::REST);
-        pipeline::replan(planner, map, profiler, request, rest, &[])
-            .map_err(|e| e.to_string())?
-            .ok_or_else(|| "already at the goal".to_string())
+        pipeline::replan(planner, map, profiler, request, rest, &[]).map_err(|e| e.to_string())
     }
 }
 

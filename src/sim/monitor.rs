@@ -153,8 +153,9 @@ pub struct MonitorReport {
     pub gave_up: Option<String>,
 }
 
-/// A trajectory from the robot's measured pose, at rest, to the goal.
-pub type RestReplanner<'a> = dyn FnMut(Pose2) -> Result<Trajectory, String> + 'a;
+/// A trajectory from the robot's measured pose, at rest, to the goal; `None` when the pose is
+/// already at the goal (the robot then stays where it is, arrived).
+pub type RestReplanner<'a> = dyn FnMut(Pose2) -> Result<Option<Trajectory>, String> + 'a;
 
 /// Where the monitor is.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -311,7 +312,11 @@ impl<'a> Monitor<'a> {
             return None;
         }
         match replanner(seen) {
-            Ok(next) => {
+            Ok(None) => {
+                self.mode = Mode::Parked;
+                None
+            }
+            Ok(Some(next)) => {
                 self.report.replans += 1;
                 (self.scale, self.rate, self.mode, self.slowed) = (1.0, 0.0, Mode::Tracking, false);
                 Some(next)
@@ -340,7 +345,7 @@ impl<'a> Monitor<'a> {
         if !at_rest || displacement <= self.config.rejoin_displacement {
             return None;
         }
-        let next = replanner(seen).ok()?;
+        let next = replanner(seen).ok()??;
         self.report.rejoined = true;
         Some(next)
     }
