@@ -39,8 +39,9 @@ fn straight_line_duration_is_the_bang_bang_closed_form() {
     let g = p.model().inverse(0.0, 1.0).unwrap().left;
     let (v, a) = (18.0 / g, 9.0 / g);
     // 0.4 m puts the triangle's peak on a grid point (20 intervals of 2 cm): exact. On 5 m
-    // the trapezoid's corners fall between grid points, which costs at most a few ms.
-    for (length, tol) in [(0.4, 1e-9), (5.0, 5e-3)] {
+    // the trapezoid's corners fall between grid points, which costs at most a few ms. Runs
+    // shorter than the 2 cm grid step (a replan's last nudge) peak at their midpoint: exact.
+    for (length, tol) in [(0.4, 1e-9), (5.0, 5e-3), (0.014, 1e-9), (0.003, 1e-9)] {
         let traj = p
             .trajectory(&path(&[Shape::arc(length, 0.0, Direction::Forward)]))
             .unwrap();

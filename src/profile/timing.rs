@@ -380,7 +380,7 @@ impl RunCurvature {
     }
 
     /// Grid points: shape boundaries and their ± width/2 neighbours (where the average
-    /// bends), refined to at most `step` apart.
+    /// bends), refined to at most `step` apart, and at least three on a run of any length.
     fn grid(&self, width: f64, step: f64) -> Vec<f64> {
         let len = self.length();
         let mut knots: Vec<f64> = self
@@ -396,6 +396,11 @@ impl RunCurvature {
             // A hair below the ratio so 0.1 / 0.02 is 5 intervals, not 6.
             let n = ((w[1] - w[0]) / step - 1e-9).ceil().max(1.0) as usize;
             s.extend((1..=n).map(|i| w[0] + (w[1] - w[0]) * i as f64 / n as f64));
+        }
+        // A run from rest to rest needs a point between its ends to move at all: one
+        // shorter than a step gets its midpoint, where its triangle peaks.
+        if s.len() == 2 {
+            s.insert(1, 0.5 * (s[0] + s[1]));
         }
         s
     }
