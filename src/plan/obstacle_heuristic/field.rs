@@ -222,12 +222,26 @@ impl LazyDistance {
         }
     }
 
+    /// Tile `t`, made first if the search has not reached it yet.
+    fn tile(&mut self, t: usize) -> &Arc<FieldTile> {
+        if self.tiles[t].is_none() {
+            self.tiles[t] = Some(Arc::new(self.make_tile(t)));
+        }
+        self.tiles[t].as_ref().expect("made above")
+    }
+
+    /// Tile `t` to write to: made first, and copied first while a clone shares it.
     fn tile_mut(&mut self, t: usize) -> &mut FieldTile {
-        let tile = match self.tiles[t].take() {
-            Some(tile) => tile,
-            None => Arc::new(self.make_tile(t)),
-        };
-        Arc::make_mut(self.tiles[t].insert(tile))
+        self.tile(t);
+        Arc::make_mut(self.tiles[t].as_mut().expect("made above"))
+    }
+
+    /// True when cell `k` of tile `t` is settled (a tile not made yet has none settled).
+    #[inline]
+    fn is_settled(&self, t: usize, k: usize) -> bool {
+        self.tiles[t]
+            .as_ref()
+            .is_some_and(|tile| bit(&tile.settled, k))
     }
 
     /// Tile `t` as the search first reaches it: pooled from the map, the goal at 0.
@@ -262,7 +276,7 @@ impl LazyDistance {
 
     fn settle(&mut self, x: usize, y: usize) -> f64 {
         let (t, k) = self.grid.tiling.locate(x, y);
-        let tile = self.tile_mut(t);
+        let tile = self.tile(t);
         if bit(&tile.settled, k) || !bit(&tile.passable, k) {
             let d = u64::from(tile.dist[k]);
             return self.metres(d);
@@ -275,13 +289,17 @@ impl LazyDistance {
         while let Some(Reverse((_, idx))) = self.heap.pop() {
             let (ux, uy) = self.xy(idx);
             let (tu, ku) = tiling.locate(ux, uy);
-            let tile = self.tile_mut(tu);
-            if bit(&tile.settled, ku) {
+            if self.is_settled(tu, ku) {
                 continue;
             }
-            set_bit(&mut tile.settled, ku);
-            let d = u64::from(tile.dist[ku]);
-            let pen_u = tile.penalty.get(ku).copied().unwrap_or(0.0);
+            // The popped cell's tile is held out of the list while its neighbours are
+            // relaxed: most lie in it, and each other tile is made unique when reached.
+            self.tile(tu);
+            let mut own = self.tiles[tu].take().expect("made above");
+            let own_tile = Arc::make_mut(&mut own);
+            set_bit(&mut own_tile.settled, ku);
+            let d = u64::from(own_tile.dist[ku]);
+            let pen_u = own_tile.penalty.get(ku).copied().unwrap_or(0.0);
             self.settled_total += 1;
             for (dx, dy) in NEIGHBOURS_8 {
                 let (vx, vy) = (ux as i64 + dx, uy as i64 + dy);
@@ -290,7 +308,11 @@ impl LazyDistance {
                 }
                 let (vx, vy) = (vx as usize, vy as usize);
                 let (tv, kv) = tiling.locate(vx, vy);
-                let tile = self.tile_mut(tv);
+                let tile = if tv == tu {
+                    &mut *own_tile
+                } else {
+                    self.tile_mut(tv)
+                };
                 if !bit(&tile.passable, kv) || bit(&tile.settled, kv) {
                     continue;
                 }
@@ -316,6 +338,7 @@ impl LazyDistance {
                     self.heap.push(Reverse((key(u64::from(nd), b), idx)));
                 }
             }
+            self.tiles[tu] = Some(own);
             if (ux, uy) == (x, y) {
                 break;
             }
@@ -328,7 +351,7 @@ impl LazyDistance {
                 }
             }
         }
-        let tile = self.tile_mut(t);
+        let tile = self.tile(t);
         let (settled, d) = (bit(&tile.settled, k), u64::from(tile.dist[k]));
         if settled {
             self.metres(d)

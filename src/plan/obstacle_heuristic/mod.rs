@@ -158,33 +158,58 @@ mod tests {
         let centre = |i: i64, j: i64| {
             Point2::new((i as f64 + 0.5) * grid.cell, (j as f64 + 0.5) * grid.cell)
         };
-        for aims in [
-            vec![],
-            vec![centre(25, 20)],
-            vec![centre(28, 3), centre(2, 22)],
+        let check = |lazy: &mut LazyDistance, i: i64, j: i64| {
+            let got = lazy.distance(centre(i, j));
+            let idx = j * w + i;
+            match oracle.get(&idx) {
+                Some(&(_, cost)) => {
+                    let want = cost as f64 * 1e-6;
+                    assert!((got - want).abs() < 1e-4 * (1.0 + want), "{got} vs {want}");
+                    true
+                }
+                None if idx == start => {
+                    assert_eq!(got, 0.0);
+                    false
+                }
+                None => {
+                    assert!(got.is_infinite(), "cell {i},{j}: {got}");
+                    false
+                }
+            }
+        };
+        // The last case clones the field half-way (as the planner's cache hands out fields)
+        // and completes both: tiles they share are copied before either writes to them.
+        for (aims, clone_half_way) in [
+            (vec![], false),
+            (vec![centre(25, 20)], false),
+            (vec![centre(28, 3), centre(2, 22)], false),
+            (vec![centre(28, 3), centre(2, 22)], true),
         ] {
             let mut lazy = LazyDistance::new(grid.clone(), goal).unwrap();
+            let mut copy = None;
             let mut reachable = 0;
             for j in 0..h {
+                if clone_half_way && j == h / 2 {
+                    copy = Some(lazy.clone());
+                }
                 for i in 0..w {
                     // Re-aim after the first aim has settled some cells.
                     if let Some(&aim) = aims.get(usize::from(j >= h / 2)) {
                         lazy.begin(&map, aim, None);
                     }
-                    let got = lazy.distance(centre(i, j));
-                    let idx = j * w + i;
-                    match oracle.get(&idx) {
-                        Some(&(_, cost)) => {
-                            reachable += 1;
-                            let want = cost as f64 * 1e-6;
-                            assert!((got - want).abs() < 1e-4 * (1.0 + want), "{got} vs {want}");
-                        }
-                        None if idx == start => assert_eq!(got, 0.0),
-                        None => assert!(got.is_infinite(), "cell {i},{j}: {got}"),
-                    }
+                    reachable += usize::from(check(&mut lazy, i, j));
                 }
             }
             assert!(reachable > 100);
+            if let Some(mut copy) = copy {
+                // Aimed elsewhere and completed in the other order.
+                copy.begin(&map, centre(58, 48), None);
+                for j in (0..h).rev() {
+                    for i in (0..w).rev() {
+                        check(&mut copy, i, j);
+                    }
+                }
+            }
         }
     }
 
