@@ -31,7 +31,7 @@ pub(crate) fn shortcut(
     let mut segs = merge(&segments);
     let mut prices = Prices {
         model,
-        known: HashMap::new(),
+        known: HashMap::default(),
     };
     let mut clearance: Vec<f64> = segs.iter().map(|s| prices.of(s)).collect();
     let mut tries = 0usize;
@@ -151,7 +151,7 @@ pub(crate) fn best_shot(
 /// was, and pricing a segment samples its whole length.
 struct Prices<'a> {
     model: &'a CostModel<'a>,
-    known: HashMap<[u64; 7], f64>,
+    known: HashMap<[u64; 7], f64, foldhash::fast::RandomState>,
 }
 
 impl Prices<'_> {

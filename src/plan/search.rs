@@ -124,7 +124,8 @@ pub(crate) fn search<P: SearchProblem>(
     weight: f64,
 ) -> Outcome<P::State, P::Action> {
     let mut nodes: Vec<Node<P::State, P::Action>> = Vec::new();
-    let mut index: HashMap<u64, u32> = HashMap::new();
+    // Lookups only, never iterated: the hasher cannot change an outcome.
+    let mut index: HashMap<u64, u32, foldhash::fast::RandomState> = HashMap::default();
     let mut open = BinaryHeap::new();
     let mut succ = Vec::new();
 
