@@ -104,7 +104,12 @@ impl Pose2 {
 
     /// Arc of constant signed `curvature` (1/m) for signed distance `d` (m), exactly.
     fn advance_arc(self, curvature: f64, d: f64) -> Pose2 {
-        let (s0, c0) = self.yaw.sin_cos();
+        self.advance_arc_trig(self.yaw.sin_cos(), curvature, d)
+    }
+
+    /// [`Pose2::advance_arc`] given `(sin, cos)` of this pose's heading.
+    #[inline]
+    fn advance_arc_trig(self, (s0, c0): (f64, f64), curvature: f64, d: f64) -> Pose2 {
         let dyaw = curvature * d;
         if dyaw.abs() < 1e-9 {
             // Second-order series keeps near-straight arcs exact to round-off.
@@ -126,6 +131,47 @@ impl Pose2 {
         let (s, c) = self.yaw.sin_cos();
         let (dx, dy) = (p.x - self.x, p.y - self.y);
         Point2::new(c * dx + s * dy, -s * dx + c * dy)
+    }
+}
+
+/// A pose that many drives start from (the swept checks sample one motion many times, and
+/// check several from one state): its heading's sine and cosine are computed once, on first
+/// use. [`DriveStart::advance`] gives exactly what [`Pose2::advance`] gives.
+#[derive(Debug, Clone)]
+pub(crate) struct DriveStart {
+    pose: Pose2,
+    trig: std::cell::Cell<Option<(f64, f64)>>,
+}
+
+impl DriveStart {
+    /// Drives from `pose`.
+    pub(crate) fn new(pose: Pose2) -> Self {
+        Self {
+            pose,
+            trig: std::cell::Cell::new(None),
+        }
+    }
+
+    /// The start pose.
+    pub(crate) fn pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// [`Pose2::advance`] from this start.
+    #[inline]
+    pub(crate) fn advance(&self, curvature: f64, sharpness: f64, d: f64) -> Pose2 {
+        if sharpness != 0.0 {
+            return self.pose.advance(curvature, sharpness, d);
+        }
+        let trig = match self.trig.get() {
+            Some(t) => t,
+            None => {
+                let t = self.pose.yaw.sin_cos();
+                self.trig.set(Some(t));
+                t
+            }
+        };
+        self.pose.advance_arc_trig(trig, curvature, d)
     }
 }
 
@@ -269,6 +315,40 @@ mod tests {
         assert!((p.x - 2.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12);
         let q = Pose2::default().advance(0.5, 1e-12, PI);
         assert!((q.x - 2.0).abs() < 1e-10 && (q.y - 2.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn a_drive_start_reused_answers_what_each_fresh_start_answers() {
+        // The swept checks rely on this being exact, not close: cached trigonometry must not
+        // move a sample. Checked bit for bit on arcs, lines, near-lines and clothoids, and
+        // against the circle for a quarter turn from a rotated start.
+        let start = Pose2::new(3.0, -1.0, 2.2);
+        let cached = DriveStart::new(start);
+        for (k, sigma) in [
+            (0.8, 0.0),
+            (-0.3, 0.0),
+            (0.0, 0.0),
+            (1e-12, 0.0),
+            (0.2, 0.7),
+        ] {
+            for d in [-2.0, -0.01, 0.0, 0.37, 5.0] {
+                let (a, b) = (cached.advance(k, sigma, d), start.advance(k, sigma, d));
+                assert_eq!(
+                    (a.x.to_bits(), a.y.to_bits(), a.yaw.to_bits()),
+                    (b.x.to_bits(), b.y.to_bits(), b.yaw.to_bits()),
+                    "k {k} sigma {sigma} d {d}"
+                );
+            }
+        }
+        // Radius 2 to the left: the centre is 2 m to the start's left, and a quarter turn
+        // ends 2 m from it, rotated by 90 degrees.
+        let q = cached.advance(0.5, 0.0, PI);
+        let (s, c) = start.yaw.sin_cos();
+        let centre = Point2::new(start.x - 2.0 * s, start.y + 2.0 * c);
+        assert!((q.position().distance(centre) - 2.0).abs() < 1e-12);
+        assert!((q.x - (centre.x + 2.0 * c)).abs() < 1e-12);
+        assert!((q.y - (centre.y + 2.0 * s)).abs() < 1e-12);
+        assert!(angle_diff(q.yaw, start.yaw + PI / 2.0).abs() < 1e-12);
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! The shapes live here, below `map` and `path`, so the path that is collision-checked and
 //! the path that is driven are placed by the same code.
 
-use super::{wrap_angle, Pose2};
+use super::{wrap_angle, DriveStart, Pose2};
 use serde::Serialize;
 
 /// Which way the body moves along a drive.
@@ -115,6 +115,11 @@ impl Shape {
     /// The pose after `s` (m travelled, or rad turned for a pivot; `0 <= s <= extent`) from
     /// `start`.
     pub fn pose_at(&self, start: Pose2, s: f64) -> Pose2 {
+        self.pose_from(&DriveStart::new(start), s)
+    }
+
+    /// [`Shape::pose_at`] from a start whose heading's sine and cosine are kept.
+    pub(crate) fn pose_from(&self, start: &DriveStart, s: f64) -> Pose2 {
         match *self {
             Shape::Drive {
                 length,
@@ -132,7 +137,8 @@ impl Shape {
                 start.advance(curvature, dir * sharpness, dir * s)
             }
             Shape::Pivot { angle } => {
-                Pose2::new(start.x, start.y, wrap_angle(start.yaw + angle.signum() * s))
+                let p = start.pose();
+                Pose2::new(p.x, p.y, wrap_angle(p.yaw + angle.signum() * s))
             }
         }
     }

@@ -16,7 +16,7 @@
 //! (and so for an end pose that close, even if [`CollisionChecker::pose_free`] accepts it).
 
 use super::{CollisionChecker, Estimate};
-use crate::geometry::{wrap_angle, Direction, Pose2, Shape};
+use crate::geometry::{wrap_angle, Direction, DriveStart, Pose2, Shape};
 use std::f64::consts::TAU;
 
 /// The default largest corner travel between exact checks along a motion (m); see
@@ -73,10 +73,11 @@ fn max_abs_curvature(shape: &Shape) -> f64 {
     }
 }
 
-/// The start of swept checks by one checker: its pose and, once read, that checker's quick
-/// clearance bound of the unslipped footprint there (the first sample of every sweep).
+/// The start of swept checks by one checker: its pose (with its heading's sine and cosine)
+/// and, once read, that checker's quick clearance bound of the unslipped footprint there (the
+/// first sample of every sweep).
 pub(crate) struct SweepStart {
-    pose: Pose2,
+    start: DriveStart,
     quick: std::cell::Cell<Option<f64>>,
 }
 
@@ -84,7 +85,7 @@ impl SweepStart {
     /// Sweeps from `pose`.
     pub(crate) fn new(pose: Pose2) -> Self {
         Self {
-            pose,
+            start: DriveStart::new(pose),
             quick: std::cell::Cell::new(None),
         }
     }
@@ -95,7 +96,7 @@ impl SweepStart {
         if let Some(c) = self.quick.get() {
             return c;
         }
-        let p = self.pose;
+        let p = self.start.pose();
         let c = checker
             .quick_clearance(Pose2::new(p.x, p.y, wrap_angle(p.yaw)))
             .0;
@@ -141,7 +142,13 @@ impl CollisionChecker {
     /// path heading, 1 = the planned speed's slip).
     #[inline]
     pub fn footprint_pose_scaled(&self, start: Pose2, shape: &Shape, u: f64, scale: f64) -> Pose2 {
-        let p = shape.pose_at(start, u);
+        self.footprint_pose_from(&DriveStart::new(start), shape, u, scale)
+    }
+
+    /// [`CollisionChecker::footprint_pose_scaled`] from a start whose trigonometry is kept.
+    #[inline]
+    fn footprint_pose_from(&self, start: &DriveStart, shape: &Shape, u: f64, scale: f64) -> Pose2 {
+        let p = shape.pose_from(start, u);
         match (self.slip(), shape) {
             (Some(slip), Shape::Drive { .. }) if scale != 0.0 => {
                 let beta = slip.at(shape.curvature_at(u), direction(shape));
@@ -193,8 +200,8 @@ impl CollisionChecker {
 
     /// The swept check at one slip scale.
     fn sweep_free(&self, start: &SweepStart, shape: &Shape, scale: f64) -> bool {
-        let (first, start) = (start, start.pose);
-        if !finite(start, shape) {
+        let first = start;
+        if !finite(first.start.pose(), shape) {
             return false;
         }
         let ext = sweep_extent(shape);
@@ -202,7 +209,7 @@ impl CollisionChecker {
         let step = (0.5 * self.map().grid().resolution()).min(self.sweep_step());
         let mut u = 0.0;
         loop {
-            let pose = self.footprint_pose_scaled(start, shape, u, scale);
+            let pose = self.footprint_pose_from(&first.start, shape, u, scale);
             let c = if u == 0.0 && scale == 0.0 {
                 first.quick(self)
             } else {
@@ -256,12 +263,13 @@ impl CollisionChecker {
         let ext = sweep_extent(shape);
         let step = 0.5 * self.map().grid().resolution() / self.point_speed(shape);
         let n = (ext / step).ceil().max(1.0);
+        let origin = DriveStart::new(start);
         let mut lowest = f64::INFINITY;
         let mut k = 0.0;
         while k <= n {
             let u = if k == n { ext } else { k * step };
             for &scale in self.slip_scales(shape) {
-                let pose = self.footprint_pose_scaled(start, shape, u, scale);
+                let pose = self.footprint_pose_from(&origin, shape, u, scale);
                 if !self.pose_free(pose) {
                     return 0.0;
                 }
