@@ -16,7 +16,7 @@ use trackplan::pipeline::plan_and_time;
 use trackplan::plan::PlanRequest;
 use trackplan::profile::Trajectory;
 use trackplan::sim::{
-    simulate, simulate_monitored, MonitorConfig, Perturbations, SimConfig, SimError,
+    simulate, simulate_monitored, MonitorConfig, Perturbations, RestReplanner, SimConfig, SimError,
 };
 
 #[allow(clippy::approx_constant)] // the README's request, verbatim
@@ -151,29 +151,22 @@ fn a_robot_that_cannot_be_replanned_parks_and_the_run_ends() {
         min_room: 0.0,
         ..MonitorConfig::default()
     };
-    let mut refuse = |_: Pose2| -> Result<Option<Trajectory>, String> { Err("no way on".into()) };
-    let (report, events) = simulate_monitored(
-        &trajectory,
-        &Vehicle::default(),
-        &checker,
-        &perturbed("start=0.2/10", 0),
-        &strict,
-        &mut refuse,
-    )
-    .unwrap();
+    let run = |replanner: &mut RestReplanner| {
+        simulate_monitored(
+            &trajectory,
+            &Vehicle::default(),
+            &checker,
+            &perturbed("start=0.2/10", 0),
+            &strict,
+            replanner,
+        )
+        .unwrap()
+    };
+    let (report, events) = run(&mut |_| Err("no way on".into()));
     assert_eq!(events.stops, 1, "{events:?}");
     assert_eq!(events.gave_up.as_deref(), Some("no way on"));
     // A stop the replanner finds at the goal is an arrival: parked, not given up.
-    let mut arrived = |_: Pose2| -> Result<Option<Trajectory>, String> { Ok(None) };
-    let (_, events) = simulate_monitored(
-        &trajectory,
-        &Vehicle::default(),
-        &checker,
-        &perturbed("start=0.2/10", 0),
-        &strict,
-        &mut arrived,
-    )
-    .unwrap();
+    let (_, events) = run(&mut |_| Ok(None));
     assert_eq!((events.stops, events.replans), (1, 0), "{events:?}");
     assert_eq!(events.gave_up, None);
     // Stopped within a few seconds of the start, then held for the settle time: far short
