@@ -358,11 +358,13 @@ impl Controller {
     ) -> (f64, f64, TrackingError) {
         let (offset, offset_rate) = self.control_point(r, dt);
         let g = &self.gains;
-        let point = Pose2::new(
-            pose.x + offset * pose.yaw.cos(),
-            pose.y + offset * pose.yaw.sin(),
-            pose.yaw,
-        );
+        // The tracked point: the geometric centre unless the adaptive variant moved it.
+        let point = if offset == 0.0 {
+            pose
+        } else {
+            let (sin, cos) = pose.yaw.sin_cos();
+            Pose2::new(pose.x + offset * cos, pose.y + offset * sin, pose.yaw)
+        };
         let e = TrackingError::between(r.pose, point);
         let (mut ex, mut ey) = (e.along, e.cross);
         // The gate `g`: the adaptation's share of the cross-track error (0 without it).

@@ -199,8 +199,7 @@ impl CollisionChecker {
     }
 
     /// The swept check at one slip scale.
-    fn sweep_free(&self, start: &SweepStart, shape: &Shape, scale: f64) -> bool {
-        let first = start;
+    fn sweep_free(&self, first: &SweepStart, shape: &Shape, scale: f64) -> bool {
         if !finite(first.start.pose(), shape) {
             return false;
         }
