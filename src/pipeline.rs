@@ -15,7 +15,7 @@ use crate::path::{MotionState, PathError};
 use crate::plan::segment::to_path;
 use crate::plan::{PlanError, PlanRequest, PlanResult, Planner};
 use crate::profile::{
-    ProfileError, Profiler, Reference, SpeedZones, SprocketProfile, Stop, Trajectory,
+    ActuatorProfile, ProfileError, Profiler, Reference, SpeedZones, Stop, Trajectory,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -31,7 +31,7 @@ pub struct Timed {
     /// The timed path, evaluable at any time.
     pub trajectory: Trajectory,
     /// Sprocket speeds, torques and energy every sample period.
-    pub profile: SprocketProfile,
+    pub profile: ActuatorProfile,
     /// Tracking references every sample period.
     pub reference: Vec<Reference>,
 }
@@ -246,7 +246,7 @@ pub fn time_stopping(
             start.curvature,
             direction,
         )];
-        crate::plan::postprocess::assign_sprockets(&mut brake, profiler.model())
+        crate::plan::postprocess::assign_commands(&mut brake, profiler.model())
             .map_err(internal)?;
         on_course.extend(brake);
     }
@@ -315,7 +315,7 @@ fn driven_on(
         Some(last) if !last.is_pivot() => {
             let (end, k, dir) = (last.end(), last.curvature_end(), last.direction());
             let mut on = [crate::plan::Segment::drive(end, extra, k, dir)];
-            crate::plan::postprocess::assign_sprockets(&mut on, profiler.model())?;
+            crate::plan::postprocess::assign_commands(&mut on, profiler.model())?;
             out.extend(on);
         }
         _ => {}
@@ -339,7 +339,7 @@ fn prefix(segments: &[crate::plan::Segment], length: f64) -> Vec<crate::plan::Se
         let (k0, k1) = (s.curvature(), s.curvature_end());
         let k = k0 + (k1 - k0) * left / s.length();
         let mut cut = crate::plan::Segment::transition(s.start, left, k0, k, s.direction());
-        cut.sprockets = s.sprockets;
+        cut.command = s.command;
         out.push(cut);
         break;
     }
@@ -354,7 +354,7 @@ fn time(
     stop: &Stop,
 ) -> Result<Timed, ProfileError> {
     let trajectory = profiler.trajectory_to_sample(path, start, zones, stop)?;
-    let profile = profiler.sprocket_profile_until(&trajectory, stop)?;
+    let profile = profiler.actuator_profile_until(&trajectory, stop)?;
     let reference = profiler.references(&trajectory, stop)?;
     Ok(Timed {
         trajectory,

@@ -75,10 +75,19 @@ fn serve_announces_its_address_plans_and_stops_on_sigterm() {
         .unwrap_or_else(|| panic!("no address in {first:?}"))
         .parse()
         .unwrap();
-    let announced: Vec<String> = lines.by_ref().take(7).map(|l| l.unwrap()).collect();
+    // Three maps, the built-in vehicle and the two shipped ones, then the grpcurl hint.
+    let announced: Vec<String> = lines.by_ref().take(8).map(|l| l.unwrap()).collect();
     for map in ["corridor", "warehouse", "yard"] {
         assert!(
             announced.iter().any(|l| l.contains(&format!("map {map}"))),
+            "{announced:?}"
+        );
+    }
+    for (id, kind) in [("tracked", "(tracked)"), ("tricycle", "(tricycle)")] {
+        assert!(
+            announced
+                .iter()
+                .any(|l| l.contains(&format!("vehicle {id}")) && l.contains(kind)),
             "{announced:?}"
         );
     }

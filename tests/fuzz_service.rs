@@ -25,7 +25,9 @@ fn seed() -> Vec<u8> {
         }),
         vehicle: Some(proto::VehicleSelector {
             vehicle: Some(proto::vehicle_selector::Vehicle::Profile(
-                trackplan::service::convert::profile_msg(&trackplan::model::Vehicle::default()),
+                trackplan::service::convert::profile_msg(
+                    &trackplan::model::Vehicle::default().into(),
+                ),
             )),
         }),
         time_budget: Some(prost_types::Duration {

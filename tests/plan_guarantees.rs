@@ -26,7 +26,7 @@ fn a_straight_goal_ahead_in_free_space_is_exactly_one_line() {
         assert_eq!(s.kind(), SegmentKind::Line);
         assert!((s.length() - 12.0).abs() < 1e-9);
         assert_eq!(s.direction(), 1);
-        assert_eq!(s.sprockets.left, s.sprockets.right);
+        assert_eq!(s.sprockets().unwrap().left, s.sprockets().unwrap().right);
         assert_valid(&map, &req, &plan);
     }
 }
@@ -70,9 +70,9 @@ fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
     for p in set.primitives.iter().filter(|p| !p.is_pivot()) {
         assert!(p.curvature.abs() <= fitted.max_curvature() * (1.0 + 1e-9));
         // Each primitive's sprocket command, pushed through the model, drives its arc.
-        let m = fitted.forward(p.sprockets).unwrap();
+        let m = fitted.forward(p.sprockets().unwrap()).unwrap();
         assert!((m.curvature() - p.curvature).abs() < 1e-9 * (1.0 + p.curvature.abs()));
-        assert!((p.sprockets.max_abs() - v.max_sprocket_speed).abs() < 1e-9);
+        assert!((p.sprockets().unwrap().max_abs() - v.max_sprocket_speed).abs() < 1e-9);
     }
     assert!(set.step > std::f64::consts::SQRT_2 * planner().config().cell);
     // A U-turn in forward mode needs a circle at least the fitted minimum radius wide.
@@ -85,7 +85,7 @@ fn arcs_use_the_fitted_turning_model_not_the_ideal_drive() {
         .iter()
         .filter(|s| s.kind() == SegmentKind::Arc)
     {
-        let m = fitted.forward(s.sprockets).unwrap();
+        let m = fitted.forward(s.sprockets().unwrap()).unwrap();
         assert!((m.curvature() - s.curvature()).abs() < 1e-6, "{s:?}");
     }
     assert_valid(&map, &req, &plan);
@@ -161,7 +161,7 @@ fn primitive_radii_match_the_closed_form_and_the_physics() {
         if p.is_pivot() || p.curvature == 0.0 {
             continue;
         }
-        let s = p.sprockets;
+        let s = p.sprockets().unwrap();
         let (slow, fast) = if s.left.abs() < s.right.abs() {
             (s.left, s.right)
         } else {
@@ -194,10 +194,14 @@ fn segment_commands_match_their_geometry() {
     let model = planner().model();
     for s in &plan.segments {
         match s.kind() {
-            SegmentKind::Pivot => assert_eq!(s.sprockets.left, -s.sprockets.right),
-            SegmentKind::Line => assert_eq!(s.sprockets.left, s.sprockets.right),
+            SegmentKind::Pivot => {
+                assert_eq!(s.sprockets().unwrap().left, -s.sprockets().unwrap().right)
+            }
+            SegmentKind::Line => {
+                assert_eq!(s.sprockets().unwrap().left, s.sprockets().unwrap().right)
+            }
             _ => {
-                let m = model.forward(s.sprockets).unwrap();
+                let m = model.forward(s.sprockets().unwrap()).unwrap();
                 assert!((m.curvature() - s.curvature()).abs() < 1e-6);
                 assert_eq!(m.forward_speed.signum(), f64::from(s.direction()));
             }

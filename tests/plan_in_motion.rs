@@ -58,7 +58,7 @@ fn steepest(samples: &[(f64, f64, f64)]) -> f64 {
 fn check_samples(timed: &Timed, start: MotionState, what: &str) -> f64 {
     let (speed_limit, accel_limit) = limits();
     let vehicle = Vehicle::default();
-    let samples = &timed.profile.samples;
+    let samples = &timed.profile.sprockets().unwrap().samples;
     let law: Vec<(f64, f64, f64)> = samples
         .iter()
         .map(|s| {
@@ -151,7 +151,7 @@ fn check_beginning(timed: &Timed, pose: Pose2, start: MotionState, what: &str) {
         (l - expect.left).abs() < 1e-3 && (r - expect.right).abs() < 1e-3,
         "{what}: ({l}, {r}) vs {expect:?}"
     );
-    let s = timed.profile.samples[0];
+    let s = timed.profile.sprockets().unwrap().samples[0];
     let slip = (s.wl - expect.left).abs().max((s.wr - expect.right).abs());
     assert!(
         slip < 0.5,

@@ -130,7 +130,7 @@ fn assert_drivable(plan: &PlanResult) {
     }
     for s in segs.iter().filter(|s| s.kind() == SegmentKind::Arc) {
         let want = model
-            .forward(arc_command(model, s.curvature(), s.direction()).unwrap())
+            .motion(arc_command(model, s.curvature(), s.direction()).unwrap())
             .unwrap()
             .side_slip();
         // The dense pose nearest the arc's middle.

@@ -231,7 +231,7 @@ fn check_zones(map: &MapHandle, timed: &Timed, what: &str) -> f64 {
     }
     // The sprocket profile ramps within the vehicle's acceleration limit into every zone.
     let accel = Vehicle::default().max_sprocket_accel;
-    for w in timed.profile.samples.windows(2) {
+    for w in timed.profile.sprockets().unwrap().samples.windows(2) {
         let dt = w[1].t - w[0].t;
         if dt > 1e-6 {
             let a = (w[1].wl - w[0].wl).abs().max((w[1].wr - w[0].wr).abs()) / dt;

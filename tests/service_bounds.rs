@@ -61,7 +61,7 @@ async fn absurd_vehicle_limits_and_sample_counts_are_refused_and_leave_the_serve
         let request = proto::PlanRequest {
             vehicle: inline(proto::VehicleProfile {
                 max_sprocket_accel: accel,
-                ..profile_msg(&Vehicle::default())
+                ..profile_msg(&Vehicle::default().into())
             }),
             profile_sample_period: Some(0.001),
             ..warehouse_request()
@@ -105,21 +105,21 @@ async fn vehicles_put_refuses_the_same_absurd_limits() {
         (
             proto::VehicleProfile {
                 max_sprocket_accel: 1e-12,
-                ..profile_msg(&Vehicle::default())
+                ..profile_msg(&Vehicle::default().into())
             },
             "profile.max_sprocket_accel",
         ),
         (
             proto::VehicleProfile {
                 friction: 1e300,
-                ..profile_msg(&Vehicle::default())
+                ..profile_msg(&Vehicle::default().into())
             },
             "profile.friction",
         ),
         (
             proto::VehicleProfile {
                 name: "n".repeat(1 << 20),
-                ..profile_msg(&Vehicle::default())
+                ..profile_msg(&Vehicle::default().into())
             },
             "profile.name",
         ),
@@ -336,7 +336,7 @@ async fn puts_beyond_a_quota_are_resource_exhausted_naming_it() {
     let mut vehicles = VehiclesClient::new(channel);
     let put = |id: &str| proto::VehiclesPutRequest {
         vehicle_id: id.into(),
-        profile: Some(profile_msg(&Vehicle::default())),
+        profile: Some(profile_msg(&Vehicle::default().into())),
     };
     vehicles.put(put("one")).await.unwrap();
     let e = vehicles.put(put("two")).await.unwrap_err();
@@ -382,7 +382,7 @@ async fn inline_vehicle_builds_are_admitted_through_a_bounded_queue() {
                 vehicle: inline(proto::VehicleProfile {
                     name: format!("distinct {i}"),
                     weight: 600.0 + i as f64,
-                    ..profile_msg(&Vehicle::default())
+                    ..profile_msg(&Vehicle::default().into())
                 }),
                 ..warehouse_request()
             };

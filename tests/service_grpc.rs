@@ -213,7 +213,7 @@ async fn plan_stream_reports_then_answers_with_the_poses_plan_returns() {
                 assert!(chunk.poses.len() <= 100);
                 poses.extend(chunk.poses);
             }
-            Event::ProfileSamples(_) | Event::ReferenceSamples(_) => {
+            Event::ProfileSamples(_) | Event::ReferenceSamples(_) | Event::SteeringSamples(_) => {
                 panic!("no profile was asked for")
             }
         }
@@ -404,7 +404,7 @@ async fn malformed_plan_requests_are_invalid_argument_naming_the_field() {
                     vehicle: Some(proto::vehicle_selector::Vehicle::Profile(
                         proto::VehicleProfile {
                             gauge: -0.5,
-                            ..trackplan::service::convert::profile_msg(&Vehicle::default())
+                            ..trackplan::service::convert::profile_msg(&Vehicle::default().into())
                         },
                     )),
                 }),
@@ -787,7 +787,7 @@ async fn malformed_maps_and_vehicles_are_refused_field_by_field() {
     assert!(server.state.map("bad").is_none());
 
     let mut vehicles = VehiclesClient::new(channel.clone());
-    let profile = trackplan::service::convert::profile_msg(&Vehicle::default());
+    let profile = trackplan::service::convert::profile_msg(&Vehicle::default().into());
     for (id, p, field) in [
         ("default", profile.clone(), "vehicle_id"),
         (
@@ -878,7 +878,7 @@ async fn a_put_vehicle_plans_with_its_own_turning_model() {
         name: "single axle".into(),
         axles: 1,
         contact_length: 0.0001,
-        ..trackplan::service::convert::profile_msg(&Vehicle::default())
+        ..trackplan::service::convert::profile_msg(&Vehicle::default().into())
     };
     let (put, r) = put_and_plan(server, "single", profile).await;
     let c = put.coefficients.unwrap();
@@ -908,7 +908,7 @@ async fn a_put_vehicle_keeps_its_footprint_offset_and_plans_with_it() {
     let profile = proto::VehicleProfile {
         name: "offset".into(),
         footprint_offset: 0.05,
-        ..trackplan::service::convert::profile_msg(&Vehicle::default())
+        ..trackplan::service::convert::profile_msg(&Vehicle::default().into())
     };
     let (put, r) = put_and_plan(server, "offset", profile).await;
     assert_eq!(put.profile.unwrap().footprint_offset, 0.05);

@@ -10,7 +10,7 @@ use trackplan::map::ros::{encode_ros, ImageFormat};
 use trackplan::map::{
     CollisionChecker, Footprint, LoadOptions, MapHandle, MapLimits, OccupancyGrid,
 };
-use trackplan::model::Vehicle;
+use trackplan::model::VehicleProfile;
 use trackplan::plan::limits::MAX_YAW;
 
 /// Map commands.
@@ -227,7 +227,7 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
             json,
         } => {
             let pose = parse_pose(&pose)?;
-            let vehicle = Vehicle::load_or_default(vehicle.as_deref())?;
+            let vehicle = VehicleProfile::load_or_default(vehicle.as_deref())?;
             let map = source.load()?;
             if !map.grid().contains(pose.position()) {
                 let (o, (w, h)) = (map.grid().origin(), map.grid().extent());
@@ -242,7 +242,9 @@ pub fn run(cmd: MapCmd) -> Result<(), CliError> {
                 )
                 .into());
             }
-            let checker = CollisionChecker::new(map, Footprint::from_vehicle(&vehicle)?);
+            let (length, width, offset) = vehicle.footprint();
+            let footprint = Footprint::new(length, width)?.with_offset(offset)?;
+            let checker = CollisionChecker::new(map, footprint);
             let free = checker.pose_free(pose);
             let clearance = checker.pose_clearance(pose).metres();
             if json {

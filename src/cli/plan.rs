@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::PointObstacles;
-use trackplan::model::{ModelKind, Vehicle};
+use trackplan::model::{Actuation, ModelKind, VehicleProfile};
 use trackplan::path::MotionState;
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{
@@ -152,11 +152,11 @@ impl PlanSetup {
     /// A planner with its per-vehicle tables built, so plan times exclude start-up work.
     pub(crate) fn planner(&self) -> Result<Planner, CliError> {
         let kind: ModelKind = self.model.parse()?;
-        let vehicle = Vehicle::load_or_default(self.vehicle.as_deref())?;
+        let vehicle = VehicleProfile::load_or_default(self.vehicle.as_deref())?;
         super::progress::during(
             "building the planner's tables",
             || -> Result<_, CliError> {
-                let planner = Planner::new(&vehicle, kind, self.config())?;
+                let planner = Planner::for_profile(&vehicle, kind, self.config())?;
                 planner.warm_up();
                 Ok(planner)
             },
@@ -427,7 +427,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
     // The distance transform and the heuristic's grid are per-map work, outside the budget.
     super::progress::during("preparing the map", || planner.prepare(&map));
     let profiler = match args.profile || args.profile_svg.is_some() {
-        true => Some(profile::profiler(&args.setup, &planner, args.dt)?),
+        true => Some(profile::profiler(&planner, args.dt)?),
         false => None,
     };
     let obstacles = points.clone();
@@ -441,7 +441,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         write_poses(file, format, r)?;
     }
     if let Some(file) = &args.svg {
-        let plan = result.as_ref().map(|r| (args.setup.model.as_str(), r));
+        let plan = result.as_ref().map(|r| (planner.model().kind().name(), r));
         pictures::write_plan_svg(file, &map, planner.footprint(), points, (start, goal), plan)?;
     }
     if let (Ok(r), Some(file)) = (&result, &args.vda5050) {
@@ -450,8 +450,16 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         super::export::write_vda5050(file, &args.setup, r, trajectory, context)?;
     }
     if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
-        let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
-        pictures::write_profile_svg(file, &vehicle, &t.profile, &t.reference)?;
+        match (planner.vehicle().tracked(), t.profile.sprockets()) {
+            (Some(vehicle), Some(p)) => {
+                pictures::write_profile_svg(file, vehicle, p, &t.reference)?
+            }
+            _ => {
+                return Err(
+                    "--profile-svg draws sprocket speeds: it needs a tracked vehicle".into(),
+                )
+            }
+        }
     }
     match (&result, args.json) {
         (Ok(r), true) => {
@@ -485,11 +493,18 @@ pub fn result_json(r: &PlanResult) -> Value {
     let s = r.stats;
     json!({
         "status": "ok",
-        "segments": r.segments.iter().map(|g| json!({
-            "kind": g.kind(), "x": g.start.x, "y": g.start.y, "yaw": g.start.yaw,
-            "length": g.length(), "curvature": g.curvature(), "curvature_end": g.curvature_end(),
-            "direction": g.direction(), "sprockets": [g.sprockets.left, g.sprockets.right],
-        })).collect::<Vec<_>>(),
+        "segments": r.segments.iter().map(|g| {
+            let mut row = json!({
+                "kind": g.kind(), "x": g.start.x, "y": g.start.y, "yaw": g.start.yaw,
+                "length": g.length(), "curvature": g.curvature(),
+                "curvature_end": g.curvature_end(), "direction": g.direction(),
+            });
+            match g.command {
+                Actuation::Tracks(w) => row["sprockets"] = json!([w.left, w.right]),
+                Actuation::Steer(c) => row["steering"] = json!([c.steering_angle, c.drive_speed]),
+            }
+            row
+        }).collect::<Vec<_>>(),
         "poses": r.poses.iter().map(|p| [p.x, p.y, p.yaw]).collect::<Vec<_>>(),
         "path_yaw": r.path_yaw,
         "stats": {
@@ -540,7 +555,10 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
         "curv 1/m",
         "to 1/m",
         "dir",
-        "sprockets rad/s"
+        match r.segments.first().map(|g| g.command) {
+            Some(Actuation::Steer(_)) => "drive rad/s, steer rad",
+            _ => "sprockets rad/s",
+        }
     )?;
     for g in &r.segments {
         let (length, turn) = if g.is_pivot() {
@@ -567,8 +585,11 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
             g.curvature(),
             to,
             g.direction(),
-            g.sprockets.left,
-            g.sprockets.right
+            g.command.wheel_speeds()[0],
+            match g.command {
+                Actuation::Tracks(w) => w.right,
+                Actuation::Steer(c) => c.steering_angle,
+            }
         )?;
     }
     Ok(())
@@ -576,46 +597,49 @@ fn print_text(r: &PlanResult, request: &PlanRequest) -> Result<(), CliError> {
 
 /// `plan --profile`: the timed path, in its own functions so the planning code stays apart.
 mod profile {
-    use super::{CliError, PlanSetup};
+    use super::CliError;
     use crate::cli::outln;
     use serde_json::{json, Value};
     use std::sync::Arc;
-    use trackplan::model::Vehicle;
     use trackplan::pipeline::Timed;
     use trackplan::plan::Planner;
-    use trackplan::profile::{ProfileConfig, Profiler};
+    use trackplan::profile::{ActuatorProfile, ProfileConfig, Profiler};
 
-    /// The profiler for `planner`'s turning model and the setup's vehicle, sampling every
-    /// `dt` s.
-    pub(super) fn profiler(
-        setup: &PlanSetup,
-        planner: &Planner,
-        dt: f64,
-    ) -> Result<Profiler, CliError> {
-        let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
+    /// The profiler for `planner`'s turning model and vehicle, sampling every `dt` s.
+    pub(super) fn profiler(planner: &Planner, dt: f64) -> Result<Profiler, CliError> {
         let config = ProfileConfig {
             sample_period: dt,
             ..ProfileConfig::default()
         };
-        Ok(Profiler::new(
+        Ok(Profiler::for_profile(
             Arc::new(planner.model().clone()),
-            &vehicle,
+            planner.vehicle(),
             config,
         )?)
     }
 
     /// Adds `profile`, `reference`, `stats.duration_s` and `stats.energy_j` to a plan's JSON.
     pub(super) fn add_json(value: &mut Value, t: &Timed) {
-        value["profile"] = t
-            .profile
-            .samples
-            .iter()
-            .map(|s| {
-                json!({"t": s.t, "wl": s.wl, "wr": s.wr, "torque_l": s.torque_l,
-                       "torque_r": s.torque_r, "power": s.power,
-                       "fitted_domain": s.fitted_domain})
-            })
-            .collect();
+        value["profile"] = match &t.profile {
+            ActuatorProfile::Sprockets(p) => p
+                .samples
+                .iter()
+                .map(|s| {
+                    json!({"t": s.t, "wl": s.wl, "wr": s.wr, "torque_l": s.torque_l,
+                           "torque_r": s.torque_r, "power": s.power,
+                           "fitted_domain": s.fitted_domain})
+                })
+                .collect(),
+            ActuatorProfile::Steering(p) => p
+                .samples
+                .iter()
+                .map(|s| {
+                    json!({"t": s.t, "steering_angle": s.steering_angle,
+                           "steering_rate": s.steering_rate, "drive_speed": s.drive_speed,
+                           "drive_torque": s.drive_torque, "power": s.power})
+                })
+                .collect(),
+        };
         value["reference"] = t
             .reference
             .iter()
@@ -625,19 +649,28 @@ mod profile {
                        "direction": r.direction, "segment": r.segment})
             })
             .collect();
-        value["stats"]["duration_s"] = json!(t.profile.duration);
-        value["stats"]["energy_j"] = json!(t.profile.energy);
+        value["stats"]["duration_s"] = json!(t.profile.duration());
+        value["stats"]["energy_j"] = json!(t.profile.energy());
     }
 
     pub(super) fn print_text(t: &Timed) -> Result<(), CliError> {
-        let p = &t.profile;
-        outln!(
-            "profile: {:.2} s, {:.1} J, peak sprocket {:.2} rad/s, {} of {} samples outside the fitted model's domain",
-            p.duration,
-            p.energy,
-            p.peak_sprocket_speed,
-            p.outside_fitted_domain,
-            p.samples.len()
-        )
+        match &t.profile {
+            ActuatorProfile::Sprockets(p) => outln!(
+                "profile: {:.2} s, {:.1} J, peak sprocket {:.2} rad/s, {} of {} samples outside the fitted model's domain",
+                p.duration,
+                p.energy,
+                p.peak_sprocket_speed,
+                p.outside_fitted_domain,
+                p.samples.len()
+            ),
+            ActuatorProfile::Steering(p) => outln!(
+                "profile: {:.2} s, {:.1} J, peak drive wheel {:.2} rad/s, peak steering rate {:.3} rad/s, {} samples",
+                p.duration,
+                p.energy,
+                p.peak_drive_speed,
+                p.peak_steering_rate,
+                p.samples.len()
+            ),
+        }
     }
 }

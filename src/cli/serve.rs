@@ -222,7 +222,9 @@ fn announce_json(
     let vehicles: Vec<serde_json::Value> = state
         .vehicle_records()
         .iter()
-        .map(|v| serde_json::json!({"id": v.id, "name": v.vehicle.name}))
+        .map(
+            |v| serde_json::json!({"id": v.id, "name": v.vehicle.name(), "kind": v.vehicle.kind()}),
+        )
         .collect();
     super::emit_json(&serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
@@ -261,7 +263,12 @@ fn announce(server: &service::RunningServer, took: std::time::Duration) -> Resul
         )?;
     }
     for v in state.vehicle_records() {
-        outln!("  vehicle {:<8} {}", v.id, v.vehicle.name)?;
+        outln!(
+            "  vehicle {:<8} {} ({})",
+            v.id,
+            v.vehicle.name(),
+            v.vehicle.kind()
+        )?;
     }
     if let Some(at) = server.http_addr() {
         outln!("  metrics {}", trackplan::service::metrics::describe(at))?;

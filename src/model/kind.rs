@@ -19,10 +19,13 @@ pub enum ModelKind {
     Fitted,
     /// A dense lookup table of the MWD physics, interpolated.
     Physics,
+    /// The front-steer tricycle's no-slip kinematics (second paper, eqs. 1-2): the one model
+    /// of a tricycle, whichever kind is asked for.
+    Kinematic,
 }
 
 impl ModelKind {
-    /// Every kind, in a stable order.
+    /// Every tracked vehicle's kind, in a stable order (what `--model` chooses from).
     pub const ALL: [ModelKind; 3] = [ModelKind::Ideal, ModelKind::Fitted, ModelKind::Physics];
 
     /// The lowercase name used in files and on the command line.
@@ -31,6 +34,7 @@ impl ModelKind {
             ModelKind::Ideal => "ideal",
             ModelKind::Fitted => "fitted",
             ModelKind::Physics => "physics",
+            ModelKind::Kinematic => "kinematic",
         }
     }
 }
@@ -111,6 +115,19 @@ pub enum ModelError {
         /// Best relative residual reached.
         residual: f64,
     },
+    /// A tracked vehicle's command asked of a tricycle, or the other way round.
+    #[error("the {model} model takes {takes}, not {given}")]
+    WrongCommand {
+        /// The model asked.
+        model: ModelKind,
+        /// What it takes.
+        takes: &'static str,
+        /// What it was given.
+        given: &'static str,
+    },
+    /// The tricycle's kinematics refused the command.
+    #[error(transparent)]
+    Tricycle(#[from] super::tricycle::TricycleError),
     /// The physics solver failed.
     #[error(transparent)]
     Physics(#[from] PhysicsError),

@@ -1,4 +1,5 @@
-//! Value types for track commands and the body motion they produce.
+//! Value types for actuator commands (a tracked vehicle's sprocket speeds, a tricycle's
+//! steering and drive) and the body motion they produce.
 
 use serde::{Deserialize, Serialize};
 
@@ -116,6 +117,79 @@ impl BodyMotion {
             0.0
         } else {
             (-self.lateral_speed / self.forward_speed).atan()
+        }
+    }
+}
+
+/// The actuator command of a tricycle.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SteerCommand {
+    /// Steering angle `gamma` of the front wheel (rad, left positive).
+    pub steering_angle: f64,
+    /// Front (drive) wheel speed `w_s` (rad/s, forward positive).
+    pub drive_speed: f64,
+}
+
+/// What one vehicle kind's actuators are told: the sprocket speeds of a tracked vehicle or
+/// the steering angle and drive-wheel speed of a tricycle. It serialises as
+/// `{"sprockets": {"left", "right"}}` or `{"steering": {"steering_angle", "drive_speed"}}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Actuation {
+    /// Left and right sprocket speeds (rad/s).
+    #[serde(rename = "sprockets")]
+    Tracks(SprocketSpeeds),
+    /// Steering angle (rad) and drive-wheel speed (rad/s).
+    #[serde(rename = "steering")]
+    Steer(SteerCommand),
+}
+
+impl Default for Actuation {
+    /// Both tracks stopped.
+    fn default() -> Self {
+        Actuation::Tracks(SprocketSpeeds::default())
+    }
+}
+
+impl Actuation {
+    /// The sprocket speeds, when this is a tracked vehicle's command.
+    pub fn sprockets(self) -> Option<SprocketSpeeds> {
+        match self {
+            Actuation::Tracks(s) => Some(s),
+            Actuation::Steer(_) => None,
+        }
+    }
+
+    /// The steering command, when this is a tricycle's.
+    pub fn steering(self) -> Option<SteerCommand> {
+        match self {
+            Actuation::Steer(s) => Some(s),
+            Actuation::Tracks(_) => None,
+        }
+    }
+
+    /// The fastest wheel speed it asks for (rad/s): the faster sprocket, or the drive wheel.
+    pub fn max_wheel_speed(self) -> f64 {
+        match self {
+            Actuation::Tracks(s) => s.max_abs(),
+            Actuation::Steer(s) => s.drive_speed.abs(),
+        }
+    }
+
+    /// The wheel speeds its limits apply to (rad/s): the left and right sprockets, or the
+    /// drive wheel twice.
+    pub fn wheel_speeds(self) -> [f64; 2] {
+        match self {
+            Actuation::Tracks(s) => [s.left, s.right],
+            Actuation::Steer(s) => [s.drive_speed, s.drive_speed],
+        }
+    }
+
+    /// True when every field is finite.
+    pub fn is_finite(self) -> bool {
+        match self {
+            Actuation::Tracks(s) => s.is_finite(),
+            Actuation::Steer(s) => s.steering_angle.is_finite() && s.drive_speed.is_finite(),
         }
     }
 }

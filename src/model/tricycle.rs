@@ -11,21 +11,13 @@
 //! possible only when the steering reaches a right angle.
 
 use super::motion::BodyMotion;
+pub use super::motion::SteerCommand;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 use thiserror::Error;
 
 /// Steering angles within this of a right angle count as one (rad).
 const RIGHT_ANGLE_TOLERANCE: f64 = 1e-9;
-
-/// The actuator command of a tricycle.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct SteerCommand {
-    /// Steering angle `gamma` of the front wheel (rad, left positive).
-    pub steering_angle: f64,
-    /// Front (drive) wheel speed `w_s` (rad/s, forward positive).
-    pub drive_speed: f64,
-}
 
 /// Why a tricycle command or geometry was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -160,7 +152,7 @@ impl TricycleKinematics {
                 min_radius: self.min_radius(),
             });
         }
-        if speed.abs() > self.max_drive_speed {
+        if speed.abs() > self.max_drive_speed * (1.0 + 1e-12) {
             return Err(TricycleError::DriveSpeedLimit {
                 speed,
                 max: self.max_drive_speed,
@@ -214,7 +206,7 @@ impl TricycleKinematics {
         }
         // 1 / cos(atan(x)) = sqrt(1 + x²), exact and without a division by a small cosine.
         let drive_speed = speed * (self.wheel_base * curvature).hypot(1.0) / self.wheel_radius;
-        if drive_speed.abs() > self.max_drive_speed {
+        if drive_speed.abs() > self.max_drive_speed * (1.0 + 1e-12) {
             return Err(TricycleError::DriveSpeedLimit {
                 speed: drive_speed,
                 max: self.max_drive_speed,
@@ -236,7 +228,7 @@ impl TricycleKinematics {
             });
         }
         let drive_speed = yaw_rate * self.wheel_base / self.wheel_radius;
-        if drive_speed.abs() > self.max_drive_speed {
+        if drive_speed.abs() > self.max_drive_speed * (1.0 + 1e-12) {
             return Err(TricycleError::DriveSpeedLimit {
                 speed: drive_speed,
                 max: self.max_drive_speed,
@@ -255,5 +247,40 @@ impl TricycleKinematics {
     pub fn sharpness(&self, steering_angle: f64, steering_rate: f64, speed: f64) -> f64 {
         let cos = steering_angle.cos();
         steering_rate / (self.wheel_base * cos * cos * speed.abs())
+    }
+}
+
+/// The steering angle a pivot-capable tricycle plans its tightest arc at (rad): 60 degrees,
+/// radius `d tan(30°)` about the rear-axle midpoint, the front wheel twice as fast as the
+/// midpoint. Tighter turns are pivots, which cost no more time and sweep less.
+pub const PIVOT_CAPABLE_ARC_STEERING: f64 = std::f64::consts::FRAC_PI_3;
+
+/// A tricycle's turning model: its kinematics and the limits planning and timing need.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TricycleModel {
+    /// Geometry, steering and drive-speed limits.
+    pub kinematics: TricycleKinematics,
+    /// Largest steering rate magnitude (rad/s).
+    pub max_steering_rate: f64,
+    /// Largest drive-wheel angular acceleration magnitude (rad/s²).
+    pub max_drive_accel: f64,
+}
+
+impl TricycleModel {
+    /// The tightest arc planned (1/m): `tan(gamma_max) / d`, with `gamma_max` capped at
+    /// [`PIVOT_CAPABLE_ARC_STEERING`] when the steering reaches a right angle.
+    pub fn max_curvature(&self) -> f64 {
+        let k = &self.kinematics;
+        let gamma = if k.can_pivot() {
+            PIVOT_CAPABLE_ARC_STEERING
+        } else {
+            k.max_steering_angle
+        };
+        gamma.tan() / k.wheel_base
+    }
+
+    /// The steering angle that drives curvature `kappa` (1/m): `atan(d kappa)` (rad).
+    pub fn steering_angle(&self, curvature: f64) -> f64 {
+        (self.kinematics.wheel_base * curvature).atan()
     }
 }

@@ -4,6 +4,7 @@
 //! (`default_vehicle.toml`) that the binary embeds so users can read and copy the format.
 
 use super::measured::MeasuredTurning;
+use super::profile::{kind_of, VehicleKind};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use thiserror::Error;
@@ -135,6 +136,9 @@ pub const DEFAULT_VEHICLE_TOML: &str = include_str!("default_vehicle.toml");
 pub struct Vehicle {
     /// Human-readable name.
     pub name: String,
+    /// Always [`VehicleKind::Tracked`]; the key may be left out.
+    #[serde(default, skip_serializing_if = "VehicleKind::is_tracked")]
+    pub kind: VehicleKind,
     /// Track gauge `d`: distance between the left and right track centre lines (m).
     pub gauge: f64,
     /// Contact length `b`: distance between the first and last axle (m).
@@ -232,6 +236,20 @@ pub enum VehicleError {
         /// The operating system's reason.
         message: String,
     },
+    /// The `kind` key names no vehicle kind.
+    #[error("{}: `kind` = {found} is not a vehicle kind: use \"tracked\" or \"tricycle\"", place(.file, None))]
+    UnknownKind {
+        /// The profile's path, if read from a file.
+        file: Option<String>,
+        /// The value found, as TOML.
+        found: String,
+    },
+    /// A tricycle profile where only a tracked vehicle will do.
+    #[error("{}: a tricycle profile; this needs a tracked vehicle (kind = \"tracked\")", place(.file, None))]
+    NotTracked {
+        /// The profile's path, if read from a file.
+        file: Option<String>,
+    },
     /// A field has a value outside its valid range.
     #[error("vehicle field `{field}` = {value} is invalid: {reason}")]
     Invalid {
@@ -292,64 +310,16 @@ impl Vehicle {
 
     /// Reads, parses and validates a profile from a TOML file; errors name the file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, VehicleError> {
-        let path = path.as_ref();
-        let shown = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| VehicleError::Io {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| {
-            let (line, column) = line_column(
-                std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or(""),
-                e.valid_up_to(),
-            );
-            VehicleError::Parse {
-                file: Some(shown.clone()),
-                line,
-                column,
-                message: format!(
-                    "not a TOML vehicle profile: byte 0x{:02x} is not UTF-8 text",
-                    bytes[e.valid_up_to()]
-                ),
-            }
-        })?;
-        Self::parse(text, Some(shown.as_str())).map_err(|e| match e {
-            invalid @ VehicleError::Invalid { .. } => VehicleError::InFile {
-                path: shown,
-                source: Box::new(invalid),
-            },
-            other => other,
-        })
+        read_profile(path.as_ref(), Self::parse)
     }
 
-    /// Parses so each failure says the right thing: TOML syntax, types and unknown keys with
-    /// their line and column, a missing required key by name.
-    fn parse(text: &str, file: Option<&str>) -> Result<Self, VehicleError> {
-        let parse_error = |e: toml::de::Error| {
-            let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
-            VehicleError::Parse {
+    pub(crate) fn parse(text: &str, file: Option<&str>) -> Result<Self, VehicleError> {
+        if kind_of(&parse_table(text, file)?, file)? != VehicleKind::Tracked {
+            return Err(VehicleError::NotTracked {
                 file: file.map(str::to_string),
-                line,
-                column,
-                message: one_line(e.message()),
-            }
-        };
-        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
-        let v: Vehicle = toml::from_str(text).map_err(|e| {
-            // serde reports a missing field only after every present key parsed: name it
-            // (and its meaning) rather than point at line 1.
-            let missing = REQUIRED_KEYS.iter().find(|(k, _)| !table.contains_key(*k));
-            match missing {
-                Some(&(key, meaning)) if e.message().starts_with("missing field") => {
-                    VehicleError::MissingKey {
-                        file: file.map(str::to_string),
-                        key,
-                        meaning,
-                    }
-                }
-                _ => parse_error(e),
-            }
-        })?;
+            });
+        }
+        let v: Vehicle = parse_toml(text, file, &REQUIRED_KEYS)?;
         v.validate()?;
         Ok(v)
     }
@@ -369,6 +339,13 @@ impl Vehicle {
                 field: "name",
                 value: format!("{} characters", self.name.chars().count()),
                 reason: "must be at most 128 characters",
+            });
+        }
+        if self.kind != VehicleKind::Tracked {
+            return Err(VehicleError::Invalid {
+                field: "kind",
+                value: self.kind.to_string(),
+                reason: "a tracked profile has kind = \"tracked\" or no kind",
             });
         }
         for range in &FIELD_RANGES {
@@ -430,6 +407,81 @@ impl Vehicle {
     /// The profile as TOML text (round-trips through [`Vehicle::from_toml_str`]).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a vehicle always serialises")
+    }
+}
+
+/// Reads the profile file at `path` and parses it with `parse`; a value error is wrapped
+/// with the file's path, and bytes that are not UTF-8 text are reported where they start.
+pub(crate) fn read_profile<T>(
+    path: &Path,
+    parse: impl FnOnce(&str, Option<&str>) -> Result<T, VehicleError>,
+) -> Result<T, VehicleError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| VehicleError::Io {
+        path: shown.clone(),
+        message: e.to_string(),
+    })?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let (line, column) = line_column(
+            std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or(""),
+            e.valid_up_to(),
+        );
+        VehicleError::Parse {
+            file: Some(shown.clone()),
+            line,
+            column,
+            message: format!(
+                "not a TOML vehicle profile: byte 0x{:02x} is not UTF-8 text",
+                bytes[e.valid_up_to()]
+            ),
+        }
+    })?;
+    parse(text, Some(shown.as_str())).map_err(|e| match e {
+        invalid @ VehicleError::Invalid { .. } => VehicleError::InFile {
+            path: shown,
+            source: Box::new(invalid),
+        },
+        other => other,
+    })
+}
+
+/// Parses a profile so each failure says the right thing: TOML syntax, types and unknown
+/// keys with their line and column, a missing `required` key by name and meaning.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: Option<&str>,
+    required: &[(&'static str, &'static str)],
+) -> Result<T, VehicleError> {
+    let table = parse_table(text, file)?;
+    toml::from_str(text).map_err(|e| {
+        // serde reports a missing field only after every present key parsed: name it (and
+        // its meaning) rather than point at line 1.
+        let missing = required.iter().find(|(k, _)| !table.contains_key(*k));
+        match missing {
+            Some(&(key, meaning)) if e.message().starts_with("missing field") => {
+                VehicleError::MissingKey {
+                    file: file.map(str::to_string),
+                    key,
+                    meaning,
+                }
+            }
+            _ => toml_error(text, file, &e),
+        }
+    })
+}
+
+/// The profile as a TOML table, or where its syntax is wrong.
+pub(crate) fn parse_table(text: &str, file: Option<&str>) -> Result<toml::Table, VehicleError> {
+    toml::from_str(text).map_err(|e| toml_error(text, file, &e))
+}
+
+fn toml_error(text: &str, file: Option<&str>, e: &toml::de::Error) -> VehicleError {
+    let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+    VehicleError::Parse {
+        file: file.map(str::to_string),
+        line,
+        column,
+        message: one_line(e.message()),
     }
 }
 

@@ -10,7 +10,7 @@
 //!
 //! With `w_j = g_j(kappa) v` per track (`g_j` from the turning model's inverse), the
 //! sprocket acceleration is `dw_j/dt = g_j a + (dg_j/dkappa) (dkappa/ds) v²`. With
-//! `A = lead_in_share * max_sprocket_accel` ([`crate::plan::Tuning::lead_in_share`]):
+//! `A = lead_in_share * max_wheel_accel` ([`crate::plan::Tuning::lead_in_share`]):
 //! - the clothoid's sharpness is `sigma = A / (v0² max |dg_j/dkappa|)`, so bending takes at
 //!   most `A` at `v0` (less as the vehicle slows), over `|kappa_t - kappa0| / sigma`;
 //! - braking on it at `a_c = A / G` (`G = max |g_j|` over the curvatures it passes) takes
@@ -68,11 +68,7 @@ pub(crate) fn gain_bounds(
     speed: f64,
 ) -> Result<(f64, f64), ModelError> {
     let probe = PROBE.copysign(speed);
-    let gain = |kappa: f64| {
-        model
-            .inverse(kappa, probe)
-            .map(|s| (s.left / PROBE, s.right / PROBE))
-    };
+    let gain = |kappa: f64| model.wheel_gains(kappa, probe).map(|[a, b]| (a, b));
     let (mut most, mut slope) = (0.0_f64, 0.0_f64);
     let mut prev = gain(from)?;
     most = most.max(prev.0.abs()).max(prev.1.abs());
@@ -94,17 +90,17 @@ pub(crate) fn gain_bounds(
 }
 
 /// The lead-in from `start` in `state` ending on curvature `target` (1/m), or `None` when
-/// the tracks cannot drive `target` at the speed the vehicle has there.
+/// the wheels cannot drive `target` at the speed the vehicle has there.
 pub(crate) fn lead_in(
     model: &TurningModel,
-    max_sprocket_accel: f64,
+    max_wheel_accel: f64,
     start: Pose2,
     state: MotionState,
     target: f64,
 ) -> Result<Option<LeadIn>, ModelError> {
     let (v0, kappa0) = (state.speed.abs(), state.curvature);
     let dir: i8 = if state.speed < 0.0 { -1 } else { 1 };
-    let share = TUNING.lead_in_share * max_sprocket_accel;
+    let share = TUNING.lead_in_share * max_wheel_accel;
     let (most, slope) = gain_bounds(model, kappa0, target, state.speed)?;
     let (at_target, _) = gain_bounds(model, target, target, state.speed)?;
     let bend = if slope > 0.0 {
@@ -113,7 +109,7 @@ pub(crate) fn lead_in(
         0.0
     };
     let v1_squared = (v0 * v0 - 2.0 * share / most * bend).max(0.0);
-    if at_target * v1_squared.sqrt() > model.max_sprocket_speed() {
+    if at_target * v1_squared.sqrt() > model.max_wheel_speed() {
         return Ok(None);
     }
     let hold = v1_squared / (2.0 * 2.0 * share / at_target) + TUNING.lead_in_slack;
@@ -134,7 +130,7 @@ pub(crate) fn lead_in(
 /// already listed are not repeated.
 pub(crate) fn candidates(
     model: &TurningModel,
-    max_sprocket_accel: f64,
+    max_wheel_accel: f64,
     start: Pose2,
     state: MotionState,
 ) -> Result<Vec<LeadIn>, ModelError> {
@@ -154,7 +150,7 @@ pub(crate) fn candidates(
     }
     let mut out = Vec::with_capacity(targets.len());
     for t in targets {
-        if let Some(l) = lead_in(model, max_sprocket_accel, start, state, t)? {
+        if let Some(l) = lead_in(model, max_wheel_accel, start, state, t)? {
             out.push(l);
         }
     }

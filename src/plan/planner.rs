@@ -13,7 +13,7 @@ use super::result::PlanResult;
 use super::smooth::SmoothLimits;
 use crate::geometry::{wrap_angle, Pose2};
 use crate::map::{CollisionChecker, Footprint, MapHandle, PointObstacles, PointOverlay, SlipCurve};
-use crate::model::{ModelError, ModelKind, SprocketSpeeds, TurningModel, Vehicle};
+use crate::model::{ModelError, ModelKind, TurningModel, Vehicle, VehicleProfile};
 use crate::path::MotionState;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -43,8 +43,10 @@ const PASSABLE_CACHE: usize = crate::plan::tuning::TUNING.passable_cache;
 
 /// Plans for one vehicle and turning model.
 pub struct Planner {
-    vehicle: Vehicle,
+    vehicle: VehicleProfile,
     model: TurningModel,
+    /// Per sprocket or drive wheel (rad/s²).
+    max_wheel_accel: f64,
     footprint: Footprint,
     config: PlannerConfig,
     primitives: Vec<(PlanMode, PrimitiveSet)>,
@@ -62,7 +64,7 @@ pub struct Planner {
 impl std::fmt::Debug for Planner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Planner")
-            .field("vehicle", &self.vehicle.name)
+            .field("vehicle", &self.vehicle.name())
             .field("model", &self.model.kind())
             .field("config", &self.config)
             .finish()
@@ -84,24 +86,37 @@ pub enum PlannerError {
 }
 
 impl Planner {
-    /// A planner for `vehicle` using the turning model `kind`.
+    /// A planner for the tracked `vehicle` using the turning model `kind`.
     pub fn new(
         vehicle: &Vehicle,
         kind: ModelKind,
         config: PlannerConfig,
     ) -> Result<Self, PlannerError> {
+        Self::for_profile(&VehicleProfile::Tracked(vehicle.clone()), kind, config)
+    }
+
+    /// A planner for a vehicle of either kind, using the turning model `kind` (a tricycle
+    /// has one model, its kinematics, whichever is asked).
+    pub fn for_profile(
+        vehicle: &VehicleProfile,
+        kind: ModelKind,
+        config: PlannerConfig,
+    ) -> Result<Self, PlannerError> {
         config.validate()?;
-        let model = TurningModel::build(kind, vehicle)?;
-        let footprint = Footprint::from_vehicle(vehicle)?;
+        let model = TurningModel::for_profile(kind, vehicle)?;
+        let (length, width, offset) = vehicle.footprint();
+        let footprint = Footprint::new(length, width)?.with_offset(offset)?;
         let primitives = PlanMode::ALL
             .iter()
             .map(|&m| PrimitiveSet::new(&model, &config, m).map(|p| (m, p)))
             .collect::<Result<Vec<_>, _>>()?;
         let slip = Arc::new(slip_curve(&model)?);
+        let max_wheel_accel = vehicle.max_wheel_accel();
         let smooth_limits = smooth_limits(&model, vehicle)?;
         Ok(Self {
             vehicle: vehicle.clone(),
             model,
+            max_wheel_accel,
             footprint,
             config,
             primitives,
@@ -119,8 +134,8 @@ impl Planner {
         &self.model
     }
 
-    /// The vehicle.
-    pub fn vehicle(&self) -> &Vehicle {
+    /// The vehicle profile.
+    pub fn vehicle(&self) -> &VehicleProfile {
         &self.vehicle
     }
 
@@ -258,7 +273,7 @@ impl Planner {
         request: &PlanRequest,
     ) -> Result<PlanResult, PlanError> {
         let budget = Budget::new(Instant::now(), request.time_budget);
-        let request = normalise(request)?;
+        let request = self.normalise(request)?;
         self.check_map_size(map)?;
         let mut stages = Stages::default();
         // Whole-map work on a map not prepared yet counts against the budget too.
@@ -479,12 +494,12 @@ impl Planner {
 }
 
 /// Side slip (rad, body heading minus path heading) at each curvature, driven with the
-/// faster track at the sprocket limit (the speed the plan's commands ask for).
+/// faster wheel at its limit (the speed the plan's commands ask for).
 fn slip_curve(model: &TurningModel) -> Result<SlipCurve, PlannerError> {
     let kmax = model.max_curvature();
     let mut failure = None;
     let curve = SlipCurve::sample(kmax, 65, |k, dir| {
-        match arc_command(model, k, dir).and_then(|s| model.forward(s)) {
+        match arc_command(model, k, dir).and_then(|c| model.motion(c)) {
             Ok(m) => Some(m.side_slip()),
             Err(e) => {
                 failure = Some(e);
@@ -503,29 +518,38 @@ fn slip_curve(model: &TurningModel) -> Result<SlipCurve, PlannerError> {
 }
 
 /// The smoother's limits: the curvature cap, and the window per unit curvature step that
-/// makes a step's ramp drivable at top speed within the sprocket acceleration limit.
-fn smooth_limits(model: &TurningModel, vehicle: &Vehicle) -> Result<SmoothLimits, PlannerError> {
+/// makes a step's ramp drivable at top speed within the wheels' acceleration limit and, for
+/// a tricycle, its steering rate (`dkappa/ds <= gamma' / (d cos² gamma v)`, tightest straight
+/// ahead at top speed).
+fn smooth_limits(
+    model: &TurningModel,
+    vehicle: &VehicleProfile,
+) -> Result<SmoothLimits, PlannerError> {
     let kmax = model.max_curvature();
-    let top = vehicle.sprocket_radius * model.max_sprocket_speed();
+    let top = vehicle.max_speed();
+    let max_wheel_accel = vehicle.max_wheel_accel();
     // Largest |d (w_j / v) / d kappa| over the curvature range (rad/s per m/s per 1/m).
     let n = 32;
     let mut slope: f64 = 0.0;
-    // At a tenth of top speed the inverse stays within the sprocket limit; g is per m/s.
+    // At a tenth of top speed the inverse stays within the wheel limit; g is per m/s.
     let probe = 0.1 * top;
-    let per_speed = |s: SprocketSpeeds| SprocketSpeeds::new(s.left / probe, s.right / probe);
-    let mut prev = per_speed(model.inverse(0.0, probe)?);
+    let mut prev = model.wheel_gains(0.0, probe)?;
     for k in 1..=n {
         let kappa = kmax * k as f64 / n as f64;
-        let next = per_speed(model.inverse(kappa, probe)?);
+        let next = model.wheel_gains(kappa, probe)?;
         let dk = kmax / n as f64;
         slope = slope
-            .max((next.left - prev.left).abs() / dk)
-            .max((next.right - prev.right).abs() / dk);
+            .max((next[0] - prev[0]).abs() / dk)
+            .max((next[1] - prev[1]).abs() / dk);
         prev = next;
+    }
+    let mut window = slope * top * top / max_wheel_accel;
+    if let Some(t) = model.tricycle() {
+        window = window.max(t.kinematics.wheel_base * top / t.max_steering_rate);
     }
     Ok(SmoothLimits {
         max_curvature: kmax,
-        window_per_curvature: slope * top * top / vehicle.max_sprocket_accel,
+        window_per_curvature: window,
     })
 }
 
@@ -572,11 +596,18 @@ fn give_back(shared: &Mutex<LazyDistance>, distance: LazyDistance) {
     }
 }
 
-/// Checks the request's numbers and wraps its headings.
-fn normalise(r: &PlanRequest) -> Result<PlanRequest, PlanError> {
-    r.validate()?;
-    let mut out = r.clone();
-    out.start.yaw = wrap_angle(r.start.yaw);
-    out.goal.yaw = wrap_angle(r.goal.yaw);
-    Ok(out)
+impl Planner {
+    /// Checks the request's numbers and wraps its headings; a vehicle that cannot turn in
+    /// place (a tricycle steering short of a right angle) plans `tracked`, every motion it
+    /// has, as `reverse`: forward and reverse without pivots.
+    fn normalise(&self, r: &PlanRequest) -> Result<PlanRequest, PlanError> {
+        r.validate()?;
+        let mut out = r.clone();
+        out.start.yaw = wrap_angle(r.start.yaw);
+        out.goal.yaw = wrap_angle(r.goal.yaw);
+        if out.mode == PlanMode::Tracked && !self.model.can_pivot() {
+            out.mode = PlanMode::Reverse;
+        }
+        Ok(out)
+    }
 }

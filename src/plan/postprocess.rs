@@ -184,13 +184,13 @@ pub(crate) fn junction(rest: &[Segment], arrival: Arrival, costs: &Costs) -> f64
     owed + costs.turn_change_penalty * arrival.changes_into(rest) as f64
 }
 
-/// Fills each segment's sprocket command from the turning model.
-pub(crate) fn assign_sprockets(
+/// Fills each segment's actuator command from the turning model.
+pub(crate) fn assign_commands(
     segments: &mut [Segment],
     model: &TurningModel,
 ) -> Result<(), ModelError> {
     for s in segments {
-        s.sprockets = if s.is_pivot() {
+        s.command = if s.is_pivot() {
             pivot_command(model, s.direction())?
         } else {
             arc_command(model, s.curvature(), s.direction())?

@@ -1,7 +1,8 @@
 //! Motion primitives generated from the vehicle's turning model.
 //!
-//! Each driving primitive is a sprocket command inside the vehicle's limits and the model's
-//! valid domain, integrated through the model's forward map: its arc has the real radius
+//! Each driving primitive is an actuator command (sprocket speeds, or a tricycle's steering
+//! and drive) inside the vehicle's limits and the model's valid domain, integrated through
+//! the model's forward map: its arc has the real radius
 //! `R_y` and yaw change the tracks will produce (for the fitted model, the `c1, c2, c3`
 //! relations), not the ideal differential drive's. Curvatures are chosen so one primitive of
 //! length `L` (just over a lattice cell diagonal, so every primitive leaves its cell) turns
@@ -10,7 +11,8 @@
 //! **Advanced API**: reached through [`crate::Planner::primitives`], public for the tests that
 //! check every primitive against the turning model.
 
-use crate::model::{ModelError, SprocketSpeeds, TurningModel};
+use crate::model::tricycle::TricycleError;
+use crate::model::{Actuation, ModelError, SprocketSpeeds, SteerCommand, TurningModel};
 use crate::plan::request::{PlanMode, PlannerConfig};
 use std::f64::consts::TAU;
 
@@ -25,11 +27,16 @@ pub struct Primitive {
     pub direction: i8,
     /// Heading change of a pivot (rad); 0 when driving.
     pub pivot: f64,
-    /// The sprocket command, faster track at the limit (rad/s).
-    pub sprockets: SprocketSpeeds,
+    /// The actuator command, faster wheel at its limit.
+    pub command: Actuation,
 }
 
 impl Primitive {
+    /// The sprocket command, for a tracked vehicle's primitive (rad/s).
+    pub fn sprockets(&self) -> Option<SprocketSpeeds> {
+        self.command.sprockets()
+    }
+
     /// True for a pivot in place.
     pub fn is_pivot(&self) -> bool {
         self.pivot != 0.0
@@ -47,50 +54,60 @@ pub struct PrimitiveSet {
     pub max_curvature: f64,
 }
 
-/// Scales `s` so its faster track runs at `limit` (rad/s), keeping the ratio.
-pub(crate) fn at_limit(s: SprocketSpeeds, limit: f64) -> SprocketSpeeds {
-    let m = s.max_abs();
+/// Scales `c` so its faster wheel runs at `limit` (rad/s), keeping the curve it drives.
+pub(crate) fn at_limit(c: Actuation, limit: f64) -> Actuation {
+    let m = c.max_wheel_speed();
     if m == 0.0 {
-        s
-    } else {
-        SprocketSpeeds::new(s.left * limit / m, s.right * limit / m)
+        return c;
+    }
+    match c {
+        Actuation::Tracks(s) => {
+            Actuation::Tracks(SprocketSpeeds::new(s.left * limit / m, s.right * limit / m))
+        }
+        Actuation::Steer(s) => Actuation::Steer(SteerCommand {
+            steering_angle: s.steering_angle,
+            drive_speed: s.drive_speed * limit / m,
+        }),
     }
 }
 
-/// The sprocket command for an arc of `curvature` (1/m) in `direction`, at a slow speed
-/// (0.1 m/s, halved while it needs more than the sprocket limit) so any vehicle can drive it.
-/// For the `Physics` model the ratio changes slightly with speed; this is the slow one.
+/// The command for an arc of `curvature` (1/m) in `direction`, at a slow speed (0.1 m/s,
+/// halved while it needs more than the wheel limit) so any vehicle can drive it. For the
+/// `Physics` model the sprocket ratio changes slightly with speed; this is the slow one.
 pub(crate) fn slow_arc_command(
     model: &TurningModel,
     curvature: f64,
     direction: i8,
-) -> Result<SprocketSpeeds, ModelError> {
+) -> Result<Actuation, ModelError> {
     let mut speed = 0.1;
     loop {
-        match model.inverse(curvature, f64::from(direction) * speed) {
-            Ok(s) => return Ok(s),
-            Err(ModelError::SprocketLimit { .. }) if speed > 1e-6 => speed *= 0.5,
+        match model.command(curvature, f64::from(direction) * speed) {
+            Ok(c) => return Ok(c),
+            Err(ModelError::SprocketLimit { .. })
+            | Err(ModelError::Tricycle(TricycleError::DriveSpeedLimit { .. }))
+                if speed > 1e-6 =>
+            {
+                speed *= 0.5
+            }
             Err(e) => return Err(e),
         }
     }
 }
 
-/// The slow arc command scaled so the faster track runs at the limit: the ratio the arc needs.
+/// The slow arc command scaled so the faster wheel runs at its limit: the ratio (or the
+/// steering angle) the arc needs.
 pub fn arc_command(
     model: &TurningModel,
     curvature: f64,
     direction: i8,
-) -> Result<SprocketSpeeds, ModelError> {
-    slow_arc_command(model, curvature, direction).map(|s| at_limit(s, model.max_sprocket_speed()))
+) -> Result<Actuation, ModelError> {
+    slow_arc_command(model, curvature, direction).map(|c| at_limit(c, model.max_wheel_speed()))
 }
 
-/// The counter-rotating command for a pivot with sense `direction` (+1 CCW), at the limit.
-pub(crate) fn pivot_command(
-    model: &TurningModel,
-    direction: i8,
-) -> Result<SprocketSpeeds, ModelError> {
-    let s = model.pivot(f64::from(direction) * 1e-3)?;
-    Ok(at_limit(s, model.max_sprocket_speed()))
+/// The command for a pivot with sense `direction` (+1 CCW), at the wheel limit.
+pub(crate) fn pivot_command(model: &TurningModel, direction: i8) -> Result<Actuation, ModelError> {
+    let c = model.pivot_command(f64::from(direction) * 1e-3)?;
+    Ok(at_limit(c, model.max_wheel_speed()))
 }
 
 impl PrimitiveSet {
@@ -125,10 +142,10 @@ impl PrimitiveSet {
                     }
                     let wanted = sign * k as f64 * bin / step;
                     let wanted = wanted.clamp(-model.max_curvature(), model.max_curvature());
-                    // Sprocket command for the arc, then the arc that command really drives.
+                    // The command for the arc, then the arc that command really drives.
                     let slow = slow_arc_command(model, wanted, dir)?;
-                    let motion = model.forward(slow)?;
-                    let s = at_limit(slow, model.max_sprocket_speed());
+                    let motion = model.motion(slow)?;
+                    let s = at_limit(slow, model.max_wheel_speed());
                     let curvature = if k == 0 { 0.0 } else { motion.curvature() };
                     max_curvature = max_curvature.max(curvature.abs());
                     primitives.push(Primitive {
@@ -136,12 +153,12 @@ impl PrimitiveSet {
                         length: step,
                         direction: dir,
                         pivot: 0.0,
-                        sprockets: s,
+                        command: s,
                     });
                 }
             }
         }
-        if mode.allows_pivot() {
+        if mode.allows_pivot() && model.can_pivot() {
             for &k in &config.pivot_bins {
                 for sign in [1.0, -1.0] {
                     let delta = sign * k as f64 * bin;
@@ -150,7 +167,7 @@ impl PrimitiveSet {
                         length: 0.0,
                         direction: sign as i8,
                         pivot: delta,
-                        sprockets: pivot_command(model, sign as i8)?,
+                        command: pivot_command(model, sign as i8)?,
                     });
                 }
             }

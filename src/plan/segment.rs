@@ -7,7 +7,7 @@
 //! a pivot +1 CCW / -1 CW) and both curvatures (0 for a pivot); [`Segment::kind`] is exact.
 
 use crate::geometry::{Direction, Pose2, Shape};
-use crate::model::SprocketSpeeds;
+use crate::model::{Actuation, SprocketSpeeds};
 use serde::Serialize;
 
 /// What a segment does.
@@ -34,11 +34,12 @@ pub struct Segment {
     pub start: Pose2,
     /// What it does.
     pub shape: Shape,
-    /// Sprocket speeds that drive it with the faster track at the vehicle's limit (rad/s):
-    /// the ratio the segment needs. With the fitted and ideal models the ratio is the same at
-    /// every speed; with the physics model it is the low-speed ratio (centrifugal slip changes
-    /// it slightly at speed, which the profile stage accounts for).
-    pub sprockets: SprocketSpeeds,
+    /// The command that drives it with the faster wheel at the vehicle's limit: for a tracked
+    /// vehicle the sprocket ratio the segment needs (the same at every speed with the fitted
+    /// and ideal models; with the physics model the low-speed ratio, since centrifugal slip
+    /// changes it slightly at speed, which the profile stage accounts for), for a tricycle
+    /// its steering angle and top drive-wheel speed.
+    pub command: Actuation,
 }
 
 impl Serialize for Segment {
@@ -51,7 +52,10 @@ impl Serialize for Segment {
         out.serialize_field("curvature", &self.curvature())?;
         out.serialize_field("curvature_end", &self.curvature_end())?;
         out.serialize_field("direction", &self.direction())?;
-        out.serialize_field("sprockets", &self.sprockets)?;
+        match self.command {
+            Actuation::Tracks(s) => out.serialize_field("sprockets", &s)?,
+            Actuation::Steer(s) => out.serialize_field("steering", &s)?,
+        }
         out.end()
     }
 }
@@ -62,7 +66,7 @@ impl Segment {
         Self {
             start,
             shape,
-            sprockets: SprocketSpeeds::default(),
+            command: Actuation::default(),
         }
     }
 
@@ -89,7 +93,7 @@ impl Segment {
                 curvature_end,
                 direction: Direction::of(f64::from(direction)),
             },
-            sprockets: SprocketSpeeds::default(),
+            command: Actuation::default(),
         }
     }
 
@@ -98,8 +102,13 @@ impl Segment {
         Self {
             start,
             shape: Shape::Pivot { angle: delta_yaw },
-            sprockets: SprocketSpeeds::default(),
+            command: Actuation::default(),
         }
+    }
+
+    /// The sprocket command, for a tracked vehicle's segment (rad/s).
+    pub fn sprockets(&self) -> Option<SprocketSpeeds> {
+        self.command.sprockets()
     }
 
     /// Line, arc, transition or pivot: exact, from the shape's curvatures.

@@ -46,7 +46,7 @@ pub fn body_to_sprockets(
 fn track_speed_bound(model: &TurningModel, v: f64, w: f64) -> f64 {
     // Ideal drive: w_mean = v / r, w_diff / 2 = w d / (2 r); r and d are not exposed by every
     // model, so use the model itself at unit commands (within the limit by construction).
-    let limit = model.max_sprocket_speed();
+    let limit = model.max_wheel_speed();
     let unit_v = within_limit(model, 1e-3, 0.0).map(|s| s.max_abs() / 1e-3);
     let unit_w = model.pivot(1e-3).map(|s| s.max_abs() / 1e-3);
     match (unit_v, unit_w) {

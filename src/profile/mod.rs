@@ -1,12 +1,14 @@
-//! Timing a path for a tracked vehicle: time-optimal speed, sprocket-speed profiles with
-//! torques and energy, and tracking references evaluable at any time.
+//! Timing a path for a tracked vehicle or a tricycle: time-optimal speed, sprocket-speed (or
+//! steering and drive) profiles with torques and energy, and tracking references evaluable at
+//! any time.
 //!
-//! - [`Profiler`] with [`ProfileConfig`]: the entry point, a [`Trajectory`] or a
-//!   [`SprocketProfile`] for a [`Path`]; failures are [`ProfileError`].
+//! - [`Profiler`] with [`ProfileConfig`]: the entry point, a [`Trajectory`] or an
+//!   [`ActuatorProfile`] for a [`Path`]; failures are [`ProfileError`].
 //! - [`topp`]: the reachability-based time-optimal parameterisation (TOPP-RA).
 //! - `timing.rs`: runs between stops, curvature steps, the sprocket constraints, pivots.
 //! - `trajectory.rs`: the timed path; [`Trajectory::reference`] at any `t`.
 //! - [`sprocket`]: sampled sprocket speeds, torques, power and energy.
+//! - [`steer`]: a tricycle's sampled steering angle and rate, drive speed, torque and power.
 //! - [`Stop`]: the deadline and cancel flag that bound the work of timing one path; with
 //!   [`ProfileConfig::max_samples`] they keep a request's time and memory bounded whatever the
 //!   vehicle's limits make the duration.
@@ -18,6 +20,7 @@
 
 pub(crate) mod command;
 pub mod sprocket;
+pub mod steer;
 mod stop;
 pub(crate) mod timing;
 pub mod topp;
@@ -26,12 +29,14 @@ pub mod zones;
 
 pub use command::{body_to_sprockets, saturate};
 pub use sprocket::{SprocketProfile, SprocketSample};
+pub use steer::{SteerProfile, SteerSample};
 pub use stop::Stop;
 pub use trajectory::{Reference, Trajectory, TrajectoryState};
 pub use zones::SpeedZones;
 
-use crate::model::{ModelError, TurningModel, Vehicle};
+use crate::model::{ModelError, TurningModel, Vehicle, VehicleProfile};
 use crate::path::{MotionState, Path};
+use serde::Serialize;
 use std::sync::Arc;
 use thiserror::Error;
 use timing::Limits;
@@ -215,6 +220,9 @@ pub enum ProfileError {
         /// Length of the first run (m).
         length: f64,
     },
+    /// A steering profile asked of a trajectory whose vehicle does not steer.
+    #[error("the trajectory's turning model does not steer")]
+    NotSteered,
     /// The time-optimal speed is zero somewhere inside a run (should not happen).
     #[error("the speed profile stalls {at:.4} m into a run")]
     Stalled {
@@ -223,26 +231,109 @@ pub enum ProfileError {
     },
 }
 
+/// The sampled actuator profile of a trajectory: sprocket speeds for a tracked vehicle,
+/// steering and drive for a tricycle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ActuatorProfile {
+    /// A tracked vehicle's sprockets.
+    Sprockets(SprocketProfile),
+    /// A tricycle's steering and drive wheel.
+    Steering(SteerProfile),
+}
+
+impl ActuatorProfile {
+    /// Trajectory duration (s).
+    pub fn duration(&self) -> f64 {
+        match self {
+            ActuatorProfile::Sprockets(p) => p.duration,
+            ActuatorProfile::Steering(p) => p.duration,
+        }
+    }
+
+    /// Energy the drives deliver (J).
+    pub fn energy(&self) -> f64 {
+        match self {
+            ActuatorProfile::Sprockets(p) => p.energy,
+            ActuatorProfile::Steering(p) => p.energy,
+        }
+    }
+
+    /// The largest wheel speed over the samples (rad/s): a sprocket or the drive wheel.
+    pub fn peak_wheel_speed(&self) -> f64 {
+        match self {
+            ActuatorProfile::Sprockets(p) => p.peak_sprocket_speed,
+            ActuatorProfile::Steering(p) => p.peak_drive_speed,
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            ActuatorProfile::Sprockets(p) => p.samples.len(),
+            ActuatorProfile::Steering(p) => p.samples.len(),
+        }
+    }
+
+    /// True without samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The sprocket profile, for a tracked vehicle.
+    pub fn sprockets(&self) -> Option<&SprocketProfile> {
+        match self {
+            ActuatorProfile::Sprockets(p) => Some(p),
+            ActuatorProfile::Steering(_) => None,
+        }
+    }
+
+    /// The steering profile, for a tricycle.
+    pub fn steering(&self) -> Option<&SteerProfile> {
+        match self {
+            ActuatorProfile::Steering(p) => Some(p),
+            ActuatorProfile::Sprockets(_) => None,
+        }
+    }
+}
+
 /// Times paths for one vehicle and turning model.
 #[derive(Debug, Clone)]
 pub struct Profiler {
     model: Arc<TurningModel>,
-    vehicle: Vehicle,
+    vehicle: VehicleProfile,
     config: ProfileConfig,
 }
 
 impl Profiler {
-    /// A profiler for `vehicle` driven through `model`; validates `config`.
+    /// A profiler for the tracked `vehicle` driven through `model`; validates `config`.
     pub fn new(
         model: Arc<TurningModel>,
         vehicle: &Vehicle,
         config: ProfileConfig,
     ) -> Result<Self, ProfileError> {
+        Self::for_profile(model, &VehicleProfile::Tracked(vehicle.clone()), config)
+    }
+
+    /// A profiler for a vehicle of either kind driven through `model` (built for it, e.g.
+    /// by [`TurningModel::for_profile`]); validates `config`.
+    pub fn for_profile(
+        model: Arc<TurningModel>,
+        vehicle: &VehicleProfile,
+        config: ProfileConfig,
+    ) -> Result<Self, ProfileError> {
         config.validate()?;
-        for (field, value) in [
-            ("max_sprocket_speed", vehicle.max_sprocket_speed),
-            ("max_sprocket_accel", vehicle.max_sprocket_accel),
-        ] {
+        let (speed, accel) = match vehicle {
+            VehicleProfile::Tracked(v) => (
+                ("max_sprocket_speed", v.max_sprocket_speed),
+                ("max_sprocket_accel", v.max_sprocket_accel),
+            ),
+            VehicleProfile::Tricycle(v) => (
+                ("max_drive_speed", v.max_drive_speed),
+                ("max_drive_accel", v.max_drive_accel),
+            ),
+        };
+        for (field, value) in [speed, accel] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ProfileError::NoMotion { field, value });
             }
@@ -262,10 +353,15 @@ impl Profiler {
     /// The vehicle's top speed (m/s): the path speed on a straight line with both sprockets
     /// at `max_sprocket_speed`, before the reserve (what percent speed limits are of).
     pub fn top_speed(&self) -> f64 {
-        let w = self.vehicle.max_sprocket_speed;
-        self.model
-            .forward(crate::model::SprocketSpeeds::new(w, w))
-            .map_or(0.0, |m| m.speed())
+        match &self.vehicle {
+            VehicleProfile::Tracked(v) => {
+                let w = v.max_sprocket_speed;
+                self.model
+                    .forward(crate::model::SprocketSpeeds::new(w, w))
+                    .map_or(0.0, |m| m.speed())
+            }
+            VehicleProfile::Tricycle(v) => v.max_speed(),
+        }
     }
 
     /// The turning model the profile inverts.
@@ -341,11 +437,15 @@ impl Profiler {
         };
         let keep = 1.0 - self.config.reserve;
         let limits = Limits {
-            sprocket_speed: keep * self.vehicle.max_sprocket_speed,
-            sprocket_accel: keep * self.vehicle.max_sprocket_accel,
+            sprocket_speed: keep * self.vehicle.max_wheel_speed(),
+            sprocket_accel: keep * self.vehicle.max_wheel_accel(),
             lateral_accel: self.config.lateral_accel,
             curvature_window: self.config.curvature_window,
             grid_step: self.config.grid_step,
+            steering: self.model.tricycle().map(|t| steer::Steering {
+                wheel_base: t.kinematics.wheel_base,
+                rate: keep * t.max_steering_rate,
+            }),
         };
         // The feed-forward adds the side slip's rate to the time law's commands; a run where
         // that passes a limit is timed again within limits scaled down by the excess.
@@ -364,7 +464,8 @@ impl Profiler {
             if to_sample && pass == 1 {
                 self.check_samples(&trajectory)?;
             }
-            if pass == FEED_FORWARD_PASSES {
+            // No side slip, no feed-forward to check.
+            if pass == FEED_FORWARD_PASSES || self.model.tricycle().is_some() {
                 return Ok(trajectory);
             }
             let peaks = trajectory.feed_forward_peaks(step, stop)?;
@@ -415,7 +516,41 @@ impl Profiler {
         stop: &Stop,
     ) -> Result<SprocketProfile, ProfileError> {
         self.check_samples(trajectory)?;
-        SprocketProfile::sampled(trajectory, &self.vehicle, self.config.sample_period, stop)
+        match &self.vehicle {
+            VehicleProfile::Tracked(v) => {
+                SprocketProfile::sampled(trajectory, v, self.config.sample_period, stop)
+            }
+            VehicleProfile::Tricycle(_) => Err(ProfileError::Model(ModelError::WrongCommand {
+                model: self.model.kind(),
+                takes: "a steering angle and drive-wheel speed",
+                given: "sprocket speeds",
+            })),
+        }
+    }
+
+    /// The actuator profile of `trajectory` for this profiler's vehicle, sampled every
+    /// `sample_period`: [`Self::sprocket_profile_until`] for a tracked vehicle, the steering
+    /// profile for a tricycle; the same sample limit and stop.
+    pub fn actuator_profile_until(
+        &self,
+        trajectory: &Trajectory,
+        stop: &Stop,
+    ) -> Result<ActuatorProfile, ProfileError> {
+        match &self.vehicle {
+            VehicleProfile::Tracked(_) => self
+                .sprocket_profile_until(trajectory, stop)
+                .map(ActuatorProfile::Sprockets),
+            VehicleProfile::Tricycle(t) => {
+                self.check_samples(trajectory)?;
+                SteerProfile::sampled(trajectory, t, self.config.sample_period, stop)
+                    .map(ActuatorProfile::Steering)
+            }
+        }
+    }
+
+    /// The vehicle profile.
+    pub fn vehicle(&self) -> &VehicleProfile {
+        &self.vehicle
     }
 
     /// The trajectory's references every [`ProfileConfig::sample_period`] from 0, plus the

@@ -32,6 +32,7 @@
 //! `s` inside an interval (true for the ideal and fitted models) that bounds the whole interval.
 //! An optional lateral acceleration limit gives `|kappa| u <= a_lat`.
 
+use super::steer::{SteerRun, SteerState, Steering, PIVOT_STEERING};
 use super::stop::Stop;
 use super::topp::{self, HalfPlane, ToppProblem};
 use super::zones::PathCaps;
@@ -106,6 +107,7 @@ impl PivotRun {
 pub(crate) enum Piece {
     Drive(DriveRun),
     Pivot(PivotRun),
+    Steer(SteerRun),
 }
 
 impl Piece {
@@ -113,6 +115,7 @@ impl Piece {
         match self {
             Piece::Drive(r) => *r.t.last().unwrap_or(&0.0),
             Piece::Pivot(p) => p.duration,
+            Piece::Steer(s) => s.duration,
         }
     }
 }
@@ -130,6 +133,8 @@ pub(crate) struct Limits {
     pub curvature_window: f64,
     /// Largest grid spacing (m).
     pub grid_step: f64,
+    /// The steering rate limit, for a vehicle that steers.
+    pub steering: Option<Steering>,
 }
 
 /// What one piece's sprocket limits are scaled by: `(speed, acceleration)`, each in
@@ -171,17 +176,25 @@ pub(crate) fn time_path(
             ..*limits
         }
     };
-    let run = |segs: &[usize], entry: &mut f64, piece: usize| {
-        let timed = time_run(path, segs, model, &scaled(piece), *entry, bounds.caps);
+    let mut steer = SteerState::new(limits.steering, start);
+    let run = |segs: &[usize], entry: &mut f64, pieces: &mut Vec<Piece>, steer: &mut SteerState| {
+        let moving = *entry > 0.0;
+        // Steering pieces do not count in `scales`' indices.
+        let index = pieces.len() - steer.inserted;
+        let drive = time_run(path, segs, model, &scaled(index), *entry, bounds.caps)?;
         *entry = 0.0;
-        timed.map(Piece::Drive)
+        let (first, last) = (drive.kappa[0], drive.kappa[drive.kappa.len() - 1]);
+        steer.before(segs[0], first, moving, pieces);
+        steer.after(last);
+        pieces.push(Piece::Drive(drive));
+        Ok::<(), ProfileError>(())
     };
     for (k, seg) in path.segments().iter().enumerate() {
         match seg.shape {
             Shape::Drive { direction, .. } => {
                 if !current.is_empty() && direction != current_dir {
                     stop.check("timing")?;
-                    pieces.push(run(&current, &mut entry, pieces.len())?);
+                    run(&current, &mut entry, &mut pieces, &mut steer)?;
                     current.clear();
                 }
                 current_dir = direction;
@@ -190,17 +203,19 @@ pub(crate) fn time_path(
             Shape::Pivot { angle } => {
                 stop.check("timing")?;
                 if !current.is_empty() {
-                    pieces.push(run(&current, &mut entry, pieces.len())?);
+                    run(&current, &mut entry, &mut pieces, &mut steer)?;
                     current.clear();
                 }
                 let cap = bounds.caps.pivot_rate(k);
-                pieces.push(Piece::Pivot(time_pivot(k, angle, model, limits, cap)?));
+                let pivot = time_pivot(k, angle, model, limits, cap)?;
+                steer.turn_to(k, PIVOT_STEERING, &mut pieces);
+                pieces.push(Piece::Pivot(pivot));
             }
         }
     }
     if !current.is_empty() {
         stop.check("timing")?;
-        pieces.push(run(&current, &mut entry, pieces.len())?);
+        run(&current, &mut entry, &mut pieces, &mut steer)?;
     }
     Ok(pieces)
 }
@@ -236,9 +251,9 @@ fn check_start(path: &Path, model: &TurningModel, start: MotionState) -> Result<
         Shape::Drive { curvature, .. } if (curvature - start.curvature).abs() > 1e-6 => {
             refuse("the path's first drive begins at another curvature")
         }
-        Shape::Drive { .. } => match model.inverse(start.curvature, start.speed) {
-            Ok(s) if s.max_abs() <= model.max_sprocket_speed() * (1.0 + 1e-9) => Ok(()),
-            _ => refuse("the tracks cannot drive that curvature at that speed"),
+        Shape::Drive { .. } => match model.command(start.curvature, start.speed) {
+            Ok(c) if c.max_wheel_speed() <= model.max_wheel_speed() * (1.0 + 1e-9) => Ok(()),
+            _ => refuse("the wheels cannot drive that curvature at that speed"),
         },
     }
 }
@@ -255,9 +270,9 @@ pub(crate) fn time_pivot(
     // Sprocket speed per unit yaw rate on the pivot ray, refined at the top rate (the physics
     // table's pivot gain varies slowly with speed; the others are linear).
     let probe = 0.1;
-    let per_rate = model.pivot(probe)?.max_abs() / probe;
+    let per_rate = model.pivot_command(probe)?.max_wheel_speed() / probe;
     let mut rate = limits.sprocket_speed / per_rate;
-    let per_rate_top = model.pivot(rate)?.max_abs() / rate;
+    let per_rate_top = model.pivot_command(rate)?.max_wheel_speed() / rate;
     rate = limits.sprocket_speed / per_rate_top;
     let accel = limits.sprocket_accel / per_rate_top.max(per_rate);
     if let Some(cap) = rate_cap {
@@ -406,10 +421,11 @@ impl RunCurvature {
     }
 }
 
-/// Sprockets per unit path speed `(g_l, g_r)` at curvature `kappa`, direction `dir`, speed `v`.
+/// Wheel speeds per unit path speed `(g_l, g_r)` at curvature `kappa`, direction `dir`,
+/// speed `v` (a tricycle's drive wheel in both).
 fn gains(model: &TurningModel, kappa: f64, dir: f64, v: f64) -> Result<(f64, f64), ProfileError> {
-    let s = model.inverse(kappa, dir * v)?;
-    Ok((s.left / v, s.right / v))
+    let [l, r] = model.wheel_gains(kappa, dir * v)?;
+    Ok((l, r))
 }
 
 /// TOPP-RA over one run from squared speed `entry` (m²/s², 0 at rest) to rest, within the
@@ -480,7 +496,7 @@ fn time_run(
         .zip(&u)
         .map(|(&(gl, gr), &ui)| {
             let v = ui.sqrt();
-            if v <= 1e-9 {
+            if v <= 1e-9 || model.tricycle().is_some() {
                 return 0.0;
             }
             model
@@ -546,6 +562,16 @@ fn problem(
                 braking -= 2.0 * acc / gmax(i - 1).max(gmax(i)) * (s[i] - s[i - 1]);
             }
             let mut m = (w / gmax(i)).powi(2).min(u_cap[i]);
+            if let Some(st) = limits.steering {
+                // Both intervals the point ends: |d gamma / ds| v <= rate.
+                let rate = |a: usize| st.interval_rate(kappa[a], kappa[a + 1], s[a + 1] - s[a]);
+                let before = if i > 0 { rate(i - 1) } else { 0.0 };
+                let after = if i + 1 < n { rate(i) } else { 0.0 };
+                let steepest = before.max(after);
+                if steepest > 0.0 {
+                    m = m.min((st.rate / steepest).powi(2));
+                }
+            }
             if let Some(lat) = limits.lateral_accel {
                 if kappa[i] != 0.0 {
                     m = m.min(lat / kappa[i].abs());

@@ -151,9 +151,9 @@ impl SlipTable {
                         push(t0 + t, *a);
                     }
                 }
-                Piece::Pivot(p) => {
+                Piece::Pivot(_) | Piece::Steer(_) => {
                     push(t0, 0.0);
-                    push(t0 + p.duration, 0.0);
+                    push(t0 + piece.duration(), 0.0);
                 }
             }
         }
@@ -305,6 +305,8 @@ impl Trajectory {
         self.pieces
             .iter()
             .zip(&self.starts)
+            // Indexed as the timed pieces are: steering at rest is not one.
+            .filter(|(piece, _)| !matches!(piece, Piece::Steer(_)))
             .map(|(piece, &t0)| {
                 if !matches!(piece, Piece::Drive(_)) {
                     return Ok((0.0, 0.0));
@@ -331,6 +333,29 @@ impl Trajectory {
                 Ok((speed, accel))
             })
             .collect()
+    }
+
+    /// A tricycle's front wheel at `t` (s, clamped to `[0, duration]`): `(steering angle
+    /// gamma (rad), steering rate (rad/s))`; `None` for a vehicle that does not steer. On a
+    /// drive `gamma = atan(d kappa)` and its rate `d kappa' v / (1 + d² kappa²)`; on a pivot
+    /// the wheel stands across the body; at rest between pieces it turns at the rate limit.
+    pub fn steering(&self, t: f64) -> Option<(f64, f64)> {
+        let d = self.model.tricycle()?.kinematics.wheel_base;
+        let t = t.clamp(0.0, self.duration);
+        let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
+        let tau = t - self.starts[i];
+        Some(match &self.pieces[i] {
+            Piece::Drive(run) => {
+                let n = run.t.len();
+                let j = run.t.partition_point(|&x| x <= tau).clamp(1, n - 1) - 1;
+                let k = self.drive_kinematics(run, tau, 0.0);
+                let dkappa = (run.kappa[j + 1] - run.kappa[j]) / (run.s[j + 1] - run.s[j]);
+                let g = 1.0 + (d * k.kappa).powi(2);
+                ((d * k.kappa).atan(), d * dkappa * k.speed / g)
+            }
+            Piece::Pivot(_) => (super::steer::PIVOT_STEERING, 0.0),
+            Piece::Steer(s) => s.state(tau),
+        })
     }
 
     /// Feed-forward sprocket speeds for a reference already evaluated (rad/s).
@@ -406,6 +431,7 @@ impl Trajectory {
         match &self.pieces[i] {
             Piece::Drive(run) => self.drive_kinematics(run, tau, self.travelled[i]),
             Piece::Pivot(p) => self.pivot_kinematics(p, tau, self.travelled[i]),
+            Piece::Steer(s) => self.rest_at(s.segment, self.travelled[i]),
         }
     }
 
@@ -439,6 +465,21 @@ impl Trajectory {
             travelled: before + s,
             yaw_rate: dir * kappa * speed,
             yaw_accel: dir * (dkappa * speed * speed + kappa * a),
+        }
+    }
+
+    /// Standing at the start of path segment `segment`.
+    fn rest_at(&self, segment: usize, before: f64) -> Kinematics {
+        Kinematics {
+            pose: self.path.segments()[segment].start,
+            speed: 0.0,
+            accel: 0.0,
+            kappa: 0.0,
+            direction: None,
+            segment,
+            travelled: before,
+            yaw_rate: 0.0,
+            yaw_accel: 0.0,
         }
     }
 

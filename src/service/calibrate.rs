@@ -4,7 +4,6 @@
 //! 1,000,000 samples), within the call's deadline and at most [`STREAM_IDLE_LIMIT`] between
 //! messages, so a stalled client cannot hold the call open; the fit runs on the set-up thread.
 
-use super::convert;
 use super::proto;
 use super::state::ServiceState;
 use super::status::{self, FieldViolation};
@@ -12,7 +11,7 @@ use crate::model::calibrate::{
     calibrate, CalibrateError, Calibration, CalibrationOptions, DrivingLog, Estimate, LogSample,
     MAX_LOGS, MAX_LOG_ROWS,
 };
-use crate::model::Vehicle;
+use crate::model::{Vehicle, VehicleProfile};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tonic::{Code, Status, Streaming};
@@ -196,7 +195,9 @@ fn estimate(e: &Estimate) -> proto::CalibrationEstimate {
 
 fn response(c: &Calibration) -> proto::TurningModelCalibrateResponse {
     proto::TurningModelCalibrateResponse {
-        profile: Some(convert::profile_msg(&c.vehicle)),
+        profile: Some(super::profiles::profile_msg(&VehicleProfile::Tracked(
+            c.vehicle.clone(),
+        ))),
         profile_toml: c.vehicle.to_toml_string(),
         estimates: c.estimates.iter().map(estimate).collect(),
         pivot_yaw_gain: c.pivot_yaw_gain,

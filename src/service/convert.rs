@@ -10,14 +10,13 @@ use super::status::FieldViolation;
 use crate::geometry::{Point2, Pose2};
 use crate::map::{Cell, MapError, OccupancyGrid};
 use crate::model::{
-    FitCoefficients, FitReport, MeasuredTurning, ModelKind, SprocketSpeeds, SteadyTurn, Vehicle,
-    VehicleError,
+    FitCoefficients, FitReport, ModelKind, SprocketSpeeds, SteadyTurn, VehicleProfile,
 };
 use crate::path::{Direction, MotionState};
 use crate::plan::{
     GoalTolerance, PlanMode, PlanRequest, PlanResult, Planner, Segment, SegmentKind, StageOutcome,
 };
-use crate::profile::{Reference, SprocketProfile};
+use crate::profile::{Reference, SprocketProfile, SteerProfile};
 use std::time::Duration;
 
 pub use crate::plan::limits::{MAX_POSE_COORDINATE as MAX_COORDINATE, MAX_YAW};
@@ -32,7 +31,7 @@ pub enum VehicleChoice {
     /// A registered id.
     Id(String),
     /// A profile sent inline.
-    Inline(Box<Vehicle>),
+    Inline(Box<VehicleProfile>),
 }
 
 /// A validated plan request.
@@ -63,6 +62,7 @@ pub struct PlanInput {
     pub start_sprockets: Option<SprocketSpeeds>,
 }
 
+pub use super::profiles::profile_msg;
 pub use crate::profile::{MAX_SAMPLE_PERIOD, MIN_SAMPLE_PERIOD};
 
 fn finite_coordinate(v: f64) -> bool {
@@ -152,45 +152,11 @@ fn model(value: i32) -> Result<ModelKind, FieldViolation> {
         Ok(proto::ModelKind::Unspecified | proto::ModelKind::Fitted) => Ok(ModelKind::Fitted),
         Ok(proto::ModelKind::Physics) => Ok(ModelKind::Physics),
         Ok(proto::ModelKind::Ideal) => Ok(ModelKind::Ideal),
+        Ok(proto::ModelKind::Kinematic) => Ok(ModelKind::Kinematic),
         Err(_) => Err(FieldViolation::new(
             "model",
             format!("unknown model {value}; expected MODEL_KIND_FITTED, _PHYSICS or _IDEAL"),
         )),
-    }
-}
-
-/// A vehicle profile message as a validated vehicle; violations name `field.<key>`.
-pub(crate) fn vehicle_from_profile(
-    p: &proto::VehicleProfile,
-    field: &str,
-) -> Result<Vehicle, FieldViolation> {
-    let vehicle = Vehicle {
-        name: p.name.clone(),
-        gauge: p.gauge,
-        contact_length: p.contact_length,
-        sprocket_radius: p.sprocket_radius,
-        axles: p.axles,
-        weight: p.weight,
-        friction: p.friction,
-        footprint_length: p.footprint_length,
-        footprint_width: p.footprint_width,
-        footprint_offset: p.footprint_offset,
-        max_sprocket_speed: p.max_sprocket_speed,
-        max_sprocket_accel: p.max_sprocket_accel,
-        turning: p.turning.as_ref().map(|t| MeasuredTurning {
-            c1: t.c1,
-            c2: t.c2,
-            c3: t.c3,
-            c4: t.c4,
-            icr_offset: t.icr_offset,
-        }),
-    };
-    match vehicle.validate() {
-        Ok(()) => Ok(vehicle),
-        Err(e @ VehicleError::Invalid { field: key, .. }) => {
-            Err(FieldViolation::new(format!("{field}.{key}"), e.to_string()))
-        }
-        Err(e) => Err(FieldViolation::new(field, e.to_string())),
     }
 }
 
@@ -208,10 +174,9 @@ pub(crate) fn vehicle_choice(
             check_id(id, &format!("{field}.vehicle_id"))?;
             Ok(VehicleChoice::Id(id.clone()))
         }
-        Some(Sel::Profile(p)) => Ok(VehicleChoice::Inline(Box::new(vehicle_from_profile(
-            p,
-            &format!("{field}.profile"),
-        )?))),
+        Some(Sel::Profile(p)) => Ok(VehicleChoice::Inline(Box::new(
+            super::profiles::vehicle_from_profile(p, &format!("{field}.profile"))?,
+        ))),
     }
 }
 
@@ -416,9 +381,13 @@ fn segment_msg(s: &Segment) -> proto::Segment {
         curvature_end: s.curvature_end(),
         reverse: !pivot && s.direction() < 0,
         pivot_angle: if pivot { s.heading_change() } else { 0.0 },
-        sprockets: Some(proto::SprocketSpeeds {
-            left: s.sprockets.left,
-            right: s.sprockets.right,
+        sprockets: s.command.sprockets().map(|w| proto::SprocketSpeeds {
+            left: w.left,
+            right: w.right,
+        }),
+        steering: s.command.steering().map(|c| proto::SteerCommand {
+            steering_angle: c.steering_angle,
+            drive_speed: c.drive_speed,
         }),
     }
 }
@@ -438,6 +407,7 @@ fn model_kind_msg(kind: ModelKind) -> proto::ModelKind {
         ModelKind::Fitted => proto::ModelKind::Fitted,
         ModelKind::Physics => proto::ModelKind::Physics,
         ModelKind::Ideal => proto::ModelKind::Ideal,
+        ModelKind::Kinematic => proto::ModelKind::Kinematic,
     }
 }
 
@@ -460,6 +430,29 @@ pub(crate) fn sprocket_profile_msg(p: &SprocketProfile, period: f64) -> proto::S
                 torque_right: s.torque_r,
                 power: s.power,
                 in_fitted_domain: s.fitted_domain,
+            })
+            .collect(),
+    }
+}
+
+/// A tricycle's steering profile as a message.
+pub(crate) fn steering_profile_msg(p: &SteerProfile, period: f64) -> proto::SteeringProfile {
+    proto::SteeringProfile {
+        sample_period: period,
+        duration: p.duration,
+        energy: p.energy,
+        peak_drive_speed: p.peak_drive_speed,
+        peak_steering_rate: p.peak_steering_rate,
+        samples: p
+            .samples
+            .iter()
+            .map(|s| proto::SteeringSample {
+                t: s.t,
+                steering_angle: s.steering_angle,
+                steering_rate: s.steering_rate,
+                drive_speed: s.drive_speed,
+                drive_torque: s.drive_torque,
+                power: s.power,
             })
             .collect(),
     }
@@ -503,11 +496,11 @@ pub(crate) fn plan_response(
         map_id: map.id.clone(),
         map_version: map.version_hex(),
         model: Some(proto::ModelInfo {
-            kind: model_kind_msg(input.model) as i32,
-            coefficients: Some(coefficients_msg(&vehicle.coefficients)),
+            kind: model_kind_msg(planner.model().kind()) as i32,
+            coefficients: vehicle.coefficients.as_ref().map(coefficients_msg),
             min_turn_radius: planner.min_radius(),
             vehicle_id: vehicle.id.clone(),
-            vehicle_name: vehicle.vehicle.name.clone(),
+            vehicle_name: vehicle.vehicle.name().to_string(),
         }),
         segments: result.segments.iter().map(segment_msg).collect(),
         poses: if input.omit_poses {
@@ -546,6 +539,7 @@ pub(crate) fn plan_response(
                 .collect(),
         }),
         profile: None,
+        steering_profile: None,
         reference: None,
         path_yaw: if input.omit_poses {
             Vec::new()
@@ -676,37 +670,12 @@ pub(crate) fn grid_from_msg(
     })
 }
 
-/// A vehicle profile as a message.
-pub fn profile_msg(v: &Vehicle) -> proto::VehicleProfile {
-    proto::VehicleProfile {
-        name: v.name.clone(),
-        gauge: v.gauge,
-        contact_length: v.contact_length,
-        sprocket_radius: v.sprocket_radius,
-        axles: v.axles,
-        weight: v.weight,
-        friction: v.friction,
-        footprint_length: v.footprint_length,
-        footprint_width: v.footprint_width,
-        footprint_offset: v.footprint_offset,
-        max_sprocket_speed: v.max_sprocket_speed,
-        max_sprocket_accel: v.max_sprocket_accel,
-        turning: v.turning.as_ref().map(|t| proto::MeasuredTurning {
-            c1: t.c1,
-            c2: t.c2,
-            c3: t.c3,
-            c4: t.c4,
-            icr_offset: t.icr_offset,
-        }),
-    }
-}
-
 /// A registered vehicle as a message.
 pub(crate) fn vehicle_entry(r: &VehicleRecord) -> proto::VehicleEntry {
     proto::VehicleEntry {
         id: r.id.clone(),
-        profile: Some(profile_msg(&r.vehicle)),
-        coefficients: Some(coefficients_msg(&r.coefficients)),
+        profile: Some(super::profiles::profile_msg(&r.vehicle)),
+        coefficients: r.coefficients.as_ref().map(coefficients_msg),
         min_turn_radius: r.planner(ModelKind::Fitted).min_radius(),
     }
 }

@@ -29,6 +29,7 @@ pub(crate) mod masks;
 pub mod metrics;
 pub(crate) mod planner;
 pub mod pool;
+pub(crate) mod profiles;
 pub mod proto;
 pub(crate) mod segments;
 pub(crate) mod server;

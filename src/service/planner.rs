@@ -14,7 +14,7 @@ use super::status::{self, FieldViolation};
 use super::stream;
 use crate::export::{to_vda5050_order, OrderOptions};
 use crate::map::PointObstacles;
-use crate::model::{TurningModel, Vehicle};
+use crate::model::{TurningModel, VehicleProfile};
 use crate::path::MotionState;
 use crate::pipeline::{plan_and_time, PipelineError, TimedPlan};
 use crate::plan::{PlanError, Planner};
@@ -80,13 +80,17 @@ enum Finished {
 }
 
 /// The profiler of a request that asks for a profile sampled every `period` (s).
-fn profiler(model: &Arc<TurningModel>, vehicle: &Vehicle, period: f64) -> Result<Profiler, Status> {
+fn profiler(
+    model: &Arc<TurningModel>,
+    vehicle: &VehicleProfile,
+    period: f64,
+) -> Result<Profiler, Status> {
     let config = ProfileConfig {
         sample_period: period,
         ..ProfileConfig::default()
     };
     // The period and the vehicle are validated with the request: a failure is the server's.
-    Profiler::new(model.clone(), vehicle, config)
+    Profiler::for_profile(model.clone(), vehicle, config)
         .map_err(|e| status::status(Code::Internal, "profile_failed", e.to_string()))
 }
 
@@ -361,7 +365,14 @@ fn response(planned: &Planned) -> Result<proto::PlanResponse, Status> {
         *queue_ms,
     );
     if let (Some(t), Some(period)) = (&timed.timed, bound.input.profile_period) {
-        response.profile = Some(convert::sprocket_profile_msg(&t.profile, period));
+        response.profile = t
+            .profile
+            .sprockets()
+            .map(|p| convert::sprocket_profile_msg(p, period));
+        response.steering_profile = t
+            .profile
+            .steering()
+            .map(|p| convert::steering_profile_msg(p, period));
         response.reference = Some(convert::reference_msg(&t.reference));
     }
     if bound.input.vda5050_order {

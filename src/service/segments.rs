@@ -5,7 +5,7 @@
 use super::proto;
 use super::status::FieldViolation;
 use crate::geometry::Pose2;
-use crate::model::SprocketSpeeds;
+use crate::model::{Actuation, SprocketSpeeds, SteerCommand};
 use crate::plan::{Segment, MAX_PREVIOUS_SEGMENTS};
 
 /// The segments of `msgs` (at `previous_segments`), or the first violation.
@@ -47,7 +47,13 @@ pub(crate) fn previous_from_msgs(msgs: &[proto::Segment]) -> Result<Vec<Segment>
                 ),
             };
             if let Some(s) = m.sprockets {
-                segment.sprockets = SprocketSpeeds::new(s.left, s.right);
+                segment.command = Actuation::Tracks(SprocketSpeeds::new(s.left, s.right));
+            }
+            if let Some(s) = m.steering {
+                segment.command = Actuation::Steer(SteerCommand {
+                    steering_angle: s.steering_angle,
+                    drive_speed: s.drive_speed,
+                });
             }
             Ok(segment)
         })

@@ -13,7 +13,9 @@ use super::metrics::Metrics;
 use super::pool::WorkerPool;
 use super::store::DiskIndex;
 use crate::map::{LoadOptions, MapError, MapHandle, MapRegistry};
-use crate::model::{fit, FitCoefficients, FitGrid, ModelKind, TurningModel, Vehicle, VehicleError};
+use crate::model::{
+    fit, FitCoefficients, FitGrid, ModelKind, TurningModel, VehicleError, VehicleProfile,
+};
 use crate::plan::{Planner, PlannerConfig, PlannerError};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::Path;
@@ -49,9 +51,9 @@ pub struct VehicleRecord {
     /// Its id (`inline` for a profile sent with a request).
     pub id: String,
     /// The profile.
-    pub vehicle: Vehicle,
-    /// Fitted constants of this profile.
-    pub coefficients: FitCoefficients,
+    pub vehicle: VehicleProfile,
+    /// Fitted constants of a tracked profile (a tricycle has none).
+    pub coefficients: Option<FitCoefficients>,
     /// One planner per turning model, with its model shared with the profiler.
     planners: Vec<(ModelKind, Arc<Planner>, Arc<TurningModel>)>,
 }
@@ -59,29 +61,39 @@ pub struct VehicleRecord {
 impl VehicleRecord {
     /// Builds the planners of every turning model, with their heuristic tables, one thread
     /// per model (for start-up, when nothing else runs).
-    pub fn build(id: &str, vehicle: Vehicle) -> Result<Self, StateError> {
+    pub fn build(id: &str, vehicle: VehicleProfile) -> Result<Self, StateError> {
         Self::build_on(id, vehicle, true)
     }
 
     /// [`Self::build`] on the calling thread only: what the set-up worker does, so a build
     /// while serving takes one core and leaves the others to planning.
-    pub fn build_here(id: &str, vehicle: Vehicle) -> Result<Self, StateError> {
+    pub fn build_here(id: &str, vehicle: VehicleProfile) -> Result<Self, StateError> {
         Self::build_on(id, vehicle, false)
     }
 
-    fn build_on(id: &str, vehicle: Vehicle, parallel: bool) -> Result<Self, StateError> {
-        let coefficients = fit(&vehicle, &FitGrid::default())
-            .map_err(|e| StateError::Planner(PlannerError::Model(e.into())))?
-            .coefficients;
+    fn build_on(id: &str, vehicle: VehicleProfile, parallel: bool) -> Result<Self, StateError> {
+        let coefficients = match &vehicle {
+            VehicleProfile::Tracked(v) => Some(
+                fit(v, &FitGrid::default())
+                    .map_err(|e| StateError::Planner(PlannerError::Model(e.into())))?
+                    .coefficients,
+            ),
+            VehicleProfile::Tricycle(_) => None,
+        };
+        // A tricycle has one model, whichever kind a request names.
+        let kinds: &[ModelKind] = match &vehicle {
+            VehicleProfile::Tracked(_) => &ModelKind::ALL,
+            VehicleProfile::Tricycle(_) => &[ModelKind::Kinematic],
+        };
         let one = |kind: ModelKind| -> Result<_, PlannerError> {
-            let planner = Planner::new(&vehicle, kind, PlannerConfig::default())?;
+            let planner = Planner::for_profile(&vehicle, kind, PlannerConfig::default())?;
             planner.warm_up();
             let model = Arc::new(planner.model().clone());
             Ok((kind, Arc::new(planner), model))
         };
         let planners = if parallel {
             std::thread::scope(|scope| {
-                let handles: Vec<_> = ModelKind::ALL
+                let handles: Vec<_> = kinds
                     .iter()
                     .map(|&kind| scope.spawn(move || one(kind)))
                     .collect();
@@ -91,7 +103,7 @@ impl VehicleRecord {
                     .collect::<Result<Vec<_>, _>>()
             })?
         } else {
-            ModelKind::ALL
+            kinds
                 .iter()
                 .map(|&kind| one(kind))
                 .collect::<Result<Vec<_>, _>>()?
@@ -104,10 +116,12 @@ impl VehicleRecord {
         })
     }
 
+    /// The planner of `kind`; a vehicle with one model answers every kind with it.
     fn entry(&self, kind: ModelKind) -> &(ModelKind, Arc<Planner>, Arc<TurningModel>) {
         self.planners
             .iter()
             .find(|(k, _, _)| *k == kind)
+            .or(self.planners.first().filter(|_| self.planners.len() == 1))
             .expect("every kind is built")
     }
 
@@ -247,7 +261,7 @@ pub struct ServiceState {
     pub config: ServiceConfig,
     maps: RwLock<BTreeMap<String, Arc<MapEntry>>>,
     vehicles: RwLock<BTreeMap<String, Arc<VehicleRecord>>>,
-    inline: Mutex<VecDeque<(Vehicle, Arc<VehicleRecord>)>>,
+    inline: Mutex<VecDeque<(VehicleProfile, Arc<VehicleRecord>)>>,
     /// The planning threads.
     pub pool: WorkerPool,
     /// The one set-up thread: inline vehicle builds, fits and puts wait here, in a bounded
@@ -274,7 +288,7 @@ impl ServiceState {
             DEFAULT_VEHICLE_ID.to_string(),
             Arc::new(VehicleRecord::build(
                 DEFAULT_VEHICLE_ID,
-                Vehicle::default(),
+                VehicleProfile::default(),
             )?),
         );
         if let Some(dir) = &config.vehicles_dir {
@@ -464,7 +478,11 @@ impl ServiceState {
     }
 
     /// Builds planners for `vehicle`, prepares every map for them and stores it under `id`.
-    pub fn put_vehicle(&self, id: &str, vehicle: Vehicle) -> Result<Arc<VehicleRecord>, PutError> {
+    pub fn put_vehicle(
+        &self,
+        id: &str,
+        vehicle: VehicleProfile,
+    ) -> Result<Arc<VehicleRecord>, PutError> {
         // Checked before the expensive build, and again under the lock.
         self.check_vehicle_put(&self.vehicles.read().unwrap_or_else(|e| e.into_inner()), id)?;
         let record = Arc::new(VehicleRecord::build_here(id, vehicle).map_err(PutError::State)?);
@@ -504,7 +522,7 @@ impl ServiceState {
     }
 
     /// The record for a profile sent inline, if it is cached (most recently used first).
-    pub fn cached_inline_vehicle(&self, vehicle: &Vehicle) -> Option<Arc<VehicleRecord>> {
+    pub fn cached_inline_vehicle(&self, vehicle: &VehicleProfile) -> Option<Arc<VehicleRecord>> {
         let mut cache = self.inline.lock().unwrap_or_else(|e| e.into_inner());
         let pos = cache.iter().position(|(v, _)| v == vehicle)?;
         let entry = cache.remove(pos).expect("position is in range");
@@ -515,7 +533,10 @@ impl ServiceState {
 
     /// The record for a profile sent inline, built (and every map prepared for it) on first
     /// use and kept in a small most-recently-used cache.
-    pub fn inline_vehicle(&self, vehicle: Vehicle) -> Result<Arc<VehicleRecord>, StateError> {
+    pub fn inline_vehicle(
+        &self,
+        vehicle: VehicleProfile,
+    ) -> Result<Arc<VehicleRecord>, StateError> {
         if let Some(record) = self.cached_inline_vehicle(&vehicle) {
             return Ok(record);
         }
@@ -525,7 +546,7 @@ impl ServiceState {
             record.prepare(&map.handle);
         }
         tracing::info!(
-            vehicle = %super::status::shown(&vehicle.name),
+            vehicle = %super::status::shown(vehicle.name()),
             build_ms = started.elapsed().as_secs_f64() * 1e3,
             "built planners for an inline vehicle profile"
         );
@@ -537,7 +558,7 @@ impl ServiceState {
 }
 
 /// Every `*.toml` directly inside `dir`, by file stem, in name order.
-fn load_vehicle_dir(dir: &Path) -> Result<Vec<(String, Vehicle)>, StateError> {
+fn load_vehicle_dir(dir: &Path) -> Result<Vec<(String, VehicleProfile)>, StateError> {
     let io = |e: std::io::Error| StateError::VehiclesDir {
         path: dir.display().to_string(),
         message: e.to_string(),
@@ -567,7 +588,7 @@ fn load_vehicle_dir(dir: &Path) -> Result<Vec<(String, Vehicle)>, StateError> {
                     message: format!("the id `{DEFAULT_VEHICLE_ID}` is the built-in vehicle's"),
                 });
             }
-            Ok((id, Vehicle::from_file(&path)?))
+            Ok((id, VehicleProfile::from_file(&path)?))
         })
         .collect()
 }

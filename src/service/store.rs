@@ -16,7 +16,7 @@ use super::state::ServiceState;
 use crate::map::filters::{encode_speed_mask, load_map_in_dir, MASK_STEM_TAILS, SPEED_SUFFIX};
 use crate::map::ros::{encode_ros, ImageFormat};
 use crate::map::{LoadOptions, MapHandle, OccupancyGrid};
-use crate::model::Vehicle;
+use crate::model::VehicleProfile;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -237,7 +237,11 @@ pub(crate) fn persist_map(dir: &Path, id: &str, grid: &OccupancyGrid) -> std::io
 }
 
 /// Writes vehicle `id` to `dir` as `<id>.toml`.
-pub(crate) fn persist_vehicle(dir: &Path, id: &str, vehicle: &Vehicle) -> std::io::Result<()> {
+pub(crate) fn persist_vehicle(
+    dir: &Path,
+    id: &str,
+    vehicle: &VehicleProfile,
+) -> std::io::Result<()> {
     write_atomic(
         dir,
         &format!("{id}.toml"),
@@ -306,7 +310,7 @@ fn rescan(state: &Arc<ServiceState>) {
         if lock(&state.disk.vehicles).get(&id) == Some(&sig) || id == super::DEFAULT_VEHICLE_ID {
             continue;
         }
-        match Vehicle::from_file(&path)
+        match VehicleProfile::from_file(&path)
             .map_err(|e| e.to_string())
             .and_then(|v| state.put_vehicle(&id, v).map_err(|e| e.to_string()))
         {

@@ -112,6 +112,11 @@ pub(crate) async fn stream_plan(
         .as_mut()
         .map(|p| std::mem::take(&mut p.samples))
         .unwrap_or_default();
+    let steering = response
+        .steering_profile
+        .as_mut()
+        .map(|p| std::mem::take(&mut p.samples))
+        .unwrap_or_default();
     let references = response
         .reference
         .as_mut()
@@ -122,6 +127,7 @@ pub(crate) async fn stream_plan(
         pose_count: poses.len() as u64,
         profile_sample_count: samples.len() as u64,
         reference_sample_count: references.len() as u64,
+        steering_sample_count: steering.len() as u64,
     };
     if tx.send(Ok(header)).await.is_err() {
         return;
@@ -132,6 +138,10 @@ pub(crate) async fn stream_plan(
     .await
         && send_chunks(&tx, &samples, chunk, |offset, samples| {
             Event::ProfileSamples(proto::ProfileChunk { offset, samples })
+        })
+        .await
+        && send_chunks(&tx, &steering, chunk, |offset, samples| {
+            Event::SteeringSamples(proto::SteeringChunk { offset, samples })
         })
         .await;
     if sent {

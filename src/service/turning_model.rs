@@ -6,7 +6,7 @@ use super::deadline::parse_grpc_timeout;
 use super::proto;
 use super::state::ServiceState;
 use super::status::{self, FieldViolation};
-use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle};
+use crate::model::{fit, FitGrid, MwdSolver, SprocketSpeeds, Vehicle, VehicleProfile};
 use std::sync::Arc;
 use std::time::Instant;
 use tonic::{Code, Request, Response, Status, Streaming};
@@ -26,9 +26,12 @@ impl TurningModelService {
         Self { state }
     }
 
+    /// The tracked vehicle `selector` names: the turning model's calls are about tracks.
     fn vehicle(&self, selector: Option<&proto::VehicleSelector>) -> Result<Vehicle, Status> {
-        match convert::vehicle_choice(selector, "vehicle").map_err(|v| status::invalid(&[v]))? {
-            VehicleChoice::Inline(v) => Ok(*v),
+        let profile = match convert::vehicle_choice(selector, "vehicle")
+            .map_err(|v| status::invalid(&[v]))?
+        {
+            VehicleChoice::Inline(v) => *v,
             VehicleChoice::Id(id) => self
                 .state
                 .vehicle(&id)
@@ -39,7 +42,17 @@ impl TurningModelService {
                         "vehicle_not_found",
                         format!("no vehicle `{id}` on this server (see Vehicles.List)"),
                     )
-                }),
+                })?,
+        };
+        match profile {
+            VehicleProfile::Tracked(v) => Ok(v),
+            VehicleProfile::Tricycle(t) => Err(status::invalid(&[FieldViolation::new(
+                "vehicle",
+                format!(
+                    "`{}` is a tricycle: the TurningModel calls solve, fit and calibrate tracks",
+                    status::shown(&t.name)
+                ),
+            )])),
         }
     }
 }

@@ -78,7 +78,7 @@ impl VehiclesService {
                 violations.push(FieldViolation::new("profile", "is required"));
                 None
             }
-            Some(p) => convert::vehicle_from_profile(p, "profile")
+            Some(p) => super::profiles::vehicle_from_profile(p, "profile")
                 .map_err(|v| violations.push(v))
                 .ok(),
         };

@@ -9,7 +9,7 @@ use crate::plan::budget::{past, Budget, StageOutcome, StageReport, Stages};
 use crate::plan::cost::{Arrival, CostModel};
 use crate::plan::error::PlanError;
 use crate::plan::measures;
-use crate::plan::postprocess::{assign_sprockets, cusps, shortcut, ShotContext};
+use crate::plan::postprocess::{assign_commands, cusps, shortcut, ShotContext};
 use crate::plan::relax::relax_joints;
 use crate::plan::request::PlanRequest;
 use crate::plan::result::{PlanResult, PlanStats};
@@ -163,7 +163,7 @@ impl Planner {
         };
         // Sections meet in the middle of lines and arcs: one shape, one segment.
         let mut segments = merge(&segments);
-        assign_sprockets(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
+        assign_commands(&mut segments, &self.model).map_err(|e| PlanError::Internal(e.into()))?;
         Ok(segments)
     }
 
@@ -179,7 +179,7 @@ impl Planner {
         segments: Vec<Segment>,
     ) -> Result<PlanResult, PlanError> {
         let budget = Budget::new(Instant::now(), request.time_budget);
-        let request = super::normalise(request)?;
+        let request = self.normalise(request)?;
         self.check_map_size(map)?;
         let mut exact =
             CollisionChecker::new(map.clone(), self.footprint.clone()).with_slip(self.slip.clone());

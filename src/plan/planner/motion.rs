@@ -9,7 +9,7 @@ use crate::plan::budget::Budget;
 use crate::plan::error::{PlanError, RequestError};
 use crate::plan::lead_in::{candidates, LeadIn};
 use crate::plan::obstacle_heuristic::LazyDistance;
-use crate::plan::postprocess::assign_sprockets;
+use crate::plan::postprocess::assign_commands;
 use crate::plan::request::PlanRequest;
 use crate::plan::segment::Segment;
 use crate::plan::tuning::TUNING;
@@ -18,23 +18,23 @@ use crate::plan::tuning::TUNING;
 const FREE_STEP: f64 = 0.02;
 
 impl Planner {
-    /// Refuses a start state the tracks cannot drive: a curvature and speed whose sprocket
-    /// speeds (by the turning model's inverse) pass `max_sprocket_speed`. Rest always passes.
+    /// Refuses a start state the wheels cannot drive: a curvature and speed whose wheel
+    /// speeds (by the turning model's inverse) pass their limit. Rest always passes.
     pub fn check_start_state(&self, state: MotionState) -> Result<(), RequestError> {
         if !state.is_moving() {
             return Ok(());
         }
         let drivable = self
             .model
-            .inverse(state.curvature, state.speed)
-            .is_ok_and(|s| s.max_abs() <= self.model.max_sprocket_speed() * (1.0 + 1e-9));
+            .command(state.curvature, state.speed)
+            .is_ok_and(|c| c.max_wheel_speed() <= self.model.max_wheel_speed() * (1.0 + 1e-9));
         if drivable {
             return Ok(());
         }
         Err(RequestError::StartState {
             speed: state.speed,
             curvature: state.curvature,
-            reason: "the tracks cannot drive that curvature at that speed",
+            reason: "the wheels cannot drive that curvature at that speed",
         })
     }
 
@@ -48,13 +48,8 @@ impl Planner {
         let state = request.start_state;
         self.check_start_state(state)?;
         let internal = |e: crate::model::ModelError| PlanError::Internal(e.into());
-        let all = candidates(
-            &self.model,
-            self.vehicle.max_sprocket_accel,
-            request.start,
-            state,
-        )
-        .map_err(internal)?;
+        let all = candidates(&self.model, self.max_wheel_accel, request.start, state)
+            .map_err(internal)?;
         let (free, blocked): (Vec<LeadIn>, Vec<LeadIn>) = all.into_iter().partition(|l| {
             l.segments
                 .iter()
@@ -88,7 +83,7 @@ impl Planner {
                     );
                 }
             }
-            assign_sprockets(&mut stopping, &self.model).map_err(internal)?;
+            assign_commands(&mut stopping, &self.model).map_err(internal)?;
             return Err(PlanError::CannotStop {
                 speed: state.speed,
                 stopping_distance,
@@ -98,7 +93,7 @@ impl Planner {
         }
         free.into_iter()
             .map(|mut l| {
-                assign_sprockets(&mut l.segments, &self.model).map_err(internal)?;
+                assign_commands(&mut l.segments, &self.model).map_err(internal)?;
                 Ok(l)
             })
             .collect()

@@ -66,14 +66,14 @@ impl Planner {
         if left > crate::plan::segment::NEGLIGIBLE {
             let cut =
                 Segment::transition(seg.start, left, from, seg.curvature_end(), seg.direction());
-            shapes.push((cut.shape, seg.sprockets));
+            shapes.push((cut.shape, seg.command));
         }
-        shapes.extend(previous[k + 1..].iter().map(|p| (p.shape, p.sprockets)));
+        shapes.extend(previous[k + 1..].iter().map(|p| (p.shape, p.command)));
         let mut rest = Vec::with_capacity(shapes.len());
         let mut at = request.start;
-        for (shape, sprockets) in shapes {
+        for (shape, command) in shapes {
             let mut next = Segment::new(at, shape);
-            next.sprockets = sprockets;
+            next.command = command;
             at = next.end();
             rest.push(next);
         }
@@ -116,7 +116,7 @@ impl Planner {
             {
                 return false;
             }
-            let sprockets = first.sprockets;
+            let command = first.command;
             *first = Segment::transition(
                 first.start,
                 first.length(),
@@ -124,7 +124,7 @@ impl Planner {
                 first.curvature_end(),
                 first.direction(),
             );
-            first.sprockets = sprockets;
+            first.command = command;
             // The new first segment ends a little elsewhere: place the rest after it again.
             let mut at = rest[0].end();
             for r in rest.iter_mut().skip(1) {
@@ -163,7 +163,7 @@ impl Planner {
                 Err(_) => return false,
             }
         }
-        let decel = TUNING.lead_in_share * self.vehicle.max_sprocket_accel / gain;
+        let decel = TUNING.lead_in_share * self.max_wheel_accel / gain;
         let length: f64 = run.iter().map(|r| r.length()).sum();
         gain > 0.0 && length >= state.speed * state.speed / (2.0 * decel) + TUNING.lead_in_slack
     }

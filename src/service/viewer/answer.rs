@@ -124,7 +124,7 @@ pub(crate) fn catalogue(state: &ServiceState) -> Value {
     let vehicles: Vec<Value> = state
         .vehicle_records()
         .iter()
-        .map(|v| json!({"id": v.id, "name": v.vehicle.name}))
+        .map(|v| json!({"id": v.id, "name": v.vehicle.name(), "kind": v.vehicle.kind()}))
         .collect();
     json!({
         "maps": maps,
@@ -160,7 +160,10 @@ fn drawing_failed(e: impl std::fmt::Display) -> Status {
 
 fn footprint(vehicle: &VehicleRecord) -> Result<Footprint, Status> {
     // A served vehicle was validated when it was registered: a failure is the server's.
-    Footprint::from_vehicle(&vehicle.vehicle).map_err(drawing_failed)
+    let (length, width, offset) = vehicle.vehicle.footprint();
+    Footprint::new(length, width)
+        .and_then(|f| f.with_offset(offset))
+        .map_err(drawing_failed)
 }
 
 /// A map alone, drawn for `vehicle`'s footprint: `{"map", "svg", "frame"}`.
@@ -214,22 +217,25 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
         s.length, s.segments, s.cusps, s.min_clearance
     );
     let svg = picture.to_svg().map_err(drawing_failed)?;
-    let profile_svg = match &timed.timed {
-        Some(t) => {
+    // Sprocket speeds are drawn for a tracked vehicle.
+    let drawable = timed
+        .timed
+        .as_ref()
+        .and_then(|t| Some((t, t.profile.sprockets()?, bound.vehicle.vehicle.tracked()?)));
+    let profile_svg = match drawable {
+        Some((t, sprockets, vehicle)) => {
             let title = format!(
                 "{:.2} s, peak sprocket {:.2} rad/s (limit {:.2})",
-                t.profile.duration,
-                t.profile.peak_sprocket_speed,
-                bound.vehicle.vehicle.max_sprocket_speed
+                sprockets.duration, sprockets.peak_sprocket_speed, vehicle.max_sprocket_speed
             );
-            let drawn = viz::profile_svg(&title, &t.profile, &t.reference, &bound.vehicle.vehicle);
+            let drawn = viz::profile_svg(&title, sprockets, &t.reference, vehicle);
             Some(drawn.map_err(drawing_failed)?)
         }
         None => None,
     };
     Ok(json!({
         "map": {"id": bound.map.id, "version": bound.map.version_hex()},
-        "vehicle": {"id": bound.vehicle.id, "name": bound.vehicle.vehicle.name},
+        "vehicle": {"id": bound.vehicle.id, "name": bound.vehicle.vehicle.name(), "kind": bound.vehicle.vehicle.kind()},
         "model": model,
         "min_turn_radius_m": planner.min_radius(),
         "stats": stats_json(planned),
@@ -247,10 +253,10 @@ fn stats_json(planned: &Planned) -> Value {
     json!({
         "length_m": s.length,
         "reverse_length_m": s.reverse_length,
-        "duration_s": timed.map(|t| t.profile.duration),
+        "duration_s": timed.map(|t| t.profile.duration()),
         "min_clearance_m": s.min_clearance,
-        "peak_sprocket_speed_rad_s": timed.map(|t| t.profile.peak_sprocket_speed),
-        "energy_j": timed.map(|t| t.profile.energy),
+        "peak_sprocket_speed_rad_s": timed.map(|t| t.profile.peak_wheel_speed()),
+        "energy_j": timed.map(|t| t.profile.energy()),
         "cusps": s.cusps,
         "pivot_angle_rad": s.pivot_angle,
         "segments": s.segments,
