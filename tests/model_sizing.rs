@@ -195,3 +195,65 @@ fn trackplan_size_prints_the_example_as_json_and_refuses_bad_options() {
     assert_ne!(code, 0);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn a_hub_motor_covers_a_case_only_within_its_torque_and_voltage() {
+    use trackplan::model::sizing::MotorReach;
+    use trackplan::model::Tricycle;
+    let t = Tricycle::paper_example();
+    let m = &t.motor;
+    let reach = MotorReach::of(m);
+    // tau = N K_t i_max; the wheel's no-load speed V / (N K_b).
+    assert!(close(
+        reach.peak_torque,
+        m.gear_ratio * m.torque_constant * m.max_current,
+        1e-12
+    ));
+    assert!(close(
+        reach.top_wheel_speed,
+        m.supply_voltage / (m.gear_ratio * m.back_emf_constant),
+        1e-12
+    ));
+    assert!(reach.covers(m, 0.0, 0.99 * reach.top_wheel_speed));
+    assert!(!reach.covers(m, 0.0, 1.01 * reach.top_wheel_speed));
+    assert!(reach.covers(m, reach.peak_torque, 0.0));
+    assert!(!reach.covers(m, 1.01 * reach.peak_torque, 0.0));
+    // At the peak torque the winding drops R_a i_max, which leaves less speed.
+    let speed =
+        (m.supply_voltage - m.resistance * m.max_current) / (m.gear_ratio * m.back_emf_constant);
+    assert!(reach.covers(m, reach.peak_torque, 0.99 * speed));
+    assert!(!reach.covers(m, reach.peak_torque, 1.01 * speed));
+    // The tricycle's own inputs: its mass, wheel, top speed and drive acceleration.
+    let inputs = SizingInputs::for_tricycle(&t);
+    assert_eq!((inputs.mass, inputs.wheel_radius), (19.6, 0.0762));
+    assert!(close(inputs.speed, 0.0762 * 73.0, 1e-12));
+    let s = size(&inputs).unwrap();
+    assert!(close(s.rolling_resistance, 0.03 * 19.6 * 9.80665, 1e-12));
+    assert!(reach.covers(m, s.grade_climb.torque, s.wheel_speed));
+}
+
+#[cfg(feature = "cli")]
+#[test]
+fn trackplan_size_sizes_a_tricycle_and_checks_its_motor() {
+    use support::cli::run;
+    let vehicle = concat!(env!("CARGO_MANIFEST_DIR"), "/vehicles/tricycle.toml");
+    let (code, out, err) = run(&["size", "--vehicle", vehicle, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["vehicle_kind"], "tricycle");
+    assert_eq!(v["inputs"]["mass_kg"], 19.6);
+    let grade = 19.6 * 9.80665 * 14f64.to_radians().sin();
+    assert!(
+        close(v["grade_force_n"].as_f64().unwrap(), grade, 1e-9),
+        "{v}"
+    );
+    assert!(v["turning"].is_null(), "a tricycle has no track forces");
+    assert_eq!(v["motor"]["peak_torque_nm"], 6.25);
+    assert_eq!(v["motor"]["covers"]["grade"], true);
+    // A 30 degree grade at top speed needs more than the motor's peak torque.
+    let (code, out, _) = run(&["size", "--vehicle", vehicle, "--grade-deg", "30", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["grade"]["torque_nm"].as_f64().unwrap() > 6.25);
+    assert_eq!(v["motor"]["covers"]["grade"], false);
+}

@@ -16,6 +16,7 @@
 //! gravity, 9.80665 m/s^2.
 
 use super::physics::{MwdSolver, PhysicsError};
+use super::tricycle_profile::{HubMotor, Tricycle};
 use super::turning::{ModelError, TurningModel};
 use super::vehicle::{Vehicle, GRAVITY};
 use super::SprocketSpeeds;
@@ -74,6 +75,19 @@ impl SizingInputs {
             wheel_radius: vehicle.sprocket_radius,
             acceleration: vehicle.max_sprocket_accel * vehicle.sprocket_radius,
             speed: vehicle.max_track_speed(),
+            ..Self::three_wheel_example()
+        }
+    }
+
+    /// The three-wheel robot's environment with the vehicle quantities of the tricycle
+    /// `vehicle`: its mass, drive-wheel radius, top speed `r max_drive_speed` and the
+    /// acceleration its drive limit gives, `r max_drive_accel`.
+    pub fn for_tricycle(vehicle: &Tricycle) -> Self {
+        Self {
+            mass: vehicle.mass,
+            wheel_radius: vehicle.wheel_radius,
+            acceleration: vehicle.max_drive_accel * vehicle.wheel_radius,
+            speed: vehicle.max_speed(),
             ..Self::three_wheel_example()
         }
     }
@@ -287,4 +301,34 @@ pub fn turning_resistance(
         turning_moment: 0.5 * vehicle.gauge * (right - left),
         power: torques.0 * sprockets.left + torques.1 * sprockets.right,
     })
+}
+
+/// What a hub motor can give its wheel: the torque at the current limit and the wheel speed
+/// at which the back-EMF reaches the supply voltage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorReach {
+    /// `N K_t i_max` (N m).
+    pub peak_torque: f64,
+    /// `V_supply / (N K_b)` (rad/s), the no-load top speed of the wheel.
+    pub top_wheel_speed: f64,
+}
+
+impl MotorReach {
+    /// The reach of `motor` (tau = N K_t i_a, w_m = N w_s, e_a = K_b w_m).
+    pub fn of(motor: &HubMotor) -> Self {
+        Self {
+            peak_torque: motor.gear_ratio * motor.torque_constant * motor.max_current,
+            top_wheel_speed: motor.supply_voltage / (motor.gear_ratio * motor.back_emf_constant),
+        }
+    }
+
+    /// True when the motor gives `case`'s wheel torque (N m) at wheel speed `speed` (rad/s):
+    /// the torque within the peak, and the back-EMF plus the resistive drop of the current
+    /// that torque takes, `K_b N w_s + R_a tau / (N K_t)`, within the supply.
+    pub fn covers(&self, motor: &HubMotor, torque: f64, speed: f64) -> bool {
+        let current = torque.abs() / (motor.gear_ratio * motor.torque_constant);
+        let volts =
+            motor.back_emf_constant * motor.gear_ratio * speed.abs() + motor.resistance * current;
+        torque.abs() <= self.peak_torque && volts <= motor.supply_voltage
+    }
 }
