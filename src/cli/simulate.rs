@@ -3,6 +3,7 @@
 //! scenario file, with a row each and a summary (`batch.rs`).
 
 mod batch;
+mod tricycle;
 
 use super::map::parse_pose;
 use super::plan::{parse_goal, PlanSetup, StartStateArgs};
@@ -256,6 +257,9 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let mut request = args.setup.request(start, goal, yaw_free)?;
     request.start_state = args.start_state.motion();
     let planner = args.setup.planner()?;
+    if let Some(t) = planner.vehicle().tricycle() {
+        return tricycle::run(&args, &planner, &t.clone(), &request);
+    }
     let map = args.setup.source().load()?;
     let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
     let drive = Drive::new(&args, &vehicle)?;

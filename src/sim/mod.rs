@@ -10,6 +10,8 @@
 //!   the tracking error uses up the path's clearance, and stops and replans past a limit.
 //! - `replan.rs` ([`simulate_replanning`]): obstacles that appear while the robot drives and
 //!   replans spliced in from the state it will be in, through a replanner the caller gives.
+//! - `tricycle.rs` ([`simulate_tricycle`]): the front-steer tricycle's closed loop, with its
+//!   reduced dynamics, steering servo and hub motor.
 //!
 //! The controller runs at the simulation rate (default 100 Hz, one RK4 step per period).
 //! After the trajectory ends the final reference is held for `settle` seconds (default 2 s),
@@ -21,6 +23,7 @@ pub(crate) mod monitor;
 pub(crate) mod perturb;
 pub(crate) mod plant;
 pub(crate) mod replan;
+pub(crate) mod tricycle;
 
 pub use crate::model::LoadedMwd;
 pub use metrics::{SimReport, SimSample};
@@ -29,6 +32,10 @@ pub use perturb::{Noise, PerturbError, Perturbations};
 pub use plant::{Actuator, Plant, PlantState};
 pub use replan::{
     outline_points, simulate_replanning, AppearingDisc, ReplanConfig, ReplanQuery, ReplanReport,
+};
+pub use tricycle::{
+    simulate_tricycle, steer_command, TricyclePlant, TricycleState, DRIVE_LOOP_TIME, STEERING_LAG,
+    STEER_BLEND_SPEED,
 };
 
 use crate::control::{ControlError, Controller, Gains, Variant};
