@@ -230,6 +230,53 @@ async fn an_inline_tricycle_plans_and_each_bad_field_is_named() {
         assert_eq!(status.code(), Code::InvalidArgument, "{field}: {status:?}");
         assert_eq!(bad_fields(&status), vec![field.to_string()], "{status:?}");
     }
+    // Every range-checked field of the tricycle and its motor, at NaN, is named.
+    for range in trackplan::model::TRICYCLE_RANGES
+        .iter()
+        .map(|r| r.field)
+        .chain(trackplan::model::MOTOR_RANGES.iter().map(|r| r.field))
+    {
+        let mut p = tricycle_msg();
+        let t = p.tricycle.as_mut().unwrap();
+        let m = t.motor.as_mut().unwrap();
+        let slot: &mut f64 = match range {
+            "wheel_base" => &mut t.wheel_base,
+            "rear_track" => &mut t.rear_track,
+            "wheel_radius" => &mut t.wheel_radius,
+            "max_steering_angle" => &mut t.max_steering_angle,
+            "max_steering_rate" => &mut t.max_steering_rate,
+            "max_drive_speed" => &mut t.max_drive_speed,
+            "max_drive_accel" => &mut t.max_drive_accel,
+            "mass" => &mut t.mass,
+            "inertia" => &mut t.inertia,
+            "wheel_inertia" => &mut t.wheel_inertia,
+            "motor.resistance" => &mut m.resistance,
+            "motor.inductance" => &mut m.inductance,
+            "motor.back_emf_constant" => &mut m.back_emf_constant,
+            "motor.torque_constant" => &mut m.torque_constant,
+            "motor.gear_ratio" => &mut m.gear_ratio,
+            "motor.supply_voltage" => &mut m.supply_voltage,
+            "motor.max_current" => &mut m.max_current,
+            "footprint_length" => &mut p.footprint_length,
+            "footprint_width" => &mut p.footprint_width,
+            "footprint_offset" => &mut p.footprint_offset,
+            other => panic!("a new field {other}: name its message field here"),
+        };
+        *slot = f64::NAN;
+        let expected = if range.starts_with("footprint") {
+            format!("vehicle.profile.{range}")
+        } else {
+            format!("vehicle.profile.tricycle.{range}")
+        };
+        let status = client
+            .plan(proto::PlanRequest {
+                vehicle: inline(p),
+                ..readme_route()
+            })
+            .await
+            .unwrap_err();
+        assert_eq!(bad_fields(&status), vec![expected], "{status:?}");
+    }
     // A tracked profile carrying tricycle fields is refused too.
     let mut tracked = profile_msg(&trackplan::model::Vehicle::default().into());
     tracked.tricycle = tricycle_msg().tricycle;
