@@ -3,7 +3,7 @@
 
 use super::profile::VehicleKind;
 use super::tricycle::{TricycleError, TricycleKinematics};
-use super::vehicle::{invalid, parse_toml, range, FieldRange, VehicleError, MAX_NAME_CHARS};
+use super::vehicle::{check_name_and_kind, invalid, parse_toml, range, FieldRange, VehicleError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -256,20 +256,12 @@ impl Tricycle {
 
     /// Checks every field; the first violation is returned, naming the field.
     pub fn validate(&self) -> Result<(), VehicleError> {
-        if self.name.chars().count() > MAX_NAME_CHARS {
-            return Err(VehicleError::Invalid {
-                field: "name",
-                value: format!("{} characters", self.name.chars().count()),
-                reason: "must be at most 128 characters",
-            });
-        }
-        if self.kind != VehicleKind::Tricycle {
-            return Err(VehicleError::Invalid {
-                field: "kind",
-                value: self.kind.to_string(),
-                reason: "a tricycle profile has kind = \"tricycle\"",
-            });
-        }
+        check_name_and_kind(
+            &self.name,
+            self.kind,
+            VehicleKind::Tricycle,
+            "a tricycle profile has kind = \"tricycle\"",
+        )?;
         for range in &TRICYCLE_RANGES {
             range.check(self)?;
         }

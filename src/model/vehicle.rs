@@ -334,20 +334,12 @@ impl Vehicle {
 
     /// Checks every field; the first violation is returned, naming the field.
     pub fn validate(&self) -> Result<(), VehicleError> {
-        if self.name.chars().count() > MAX_NAME_CHARS {
-            return Err(VehicleError::Invalid {
-                field: "name",
-                value: format!("{} characters", self.name.chars().count()),
-                reason: "must be at most 128 characters",
-            });
-        }
-        if self.kind != VehicleKind::Tracked {
-            return Err(VehicleError::Invalid {
-                field: "kind",
-                value: self.kind.to_string(),
-                reason: "a tracked profile has kind = \"tracked\" or no kind",
-            });
-        }
+        check_name_and_kind(
+            &self.name,
+            self.kind,
+            VehicleKind::Tracked,
+            "a tracked profile has kind = \"tracked\" or no kind",
+        )?;
         for range in &FIELD_RANGES {
             range.check(self)?;
         }
@@ -483,6 +475,32 @@ fn toml_error(text: &str, file: Option<&str>, e: &toml::de::Error) -> VehicleErr
         column,
         message: one_line(e.message()),
     }
+}
+
+/// Checks what every profile has: a name of at most [`MAX_NAME_CHARS`] characters and the
+/// kind `expected` (`reason` says which).
+pub(crate) fn check_name_and_kind(
+    name: &str,
+    kind: VehicleKind,
+    expected: VehicleKind,
+    reason: &'static str,
+) -> Result<(), VehicleError> {
+    let chars = name.chars().count();
+    if chars > MAX_NAME_CHARS {
+        return Err(VehicleError::Invalid {
+            field: "name",
+            value: format!("{chars} characters"),
+            reason: "must be at most 128 characters",
+        });
+    }
+    if kind != expected {
+        return Err(VehicleError::Invalid {
+            field: "kind",
+            value: kind.to_string(),
+            reason,
+        });
+    }
+    Ok(())
 }
 
 pub(crate) fn invalid(field: &'static str, value: f64, reason: &'static str) -> VehicleError {
