@@ -1,18 +1,21 @@
-//! trackplan: real-time motion planning for tracked (skid-steer) robots.
+//! trackplan: real-time motion planning for tracked (skid-steer) robots, and for front-steer
+//! tricycles through the same API.
 //!
 //! Data flows one way; lower layers never import higher ones:
 //!
 //! - [`geometry`]: small value types shared by every layer (`Pose2`, `Point2`) and the one
 //!   motion vocabulary (`Shape`: lines, arcs, clothoids, pivots) with its integrator.
-//! - [`model`]: vehicle profile, MWD friction physics, DDV closed forms, the fitted
-//!   turning model and its inverse (sprocket speeds for a wanted arc).
+//! - [`model`]: vehicle profiles of either kind, MWD friction physics, DDV closed forms, the
+//!   fitted turning model and its inverse (sprocket speeds for a wanted arc), and the
+//!   tricycle's kinematics behind the same [`TurningModel`].
 //! - [`map`]: occupancy grids, file formats, clearance and footprint collision checks.
 //! - [`path`]: the neutral path: shapes placed from a start pose, and their dense poses.
 //! - [`plan`]: hybrid A* over turning-model arcs, in stages that share one time budget.
 //! - [`profile`]: time-optimal speed along a path, sprocket-speed profiles with torques and
 //!   energy, and tracking references evaluable at any time.
 //! - [`control`]: backstepping trajectory tracking (plain, integral, pivot-safe).
-//! - [`sim`]: closed-loop simulation on the MWD physics with perturbations.
+//! - [`sim`]: closed-loop simulation on the MWD physics with perturbations, and a tricycle's
+//!   on its reduced dynamics and hub motor.
 //! - `service` (feature `service`): the gRPC service.
 //! - `export` (feature `vda5050`): plans as VDA 5050 orders with NURBS trajectories.
 //! - `viz` (feature `viz`): pictures of maps, plans, profiles and benchmarks as SVG.
@@ -34,7 +37,9 @@
 //!   [`OccupancyGrid`] built in code; [`MapHandle`] shares one with its derived fields;
 //!   [`PointObstacles`] for sensor points. Errors: [`MapError`].
 //! - the vehicle and its turning model: [`Vehicle`], [`ModelKind`], [`TurningModel`],
-//!   [`SprocketSpeeds`]. Errors: [`VehicleError`], [`ModelError`].
+//!   [`SprocketSpeeds`]; [`model::VehicleProfile`] for either kind (a tracked [`Vehicle`] or a
+//!   [`model::Tricycle`]), planned with [`Planner::for_profile`] and timed with
+//!   [`Profiler::for_profile`]. Errors: [`VehicleError`], [`ModelError`].
 //! - planning: [`Planner`] (built once per vehicle, [`PlannerConfig`]), [`PlanRequest`] with
 //!   [`PlanMode`], [`GoalTolerance`] and [`Costs`]; it returns a [`PlanResult`] of
 //!   [`Segment`]s ([`SegmentKind`]) and [`PlanStats`], or a [`PlanError`] (a

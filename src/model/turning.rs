@@ -219,6 +219,19 @@ impl TurningModel {
         }
     }
 
+    /// A steering vehicle's `(wheel base d (m), steering rate limit (rad/s))`, which bound how
+    /// fast the curvature may change (`gamma = atan(d kappa)`); `None` for tracks.
+    pub fn steering_limit(&self) -> Option<(f64, f64)> {
+        self.tricycle()
+            .map(|t| (t.kinematics.wheel_base, t.max_steering_rate))
+    }
+
+    /// False for a model whose wheels never slide sideways (the tricycle's), whose body
+    /// heading is always the path's; true for every tracked model.
+    pub fn may_slip(&self) -> bool {
+        self.tricycle().is_none()
+    }
+
     /// The steering model, when this is a tricycle's.
     pub fn tricycle(&self) -> Option<&TricycleModel> {
         match self {

@@ -544,8 +544,8 @@ fn smooth_limits(
         prev = next;
     }
     let mut window = slope * top * top / max_wheel_accel;
-    if let Some(t) = model.tricycle() {
-        window = window.max(t.kinematics.wheel_base * top / t.max_steering_rate);
+    if let Some((wheel_base, rate)) = model.steering_limit() {
+        window = window.max(wheel_base * top / rate);
     }
     Ok(SmoothLimits {
         max_curvature: kmax,

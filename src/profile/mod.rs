@@ -442,10 +442,13 @@ impl Profiler {
             lateral_accel: self.config.lateral_accel,
             curvature_window: self.config.curvature_window,
             grid_step: self.config.grid_step,
-            steering: self.model.tricycle().map(|t| steer::Steering {
-                wheel_base: t.kinematics.wheel_base,
-                rate: keep * t.max_steering_rate,
-            }),
+            steering: self
+                .model
+                .steering_limit()
+                .map(|(wheel_base, rate)| steer::Steering {
+                    wheel_base,
+                    rate: keep * rate,
+                }),
         };
         // The feed-forward adds the side slip's rate to the time law's commands; a run where
         // that passes a limit is timed again within limits scaled down by the excess.
@@ -465,7 +468,7 @@ impl Profiler {
                 self.check_samples(&trajectory)?;
             }
             // No side slip, no feed-forward to check.
-            if pass == FEED_FORWARD_PASSES || self.model.tricycle().is_some() {
+            if pass == FEED_FORWARD_PASSES || !self.model.may_slip() {
                 return Ok(trajectory);
             }
             let peaks = trajectory.feed_forward_peaks(step, stop)?;

@@ -496,7 +496,7 @@ fn time_run(
         .zip(&u)
         .map(|(&(gl, gr), &ui)| {
             let v = ui.sqrt();
-            if v <= 1e-9 || model.tricycle().is_some() {
+            if v <= 1e-9 || !model.may_slip() {
                 return 0.0;
             }
             model

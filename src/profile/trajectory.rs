@@ -340,7 +340,7 @@ impl Trajectory {
     /// drive `gamma = atan(d kappa)` and its rate `d kappa' v / (1 + d² kappa²)`; on a pivot
     /// the wheel stands across the body; at rest between pieces it turns at the rate limit.
     pub fn steering(&self, t: f64) -> Option<(f64, f64)> {
-        let d = self.model.tricycle()?.kinematics.wheel_base;
+        let (d, _) = self.model.steering_limit()?;
         let t = t.clamp(0.0, self.duration);
         let i = self.starts.partition_point(|&s| s <= t).saturating_sub(1);
         let tau = t - self.starts[i];
