@@ -253,6 +253,22 @@ fn profiles_keep_the_drive_and_steering_limits_and_the_kinematics() {
         let ActuatorProfile::Steering(p) = &timed.profile else {
             panic!("a tricycle's profile is its steering profile");
         };
+        // Stops are where the robot stands inside the path: between pivots and drive runs
+        // (counted here from the segments), not again where the wheel turns at rest.
+        let segments = timed.trajectory.path().segments();
+        let mut pieces = 0;
+        let mut last: Option<(bool, i8)> = None;
+        for s in segments {
+            let (pivot, dir) = match s.shape {
+                trackplan::path::Shape::Pivot { .. } => (true, 0),
+                trackplan::path::Shape::Drive { direction, .. } => (false, direction.sign() as i8),
+            };
+            if pivot || last != Some((false, dir)) {
+                pieces += 1;
+            }
+            last = Some((pivot, dir));
+        }
+        assert_eq!(timed.trajectory.stops(), pieces - 1);
         assert_eq!(p.samples.len(), timed.reference.len());
         assert!(p.duration > 0.0 && p.energy > 0.0);
         let tol = 1e-6;

@@ -121,6 +121,7 @@ impl SteerState {
         }
     }
 
+    /// Turns the wheel to `angle` (rad) at rest at the start of `segment`, if it is not there.
     pub(crate) fn turn_to(&mut self, segment: usize, angle: f64, pieces: &mut Vec<Piece>) {
         let Some(s) = self.steering else {
             return;

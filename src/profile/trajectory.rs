@@ -226,7 +226,12 @@ impl Trajectory {
 
     /// Number of stops inside the path (cusps and pivots), excluding start and end.
     pub fn stops(&self) -> usize {
-        self.pieces.len().saturating_sub(1)
+        // A tricycle's wheel turning at rest stands where a stop already is.
+        self.pieces
+            .iter()
+            .filter(|p| !matches!(p, Piece::Steer(_)))
+            .count()
+            .saturating_sub(1)
     }
 
     /// The reference at time `t` (s), clamped to `[0, duration]`.
