@@ -40,7 +40,6 @@ use crate::geometry::Pose2;
 use crate::map::CollisionChecker;
 use crate::model::{SprocketSpeeds, SteerCommand, Tricycle};
 use crate::profile::Trajectory;
-use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
 /// The steering servo's first-order lag (s): chosen, the paper gives none.
@@ -173,14 +172,10 @@ pub fn steer_command(
     reference_angle: f64,
 ) -> (SteerCommand, bool) {
     let d = vehicle.wheel_base;
-    let kinematic = if v == 0.0 {
-        FRAC_PI_2.copysign(w)
-    } else {
-        (w * d / v).atan()
-    };
+    // The kinematic angle's share: 0 at rest, 1 from the blend speed up.
     let share = (v.abs() / STEER_BLEND_SPEED).min(1.0);
-    let gamma_blend = share * kinematic + (1.0 - share) * reference_angle;
-    let mut gamma = gamma_blend;
+    let kinematic = if v == 0.0 { 0.0 } else { (w * d / v).atan() };
+    let mut gamma = share * kinematic + (1.0 - share) * reference_angle;
     let mut clamped = false;
     if gamma.abs() > vehicle.max_steering_angle {
         gamma = gamma.clamp(-vehicle.max_steering_angle, vehicle.max_steering_angle);
