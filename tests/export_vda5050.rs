@@ -281,3 +281,47 @@ fn edge_speeds_are_the_timed_plans_and_within_the_vehicle_limit() {
     };
     assert!(to_vda5050_order(plan, &bad, None).is_err());
 }
+
+#[test]
+fn plan_exports_a_tricycles_order_timed_with_its_own_limits() {
+    let dir = support::scratch("vda-tricycle");
+    let file = dir.join("order.json");
+    let map = support::cli::shipped("warehouse.yaml");
+    let vehicle = concat!(env!("CARGO_MANIFEST_DIR"), "/vehicles/tricycle.toml");
+    let mut args = support::cli::example_plan(&map).to_vec();
+    args.extend(["--vehicle", vehicle, "--vda5050", file.to_str().unwrap()]);
+    // Without --profile the export times the plan itself, for the tricycle.
+    let (code, _, err) = support::cli::run(&args);
+    assert_eq!(code, 0, "{err}");
+    let order: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    if let Some(validator) = support::data::vda5050_validator() {
+        let errors: Vec<String> = validator
+            .iter_errors(&order)
+            .map(|e| e.to_string())
+            .collect();
+        assert!(errors.is_empty(), "{errors:#?}");
+    }
+    // The fastest edge is the timed plan's peak speed, as `plan --profile` reports it.
+    args.truncate(args.len() - 2);
+    args.extend(["--profile", "--json"]);
+    let (code, out, err) = support::cli::run(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peak = v["reference"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["v"].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    let fastest = order["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["maxSpeed"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        peak > 0.0 && (fastest - peak).abs() < 0.01 * peak,
+        "{fastest} vs {peak}"
+    );
+}

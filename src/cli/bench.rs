@@ -185,7 +185,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     }
     artifacts::write(&args, &map, &planner, &rows, &record, started)?;
     let success = rows.iter().filter(|r| r.status == "ok").count() as f64 / rows.len() as f64;
-    report(&args, &rows)?;
+    report(&args, planner.model().kind().name(), &rows)?;
     match args.min_success {
         Some(min) if success < min => Err(BelowMinSuccess { success, min }.into()),
         _ => Ok(()),
@@ -282,7 +282,8 @@ fn reference(
     Some((route.length, polyline_sign_changes(&route.taut)))
 }
 
-fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
+/// The summary of `rows`, planned with the turning model named `model`.
+fn report(args: &BenchArgs, model: &str, rows: &[Row]) -> Result<(), CliError> {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.status == "ok").collect();
     let shapes: Vec<ShapeRow> = ok.iter().filter_map(|r| r.shape).collect();
     let mut times: Vec<f64> = ok.iter().map(|r| r.planning_ms).collect();
@@ -290,7 +291,7 @@ fn report(args: &BenchArgs, rows: &[Row]) -> Result<(), CliError> {
     let summary = json!({
         "map": args.setup.map.display().to_string(),
         "mode": args.setup.mode,
-        "model": args.setup.model,
+        "model": model,
         "pairs": rows.len(),
         "success_rate": ok.len() as f64 / rows.len() as f64,
         "time_ms_mean": finite(mean(times.iter().copied())),

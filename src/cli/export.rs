@@ -6,7 +6,6 @@ use std::path::Path;
 use std::sync::Arc;
 use trackplan::export::{to_vda5050_json, OrderOptions};
 use trackplan::map::MapHandle;
-use trackplan::model::{ModelKind, TurningModel, Vehicle};
 use trackplan::pipeline::speed_zones;
 use trackplan::plan::segment::to_path;
 use trackplan::plan::{PlanRequest, PlanResult, Planner};
@@ -26,10 +25,8 @@ pub(crate) fn write_vda5050(
     let trajectory = if timed.is_some() || plan.segments.is_empty() {
         None
     } else {
-        let kind: ModelKind = setup.model.parse()?;
-        let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
-        let model = Arc::new(TurningModel::build(kind, &vehicle)?);
-        let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
+        let model = Arc::new(planner.model().clone());
+        let profiler = Profiler::for_profile(model, planner.vehicle(), ProfileConfig::default())?;
         let zones = speed_zones(planner, map, &profiler);
         let path = to_path(&plan.segments)?;
         Some(profiler.trajectory_in(
