@@ -1,6 +1,7 @@
 //! The tricycle through the same gRPC calls as a tracked vehicle: served from the shipped
 //! `vehicles/` directory, listed with its kind, planned and timed by `Plan` and `PlanStream`,
-//! sent inline with every new field validated by name, and refused by the track-only calls.
+//! sent inline with every new field validated by name, refused by the track-only calls, and
+//! drawn by the browser viewer.
 
 mod support;
 
@@ -26,6 +27,7 @@ fn server() -> TestServer {
     }
     TestServer::start(trackplan::service::ServiceConfig {
         vehicles_dir: Some(dir),
+        http_addr: Some(std::net::SocketAddr::from(([127, 0, 0, 1], 0))),
         ..config()
     })
 }
@@ -50,6 +52,15 @@ fn readme_route() -> proto::PlanRequest {
             nanos: 0,
         }),
         ..warehouse_request()
+    }
+}
+
+/// The profile the server loaded from the shipped `vehicles/tricycle.toml`.
+fn shipped_tricycle() -> Tricycle {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/tricycle.toml");
+    match VehicleProfile::from_file(path).unwrap() {
+        VehicleProfile::Tricycle(t) => t,
+        other => panic!("the shipped tricycle loaded as {:?}", other.kind()),
     }
 }
 
@@ -328,4 +339,35 @@ async fn track_only_calls_refuse_a_tricycle_and_put_keeps_one() {
         .unwrap()
         .into_inner();
     assert_eq!(got.vehicle.unwrap().profile.unwrap(), profile);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_draws_a_tricycles_steering_and_drive_against_its_limits() {
+    let server = server();
+    let at = server.http_addr.expect("the HTTP listener is on");
+    let query = "map=warehouse&vehicle=tricycle&start=2,3,1.5708&goal=20,16,0&budget_ms=10000";
+    let answer = http(at, "GET", &format!("/api/plan?{query}"), None).await;
+    assert_eq!(answer.status, 200, "{}", answer.body);
+    let v = answer.json();
+    assert_eq!(v["vehicle"]["kind"], "tricycle");
+    let stats = &v["stats"];
+    assert!(stats["peak_sprocket_speed_rad_s"].is_null(), "{stats}");
+    let drive = stats["peak_drive_speed_rad_s"].as_f64().unwrap();
+    let rate = stats["peak_steering_rate_rad_s"].as_f64().unwrap();
+    let t = shipped_tricycle();
+    assert!(drive > 0.0 && drive <= t.max_drive_speed, "{stats}");
+    assert!(
+        rate > 0.0 && rate <= t.max_steering_rate * (1.0 + 1e-9),
+        "{stats}"
+    );
+    let svg = v["profile_svg"].as_str().expect("a profile picture");
+    assert!(svg.contains("steering angle") && svg.contains("drive wheel speed"));
+    for limit in [t.max_steering_angle, t.max_drive_speed] {
+        assert!(svg.contains(&format!("limit ±{limit:.2}")), "{limit}");
+    }
+    let title = format!(
+        "peak drive {drive:.2} rad/s (limit {:.2})",
+        t.max_drive_speed
+    );
+    assert!(svg.contains(&title), "{title}");
 }

@@ -198,6 +198,9 @@ async fn get_and_post_plan_what_grpc_plans() {
         );
         assert!(answer["svg"].as_str().unwrap().starts_with("<svg"));
         assert!(answer["profile_svg"].as_str().unwrap().starts_with("<svg"));
+        // A tracked vehicle's peak is its sprockets'; the tricycle's keys stay null.
+        assert!(stats["peak_sprocket_speed_rad_s"].as_f64().unwrap() > 0.0);
+        assert!(stats["peak_drive_speed_rad_s"].is_null());
         // Where the picture puts the world: the map's 30 m x 20 m over its plot area.
         let f = &answer["frame"];
         assert_eq!(

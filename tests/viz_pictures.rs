@@ -124,6 +124,78 @@ fn plan_writes_the_map_and_profile_pictures_it_reports() {
     assert!(profile.contains(&format!("limit ±{:.2}", vehicle.max_track_speed())));
 }
 
+/// The shipped tricycle's profile file.
+const TRICYCLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/vehicles/tricycle.toml");
+
+#[test]
+fn a_tricycles_profile_picture_draws_its_steering_and_drive_against_its_limits() {
+    let dir = support::scratch("viz-tricycle");
+    let file = dir.join("profile.svg");
+    let map = shipped("warehouse.yaml");
+    let mut args = example_plan(&map).to_vec();
+    args.extend(["--vehicle", TRICYCLE, "--profile", "--json"]);
+    args.extend(["--profile-svg", file.to_str().unwrap()]);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let samples = v["profile"].as_array().unwrap();
+    let peak = |key: &str| {
+        samples
+            .iter()
+            .map(|s| s[key].as_f64().unwrap().abs())
+            .fold(0.0, f64::max)
+    };
+    let picture = std::fs::read_to_string(&file).unwrap();
+    assert!(is_svg(&picture));
+    assert!(picture.contains("steering angle") && picture.contains("drive wheel speed"));
+    // The shipped limits: +-pi/2 of steering at 1.5 rad/s, 73 rad/s of drive.
+    for limit in ["limit ±1.57", "limit ±73.00", "(limit 1.50)"] {
+        assert!(picture.contains(limit), "{limit}");
+    }
+    // The title's peaks are the printed samples' (the same sampling).
+    let title = format!(
+        "peak steering rate {:.2} rad/s (limit 1.50), peak drive {:.2} rad/s",
+        peak("steering_rate"),
+        peak("drive_speed")
+    );
+    assert!(picture.contains(&title), "{title}");
+}
+
+#[test]
+fn simulate_draws_a_tricycles_trace_and_refuses_its_csv() {
+    let dir = support::scratch("viz-tricycle-sim");
+    let file = dir.join("sim.svg");
+    let map = shipped("warehouse.yaml");
+    let route = [
+        "--start",
+        "5,4,0",
+        "--goal",
+        "15,4,0",
+        "--vehicle",
+        TRICYCLE,
+    ];
+    let mut args = vec!["simulate", "--map", map.as_str()];
+    args.extend(route);
+    args.extend(["--json", "--svg", file.to_str().unwrap()]);
+    let (code, out, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let picture = std::fs::read_to_string(&file).unwrap();
+    assert!(is_svg(&picture) && picture.contains("simulated"));
+    let title = format!(
+        "on the tricycle dynamics: max cross-track {:.3} m",
+        v["max_cross_track_m"].as_f64().unwrap()
+    );
+    assert!(picture.contains(&title), "{title}");
+
+    let mut args = vec!["simulate", "--map", map.as_str()];
+    args.extend(route);
+    args.extend(["--csv", "x.csv"]);
+    let (code, _, err) = run(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--csv") && err.lines().count() == 1, "{err}");
+}
+
 #[test]
 fn simulate_draws_the_trace_and_a_bad_file_is_one_error_line() {
     let dir = support::scratch("viz-sim");

@@ -6,9 +6,9 @@ use std::path::Path;
 use std::sync::Arc;
 use trackplan::geometry::{Point2, Pose2};
 use trackplan::map::{CollisionChecker, Footprint, MapHandle, PointObstacles};
-use trackplan::model::Vehicle;
+use trackplan::model::VehicleProfile;
 use trackplan::plan::{PlanError, PlanResult};
-use trackplan::profile::{Reference, SprocketProfile};
+use trackplan::profile::{ActuatorProfile, Reference};
 use trackplan::sim::SimReport;
 use trackplan::viz::{self, MapPicture, TraceLayer};
 
@@ -89,33 +89,33 @@ pub(crate) fn write_plan_svg(
     write(file, &picture.to_svg()?)
 }
 
-/// `plan --profile-svg`: the sprocket commands and body speed with the vehicle's limits.
+/// `plan --profile-svg`: the actuator commands with the vehicle's limits.
 pub(crate) fn write_profile_svg(
     file: &Path,
-    vehicle: &Vehicle,
-    profile: &SprocketProfile,
+    vehicle: &VehicleProfile,
+    profile: &ActuatorProfile,
     reference: &[Reference],
 ) -> Result<(), CliError> {
-    let title = format!(
-        "{:.2} s, peak sprocket {:.2} rad/s (limit {:.2}), {:.0} J",
-        profile.duration, profile.peak_sprocket_speed, vehicle.max_sprocket_speed, profile.energy
-    );
     write(
         file,
-        &viz::profile_svg(&title, profile, reference, vehicle)?,
+        &viz::actuator_profile_svg(profile, reference, vehicle)?,
     )
 }
 
-/// The simulated robot's positions and a title with the planning model and how well the
-/// robot tracked the path.
-pub(crate) fn simulation_trace(report: &SimReport, model: &str) -> (Vec<Point2>, String) {
+/// The simulated robot's positions and a title with the planning model, the plant it was
+/// driven on and how well the robot tracked the path.
+pub(crate) fn simulation_trace(
+    report: &SimReport,
+    model: &str,
+    plant: &str,
+) -> (Vec<Point2>, String) {
     let trace = report
         .samples
         .iter()
         .map(|s| Point2::new(s.x, s.y))
         .collect();
     let title = format!(
-        "{model} model plan on the MWD physics: max cross-track {:.3} m, final error {:.3} m",
+        "{model} model plan on {plant}: max cross-track {:.3} m, final error {:.3} m",
         report.max_cross_track_m, report.final_position_error_m
     );
     (trace, title)

@@ -235,7 +235,8 @@ pub struct PlanArgs {
     /// the least clearance to FILE (SVG).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
-    /// Draw the sprocket commands and body speed over time, with the limits, to FILE (SVG).
+    /// Draw the actuator commands over time, with the limits, to FILE (SVG): sprocket speeds
+    /// and body speed, or a tricycle's steering angle and drive-wheel speed.
     #[arg(long, value_name = "FILE")]
     pub profile_svg: Option<PathBuf>,
     /// Write the plan as a VDA 5050 2.1 order (JSON) to FILE: nodes, and edges with NURBS
@@ -450,16 +451,7 @@ pub fn run(args: PlanArgs) -> Result<(), CliError> {
         super::export::write_vda5050(file, &args.setup, r, trajectory, context)?;
     }
     if let (Some(t), Some(file)) = (&timed, &args.profile_svg) {
-        match (planner.vehicle().tracked(), t.profile.sprockets()) {
-            (Some(vehicle), Some(p)) => {
-                pictures::write_profile_svg(file, vehicle, p, &t.reference)?
-            }
-            _ => {
-                return Err(
-                    "--profile-svg draws sprocket speeds: it needs a tracked vehicle".into(),
-                )
-            }
-        }
+        pictures::write_profile_svg(file, planner.vehicle(), &t.profile, &t.reference)?;
     }
     match (&result, args.json) {
         (Ok(r), true) => {

@@ -327,7 +327,8 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         write_csv(file, &report)?;
     }
     if let Some(file) = &args.svg {
-        let trace = super::pictures::simulation_trace(&report, &args.setup.model);
+        let trace =
+            super::pictures::simulation_trace(&report, &args.setup.model, "the MWD physics");
         let footprint = checker.footprint();
         super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }

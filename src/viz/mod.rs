@@ -1,6 +1,6 @@
 //! Pictures as SVG (feature `viz`): a map with planned paths and simulated traces
-//! ([`map_svg`]), sprocket and speed profiles over time ([`profile_svg`]), and the planning
-//! time histogram of a benchmark ([`histogram_svg`]).
+//! ([`map_svg`]), sprocket, steering and speed profiles over time ([`profile_svg`]), and the
+//! planning time histogram of a benchmark ([`histogram_svg`]).
 //!
 //! Every picture is drawn with `plotters` on its SVG backend and returned as a `String`.
 //! Text is written as SVG `<text>` elements that the viewer renders, so no font library is
@@ -15,7 +15,7 @@ pub use histogram_svg::histogram_svg;
 pub use map_svg::{
     min_clearance_point, plan_picture, ClearancePoint, MapPicture, PlanLayer, PlotFrame, TraceLayer,
 };
-pub use profile_svg::profile_svg;
+pub use profile_svg::{actuator_profile_svg, profile_svg, steering_profile_svg};
 
 use crate::plan::SegmentKind;
 use plotters::style::RGBColor;
@@ -36,6 +36,9 @@ pub enum VizError {
         /// What was not finite.
         what: &'static str,
     },
+    /// A profile drawn for a vehicle of the other kind (sprockets for a tricycle, say).
+    #[error("cannot draw the profile: it is not of the vehicle's kind")]
+    KindMismatch,
     /// The plotting library failed (it reports layout and backend errors as text).
     #[error("drawing failed: {0}")]
     Drawing(String),

@@ -1,14 +1,17 @@
-//! Sprocket commands and body speed over time, with the vehicle's limits, as SVG.
+//! A timed plan's actuator commands over time, with the vehicle's limits, as SVG: two charts
+//! on one time axis (s), limits as dashed lines.
 //!
-//! The upper chart shows the left and right sprocket speeds (rad/s) of a
-//! [`SprocketProfile`] with the vehicle's `±max_sprocket_speed` as dashed lines; the lower
-//! chart shows the body's forward speed (m/s, negative backing up) of the tracking
-//! references with `±max_track_speed`, the speed of a track whose sprocket is at its limit.
-//! Both share the time axis (s).
+//! For a tracked vehicle ([`profile_svg`]) the upper chart shows the left and right sprocket
+//! speeds (rad/s) of a [`SprocketProfile`] with `±max_sprocket_speed`; the lower one the
+//! body's forward speed (m/s, negative backing up) of the tracking references with
+//! `±max_track_speed`, the speed of a track whose sprocket is at its limit. For a tricycle
+//! ([`steering_profile_svg`]) the upper chart shows the steering angle (rad) with
+//! `±max_steering_angle`, the lower one the drive wheel's speed (rad/s) with
+//! `±max_drive_speed`.
 
 use super::{VizError, FONT};
-use crate::model::Vehicle;
-use crate::profile::{Reference, SprocketProfile};
+use crate::model::{Tricycle, Vehicle, VehicleProfile};
+use crate::profile::{ActuatorProfile, Reference, SprocketProfile, SteerProfile};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -28,6 +31,38 @@ struct Panel<'a> {
     y_desc: &'a str,
     limit: f64,
     curves: Vec<Curve<'a>>,
+}
+
+/// The picture of a timed plan's `profile` for `vehicle`, of the kind the two share, titled
+/// with its duration, peaks against the limits and energy; `reference` gives a tracked
+/// vehicle's body speed. Fails when the profile's kind is not the vehicle's.
+pub fn actuator_profile_svg(
+    profile: &ActuatorProfile,
+    reference: &[Reference],
+    vehicle: &VehicleProfile,
+) -> Result<String, VizError> {
+    match (profile, vehicle) {
+        (ActuatorProfile::Sprockets(p), VehicleProfile::Tracked(v)) => {
+            let title = format!(
+                "{:.2} s, peak sprocket {:.2} rad/s (limit {:.2}), {:.0} J",
+                p.duration, p.peak_sprocket_speed, v.max_sprocket_speed, p.energy
+            );
+            profile_svg(&title, p, reference, v)
+        }
+        (ActuatorProfile::Steering(p), VehicleProfile::Tricycle(v)) => {
+            let title = format!(
+                "{:.2} s, peak steering rate {:.2} rad/s (limit {:.2}), peak drive {:.2} rad/s (limit {:.2}), {:.0} J",
+                p.duration,
+                p.peak_steering_rate,
+                v.max_steering_rate,
+                p.peak_drive_speed,
+                v.max_drive_speed,
+                p.energy
+            );
+            steering_profile_svg(&title, p, v)
+        }
+        _ => Err(VizError::KindMismatch),
+    }
 }
 
 /// The profile picture: sprocket speeds of `profile` and body speed of `reference` against
@@ -67,8 +102,61 @@ pub fn profile_svg(
         curves: vec![("v", SPEED, reference.iter().map(|r| (r.t, r.v)).collect())],
     };
     let duration = profile.duration.max(reference[reference.len() - 1].t);
-    let all = sprockets.curves.iter().chain(&speed.curves);
-    if !(duration.is_finite() && sprockets.limit.is_finite() && speed.limit.is_finite())
+    two_panels(title, &sprockets, &speed, duration)
+}
+
+/// The steering picture: steering angle and drive-wheel speed of `profile` against the limits
+/// of `tricycle`, under `title`.
+pub fn steering_profile_svg(
+    title: &str,
+    profile: &SteerProfile,
+    tricycle: &Tricycle,
+) -> Result<String, VizError> {
+    if profile.samples.is_empty() {
+        return Err(VizError::Empty {
+            what: "the profile",
+        });
+    }
+    let steering = Panel {
+        title: "steering angle",
+        y_desc: "steering angle (rad)",
+        limit: tricycle.max_steering_angle,
+        curves: vec![(
+            "gamma",
+            LEFT,
+            profile
+                .samples
+                .iter()
+                .map(|s| (s.t, s.steering_angle))
+                .collect(),
+        )],
+    };
+    let drive = Panel {
+        title: "drive wheel speed",
+        y_desc: "drive wheel speed (rad/s)",
+        limit: tricycle.max_drive_speed,
+        curves: vec![(
+            "w_s",
+            SPEED,
+            profile
+                .samples
+                .iter()
+                .map(|s| (s.t, s.drive_speed))
+                .collect(),
+        )],
+    };
+    two_panels(title, &steering, &drive, profile.duration)
+}
+
+/// `upper` above `lower` over `[0, duration]` s under `title`; non-finite input is refused.
+fn two_panels(
+    title: &str,
+    upper: &Panel,
+    lower: &Panel,
+    duration: f64,
+) -> Result<String, VizError> {
+    let all = upper.curves.iter().chain(&lower.curves);
+    if !(duration.is_finite() && upper.limit.is_finite() && lower.limit.is_finite())
         || all
             .flat_map(|c| &c.2)
             .any(|&(t, y)| !(t.is_finite() && y.is_finite()))
@@ -88,9 +176,9 @@ pub fn profile_svg(
             (FONT, 16).into_font(),
         ))
         .map_err(VizError::drawing)?;
-        let (upper, lower) = body.split_vertically((SIZE.1 - 32) / 2);
-        draw_panel(&upper, &sprockets, duration)?;
-        draw_panel(&lower, &speed, duration)?;
+        let (upper_area, lower_area) = body.split_vertically((SIZE.1 - 32) / 2);
+        draw_panel(&upper_area, upper, duration)?;
+        draw_panel(&lower_area, lower, duration)?;
         root.present().map_err(VizError::drawing)?;
     }
     Ok(svg)

@@ -1,9 +1,10 @@
 //! `trackplan simulate --vehicle TRICYCLE.toml`: one route in closed loop on the tricycle's
-//! plant ([`trackplan::sim::simulate_tricycle`]); the options that describe tracks or drive
-//! the tracked plant's monitor and replanning are refused by name.
+//! plant ([`trackplan::sim::simulate_tricycle`]), with `--svg` drawing its trace; the options
+//! that describe tracks or drive the tracked plant's monitor and replanning are refused by
+//! name.
 
 use super::{parse_variant, print_text, report_json, SimulateArgs};
-use crate::cli::{emit_json, CliError};
+use crate::cli::{emit_json, pictures, CliError};
 use std::sync::Arc;
 use trackplan::map::CollisionChecker;
 use trackplan::model::Tricycle;
@@ -23,12 +24,13 @@ pub(super) fn run(
         (args.plant_vehicle.is_some(), "--plant-vehicle"),
         (args.monitor, "--monitor"),
         (!args.obstacles.is_empty(), "--obstacle"),
-        (args.csv.is_some(), "--csv"),
-        (args.svg.is_some(), "--svg"),
     ] {
         if given {
             return Err(format!("{option} simulates tracked vehicles only so far").into());
         }
+    }
+    if args.csv.is_some() {
+        return Err("--csv writes a sprocket-speed driving log: a tricycle has none".into());
     }
     let Some(variant) = parse_variant(&args.controller)? else {
         return Err(
@@ -40,6 +42,7 @@ pub(super) fn run(
         perturbations,
         seed: args.seed,
         variant,
+        record: args.svg.is_some(),
         ..SimConfig::default()
     };
     let map = args.setup.source().load()?;
@@ -58,6 +61,12 @@ pub(super) fn run(
     };
     let checker = CollisionChecker::new(map.clone(), planner.footprint().clone());
     let report = simulate_tricycle(&timed.trajectory, tricycle, Some(&checker), &config)?;
+    if let Some(file) = &args.svg {
+        let model = planner.model().kind().name();
+        let trace = pictures::simulation_trace(&report, model, "the tricycle dynamics");
+        let ends = (request.start, request.goal);
+        pictures::write_simulation_svg(file, &map, planner.footprint(), ends, &plan, trace)?;
+    }
     let duration = timed.trajectory.duration();
     if args.json {
         emit_json(&report_json(&report, duration, plan.stats.length))

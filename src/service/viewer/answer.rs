@@ -217,20 +217,11 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
         s.length, s.segments, s.cusps, s.min_clearance
     );
     let svg = picture.to_svg().map_err(drawing_failed)?;
-    // Sprocket speeds are drawn for a tracked vehicle.
-    let drawable = timed
-        .timed
-        .as_ref()
-        .and_then(|t| Some((t, t.profile.sprockets()?, bound.vehicle.vehicle.tracked()?)));
-    let profile_svg = match drawable {
-        Some((t, sprockets, vehicle)) => {
-            let title = format!(
-                "{:.2} s, peak sprocket {:.2} rad/s (limit {:.2})",
-                sprockets.duration, sprockets.peak_sprocket_speed, vehicle.max_sprocket_speed
-            );
-            let drawn = viz::profile_svg(&title, sprockets, &t.reference, vehicle);
-            Some(drawn.map_err(drawing_failed)?)
-        }
+    let profile_svg = match &timed.timed {
+        Some(t) => Some(
+            viz::actuator_profile_svg(&t.profile, &t.reference, &bound.vehicle.vehicle)
+                .map_err(drawing_failed)?,
+        ),
         None => None,
     };
     Ok(json!({
@@ -246,7 +237,9 @@ pub(crate) fn plan_answer(planned: &Planned) -> Result<Value, Status> {
     }))
 }
 
-/// A plan's numbers: lengths m, times s (planning and queueing ms), angles rad, energy J.
+/// A plan's numbers: lengths m, times s (planning and queueing ms), angles rad, energy J;
+/// the sprocket peak is a tracked vehicle's, the drive and steering peaks a tricycle's (null
+/// for the other kind).
 fn stats_json(planned: &Planned) -> Value {
     let s = &planned.timed.plan.stats;
     let timed = planned.timed.timed.as_ref();
@@ -255,7 +248,9 @@ fn stats_json(planned: &Planned) -> Value {
         "reverse_length_m": s.reverse_length,
         "duration_s": timed.map(|t| t.profile.duration()),
         "min_clearance_m": s.min_clearance,
-        "peak_sprocket_speed_rad_s": timed.map(|t| t.profile.peak_wheel_speed()),
+        "peak_sprocket_speed_rad_s": timed.and_then(|t| t.profile.sprockets()).map(|p| p.peak_sprocket_speed),
+        "peak_drive_speed_rad_s": timed.and_then(|t| t.profile.steering()).map(|p| p.peak_drive_speed),
+        "peak_steering_rate_rad_s": timed.and_then(|t| t.profile.steering()).map(|p| p.peak_steering_rate),
         "energy_j": timed.map(|t| t.profile.energy()),
         "cusps": s.cusps,
         "pivot_angle_rad": s.pivot_angle,
