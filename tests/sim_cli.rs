@@ -296,3 +296,49 @@ fn simulate_monitor_reports_its_events_and_is_not_for_obstacles() {
     let (code, _, err) = run(&[&args[..], &["--obstacle", "4,10,3.8,0.2"]].concat());
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn a_tricycle_drives_every_warehouse_route_and_refuses_the_tracked_options() {
+    let map = shipped("warehouse.yaml");
+    let pairs = shipped("warehouse_pairs.json");
+    let tricycle = "vehicles/tricycle.toml";
+    // The long footprint's search from the confined start needs about half the default
+    // budget alone; a generous one keeps the test free of the machine's load.
+    let batch = [
+        "simulate",
+        "--map",
+        &map,
+        "--pairs",
+        &pairs,
+        "--vehicle",
+        tricycle,
+    ];
+    let (code, out, err) = run(&[&batch[..], &["--time-budget-ms", "10000", "--json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // Every route, pivots and reversals included, stays within a centimetre of its path.
+    assert_eq!(v["simulated"], 8, "{out}");
+    assert_eq!(v["collisions"], 0, "{out}");
+    for key in ["max_cross_track_m", "final_position_error_m"] {
+        let worst = v["summary"][key]["max"].as_f64().unwrap();
+        assert!(worst <= 0.01, "{key}: {worst}");
+    }
+    let single = ["simulate", "--map", &map, "--vehicle", tricycle];
+    let single = [&single[..], &README[..]].concat();
+    for (extra, named) in [
+        (
+            &["--plant-vehicle", "vehicles/tracked.toml"][..],
+            "--plant-vehicle",
+        ),
+        (&["--monitor"], "--monitor"),
+        (&["--obstacle", "4,10,3.8,0.2"], "--obstacle"),
+        (&["--controller", "open-loop"], "open-loop"),
+        (&["--perturb", "com=0.1"], "com"),
+        (&["--perturb", "friction=1.2"], "friction"),
+    ] {
+        let (code, _, err) = run(&[&single[..], extra].concat());
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(err.contains(named), "{extra:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{extra:?}: {err}");
+    }
+}

@@ -1,7 +1,7 @@
 //! The tricycle in closed loop: its plant against closed forms (the drive loop's steady
 //! speed, a pivot that keeps the rear-axle midpoint in place, the kinematics of eqs. 1-2),
 //! and the paper's demonstration, a straight line and a curve followed with small error,
-//! plus the README route.
+//! plus the README route and a route that reverses and pivots.
 
 mod support;
 
@@ -82,6 +82,17 @@ fn the_command_inverse_is_the_kinematics_and_keeps_the_limits() {
     let (c, _) = steer_command(&t, 0.0, 0.5, FRAC_PI_2);
     assert_eq!(c.steering_angle, FRAC_PI_2);
     assert!((c.drive_speed * t.wheel_radius - 0.5 * t.wheel_base).abs() < 1e-12);
+    // A pivot's small along-track correction, of either sign, keeps the wheel across the
+    // body and the yaw rate commanded: atan's branch flips with the sign of v, and mixing the
+    // two branches would swing the wheel toward straight ahead.
+    for v in [-0.04, -0.01, 0.01, 0.04] {
+        let w = 0.5;
+        let (c, _) = steer_command(&t, v, w, FRAC_PI_2);
+        assert!(c.steering_angle > 1.4, "v = {v}: {c:?}");
+        let v_s = c.drive_speed * t.wheel_radius;
+        let yaw_rate = v_s * c.steering_angle.sin() / t.wheel_base;
+        assert!((yaw_rate - w).abs() < 0.01 * w, "v = {v}: {yaw_rate} rad/s");
+    }
     // Beyond the drive limit: clamped and flagged.
     let (c, clamped) = steer_command(&t, 100.0, 0.0, 0.0);
     assert!(clamped && c.drive_speed == t.max_drive_speed);
@@ -157,4 +168,20 @@ fn the_readme_route_is_followed_within_five_centimetres_without_collision() {
     assert_eq!(r.collision_free, Some(true), "{r:?}");
     assert!(r.final_position_error_m < 0.03, "{r:?}");
     assert!(r.final_heading_error_rad < 0.05, "{r:?}");
+}
+
+#[test]
+fn a_route_that_reverses_and_pivots_is_followed_within_a_centimetre() {
+    // Out of the start corner backwards, 13 m of it in reverse, with four pivots.
+    let map = shipped("warehouse");
+    let r = closed_loop(
+        &map,
+        Pose2::new(2.0, 3.0, FRAC_PI_2),
+        Pose2::new(15.0, 10.0, 0.0),
+        &SimConfig::default(),
+    );
+    assert!(r.max_cross_track_m <= 0.01, "{r:?}");
+    assert_eq!(r.collision_free, Some(true), "{r:?}");
+    assert!(r.final_position_error_m < 0.01, "{r:?}");
+    assert!(r.final_heading_error_rad < 0.01, "{r:?}");
 }

@@ -1,9 +1,8 @@
-//! `trackplan simulate`: plan, time and drive one path in closed loop on the MWD physics,
-//! optionally perturbed, and report how well it was tracked; or many routes from a pairs or
-//! scenario file, with a row each and a summary (`batch.rs`).
+//! `trackplan simulate`: plan, time and drive one path in closed loop on the MWD physics
+//! (or a tricycle's own plant), optionally perturbed, and report how well it was tracked; or
+//! many routes from a pairs or scenario file, with a row each and a summary (`batch.rs`).
 
 mod batch;
-mod tricycle;
 
 use super::map::parse_pose;
 use super::plan::{parse_goal, PlanSetup, StartStateArgs};
@@ -17,13 +16,13 @@ use std::sync::Arc;
 use trackplan::control::Variant;
 use trackplan::geometry::{Point2, MAX_WORLD_COORDINATE};
 use trackplan::map::{CollisionChecker, Footprint};
-use trackplan::model::Vehicle;
+use trackplan::model::{Tricycle, Vehicle, VehicleProfile};
 use trackplan::pipeline::{self, plan_and_time, PipelineError};
 use trackplan::profile::{ProfileConfig, Profiler, Trajectory};
 use trackplan::sim::{
-    outline_points, simulate, simulate_monitored, simulate_open_loop, simulate_replanning,
-    AppearingDisc, MonitorConfig, MonitorReport, Perturbations, ReplanConfig, ReplanQuery,
-    RestReplanner, SimConfig, SimReport,
+    check_tricycle_config, outline_points, simulate, simulate_monitored, simulate_open_loop,
+    simulate_replanning, simulate_tricycle, AppearingDisc, MonitorConfig, MonitorReport,
+    Perturbations, ReplanConfig, ReplanQuery, RestReplanner, SimConfig, SimReport,
 };
 
 /// Arguments of `trackplan simulate`.
@@ -145,10 +144,18 @@ fn parse_variant(s: &str) -> Result<Option<Variant>, CliError> {
     }))
 }
 
-/// How the simulated robot is driven, and the robot: the plant's vehicle (`--plant-vehicle`,
-/// else the planning one) under the perturbations, with feedback or open loop.
+/// The simulated robot.
+enum Plant {
+    /// The MWD physics of this tracked vehicle (`--plant-vehicle`, else the planning one).
+    Tracked(Vehicle),
+    /// The tricycle's reduced dynamics and hub motor ([`simulate_tricycle`]).
+    Tricycle(Tricycle),
+}
+
+/// How the simulated robot is driven, and the robot: a tracked plant under the
+/// perturbations, with feedback or open loop, or a tricycle's own plant.
 struct Drive {
-    plant: Vehicle,
+    plant: Plant,
     config: SimConfig,
     /// Replay the profile without feedback.
     open_loop: bool,
@@ -157,34 +164,61 @@ struct Drive {
 }
 
 impl Drive {
-    /// From the options; `planning` is the vehicle the planner and controller use.
-    fn new(args: &SimulateArgs, planning: &Vehicle) -> Result<Self, CliError> {
+    /// From the options; `planning` is the vehicle the planner and controller use. The
+    /// options a tricycle's plant does not take are refused by name.
+    fn new(args: &SimulateArgs, planning: &VehicleProfile) -> Result<Self, CliError> {
         let perturbations: Perturbations = args.perturb.parse()?;
         let variant = parse_variant(&args.controller)?;
-        let plant = match &args.plant_vehicle {
-            Some(file) => Vehicle::from_file(file)?,
-            None => planning.clone(),
+        let config = SimConfig {
+            perturbations,
+            seed: args.seed,
+            variant: variant.unwrap_or_default(),
+            record: args.csv.is_some() || args.svg.is_some(),
+            ..SimConfig::default()
+        };
+        let plant = match planning {
+            VehicleProfile::Tracked(v) => Plant::Tracked(match &args.plant_vehicle {
+                Some(file) => Vehicle::from_file(file)?,
+                None => v.clone(),
+            }),
+            VehicleProfile::Tricycle(t) => {
+                refuse_for_tricycle(args, variant.is_none())?;
+                check_tricycle_config(&config)?;
+                Plant::Tricycle(t.clone())
+            }
         };
         Ok(Self {
             plant,
-            config: SimConfig {
-                perturbations,
-                seed: args.seed,
-                variant: variant.unwrap_or_default(),
-                record: args.csv.is_some() || args.svg.is_some(),
-                ..SimConfig::default()
-            },
+            config,
             open_loop: variant.is_none(),
             monitor: args.monitor.then(MonitorConfig::default),
         })
     }
 
+    /// The tracked plant, `None` for a tricycle.
+    fn tracked(&self) -> Option<&Vehicle> {
+        match &self.plant {
+            Plant::Tracked(v) => Some(v),
+            Plant::Tricycle(_) => None,
+        }
+    }
+
+    /// What the robot is driven on, for picture titles.
+    fn plant_name(&self) -> &'static str {
+        match self.plant {
+            Plant::Tracked(_) => "the MWD physics",
+            Plant::Tricycle(_) => "the tricycle dynamics",
+        }
+    }
+
     /// The checker of the plant's footprint on `map`.
     fn checker(&self, map: &trackplan::map::MapHandle) -> Result<CollisionChecker, CliError> {
-        Ok(CollisionChecker::new(
-            map.clone(),
-            Footprint::from_vehicle(&self.plant)?,
-        ))
+        let footprint = match &self.plant {
+            Plant::Tracked(v) => Footprint::from_vehicle(v)?,
+            Plant::Tricycle(t) => Footprint::new(t.footprint_length, t.footprint_width)
+                .and_then(|f| f.with_offset(t.footprint_offset))?,
+        };
+        Ok(CollisionChecker::new(map.clone(), footprint))
     }
 
     /// Drives `trajectory` with noise seed `seed`; the monitor, when it runs, has the robot
@@ -200,22 +234,49 @@ impl Drive {
             seed,
             ..self.config
         };
+        let plant = match &self.plant {
+            Plant::Tricycle(t) => {
+                return Ok((
+                    simulate_tricycle(trajectory, t, Some(checker), &config)?,
+                    None,
+                ))
+            }
+            Plant::Tracked(v) => v,
+        };
         if self.open_loop {
             let period = ProfileConfig::default().sample_period;
-            let report =
-                simulate_open_loop(trajectory, &self.plant, Some(checker), &config, period)?;
+            let report = simulate_open_loop(trajectory, plant, Some(checker), &config, period)?;
             Ok((report, None))
         } else if let Some(monitor) = &self.monitor {
             let (report, events) =
-                simulate_monitored(trajectory, &self.plant, checker, &config, monitor, replan)?;
+                simulate_monitored(trajectory, plant, checker, &config, monitor, replan)?;
             Ok((report, Some(events)))
         } else {
-            Ok((
-                simulate(trajectory, &self.plant, Some(checker), &config)?,
-                None,
-            ))
+            Ok((simulate(trajectory, plant, Some(checker), &config)?, None))
         }
     }
+}
+
+/// The options that drive or describe a tracked plant, refused for a tricycle by name.
+fn refuse_for_tricycle(args: &SimulateArgs, open_loop: bool) -> Result<(), CliError> {
+    for (given, option) in [
+        (args.plant_vehicle.is_some(), "--plant-vehicle"),
+        (args.monitor, "--monitor"),
+        (!args.obstacles.is_empty(), "--obstacle"),
+    ] {
+        if given {
+            return Err(format!("{option} simulates tracked vehicles only so far").into());
+        }
+    }
+    if args.csv.is_some() {
+        return Err("--csv writes a sprocket-speed driving log: a tricycle has none".into());
+    }
+    if open_loop {
+        return Err(
+            "--controller open-loop replays sprocket speeds: a tricycle needs a controller".into(),
+        );
+    }
+    Ok(())
 }
 
 /// Plans `request` again from `pose` at rest and times it ([`pipeline::replan`]): what the
@@ -257,17 +318,13 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     let mut request = args.setup.request(start, goal, yaw_free)?;
     request.start_state = args.start_state.motion();
     let planner = args.setup.planner()?;
-    if let Some(t) = planner.vehicle().tricycle() {
-        return tricycle::run(&args, &planner, &t.clone(), &request);
-    }
     let map = args.setup.source().load()?;
-    let vehicle = Vehicle::load_or_default(args.setup.vehicle.as_deref())?;
-    let drive = Drive::new(&args, &vehicle)?;
+    let drive = Drive::new(&args, planner.vehicle())?;
     if drive.open_loop && !args.obstacles.is_empty() {
         return Err("--obstacle needs feedback: replanning splices trajectories a controller follows; use a --controller other than open-loop".into());
     }
     let model = Arc::new(planner.model().clone());
-    let profiler = Profiler::new(model, &vehicle, ProfileConfig::default())?;
+    let profiler = Profiler::for_profile(model, planner.vehicle(), ProfileConfig::default())?;
     let (plan, timed) = match plan_and_time(&planner, &map, None, &request, Some(&profiler)) {
         Ok(t) => (t.plan, t.timed),
         Err(PipelineError::Plan(e)) => return Err(e.into()),
@@ -313,9 +370,12 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
             .map_err(|e| e.to_string())?
             .ok_or_else(|| "already at the goal".to_string())
         };
+        let plant = drive
+            .tracked()
+            .ok_or("--obstacle simulates tracked vehicles only so far")?;
         let (report, replans) = simulate_replanning(
             trajectory.clone(),
-            &drive.plant,
+            plant,
             Some(&checker),
             &drive.config,
             &config_replan,
@@ -327,8 +387,8 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         write_csv(file, &report)?;
     }
     if let Some(file) = &args.svg {
-        let trace =
-            super::pictures::simulation_trace(&report, &args.setup.model, "the MWD physics");
+        let model = planner.model().kind().name();
+        let trace = super::pictures::simulation_trace(&report, model, drive.plant_name());
         let footprint = checker.footprint();
         super::pictures::write_simulation_svg(file, &map, footprint, (start, goal), &plan, trace)?;
     }

@@ -34,8 +34,8 @@ pub use replan::{
     outline_points, simulate_replanning, AppearingDisc, ReplanConfig, ReplanQuery, ReplanReport,
 };
 pub use tricycle::{
-    simulate_tricycle, steer_command, TricyclePlant, TricycleState, DRIVE_LOOP_TIME, STEERING_LAG,
-    STEER_BLEND_SPEED,
+    check_tricycle_config, simulate_tricycle, steer_command, TricyclePlant, TricycleState,
+    DRIVE_LOOP_TIME, STEERING_LAG, STEER_BLEND_SPEED,
 };
 
 use crate::control::{ControlError, Controller, Gains, Variant};

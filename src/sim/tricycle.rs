@@ -40,6 +40,7 @@ use crate::geometry::Pose2;
 use crate::map::CollisionChecker;
 use crate::model::{SprocketSpeeds, SteerCommand, Tricycle};
 use crate::profile::Trajectory;
+use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
 
 /// The steering servo's first-order lag (s): chosen, the paper gives none.
@@ -174,7 +175,15 @@ pub fn steer_command(
     let d = vehicle.wheel_base;
     // The kinematic angle's share: 0 at rest, 1 from the blend speed up.
     let share = (v.abs() / STEER_BLEND_SPEED).min(1.0);
-    let kinematic = if v == 0.0 { 0.0 } else { (w * d / v).atan() };
+    let mut kinematic = if v == 0.0 { 0.0 } else { (w * d / v).atan() };
+    // atan's branch jumps by pi where v changes sign, and the wheel turned by pi and driven
+    // the other way makes the same motion: take the branch nearer the reference's wheel, so
+    // a pivot's small along-track corrections do not swing the wheel across.
+    if kinematic - reference_angle > FRAC_PI_2 {
+        kinematic -= PI;
+    } else if reference_angle - kinematic > FRAC_PI_2 {
+        kinematic += PI;
+    }
     let mut gamma = share * kinematic + (1.0 - share) * reference_angle;
     let mut clamped = false;
     if gamma.abs() > vehicle.max_steering_angle {
@@ -195,16 +204,10 @@ pub fn steer_command(
     )
 }
 
-/// Runs the backstepping controller along `trajectory` (timed for `vehicle`'s turning model)
-/// on the tricycle plant, checking the footprint on `collision` at every step if given. The
-/// start offset and measurement noise of `config.perturbations` apply; the other
-/// perturbations describe tracks and are refused.
-pub fn simulate_tricycle(
-    trajectory: &Trajectory,
-    vehicle: &Tricycle,
-    collision: Option<&CollisionChecker>,
-    config: &SimConfig,
-) -> Result<SimReport, SimError> {
+/// Checks `config` for a tricycle: valid, and without the perturbations that describe
+/// tracks (centre of mass, friction, sprocket radius); a tricycle takes the start offset and
+/// measurement noise.
+pub fn check_tricycle_config(config: &SimConfig) -> Result<(), SimError> {
     config.validate()?;
     let p = &config.perturbations;
     for (field, value, nominal) in [
@@ -220,6 +223,21 @@ pub fn simulate_tricycle(
             });
         }
     }
+    Ok(())
+}
+
+/// Runs the backstepping controller along `trajectory` (timed for `vehicle`'s turning model)
+/// on the tricycle plant, checking the footprint on `collision` at every step if given. The
+/// start offset and measurement noise of `config.perturbations` apply; the other
+/// perturbations describe tracks and are refused.
+pub fn simulate_tricycle(
+    trajectory: &Trajectory,
+    vehicle: &Tricycle,
+    collision: Option<&CollisionChecker>,
+    config: &SimConfig,
+) -> Result<SimReport, SimError> {
+    check_tricycle_config(config)?;
+    let p = &config.perturbations;
     let mut controller = Controller::new(
         Arc::new(trajectory.model().clone()),
         config.gains,

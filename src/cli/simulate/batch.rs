@@ -11,7 +11,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use trackplan::geometry::Pose2;
 use trackplan::map::{CollisionChecker, MapHandle};
-use trackplan::model::Vehicle;
 use trackplan::pipeline::{plan_and_time, PipelineError};
 use trackplan::plan::{PlanRequest, Planner};
 use trackplan::profile::{ProfileConfig, Profiler};
@@ -117,13 +116,12 @@ pub(super) fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let routes = args.routes.load(&base)?;
     let map = source.finish(&base)?;
     progress::during("preparing the map", || planner.prepare(&map));
-    let vehicle = Vehicle::load_or_default(setup.vehicle.as_deref())?;
-    let profiler = Profiler::new(
+    let profiler = Profiler::for_profile(
         Arc::new(planner.model().clone()),
-        &vehicle,
+        planner.vehicle(),
         ProfileConfig::default(),
     )?;
-    let drive = Drive::new(args, &vehicle)?;
+    let drive = Drive::new(args, planner.vehicle())?;
     let checker = drive.checker(&map)?;
     let mut requests = Vec::with_capacity(routes.len());
     for &(start, goal) in &routes {
