@@ -42,6 +42,40 @@ fn a_start_equal_to_goal_pair_is_left_out_of_the_ratio_and_the_median_of_two_is_
 }
 
 #[test]
+fn stage_times_and_expansions_are_the_means_of_the_rows_and_fit_in_the_plan_time() {
+    let v = bench_json("bench-stages", &["--no-reference"]);
+    let rows = v["rows"].as_array().unwrap();
+    let s = &v["summary"];
+    let stages = [
+        "prepare", "reuse", "search", "shortcut", "relax", "smooth", "verify",
+    ];
+    for row in rows {
+        let ms = &row["stage_ms"];
+        let sum: f64 = stages.iter().map(|k| ms[k].as_f64().unwrap()).sum();
+        // The stages run inside the plan, one after the other.
+        assert!(sum <= row["planning_ms"].as_f64().unwrap() + 1e-9, "{row}");
+    }
+    // The real plan searched; the start == goal pair did not need to.
+    assert!(rows[0]["expansions"].as_u64().unwrap() > 0);
+    assert!(rows[0]["stage_ms"]["search"].as_f64().unwrap() > 0.0);
+    for key in stages {
+        let mean = rows
+            .iter()
+            .map(|r| r["stage_ms"][key].as_f64().unwrap())
+            .sum::<f64>()
+            / rows.len() as f64;
+        let got = s["stage_ms_mean"][key].as_f64().unwrap();
+        assert!((got - mean).abs() < 1e-9, "{key}: {got} vs {mean}");
+    }
+    let expansions = rows
+        .iter()
+        .map(|r| r["expansions"].as_f64().unwrap())
+        .sum::<f64>()
+        / rows.len() as f64;
+    assert!((s["expansions_mean"].as_f64().unwrap() - expansions).abs() < 1e-9);
+}
+
+#[test]
 fn no_reference_skips_the_2d_reference_and_csv_has_one_row_per_pair() {
     let csv = scratch("bench-csv-out").join("rows.csv");
     let v = bench_json(
@@ -71,9 +105,11 @@ fn text_output_is_a_table_with_a_header_and_a_summary_line_not_json() {
     let (code, out, err) = bench_on_warehouse("bench-text", TWO_PAIRS, &["--no-reference"]);
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines.len(), 4, "{out}");
+    assert_eq!(lines.len(), 5, "{out}");
     assert!(lines[0].contains("status") && lines[0].contains("length m"));
     assert!(lines[3].starts_with("2 pairs, 100.0 % succeeded"), "{out}");
+    assert!(lines[4].starts_with("stage ms mean (plans that succeeded): prepare "));
+    assert!(lines[4].contains("search ") && lines[4].contains("; expansions mean "));
     assert!(!out.contains('{'), "{out}");
 }
 

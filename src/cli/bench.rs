@@ -64,6 +64,8 @@ struct Row {
     reference_sign_changes: Option<usize>,
     cusps: usize,
     shape: Option<ShapeRow>,
+    /// Search expansions, and each stage's time (ms) by name, of a plan that succeeded.
+    work: Option<(usize, [(&'static str, f64); 7])>,
 }
 
 /// Shape measures of one plan.
@@ -164,6 +166,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 reference_sign_changes,
                 cusps: r.stats.cusps,
                 shape: Some(ShapeRow::of(&r, &checker)),
+                work: Some((
+                    r.stats.expansions,
+                    r.stats.stages.named().map(|(name, s)| (name, s.ms)),
+                )),
             },
             Err(e) => Row {
                 start,
@@ -175,6 +181,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
                 reference_sign_changes,
                 cusps: 0,
                 shape: None,
+                work: None,
             },
         });
         bar.inc(1);
@@ -288,6 +295,15 @@ fn report(args: &BenchArgs, model: &str, rows: &[Row]) -> Result<(), CliError> {
     let shapes: Vec<ShapeRow> = ok.iter().filter_map(|r| r.shape).collect();
     let mut times: Vec<f64> = ok.iter().map(|r| r.planning_ms).collect();
     times.sort_by(f64::total_cmp);
+    let work: Vec<_> = ok.iter().filter_map(|r| r.work).collect();
+    // Where a plan's time goes: each stage's mean over the plans that succeeded (ms).
+    let stage_means: Vec<(&str, f64)> = (0..7)
+        .filter_map(|k| Some((work.first()?.1[k].0, mean(work.iter().map(|w| w.1[k].1)))))
+        .collect();
+    let stages: serde_json::Map<String, serde_json::Value> = stage_means
+        .iter()
+        .map(|&(name, ms)| (name.to_string(), finite(ms)))
+        .collect();
     let summary = json!({
         "map": args.setup.map.display().to_string(),
         "mode": args.setup.mode,
@@ -314,6 +330,8 @@ fn report(args: &BenchArgs, model: &str, rows: &[Row]) -> Result<(), CliError> {
         )),
         "segments_mean": finite(mean(shapes.iter().map(|h| h.segments as f64))),
         "max_curvature_jump": finite(shapes.iter().map(|h| h.max_curvature_jump).fold(0.0, f64::max)),
+        "expansions_mean": finite(mean(work.iter().map(|w| w.0 as f64))),
+        "stage_ms_mean": stages,
     });
     if args.json {
         let rows: Vec<_> = rows
@@ -337,6 +355,12 @@ fn report(args: &BenchArgs, model: &str, rows: &[Row]) -> Result<(), CliError> {
                     "reference_sign_changes": r.reference_sign_changes,
                     "segments": r.shape.map(|h| h.segments),
                     "max_curvature_jump": r.shape.map(|h| h.max_curvature_jump),
+                    "expansions": r.work.map(|w| w.0),
+                    "stage_ms": r.work.map(|w| {
+                        w.1.iter()
+                            .map(|&(name, ms)| (name.to_string(), json!(ms)))
+                            .collect::<serde_json::Map<_, _>>()
+                    }),
                 })
             })
             .collect();
@@ -403,5 +427,14 @@ fn report(args: &BenchArgs, model: &str, rows: &[Row]) -> Result<(), CliError> {
         num("reference_sign_changes_mean", 2),
         num("segments_mean", 1),
         num("max_curvature_jump", 4)
+    )?;
+    let stages: Vec<String> = stage_means
+        .iter()
+        .map(|&(name, ms)| format!("{name} {ms:.2}"))
+        .collect();
+    outln!(
+        "stage ms mean (plans that succeeded): {}; expansions mean {}",
+        stages.join(", "),
+        num("expansions_mean", 0)
     )
 }
