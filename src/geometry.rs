@@ -104,26 +104,30 @@ impl Pose2 {
 
     /// Arc of constant signed `curvature` (1/m) for signed distance `d` (m), exactly.
     fn advance_arc(self, curvature: f64, d: f64) -> Pose2 {
-        self.advance_arc_trig(self.yaw.sin_cos(), curvature, d)
+        self.advance_arc_trig(self.yaw.sin_cos(), curvature, d).0
     }
 
-    /// [`Pose2::advance_arc`] given `(sin, cos)` of this pose's heading.
+    /// [`Pose2::advance_arc`] given `(sin, cos)` of this pose's heading, with the end
+    /// heading's `(sin, cos)`.
     #[inline]
-    fn advance_arc_trig(self, (s0, c0): (f64, f64), curvature: f64, d: f64) -> Pose2 {
+    fn advance_arc_trig(self, (s0, c0): Trig, curvature: f64, d: f64) -> (Pose2, Trig) {
         let dyaw = curvature * d;
         if dyaw.abs() < 1e-9 {
-            // Second-order series keeps near-straight arcs exact to round-off.
+            // Second-order series keeps near-straight arcs exact to round-off; the first-order
+            // rotation of the trig is exact to 1e-18.
             let x = self.x + d * c0 - 0.5 * d * dyaw * s0;
             let y = self.y + d * s0 + 0.5 * d * dyaw * c0;
-            return Pose2::new(x, y, wrap_angle(self.yaw + dyaw));
+            let trig = (s0 + dyaw * c0, c0 - dyaw * s0);
+            return (Pose2::new(x, y, wrap_angle(self.yaw + dyaw)), trig);
         }
         let yaw = self.yaw + dyaw;
         let (s1, c1) = yaw.sin_cos();
-        Pose2::new(
+        let end = Pose2::new(
             self.x + (s1 - s0) / curvature,
             self.y - (c1 - c0) / curvature,
             wrap_angle(yaw),
-        )
+        );
+        (end, (s1, c1))
     }
 
     /// Expresses the world point `p` in this pose's body frame (x forward, y left; m).
@@ -133,6 +137,10 @@ impl Pose2 {
         Point2::new(c * dx + s * dy, -s * dx + c * dy)
     }
 }
+
+/// `(sin, cos)` of a heading, kept beside a pose so that the checks along a motion compute
+/// them once per sample.
+pub(crate) type Trig = (f64, f64);
 
 /// A pose that many drives start from (the swept checks sample one motion many times, and
 /// check several from one state): its heading's sine and cosine are computed once, on first
@@ -163,15 +171,36 @@ impl DriveStart {
         if sharpness != 0.0 {
             return self.pose.advance(curvature, sharpness, d);
         }
-        let trig = match self.trig.get() {
+        self.pose.advance_arc_trig(self.trig(), curvature, d).0
+    }
+
+    /// [`DriveStart::advance`] with the end heading's `(sin, cos)`, which an arc has at hand
+    /// (within round-off of `sin_cos` of the returned, wrapped heading).
+    #[inline]
+    pub(crate) fn advance_with_trig(
+        &self,
+        curvature: f64,
+        sharpness: f64,
+        d: f64,
+    ) -> (Pose2, Trig) {
+        if sharpness != 0.0 {
+            let end = self.pose.advance(curvature, sharpness, d);
+            return (end, end.yaw.sin_cos());
+        }
+        self.pose.advance_arc_trig(self.trig(), curvature, d)
+    }
+
+    /// `(sin, cos)` of the start heading, computed on first use.
+    #[inline]
+    pub(crate) fn trig(&self) -> Trig {
+        match self.trig.get() {
             Some(t) => t,
             None => {
                 let t = self.pose.yaw.sin_cos();
                 self.trig.set(Some(t));
                 t
             }
-        };
-        self.pose.advance_arc_trig(trig, curvature, d)
+        }
     }
 }
 
@@ -206,12 +235,29 @@ pub fn fast_floor(v: f64) -> f64 {
 }
 
 /// Wraps an angle to `(-pi, pi]` (rad).
+#[inline]
 pub fn wrap_angle(a: f64) -> f64 {
-    let mut w = a.rem_euclid(2.0 * PI);
+    let mut w = positive_angle(a);
     if w > PI {
         w -= 2.0 * PI;
     }
     w
+}
+
+/// `a.rem_euclid(2 pi)` (rad, in `[0, 2 pi]`: a tiny negative `a` rounds up to `2 pi`), bit
+/// for bit, without the `fmod` call for the angles that need none: `|a| < 2 pi` is `a` or
+/// `a + 2 pi`.
+#[inline]
+pub fn positive_angle(a: f64) -> f64 {
+    if a.abs() < 2.0 * PI {
+        if a < 0.0 {
+            a + 2.0 * PI
+        } else {
+            a
+        }
+    } else {
+        a.rem_euclid(2.0 * PI)
+    }
 }
 
 /// Signed smallest rotation from heading `from` to heading `to` (rad, in `(-pi, pi]`).
@@ -231,6 +277,59 @@ mod tests {
         }
         assert!((wrap_angle(PI) - PI).abs() < 1e-12);
         assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn positive_angle_is_rem_euclid_bit_for_bit() {
+        let mut angles = vec![
+            0.0,
+            -0.0,
+            -1e-300,
+            -1e-17,
+            1e-17,
+            PI,
+            -PI,
+            2.0 * PI,
+            -2.0 * PI,
+            2.0 * PI - 1e-15,
+            -2.0 * PI + 1e-15,
+            7.0,
+            -7.0,
+            1e9,
+            -1e9,
+            f64::INFINITY,
+        ];
+        angles.extend((0..2000).map(|k| -13.0 + 0.013 * k as f64));
+        for a in angles {
+            let want = a.rem_euclid(2.0 * PI);
+            let got = positive_angle(a);
+            assert!(
+                got.to_bits() == want.to_bits() || got.is_nan() && want.is_nan(),
+                "{a}"
+            );
+        }
+        assert!(positive_angle(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn the_trig_an_arc_hands_on_is_that_of_its_end_heading() {
+        let start = Pose2::new(1.0, -2.0, 2.9);
+        let from = DriveStart::new(start);
+        for (curvature, sharpness, d) in [
+            (0.0, 0.0, 1.5),
+            (1e-12, 0.0, -0.7),
+            (0.8, 0.0, 2.0),
+            (-1.3, 0.0, -3.0),
+            (0.2, 0.5, 1.2),
+        ] {
+            let (end, (s, c)) = from.advance_with_trig(curvature, sharpness, d);
+            assert_eq!(end, start.advance(curvature, sharpness, d));
+            let (ws, wc) = end.yaw.sin_cos();
+            assert!(
+                (s - ws).abs() < 1e-15 && (c - wc).abs() < 1e-15,
+                "{curvature} {d}"
+            );
+        }
     }
 
     #[test]

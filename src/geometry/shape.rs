@@ -13,7 +13,7 @@
 //! The shapes live here, below `map` and `path`, so the path that is collision-checked and
 //! the path that is driven are placed by the same code.
 
-use super::{wrap_angle, DriveStart, Pose2};
+use super::{wrap_angle, DriveStart, Pose2, Trig};
 use serde::Serialize;
 
 /// Which way the body moves along a drive.
@@ -139,6 +139,31 @@ impl Shape {
             Shape::Pivot { angle } => {
                 let p = start.pose();
                 Pose2::new(p.x, p.y, wrap_angle(p.yaw + angle.signum() * s))
+            }
+        }
+    }
+
+    /// [`Shape::pose_from`] with the heading's `(sin, cos)` there.
+    #[inline]
+    pub(crate) fn pose_trig_from(&self, start: &DriveStart, s: f64) -> (Pose2, Trig) {
+        match *self {
+            Shape::Drive {
+                length,
+                curvature,
+                curvature_end,
+                direction,
+            } => {
+                let dir = direction.sign();
+                let sharpness = if curvature_end == curvature {
+                    0.0
+                } else {
+                    (curvature_end - curvature) / length
+                };
+                start.advance_with_trig(curvature, dir * sharpness, dir * s)
+            }
+            Shape::Pivot { .. } => {
+                let p = self.pose_from(start, s);
+                (p, p.yaw.sin_cos())
             }
         }
     }

@@ -22,7 +22,7 @@
 use super::guarantee::LowerBound;
 use super::motion::DEFAULT_SWEEP_STEP;
 use super::{Footprint, MapHandle, PointObstacles, PointOverlay, SlipCurve};
-use crate::geometry::{fast_floor, Point2, Pose2};
+use crate::geometry::{fast_floor, Point2, Pose2, Trig};
 use std::sync::Arc;
 
 /// Ties within this distance (m) count as contact.
@@ -186,12 +186,20 @@ impl CollisionChecker {
     /// input is never free; a negative margin counts as 0.
     #[inline]
     pub fn pose_free_with_margin(&self, pose: Pose2, margin: f64) -> bool {
+        self.pose_free_with_margin_trig(pose, pose.yaw.sin_cos(), margin)
+    }
+
+    /// [`CollisionChecker::pose_free_with_margin`] given `(sin, cos)` of the pose's heading.
+    #[inline]
+    pub(crate) fn pose_free_with_margin_trig(&self, pose: Pose2, trig: Trig, margin: f64) -> bool {
         if !pose.is_finite() || !margin.is_finite() {
             return false;
         }
         let margin = margin.max(0.0);
         // The exact tests below are about the rectangle's own centre.
-        let pose = self.footprint.centre(pose);
+        let (s, c) = trig;
+        let offset = self.footprint.offset();
+        let pose = Pose2::new(pose.x + c * offset, pose.y + s * offset, pose.yaw);
         let p = pose.position();
         let field = self.map.clearance();
         let upper = match &self.overlay {
@@ -209,7 +217,7 @@ impl CollisionChecker {
         let hl = self.footprint.half_length() + margin;
         let hw = self.footprint.half_width() + margin;
         let r_out = hl.hypot(hw) + CONTACT_EPS;
-        self.clearance_at(p).0 > r_out || !self.cells_hit(pose, hl, hw)
+        self.clearance_at(p).0 > r_out || !self.cells_hit(pose, trig, hl, hw)
     }
 
     /// A lower bound (m) on the distance from the footprint rectangle at `pose` to the
@@ -230,7 +238,17 @@ impl CollisionChecker {
     /// The smallest [`CollisionChecker::clearance_at`] (m) over points on the footprint's
     /// boundary at `pose` spaced at most `max_spacing` (m) apart, and the spacing used (m).
     pub(crate) fn boundary_clearance(&self, pose: Pose2, max_spacing: f64) -> (f64, f64) {
-        let c = self.footprint.corners(pose);
+        self.boundary_clearance_trig(pose, pose.yaw.sin_cos(), max_spacing)
+    }
+
+    /// [`CollisionChecker::boundary_clearance`] given `(sin, cos)` of the pose's heading.
+    pub(crate) fn boundary_clearance_trig(
+        &self,
+        pose: Pose2,
+        trig: Trig,
+        max_spacing: f64,
+    ) -> (f64, f64) {
+        let c = self.footprint.corners_trig(pose, trig);
         let slack = self.map.clearance().lipschitz_slack();
         let mut lowest = c
             .iter()
@@ -265,12 +283,17 @@ impl CollisionChecker {
     /// non-finite pose). Used to skip ahead along motions.
     #[inline]
     pub fn quick_clearance(&self, pose: Pose2) -> LowerBound {
+        self.quick_clearance_trig(pose, pose.yaw.sin_cos())
+    }
+
+    /// [`CollisionChecker::quick_clearance`] given `(sin, cos)` of the pose's heading.
+    #[inline]
+    pub(crate) fn quick_clearance_trig(&self, pose: Pose2, (s, c): Trig) -> LowerBound {
         if !pose.is_finite() {
             return LowerBound(f64::NEG_INFINITY);
         }
         // About the body origin: the discs give the tight bound, this one is the cheap one.
         let centre = self.clearance_at(pose.position()).0 - self.footprint.circumscribed_radius();
-        let (s, c) = pose.yaw.sin_cos();
         let mut cover = f64::INFINITY;
         for d in self.footprint.cover() {
             let p = Point2::new(
@@ -284,17 +307,13 @@ impl CollisionChecker {
 
     /// Exact test of the rectangle with half sides `hl` x `hw` (m) centred at `pose` against blocked
     /// cells and sensor point cells (outside of the grid is blocked).
-    fn cells_hit(&self, pose: Pose2, hl: f64, hw: f64) -> bool {
+    fn cells_hit(&self, pose: Pose2, (s, co): Trig, hl: f64, hw: f64) -> bool {
         let grid = self.map.grid();
         let rows = self.map.blocked_rows();
         let res = grid.resolution();
         let o = grid.origin();
-        let c = [
-            pose.transform_point(hl, hw),
-            pose.transform_point(-hl, hw),
-            pose.transform_point(-hl, -hw),
-            pose.transform_point(hl, -hw),
-        ];
+        let at = |x: f64, y: f64| Point2::new(pose.x + co * x - s * y, pose.y + s * x + co * y);
+        let c = [at(hl, hw), at(-hl, hw), at(-hl, -hw), at(hl, -hw)];
         let (mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY);
         for q in &c {
             ymin = ymin.min(q.y);

@@ -17,6 +17,8 @@ pub struct ClearanceField {
     width: usize,
     height: usize,
     resolution: f64,
+    /// `1 / resolution` (1/m): lookups multiply, a division costs several times more.
+    inverse_resolution: f64,
     origin: Point2,
     half_diagonal: f64,
     /// Centre-to-centre distance (m), rounded down, `[j * width + i]`.
@@ -99,6 +101,7 @@ impl ClearanceField {
             width: w,
             height: h,
             resolution: res,
+            inverse_resolution: 1.0 / res,
             origin: grid.origin(),
             half_diagonal: res * std::f64::consts::FRAC_1_SQRT_2,
             dist,
@@ -148,18 +151,24 @@ impl ClearanceField {
     /// At most one cell diagonal below the true value.
     #[inline]
     pub fn clearance_at(&self, p: Point2) -> f64 {
-        match self.locate(p) {
-            Some((i, j)) => self.clearance_from(p, i, j, self.dist[j * self.width + i]),
-            None => 0.0,
+        let fx = (p.x - self.origin.x) * self.inverse_resolution;
+        let fy = (p.y - self.origin.y) * self.inverse_resolution;
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
+            return 0.0;
         }
+        let (i, j) = (fx as usize, fy as usize);
+        // The offset from the cell's centre in cells, read off the fraction already at hand.
+        let (ox, oy) = (fx - i as f64 - 0.5, fy - j as f64 - 0.5);
+        let off = (ox * ox + oy * oy).sqrt() * self.resolution;
+        (self.dist[j * self.width + i] as f64 - off - self.half_diagonal).max(0.0)
     }
 
     /// The cell (column, row) containing world point `p`; `None` outside the grid or for a
     /// non-finite point.
     #[inline]
     pub(crate) fn locate(&self, p: Point2) -> Option<(usize, usize)> {
-        let fx = (p.x - self.origin.x) / self.resolution;
-        let fy = (p.y - self.origin.y) / self.resolution;
+        let fx = (p.x - self.origin.x) * self.inverse_resolution;
+        let fy = (p.y - self.origin.y) * self.inverse_resolution;
         // The negated comparison also rejects NaN; past it the truncating casts are floors.
         if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
             return None;

@@ -12,7 +12,7 @@
 //! few centimetres of the exact distance, smooth along a motion, and about thirty lookups.
 
 use super::{CollisionChecker, Estimate, Exact};
-use crate::geometry::{fast_floor, Point2, Pose2};
+use crate::geometry::{fast_floor, Point2, Pose2, Trig};
 
 /// Largest spacing (m) between the boundary samples of [`CollisionChecker::clearance_estimate`].
 pub const ESTIMATE_SPACING: f64 = 0.1;
@@ -125,18 +125,25 @@ impl CollisionChecker {
     /// [`CollisionChecker::clearance_estimate`] capped at `cap` (m): when the cheap lower
     /// bound already reaches `cap`, `cap` comes back without sampling the boundary.
     pub fn clearance_estimate_within(&self, pose: Pose2, cap: f64) -> Estimate {
-        Estimate(self.estimate_metres(pose, cap))
+        self.clearance_estimate_trig_within(pose, pose.yaw.sin_cos(), cap)
     }
 
-    fn estimate_metres(&self, pose: Pose2, cap: f64) -> f64 {
+    /// [`CollisionChecker::clearance_estimate_within`] given `(sin, cos)` of the pose's
+    /// heading.
+    pub(crate) fn clearance_estimate_trig_within(
+        &self,
+        pose: Pose2,
+        trig: Trig,
+        cap: f64,
+    ) -> Estimate {
         if !pose.is_finite() {
-            return 0.0;
+            return Estimate(0.0);
         }
-        if self.quick_clearance(pose).0 >= cap {
-            return cap;
+        if self.quick_clearance_trig(pose, trig).0 >= cap {
+            return Estimate(cap);
         }
-        let (lowest, _) = self.boundary_clearance(pose, ESTIMATE_SPACING);
-        lowest.min(cap)
+        let (lowest, _) = self.boundary_clearance_trig(pose, trig, ESTIMATE_SPACING);
+        Estimate(lowest.min(cap))
     }
 }
 

@@ -165,7 +165,12 @@ impl Footprint {
 
     /// World corners at `pose`, counter-clockwise from front-left.
     pub fn corners(&self, pose: Pose2) -> [Point2; 4] {
-        let (s, c) = pose.yaw.sin_cos();
+        self.corners_trig(pose, pose.yaw.sin_cos())
+    }
+
+    /// [`Footprint::corners`] given `(sin, cos)` of the pose's heading.
+    #[inline]
+    pub(crate) fn corners_trig(&self, pose: Pose2, (s, c): crate::geometry::Trig) -> [Point2; 4] {
         let (l, w, o) = (self.half_length, self.half_width, self.offset);
         let at = |x: f64, y: f64| Point2::new(pose.x + c * x - s * y, pose.y + s * x + c * y);
         [at(o + l, w), at(o - l, w), at(o - l, -w), at(o + l, -w)]

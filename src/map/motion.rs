@@ -16,7 +16,7 @@
 //! (and so for an end pose that close, even if [`CollisionChecker::pose_free`] accepts it).
 
 use super::{CollisionChecker, Estimate};
-use crate::geometry::{wrap_angle, Direction, DriveStart, Pose2, Shape};
+use crate::geometry::{wrap_angle, Direction, DriveStart, Pose2, Shape, Trig};
 use std::f64::consts::TAU;
 
 /// The default largest corner travel between exact checks along a motion (m); see
@@ -90,6 +90,11 @@ impl SweepStart {
         }
     }
 
+    /// The start, with its heading's trigonometry kept for every motion placed from it.
+    pub(crate) fn drive_start(&self) -> &DriveStart {
+        &self.start
+    }
+
     /// [`CollisionChecker::quick_clearance`] at the first sample of a sweep at slip scale 0:
     /// the pose with its heading wrapped, as every shape's `pose_at(start, 0)` gives it.
     fn quick(&self, checker: &CollisionChecker) -> f64 {
@@ -158,6 +163,27 @@ impl CollisionChecker {
         }
     }
 
+    /// [`CollisionChecker::footprint_pose_from`] with the `(sin, cos)` of its heading, which
+    /// the checks at that pose need: the shape's own where no slip turns it.
+    #[inline]
+    pub(crate) fn footprint_pose_trig_from(
+        &self,
+        start: &DriveStart,
+        shape: &Shape,
+        u: f64,
+        scale: f64,
+    ) -> (Pose2, Trig) {
+        match (self.slip(), shape) {
+            (Some(slip), Shape::Drive { .. }) if scale != 0.0 => {
+                let p = shape.pose_from(start, u);
+                let beta = slip.at(shape.curvature_at(u), direction(shape));
+                let yaw = p.yaw + scale * beta;
+                (Pose2::new(p.x, p.y, yaw), yaw.sin_cos())
+            }
+            _ => shape.pose_trig_from(start, u),
+        }
+    }
+
     /// The slip scales a swept check must pass: the vehicle drives a curve with its planned
     /// side slip, and starts and stops it with none (slip grows with speed), so a drive with
     /// slip is checked at both; anything else once.
@@ -208,16 +234,16 @@ impl CollisionChecker {
         let step = (0.5 * self.map().grid().resolution()).min(self.sweep_step());
         let mut u = 0.0;
         loop {
-            let pose = self.footprint_pose_from(&first.start, shape, u, scale);
+            let (pose, trig) = self.footprint_pose_trig_from(&first.start, shape, u, scale);
             let c = if u == 0.0 && scale == 0.0 {
                 first.quick(self)
             } else {
-                self.quick_clearance(pose).0
+                self.quick_clearance_trig(pose, trig).0
             };
             let travel = if c >= step {
                 c
             } else {
-                if !self.pose_free_with_margin(pose, 0.5 * step) {
+                if !self.pose_free_with_margin_trig(pose, trig, 0.5 * step) {
                     return false;
                 }
                 step

@@ -34,6 +34,7 @@
 
 use super::request::Costs;
 use super::segment::Segment;
+use crate::geometry::DriveStart;
 use crate::map::CollisionChecker;
 
 /// Curvatures closer to zero than this (1/m) have no turn direction: for the turn-change
@@ -310,13 +311,16 @@ impl<'a> CostModel<'a> {
         let n = (seg.length() / CLEARANCE_STEP).ceil().max(1.0);
         let piece = seg.length() / n;
         let radius = self.costs.inflation_radius;
+        let start = DriveStart::new(seg.start);
         let mut k = 0.0;
         while k < n {
-            let pose = self
-                .checker
-                .footprint_pose(seg.start, &shape, (k + 0.5) * piece);
+            let (pose, trig) =
+                self.checker
+                    .footprint_pose_trig_from(&start, &shape, (k + 0.5) * piece, 1.0);
             let c = if clearance_on {
-                self.checker.clearance_estimate_within(pose, radius).0
+                self.checker
+                    .clearance_estimate_trig_within(pose, trig, radius)
+                    .0
             } else {
                 f64::INFINITY
             };

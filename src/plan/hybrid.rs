@@ -13,7 +13,7 @@ use super::search::{SearchProblem, Stop};
 use super::segment::Segment;
 use super::shots::candidates;
 use super::tight::{goal_targets, FineMoves, GoalTarget};
-use crate::geometry::{angle_diff, fast_floor, Point2, Pose2};
+use crate::geometry::{angle_diff, fast_floor, positive_angle, Point2, Pose2};
 use crate::map::{CollisionChecker, SweepStart};
 use std::f64::consts::TAU;
 use std::sync::atomic::Ordering;
@@ -215,7 +215,8 @@ impl<'a> HybridProblem<'a> {
         let from = SweepStart::new(s.pose);
         for i in 0..self.primitives.primitives.len() {
             let seg = self.segment(s.pose, Move::Primitive(i as u16));
-            let end = seg.end();
+            // `seg.end()`, with the start's trigonometry computed once per expansion.
+            let end = seg.shape.pose_from(from.drive_start(), seg.shape.extent());
             if !seg.is_pivot() && !self.checker.in_bounds(end.position()) {
                 continue;
             }
@@ -287,8 +288,13 @@ impl<'a> HybridProblem<'a> {
         if self.request.mode != PlanMode::Tracked {
             return curve;
         }
-        // Pivoting lets a tracked vehicle beat the curve: the cheaper of the two.
+        // Pivoting lets a tracked vehicle beat the curve: the cheaper of the two. The turn
+        // is at least the heading change itself (headings form a metric), so when that alone
+        // cannot beat the curve the bearing's atan2 is not needed.
         let pivot = self.costs().pivot_per_radian;
+        if euclid + pivot * angle_diff(goal.yaw, pose.yaw).abs() >= curve {
+            return curve;
+        }
         let turn = if euclid > 1e-9 {
             let bearing = (goal.y - pose.y).atan2(goal.x - pose.x);
             let fwd = angle_diff(bearing, pose.yaw).abs() + angle_diff(goal.yaw, bearing).abs();
@@ -335,7 +341,7 @@ impl SearchProblem for HybridProblem<'_> {
         let ix = fast_floor((s.pose.x - self.origin.x) / self.cell) as i64;
         let iy = fast_floor((s.pose.y - self.origin.y) / self.cell) as i64;
         let bins = self.yaw_bins as i64;
-        let iyaw = ((s.pose.yaw.rem_euclid(TAU) / TAU * bins as f64).round() as i64) % bins;
+        let iyaw = ((positive_angle(s.pose.yaw) / TAU * bins as f64).round() as i64) % bins;
         ((ix as u64 & 0x1f_ffff) << 42) | ((iy as u64 & 0x1f_ffff) << 21) | (iyaw as u64)
     }
 

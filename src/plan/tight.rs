@@ -104,7 +104,8 @@ impl FineMoves {
         let ix = fast_floor((pose.x - self.origin.x) / self.cell) as i64;
         let iy = fast_floor((pose.y - self.origin.y) / self.cell) as i64;
         let bins = self.yaw_bins as i64;
-        let iyaw = ((pose.yaw.rem_euclid(TAU) / TAU * bins as f64).round() as i64) % bins;
+        let iyaw =
+            ((crate::geometry::positive_angle(pose.yaw) / TAU * bins as f64).round() as i64) % bins;
         (1u64 << 63)
             | ((ix as u64 & 0x1f_ffff) << 42)
             | ((iy as u64 & 0x1f_ffff) << 21)

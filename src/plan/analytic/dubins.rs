@@ -66,7 +66,7 @@ impl DubinsWord {
 
 /// Angle in `[0, 2 pi)`.
 fn positive_angle(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
+    let w = crate::geometry::positive_angle(a);
     if w >= TAU {
         0.0
     } else {

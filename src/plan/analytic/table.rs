@@ -221,7 +221,7 @@ impl CurveDistanceTable {
         let bins = cfg.heading_bins;
         let fx = x / cfg.cell + self.n as f64;
         let fy = y / cfg.cell + self.n as f64;
-        let fh = wrap_angle(yaw).rem_euclid(TAU) / TAU * bins as f64;
+        let fh = crate::geometry::positive_angle(wrap_angle(yaw)) / TAU * bins as f64;
         let (ix, iy) = (fx.floor() as usize, fy.floor() as usize);
         let h0 = (fh.floor() as usize) % bins;
         let h1 = (h0 + 1) % bins;

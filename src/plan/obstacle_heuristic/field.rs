@@ -253,8 +253,8 @@ impl LazyDistance {
                 self.work += TILE_WORK;
                 self.grid
                     .pool_clearance(m, t)
-                    .into_iter()
-                    .map(|c| clearance_penalty(&p.costs, f64::from(c) - p.reach) as f32)
+                    .iter()
+                    .map(|&c| clearance_penalty(&p.costs, f64::from(c) - p.reach) as f32)
                     .collect()
             }
             // Without the map nothing is passable in the tile anyway.

@@ -117,6 +117,43 @@ mod tests {
     }
 
     #[test]
+    fn pooled_clearance_is_each_coarse_cells_largest_value_and_is_kept() {
+        let mut g = open_map(70, 45);
+        for k in 0..40 {
+            g.set((k * 17) % 70, (k * 11) % 45, Cell::Occupied);
+        }
+        let map = MapHandle::new(g);
+        let grid = PassableGrid::new(&map, 0.2, 0.3);
+        let values = map.clearance().values();
+        let half_diagonal = (0.5 * 2f64.sqrt() * 0.1) as f32;
+        for t in 0..grid.tiling.count() {
+            let pooled = grid.pool_clearance(&map, t);
+            // Kept: a second goal field reads the same tile, not a fresh pooling.
+            assert!(std::sync::Arc::ptr_eq(
+                &pooled,
+                &grid.pool_clearance(&map, t)
+            ));
+            for cy in 0..grid.height {
+                for cx in 0..grid.width {
+                    let (tc, k) = grid.tiling.locate(cx, cy);
+                    if tc != t {
+                        continue;
+                    }
+                    // Brute force: 2 x 2 map cells per coarse cell, cut at the map's edge.
+                    let mut most = 0f32;
+                    for j in (2 * cy)..(2 * cy + 2).min(45) {
+                        for i in (2 * cx)..(2 * cx + 2).min(70) {
+                            most = most.max(values[j * 70 + i]);
+                        }
+                    }
+                    let want = most * (1.0 + 2e-6) + half_diagonal;
+                    assert_eq!(pooled[k], want, "cell {cx},{cy}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn lazy_distances_match_the_pathfinding_crates_dijkstra() {
         // An independent oracle: `pathfinding`'s Dijkstra over the same passable cells and
         // 8-neighbour moves, in integer micrometres. Checked plain, aimed at a far cell, and

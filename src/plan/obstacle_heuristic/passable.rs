@@ -20,6 +20,9 @@ enum Source {
         /// The clearance (m) a map cell needs.
         need: f32,
         tiles: Vec<OnceLock<TileBits>>,
+        /// Each tile's pooled clearance ([`PassableGrid::pool_clearance`], 4 KB), pooled
+        /// once for every goal field that prices this grid's cells.
+        clearances: Vec<OnceLock<Arc<[f32]>>>,
     },
     /// A grid with sensor points: tiles the overlay's field box meets are pooled from the
     /// map's clearance with the overlay's in it (not kept: a search makes each tile once),
@@ -79,6 +82,7 @@ impl PassableGrid {
                 factor,
                 need,
                 tiles: (0..tiling.count()).map(|_| OnceLock::new()).collect(),
+                clearances: (0..tiling.count()).map(|_| OnceLock::new()).collect(),
             },
         }
     }
@@ -148,9 +152,9 @@ impl PassableGrid {
             Source::Map {
                 map: own,
                 version,
-                factor: _,
                 need,
                 tiles,
+                ..
             } => {
                 if let Some(bits) = tiles[t].get() {
                     return *bits;
@@ -254,8 +258,29 @@ impl PassableGrid {
     }
 
     /// The largest centre-to-obstacle distance (m) of any map cell in each coarse cell of tile
-    /// `t`, plus half a map cell diagonal: an upper bound on any point's clearance there.
-    pub(super) fn pool_clearance(&self, map: &MapHandle, t: usize) -> Vec<f32> {
+    /// `t`, plus half a map cell diagonal: an upper bound on any point's clearance there. From
+    /// `map`, of this grid's version, it is pooled once and kept (tiles near sensor points
+    /// are pooled afresh, as their bits are).
+    pub(super) fn pool_clearance(&self, map: &MapHandle, t: usize) -> Arc<[f32]> {
+        match &self.source {
+            Source::Map {
+                version,
+                clearances,
+                ..
+            } if map.version() == *version => clearances[t]
+                .get_or_init(|| self.pool_clearance_now(map, t))
+                .clone(),
+            Source::Points { base, overlay }
+                if map.version() != overlay.map_version() || !self.meets(overlay, t) =>
+            {
+                base.pool_clearance(map, t)
+            }
+            _ => self.pool_clearance_now(map, t),
+        }
+    }
+
+    /// [`PassableGrid::pool_clearance`], pooled now.
+    fn pool_clearance_now(&self, map: &MapHandle, t: usize) -> Arc<[f32]> {
         let mut clear = vec![0f32; TILE_CELLS];
         self.for_each_pooled(map, t, |k, cells| {
             clear[k] = cells.iter().fold(clear[k], |m, &d| m.max(d));
@@ -265,7 +290,7 @@ impl PassableGrid {
             // The stored distances are rounded down by a relative 1e-6.
             *c = *c * (1.0 + 2e-6) + half_diagonal;
         }
-        clear
+        clear.into()
     }
 
     /// Pools tile `t` from the map (and the overlay, if any): a coarse cell is passable when
