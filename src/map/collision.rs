@@ -319,16 +319,19 @@ impl CollisionChecker {
             ymin = ymin.min(q.y);
             ymax = ymax.max(q.y);
         }
-        let j0 = fast_floor((ymin - CONTACT_EPS - o.y) / res) as i64;
-        let j1 = fast_floor((ymax + CONTACT_EPS - o.y) / res) as i64;
+        // Multiplications by the inverses, not divisions, in the per-row loop.
+        let inv_res = 1.0 / res;
+        let slabs = Slabs::new(&c);
+        let j0 = fast_floor((ymin - CONTACT_EPS - o.y) * inv_res) as i64;
+        let j1 = fast_floor((ymax + CONTACT_EPS - o.y) * inv_res) as i64;
         for j in j0..=j1 {
             let y0 = o.y + j as f64 * res - CONTACT_EPS;
             let y1 = o.y + (j + 1) as f64 * res + CONTACT_EPS;
-            let Some((xmin, xmax)) = slab_extent(&c, y0, y1) else {
+            let Some((xmin, xmax)) = slabs.extent(y0, y1) else {
                 continue;
             };
-            let i0 = fast_floor((xmin - CONTACT_EPS - o.x) / res) as i64;
-            let i1 = fast_floor((xmax + CONTACT_EPS - o.x) / res) as i64;
+            let i0 = fast_floor((xmin - CONTACT_EPS - o.x) * inv_res) as i64;
+            let i1 = fast_floor((xmax + CONTACT_EPS - o.x) * inv_res) as i64;
             if rows.any_blocked(j, i0, i1)
                 || self
                     .overlay
@@ -342,29 +345,51 @@ impl CollisionChecker {
     }
 }
 
-/// The x-extent of convex polygon `poly` within the horizontal slab `y0 <= y <= y1`, or
-/// `None` if they do not meet. Exact: the extremes of a convex polygon clipped to a slab lie
-/// at its vertices inside the slab or where its edges cross the slab's lines.
-#[inline]
-fn slab_extent(poly: &[Point2; 4], y0: f64, y1: f64) -> Option<(f64, f64)> {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for k in 0..4 {
-        let a = poly[k];
-        let b = poly[(k + 1) % 4];
-        if a.y >= y0 && a.y <= y1 {
-            lo = lo.min(a.x);
-            hi = hi.max(a.x);
+/// A convex quadrilateral cut into horizontal slabs: its edges with `1 / dy` kept, so each
+/// slab costs multiplications only.
+struct Slabs<'a> {
+    poly: &'a [Point2; 4],
+    /// `1 / (b.y - a.y)` of edge `k` from vertex `k` to `k + 1`; 0 for a horizontal edge.
+    inverse_dy: [f64; 4],
+}
+
+impl<'a> Slabs<'a> {
+    fn new(poly: &'a [Point2; 4]) -> Self {
+        let mut inverse_dy = [0.0; 4];
+        for (k, inv) in inverse_dy.iter_mut().enumerate() {
+            let dy = poly[(k + 1) % 4].y - poly[k].y;
+            if dy != 0.0 {
+                *inv = 1.0 / dy;
+            }
         }
-        if a.y != b.y {
-            for y in [y0, y1] {
-                let t = (y - a.y) / (b.y - a.y);
-                if (0.0..=1.0).contains(&t) {
-                    let x = a.x + t * (b.x - a.x);
-                    lo = lo.min(x);
-                    hi = hi.max(x);
+        Self { poly, inverse_dy }
+    }
+
+    /// The x-extent of the polygon within the slab `y0 <= y <= y1`, or `None` if they do
+    /// not meet. Exact up to round-off: the extremes of a convex polygon clipped to a slab
+    /// lie at its vertices inside the slab or where its edges cross the slab's lines.
+    #[inline]
+    fn extent(&self, y0: f64, y1: f64) -> Option<(f64, f64)> {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..4 {
+            let a = self.poly[k];
+            let b = self.poly[(k + 1) % 4];
+            if a.y >= y0 && a.y <= y1 {
+                lo = lo.min(a.x);
+                hi = hi.max(a.x);
+            }
+            let inv = self.inverse_dy[k];
+            if inv != 0.0 {
+                for y in [y0, y1] {
+                    let t = (y - a.y) * inv;
+                    if (0.0..=1.0).contains(&t) {
+                        let x = a.x + t * (b.x - a.x);
+                        lo = lo.min(x);
+                        hi = hi.max(x);
+                    }
                 }
             }
         }
+        (lo <= hi).then_some((lo, hi))
     }
-    (lo <= hi).then_some((lo, hi))
 }

@@ -19,6 +19,8 @@ pub struct ClearanceField {
     resolution: f64,
     /// `1 / resolution` (1/m): lookups multiply, a division costs several times more.
     inverse_resolution: f64,
+    /// `width` and `height` as `f64`, for the bounds test of every lookup.
+    extent: (f64, f64),
     origin: Point2,
     half_diagonal: f64,
     /// Centre-to-centre distance (m), rounded down, `[j * width + i]`.
@@ -102,6 +104,7 @@ impl ClearanceField {
             height: h,
             resolution: res,
             inverse_resolution: 1.0 / res,
+            extent: (w as f64, h as f64),
             origin: grid.origin(),
             half_diagonal: res * std::f64::consts::FRAC_1_SQRT_2,
             dist,
@@ -153,14 +156,17 @@ impl ClearanceField {
     pub fn clearance_at(&self, p: Point2) -> f64 {
         let fx = (p.x - self.origin.x) * self.inverse_resolution;
         let fy = (p.y - self.origin.y) * self.inverse_resolution;
-        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.extent.0 && fy < self.extent.1) {
             return 0.0;
         }
-        let (i, j) = (fx as usize, fy as usize);
+        // In range, so the signed casts are floors (and one instruction each, where the
+        // saturating unsigned ones take several).
+        let (i, j) = (fx as i64, fy as i64);
         // The offset from the cell's centre in cells, read off the fraction already at hand.
         let (ox, oy) = (fx - i as f64 - 0.5, fy - j as f64 - 0.5);
         let off = (ox * ox + oy * oy).sqrt() * self.resolution;
-        (self.dist[j * self.width + i] as f64 - off - self.half_diagonal).max(0.0)
+        let centre = self.dist[j as usize * self.width + i as usize];
+        (centre as f64 - off - self.half_diagonal).max(0.0)
     }
 
     /// The cell (column, row) containing world point `p`; `None` outside the grid or for a
@@ -170,10 +176,10 @@ impl ClearanceField {
         let fx = (p.x - self.origin.x) * self.inverse_resolution;
         let fy = (p.y - self.origin.y) * self.inverse_resolution;
         // The negated comparison also rejects NaN; past it the truncating casts are floors.
-        if !(fx >= 0.0 && fy >= 0.0 && fx < self.width as f64 && fy < self.height as f64) {
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.extent.0 && fy < self.extent.1) {
             return None;
         }
-        Some((fx as usize, fy as usize))
+        Some((fx as i64 as usize, fy as i64 as usize))
     }
 
     /// [`ClearanceField::clearance_at`] for `p` in cell (i, j) whose centre lies `centre`

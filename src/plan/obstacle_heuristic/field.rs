@@ -5,8 +5,8 @@ use crate::geometry::Point2;
 use crate::map::{MapHandle, WeakMapHandle, NEIGHBOURS_8};
 use crate::plan::cost::clearance_penalty;
 use crate::plan::request::Costs;
+use radix_heap::RadixHeapMap;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -79,8 +79,11 @@ pub struct LazyDistance {
     tiles: Vec<Option<Arc<FieldTile>>>,
     /// The map of the current search (held by its caller), to pool new tiles from.
     map: Option<WeakMapHandle>,
-    /// Open cells as ([`key`], cell index), least first.
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Open cells as ([`key`], cell index), least first: a monotone queue, since with the
+    /// consistent octile bound no cell is keyed below the last one settled, except by the
+    /// tie bits of an equal estimate ([`LazyDistance::push`] lifts those to the last key; the
+    /// estimate's order, which makes the distances exact, is kept).
+    heap: RadixHeapMap<Reverse<u64>, u32>,
     /// The cell the search is aimed at (`None`: plain Dijkstra).
     toward: Option<(usize, usize)>,
     settled_total: usize,
@@ -125,7 +128,7 @@ impl LazyDistance {
             grid,
             penalty,
             goal,
-            heap: BinaryHeap::new(),
+            heap: RadixHeapMap::new(),
             toward: None,
             settled_total: 0,
             work: 0,
@@ -134,7 +137,7 @@ impl LazyDistance {
         };
         // The goal's tile is made (with the goal at 0) when the search first pops it, so it is
         // pooled from the map `begin` names.
-        field.heap.push(Reverse((0, start as u32)));
+        field.heap.push(Reverse(0), start as u32);
         Some(field)
     }
 
@@ -157,10 +160,10 @@ impl LazyDistance {
         let old = self.toward;
         self.toward = toward;
         // Re-key the open cells (their current entries only) for the new aim.
-        let entries = std::mem::take(&mut self.heap).into_vec();
+        let entries = std::mem::take(&mut self.heap);
         let rekeyed: Vec<_> = entries
             .into_iter()
-            .filter_map(|Reverse((k0, idx))| {
+            .filter_map(|(Reverse(k0), idx)| {
                 let (x, y) = self.xy(idx);
                 let (t, k) = self.grid.tiling.locate(x, y);
                 let d = match &self.tiles[t] {
@@ -172,10 +175,12 @@ impl LazyDistance {
                 if key(d, bound(old, x, y)) != k0 {
                     return None;
                 }
-                Some(Reverse((key(d, bound(toward, x, y)), idx)))
+                Some((Reverse(key(d, bound(toward, x, y))), idx))
             })
             .collect();
-        self.heap = BinaryHeap::from(rekeyed);
+        // A new queue takes any keys until its first pop.
+        self.heap = RadixHeapMap::new();
+        self.heap.extend(rekeyed);
     }
 
     /// How many cells are settled so far (the work already done).
@@ -286,7 +291,7 @@ impl LazyDistance {
         }
         let (w, h) = (self.grid.width as i64, self.grid.height as i64);
         let tiling = self.grid.tiling;
-        while let Some(Reverse((_, idx))) = self.heap.pop() {
+        while let Some((_, idx)) = self.heap.pop() {
             let (ux, uy) = self.xy(idx);
             let (tu, ku) = tiling.locate(ux, uy);
             if self.is_settled(tu, ku) {
@@ -335,7 +340,7 @@ impl LazyDistance {
                     tile.dist[kv] = nd;
                     let b = bound(self.toward, vx, vy);
                     let idx = (vy * self.grid.width + vx) as u32;
-                    self.heap.push(Reverse((key(u64::from(nd), b), idx)));
+                    self.push(key(u64::from(nd), b), idx);
                 }
             }
             self.tiles[tu] = Some(own);
@@ -361,6 +366,17 @@ impl LazyDistance {
             // Everything reachable is settled.
             f64::INFINITY
         }
+    }
+
+    /// Queues cell `idx` at `key`, lifted to the last key popped where only its tie bits are
+    /// below it (an equal estimate nearer the aim).
+    #[inline]
+    fn push(&mut self, key: u64, idx: u32) {
+        let key = match self.heap.top() {
+            Some(Reverse(last)) => key.max(last),
+            None => key,
+        };
+        self.heap.push(Reverse(key), idx);
     }
 
     /// The octile distance (m) from cell (x, y) to the goal cell: no path is shorter.
