@@ -592,6 +592,8 @@ fn usable_margin(exact: &CollisionChecker, request: &PlanRequest) -> f64 {
 fn give_back(shared: &Mutex<LazyDistance>, distance: LazyDistance) {
     let mut field = shared.lock().unwrap_or_else(|e| e.into_inner());
     if distance.settled_count() > field.settled_count() {
+        let mut distance = distance;
+        distance.shrink_to_fit();
         *field = distance;
     }
 }

@@ -183,6 +183,12 @@ impl LazyDistance {
         self.heap.extend(rekeyed);
     }
 
+    /// Frees the open list's spare room: its buckets keep the capacity of their fullest
+    /// moment, several times what a cached field holds.
+    pub fn shrink_to_fit(&mut self) {
+        self.heap.shrink_to_fit();
+    }
+
     /// How many cells are settled so far (the work already done).
     pub fn settled_count(&self) -> usize {
         self.settled_total
