@@ -120,52 +120,45 @@ impl Shape {
 
     /// [`Shape::pose_at`] from a start whose heading's sine and cosine are kept.
     pub(crate) fn pose_from(&self, start: &DriveStart, s: f64) -> Pose2 {
-        match *self {
-            Shape::Drive {
-                length,
-                curvature,
-                curvature_end,
-                direction,
-            } => {
-                let dir = direction.sign();
-                let sharpness = if curvature_end == curvature {
-                    0.0
-                } else {
-                    (curvature_end - curvature) / length
-                };
-                // In signed distance q = dir s the curvature grows by dir * sharpness per metre.
-                start.advance(curvature, dir * sharpness, dir * s)
-            }
-            Shape::Pivot { angle } => {
-                let p = start.pose();
-                Pose2::new(p.x, p.y, wrap_angle(p.yaw + angle.signum() * s))
-            }
+        match self.advance_args(s) {
+            Ok((curvature, sharpness, q)) => start.advance(curvature, sharpness, q),
+            Err(angle) => pivot_pose(start, angle, s),
         }
     }
 
     /// [`Shape::pose_from`] with the heading's `(sin, cos)` there.
     #[inline]
     pub(crate) fn pose_trig_from(&self, start: &DriveStart, s: f64) -> (Pose2, Trig) {
-        match *self {
+        match self.advance_args(s) {
+            Ok((curvature, sharpness, q)) => start.advance_with_trig(curvature, sharpness, q),
+            Err(angle) => {
+                let p = pivot_pose(start, angle, s);
+                (p, p.yaw.sin_cos())
+            }
+        }
+    }
+
+    /// A drive's [`Pose2::advance`] arguments `s` (m) along it: the start curvature (1/m), the
+    /// sharpness (1/m²) and the distance (m), both per signed metre `q = dir s`, along which
+    /// the curvature grows by `dir * sharpness`; a pivot's angle (rad) instead.
+    #[inline]
+    fn advance_args(&self, s: f64) -> Result<(f64, f64, f64), f64> {
+        let (length, curvature, curvature_end, direction) = match *self {
             Shape::Drive {
                 length,
                 curvature,
                 curvature_end,
                 direction,
-            } => {
-                let dir = direction.sign();
-                let sharpness = if curvature_end == curvature {
-                    0.0
-                } else {
-                    (curvature_end - curvature) / length
-                };
-                start.advance_with_trig(curvature, dir * sharpness, dir * s)
-            }
-            Shape::Pivot { .. } => {
-                let p = self.pose_from(start, s);
-                (p, p.yaw.sin_cos())
-            }
-        }
+            } => (length, curvature, curvature_end, direction),
+            Shape::Pivot { angle } => return Err(angle),
+        };
+        let dir = direction.sign();
+        let sharpness = if curvature_end == curvature {
+            0.0
+        } else {
+            (curvature_end - curvature) / length
+        };
+        Ok((curvature, dir * sharpness, dir * s))
     }
 
     /// The parameter range: `length` (m) for a drive, `|angle|` (rad) for a pivot.
@@ -175,6 +168,13 @@ impl Shape {
             Shape::Pivot { angle } => angle.abs(),
         }
     }
+}
+
+/// The pose `s` (rad) into a pivot by `angle` (rad) from `start`.
+#[inline]
+fn pivot_pose(start: &DriveStart, angle: f64, s: f64) -> Pose2 {
+    let p = start.pose();
+    Pose2::new(p.x, p.y, wrap_angle(p.yaw + angle.signum() * s))
 }
 
 #[cfg(test)]
