@@ -197,9 +197,7 @@ impl CollisionChecker {
         }
         let margin = margin.max(0.0);
         // The exact tests below are about the rectangle's own centre.
-        let (s, c) = trig;
-        let offset = self.footprint.offset();
-        let pose = Pose2::new(pose.x + c * offset, pose.y + s * offset, pose.yaw);
+        let pose = self.footprint.centre_trig(pose, trig);
         let p = pose.position();
         let field = self.map.clearance();
         let upper = match &self.overlay {

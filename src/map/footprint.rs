@@ -116,7 +116,15 @@ impl Footprint {
         if self.offset == 0.0 {
             return pose;
         }
-        let (s, c) = pose.yaw.sin_cos();
+        self.centre_trig(pose, pose.yaw.sin_cos())
+    }
+
+    /// [`Footprint::centre`] given `(sin, cos)` of the pose's heading.
+    #[inline]
+    pub(crate) fn centre_trig(&self, pose: Pose2, (s, c): crate::geometry::Trig) -> Pose2 {
+        if self.offset == 0.0 {
+            return pose;
+        }
         Pose2::new(pose.x + c * self.offset, pose.y + s * self.offset, pose.yaw)
     }
 

@@ -154,12 +154,9 @@ impl CollisionChecker {
     #[inline]
     fn footprint_pose_from(&self, start: &DriveStart, shape: &Shape, u: f64, scale: f64) -> Pose2 {
         let p = shape.pose_from(start, u);
-        match (self.slip(), shape) {
-            (Some(slip), Shape::Drive { .. }) if scale != 0.0 => {
-                let beta = slip.at(shape.curvature_at(u), direction(shape));
-                Pose2::new(p.x, p.y, p.yaw + scale * beta)
-            }
-            _ => p,
+        match self.slip_turn(shape, u, scale) {
+            Some(turn) => Pose2::new(p.x, p.y, p.yaw + turn),
+            None => p,
         }
     }
 
@@ -173,14 +170,25 @@ impl CollisionChecker {
         u: f64,
         scale: f64,
     ) -> (Pose2, Trig) {
-        match (self.slip(), shape) {
-            (Some(slip), Shape::Drive { .. }) if scale != 0.0 => {
+        match self.slip_turn(shape, u, scale) {
+            Some(turn) => {
                 let p = shape.pose_from(start, u);
-                let beta = slip.at(shape.curvature_at(u), direction(shape));
-                let yaw = p.yaw + scale * beta;
+                let yaw = p.yaw + turn;
                 (Pose2::new(p.x, p.y, yaw), yaw.sin_cos())
             }
-            _ => shape.pose_trig_from(start, u),
+            None => shape.pose_trig_from(start, u),
+        }
+    }
+
+    /// How far (rad) the side slip turns the footprint `u` along `shape` at slip scale
+    /// `scale`; `None` where nothing turns it (no slip curve, a pivot, scale 0).
+    #[inline]
+    fn slip_turn(&self, shape: &Shape, u: f64, scale: f64) -> Option<f64> {
+        match (self.slip(), shape) {
+            (Some(slip), Shape::Drive { .. }) if scale != 0.0 => {
+                Some(scale * slip.at(shape.curvature_at(u), direction(shape)))
+            }
+            _ => None,
         }
     }
 
